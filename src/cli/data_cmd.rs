@@ -1,0 +1,41 @@
+//! `eaiw data fetch` and `eaiw data path`.
+
+use super::Failure;
+use crate::data::{self, FetchStep};
+use std::io::Write;
+
+pub fn fetch() -> Result<(), Failure> {
+    let dir = data::cache_dir()?;
+    let started = std::time::Instant::now();
+    data::fetch(&dir, |step| match step {
+        FetchStep::AlreadyCached(path) => {
+            eprintln!(
+                "eai-eval {} is cached and verified: {}",
+                data::EAI_EVAL_VERSION,
+                path.display()
+            )
+        }
+        FetchStep::Downloading { command } => {
+            eprintln!(
+                "[1/2] downloading eai-eval {} (27 MB): {command}",
+                data::EAI_EVAL_VERSION
+            )
+        }
+        FetchStep::Verifying(path) => eprintln!("[2/2] verifying sha256 of {}", path.display()),
+        FetchStep::Ready(path) => eprintln!(
+            "ready in {:.1} s: {}",
+            started.elapsed().as_secs_f64(),
+            path.display()
+        ),
+    })?;
+    Ok(())
+}
+
+pub fn path(out: &mut impl Write) -> Result<(), Failure> {
+    let wheel = data::wheel_path(&data::cache_dir()?);
+    writeln!(out, "{}", wheel.display())?;
+    if !wheel.exists() {
+        eprintln!("(not fetched yet: run `eaiw data fetch`)");
+    }
+    Ok(())
+}

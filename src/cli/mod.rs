@@ -1,0 +1,271 @@
+//! The `eaiw` command line (clap): each command is a few lines over the library.
+//! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
+
+mod data_cmd;
+mod instances;
+mod show;
+
+use crate::data::{DataError, Env, Task};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// The EAI workbench: prompt engineering on the Embodied Agent Interface benchmark.
+#[derive(Debug, Parser)]
+#[command(name = "eaiw", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The interactive workbench (the default command).
+    Tui(TuiArgs),
+    /// The pinned EAI package: fetch it, or show where it is.
+    #[command(subcommand)]
+    Data(DataCommand),
+    /// List the dev instances of a pair.
+    Instances(InstancesArgs),
+    /// One instance: its inputs and ground truth.
+    Show(ShowArgs),
+    /// List or check prompt templates.
+    #[command(subcommand)]
+    Templates(TemplatesCommand),
+    /// Render a template for instances into the official prompt-file shape.
+    Prompts(PromptsArgs),
+    /// Score an outputs file in the official submission shape.
+    Eval(EvalArgs),
+    /// Run a template through a provider on dev instances, as a session.
+    Run(RunArgs),
+    /// A headless batch run writing official submission files.
+    Batch(BatchArgs),
+    /// Saved sessions: list, show, compare.
+    #[command(subcommand)]
+    Sessions(SessionsCommand),
+    /// Write a session's template, provider and instance set as a batch config.
+    Export(ExportArgs),
+}
+
+/// `--env` and `--task`, shared by the commands that work on one pair.
+#[derive(Debug, Clone, Args)]
+pub struct PairArgs {
+    /// virtualhome or behavior
+    #[arg(long)]
+    pub env: Env,
+    /// goal_interpretation, subgoal_decomposition, action_sequencing or transition_modeling
+    #[arg(long)]
+    pub task: Task,
+}
+
+#[derive(Debug, Args)]
+pub struct TuiArgs {
+    #[arg(long)]
+    pub env: Option<Env>,
+    #[arg(long)]
+    pub task: Option<Task>,
+    #[arg(long)]
+    pub template: Option<String>,
+    #[arg(long)]
+    pub provider: Option<String>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum DataCommand {
+    /// Fetch and verify the pinned eai-eval wheel into the cache (no-op when cached).
+    Fetch,
+    /// Print where the cached wheel is (or would be).
+    Path,
+}
+
+#[derive(Debug, Args)]
+pub struct InstancesArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ShowArgs {
+    /// The identifier (`scene_1_429_1` or `429_1` for VirtualHome, a demo name for BEHAVIOR).
+    pub id: String,
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// Print JSON instead of the readable layout.
+    #[arg(long)]
+    pub json: bool,
+    /// Also print the organizers' prompt for the instance.
+    #[arg(long)]
+    pub prompt: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TemplatesCommand {
+    /// List the templates of the library.
+    List,
+    /// Check templates for render errors.
+    Check { paths: Vec<PathBuf> },
+}
+
+#[derive(Debug, Args)]
+pub struct PromptsArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    #[arg(long)]
+    pub template: String,
+    #[arg(long, value_delimiter = ',')]
+    pub ids: Vec<String>,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    #[arg(long)]
+    pub outputs: PathBuf,
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long)]
+    pub session: Option<String>,
+}
+
+/// The provider: a named one, or an unnamed one given on the command line.
+#[derive(Debug, Args)]
+pub struct ProviderArgs {
+    #[arg(long, conflicts_with_all = ["base_url", "model"])]
+    pub provider: Option<String>,
+    #[arg(long, requires = "model")]
+    pub base_url: Option<String>,
+    #[arg(long, requires = "base_url")]
+    pub model: Option<String>,
+    #[arg(long)]
+    pub api_key_env: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    #[arg(long)]
+    pub template: String,
+    #[command(flatten)]
+    pub provider: ProviderArgs,
+    #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
+    pub ids: Vec<String>,
+    #[arg(long)]
+    pub failed_from: Option<String>,
+    #[arg(long)]
+    pub session: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct BatchArgs {
+    #[arg(long, conflicts_with_all = ["env", "task", "template"])]
+    pub config: Option<PathBuf>,
+    #[arg(long)]
+    pub env: Option<Env>,
+    #[arg(long)]
+    pub task: Option<Task>,
+    #[arg(long)]
+    pub template: Option<String>,
+    #[command(flatten)]
+    pub provider: ProviderArgs,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SessionsCommand {
+    List {
+        #[arg(long)]
+        json: bool,
+    },
+    Show {
+        name: String,
+        #[arg(long)]
+        json: bool,
+    },
+    Compare {
+        a: String,
+        b: String,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    pub session: String,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// A failed command: the message for stderr and the exit status (`docs/CLI.md`).
+#[derive(Debug)]
+pub struct Failure {
+    pub message: String,
+    pub code: i32,
+}
+
+impl Failure {
+    /// A usage or input error (exit 2).
+    pub fn input(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            code: 2,
+        }
+    }
+
+    /// Anything else (exit 1).
+    pub fn other(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            code: 1,
+        }
+    }
+}
+
+impl From<DataError> for Failure {
+    fn from(e: DataError) -> Self {
+        match e {
+            DataError::UnknownInstance { .. } => Failure::input(e.to_string()),
+            _ => Failure::other(e.to_string()),
+        }
+    }
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(e: std::io::Error) -> Self {
+        Failure::other(format!("writing output: {e}"))
+    }
+}
+
+/// A command whose issue has not landed yet: says so and which commands work.
+fn not_built(what: &str, issue: &str) -> Result<(), Failure> {
+    Err(Failure::other(format!(
+        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`."
+    )))
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    match cli.command {
+        None => not_built("tui", "issue #8, the TUI workbench"),
+        Some(Command::Tui(_)) => not_built("tui", "issue #8, the TUI workbench"),
+        Some(Command::Data(DataCommand::Fetch)) => data_cmd::fetch(),
+        Some(Command::Data(DataCommand::Path)) => data_cmd::path(&mut out),
+        Some(Command::Instances(args)) => instances::run(&args, &mut out),
+        Some(Command::Show(args)) => show::run(&args, &mut out),
+        Some(Command::Templates(_)) => not_built("templates", "issue #3, templates"),
+        Some(Command::Prompts(_)) => not_built("prompts", "issue #3, templates"),
+        Some(Command::Eval(_)) => not_built("eval", "issues #5-#7, scoring"),
+        Some(Command::Run(_)) => not_built("run", "issue #4, providers, and #9, sessions"),
+        Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
+        Some(Command::Sessions(_)) => not_built("sessions", "issue #9, sessions and batch runs"),
+        Some(Command::Export(_)) => not_built("export", "issue #9, sessions and batch runs"),
+    }
+}

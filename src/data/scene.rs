@@ -1,0 +1,146 @@
+//! VirtualHome scene graphs (initial and final state of a script) and the
+//! "relevant objects" the official code derives from their difference.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::{BTreeSet, HashSet};
+
+/// The initial and final graph of one script (`init_and_final_graphs/.../file<ID>.json`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+pub struct VhScene {
+    #[serde(rename = "init_graph")]
+    pub initial: SceneGraph,
+    #[serde(rename = "final_graph")]
+    pub final_state: SceneGraph,
+}
+
+/// Nodes and edges of one VirtualHome state.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+pub struct SceneGraph {
+    pub nodes: Vec<GraphNode>,
+    pub edges: Vec<GraphEdge>,
+}
+
+/// An object of the scene with its properties and states.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+pub struct GraphNode {
+    pub id: u32,
+    pub class_name: String,
+    #[serde(default)]
+    pub category: Option<String>,
+    #[serde(default)]
+    pub properties: Vec<String>,
+    #[serde(default)]
+    pub states: Vec<String>,
+    #[serde(default)]
+    pub prefab_name: Option<String>,
+    #[serde(default)]
+    pub bounding_box: Option<Value>,
+}
+
+/// A directed relation: `soap.1002 INSIDE washing_machine.1001`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize, Serialize)]
+pub struct GraphEdge {
+    pub from_id: u32,
+    pub relation_type: String,
+    pub to_id: u32,
+}
+
+impl SceneGraph {
+    pub fn node(&self, id: u32) -> Option<&GraphNode> {
+        self.nodes.iter().find(|n| n.id == id)
+    }
+}
+
+impl GraphNode {
+    /// The node as the official diff compares it: properties and states sorted.
+    fn normalized(&self) -> GraphNode {
+        let mut n = self.clone();
+        n.properties.sort();
+        n.states.sort();
+        n
+    }
+}
+
+impl VhScene {
+    /// Ids of the objects that change between the initial and the final graph:
+    /// nodes that differ in any field (properties and states compared as sets
+    /// in sorted order, as `MotionPlanner.filter_unique_subdicts` does) and both
+    /// ends of every edge present in only one graph. Ascending ids.
+    pub fn relevant_ids(&self) -> Vec<u32> {
+        let mut ids = BTreeSet::new();
+        let initial: Vec<GraphNode> = self
+            .initial
+            .nodes
+            .iter()
+            .map(GraphNode::normalized)
+            .collect();
+        let last: Vec<GraphNode> = self
+            .final_state
+            .nodes
+            .iter()
+            .map(GraphNode::normalized)
+            .collect();
+        for (side, other) in [(&initial, &last), (&last, &initial)] {
+            for n in side.iter() {
+                if !other.contains(n) {
+                    ids.insert(n.id);
+                }
+            }
+        }
+        let initial_edges: HashSet<&GraphEdge> = self.initial.edges.iter().collect();
+        let final_edges: HashSet<&GraphEdge> = self.final_state.edges.iter().collect();
+        for e in initial_edges.symmetric_difference(&final_edges) {
+            ids.insert(e.from_id);
+            ids.insert(e.to_id);
+        }
+        ids.into_iter().collect()
+    }
+
+    /// Edges of the initial graph whose two ends are both among `ids`.
+    pub fn initial_edges_among<'a>(
+        &'a self,
+        ids: &'a [u32],
+    ) -> impl Iterator<Item = &'a GraphEdge> {
+        self.initial
+            .edges
+            .iter()
+            .filter(move |e| ids.contains(&e.from_id) && ids.contains(&e.to_id))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn scene(init: Value, last: Value) -> VhScene {
+        serde_json::from_value(json!({"init_graph": init, "final_graph": last})).unwrap()
+    }
+
+    #[test]
+    fn relevant_objects_are_the_changed_nodes_and_edge_ends() {
+        let node = |id: u32, states: Value| {
+            json!({"id": id, "class_name": format!("c{id}"), "category": "X",
+                   "properties": ["B", "A"], "states": states,
+                   "prefab_name": null, "bounding_box": null})
+        };
+        let s = scene(
+            json!({"nodes": [node(1, json!(["OFF", "CLOSED"])), node(2, json!([])), node(3, json!([])), node(4, json!([]))],
+                   "edges": [{"from_id": 2, "relation_type": "ON", "to_id": 4}]}),
+            json!({"nodes": [node(1, json!(["CLOSED", "ON"])), node(2, json!([])), node(3, json!([])), node(4, json!([]))],
+                   "edges": [{"from_id": 2, "relation_type": "INSIDE", "to_id": 3}]}),
+        );
+        assert_eq!(s.relevant_ids(), vec![1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn state_order_alone_is_no_change() {
+        let n = |states: Value| json!({"id": 7, "class_name": "tv", "states": states});
+        let s = scene(
+            json!({"nodes": [n(json!(["ON", "PLUGGED_IN"]))], "edges": []}),
+            json!({"nodes": [n(json!(["PLUGGED_IN", "ON"]))], "edges": []}),
+        );
+        assert!(s.relevant_ids().is_empty());
+    }
+}
