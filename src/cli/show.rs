@@ -67,11 +67,16 @@ fn line(out: &mut String, text: impl AsRef<str>) {
 }
 
 fn none_or<T>(out: &mut String, items: &[T], f: impl Fn(&T) -> String) {
+    nested_none_or(out, "", items, f);
+}
+
+/// Lists `items` one per line under `indent`, or says `(none)`.
+fn nested_none_or<T>(out: &mut String, indent: &str, items: &[T], f: impl Fn(&T) -> String) {
     if items.is_empty() {
-        line(out, "(none)");
+        line(out, format!("{indent}(none)"));
     }
     for item in items {
-        line(out, f(item));
+        line(out, format!("{indent}{}", f(item)));
     }
 }
 
@@ -259,16 +264,16 @@ fn vh_goals(out: &mut String, s: &VhScript, scene: Option<&VhScene>) {
         format!("  {}.{} is {}", g.class_name, g.id, g.state)
     });
     line(out, "edge goals:");
-    none_or(out, &s.goal.edges, |g| {
+    nested_none_or(out, "  ", &s.goal.edges, |g| {
         format!(
-            "  {} {} {}",
+            "{} {} {}",
             name_of(scene, g.from_id),
             g.relation_type,
             name_of(scene, g.to_id)
         )
     });
     line(out, "action goals:");
-    none_or(out, &s.goal.actions, |a| format!("  {a}"));
+    nested_none_or(out, "  ", &s.goal.actions, |a| a.clone());
 }
 
 fn vh_program(out: &mut String, s: &VhScript) {

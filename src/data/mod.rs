@@ -233,3 +233,105 @@ fn read_gold_actions(pkg: &Package, member: &str) -> Result<Vec<ActionDefinition
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    /// A copy of the cached wheel with some members replaced (`Some`) or removed (`None`).
+    fn doctored_wheel(dir: &std::path::Path, changes: &[(&str, Option<&str>)]) -> Package {
+        let real = EaiData::fetch_and_open().expect("the EAI package");
+        let path = dir.join("doctored.whl");
+        let mut source =
+            zip::ZipArchive::new(std::fs::File::open(real.package().path()).unwrap()).unwrap();
+        let mut writer = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        for i in 0..source.len() {
+            let file = source.by_index_raw(i).unwrap();
+            let name = file.name().unwrap().to_string();
+            match changes.iter().find(|(m, _)| *m == name) {
+                None => writer.raw_copy_file(file).unwrap(),
+                Some((_, None)) => {}
+                Some((_, Some(text))) => {
+                    drop(file);
+                    writer
+                        .start_file(name, zip::write::SimpleFileOptions::default())
+                        .unwrap();
+                    writer.write_all(text.as_bytes()).unwrap();
+                }
+            }
+        }
+        writer.finish().unwrap();
+        Package::open_unverified(&path).unwrap()
+    }
+
+    #[test]
+    fn corrupt_or_missing_members_are_named_with_their_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let program = virtualhome::program_member("27_2");
+        let annotation = "behavior_eval/evaluation/action_sequencing/resources/human_annotations/bottling_fruit_0_Wainscott_0_int_0_2021-05-24_19-46-46.json";
+        let pkg = doctored_wheel(
+            dir.path(),
+            &[
+                (
+                    virtualhome::TASK_STATE,
+                    Some("{\"scene_1\": {\"Wash clothes\": ["),
+                ),
+                (
+                    annotation,
+                    Some("[{\"action\": \"OPEN\",\n \"object\": 7}]"),
+                ),
+                (&program, None),
+            ],
+        );
+        let data = EaiData::from_package(pkg);
+
+        let err = data
+            .pair(Pair::new(Env::VirtualHome, Task::ActionSequencing))
+            .unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, DataError::Json { line: 1, .. }), "{msg}");
+        assert!(msg.contains("doctored.whl!/virtualhome_eval/resources/virtualhome/task_state_LTL_formula_accurate.json:1:"), "{msg}");
+
+        let err = data
+            .pair(Pair::new(Env::Behavior, Task::ActionSequencing))
+            .unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, DataError::Json { line: 2, .. }), "{msg}");
+        assert!(
+            msg.contains("human_annotations/bottling_fruit_0_Wainscott"),
+            "{msg}"
+        );
+
+        // The other pairs still load from the same package.
+        assert_eq!(
+            data.pair(Pair::new(Env::Behavior, Task::GoalInterpretation))
+                .unwrap()
+                .len(),
+            100
+        );
+    }
+
+    #[test]
+    fn a_missing_program_file_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let program = virtualhome::program_member("27_2");
+        let data = EaiData::from_package(doctored_wheel(dir.path(), &[(&program, None)]));
+        let err = data
+            .pair(Pair::new(Env::VirtualHome, Task::GoalInterpretation))
+            .unwrap_err();
+        assert!(matches!(err, DataError::MissingMember { .. }));
+        assert!(
+            err.to_string()
+                .ends_with("file27_2.txt: missing from the package"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn loaded_pairs_are_shared() {
+        let data = EaiData::fetch_and_open().unwrap();
+        let p = Pair::new(Env::Behavior, Task::TransitionModeling);
+        assert!(Arc::ptr_eq(&data.pair(p).unwrap(), &data.pair(p).unwrap()));
+    }
+}
