@@ -9,6 +9,7 @@ use super::virtualhome::HelmPrompt;
 use serde::Deserialize;
 use serde_json::Value;
 use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 const DATA: &str = "behavior_eval/data/";
 const EVALUATION: &str = "behavior_eval/evaluation/";
@@ -26,11 +27,33 @@ struct DemoStats {
     scene_id: String,
 }
 
-/// What every BEHAVIOR task shares: the demo list, activities, scenes and instructions.
+/// What every BEHAVIOR task shares: the demo list, activities, scenes and
+/// instructions, and each demo's parsed BDDL (read once, shared by action
+/// sequencing and subgoal decomposition).
 pub(crate) struct Demos {
     order: Vec<String>,
     stats: HashMap<String, DemoStats>,
     instructions: HashMap<String, String>,
+    bddl: Mutex<HashMap<String, Arc<Bddl>>>,
+}
+
+impl Demos {
+    fn bddl(&self, pkg: &Package, demo: &str) -> Result<Arc<Bddl>, DataError> {
+        if let Some(b) = self
+            .bddl
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(demo)
+        {
+            return Ok(b.clone());
+        }
+        let parsed = Arc::new(bddl(pkg, demo)?);
+        self.bddl
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(demo.to_string(), parsed.clone());
+        Ok(parsed)
+    }
 }
 
 pub(crate) fn load_demos(pkg: &Package) -> Result<Demos, DataError> {
@@ -59,6 +82,7 @@ pub(crate) fn load_demos(pkg: &Package) -> Result<Demos, DataError> {
         order,
         stats,
         instructions,
+        bddl: Mutex::default(),
     })
 }
 
@@ -103,7 +127,7 @@ pub(crate) fn load_task(
                 system: system.clone(),
                 user,
             }),
-            data: loader.instance(pkg, demo, &stats.scene_id)?,
+            data: loader.instance(pkg, demos, demo, &stats.scene_id)?,
         });
     }
     Ok(out)
@@ -221,6 +245,7 @@ impl TaskFiles {
     fn instance(
         &self,
         pkg: &Package,
+        demos: &Demos,
         demo: &str,
         scene_id: &str,
     ) -> Result<InstanceData, DataError> {
@@ -239,14 +264,14 @@ impl TaskFiles {
                 );
                 InstanceData::BehaviorActionSequencing(BhActions {
                     scene_id: scene_id.to_string(),
-                    bddl: bddl(pkg, demo)?,
+                    bddl: demos.bddl(pkg, demo)?,
                     human_actions: pkg.read_json(&member)?,
                 })
             }
             TaskFiles::Subgoals { checks } => {
                 InstanceData::BehaviorSubgoalDecomposition(BhSubgoals {
                     scene_id: scene_id.to_string(),
-                    bddl: bddl(pkg, demo)?,
+                    bddl: demos.bddl(pkg, demo)?,
                     initial_check: entry(pkg, checks, SD_CHECKS, demo)?.clone(),
                 })
             }

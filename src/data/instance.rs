@@ -4,6 +4,7 @@
 use super::ids::InstanceId;
 use super::pair::{Env, Pair, Task};
 use serde::Serialize;
+use std::sync::Arc;
 
 /// One dev instance of one pair: what the model is given and what it is scored against.
 #[derive(Debug, Clone, Serialize)]
@@ -208,7 +209,7 @@ pub struct Bddl {
 #[derive(Debug, Clone, Serialize)]
 pub struct BhActions {
     pub scene_id: String,
-    pub bddl: Bddl,
+    pub bddl: Arc<Bddl>,
     /// The human action annotation (`human_annotations/<demo>.json`).
     pub human_actions: Vec<BhAction>,
 }
@@ -224,7 +225,7 @@ pub struct BhAction {
 #[derive(Debug, Clone, Serialize)]
 pub struct BhSubgoals {
     pub scene_id: String,
-    pub bddl: Bddl,
+    pub bddl: Arc<Bddl>,
     /// `error_list_dict.json[demo]`: the goal check on the initial state.
     pub initial_check: InitialGoalCheck,
 }
