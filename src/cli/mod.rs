@@ -57,7 +57,7 @@ pub struct PairArgs {
     pub task: Task,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct TuiArgs {
     #[arg(long)]
     pub env: Option<Env>,
@@ -246,16 +246,26 @@ impl From<std::io::Error> for Failure {
 /// A command whose issue has not landed yet: says so and which commands work.
 fn not_built(what: &str, issue: &str) -> Result<(), Failure> {
     Err(Failure::other(format!(
-        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`."
+        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw` (the TUI, browsing), `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`."
     )))
+}
+
+fn tui(args: &TuiArgs) -> Result<(), Failure> {
+    crate::tui::run(
+        args.env,
+        args.task,
+        args.template.as_deref(),
+        args.provider.as_deref(),
+    )
+    .map_err(|e| Failure::other(e.to_string()))
 }
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     match cli.command {
-        None => not_built("tui", "issue #8, the TUI workbench"),
-        Some(Command::Tui(_)) => not_built("tui", "issue #8, the TUI workbench"),
+        None => tui(&TuiArgs::default()),
+        Some(Command::Tui(args)) => tui(&args),
         Some(Command::Data(DataCommand::Fetch)) => data_cmd::fetch(),
         Some(Command::Data(DataCommand::Path)) => data_cmd::path(&mut out),
         Some(Command::Instances(args)) => instances::run(&args, &mut out),

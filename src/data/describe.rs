@@ -211,8 +211,8 @@ fn vh_inputs(out: &mut String, scene: Option<&VhScene>) {
 fn vh_goals(out: &mut String, s: &VhScript, scene: Option<&VhScene>) {
     section(out, "Ground truth");
     line(out, "node goals:");
-    none_or(out, &s.goal.nodes, |g| {
-        format!("  {}.{} is {}", g.class_name, g.id, g.state)
+    nested_none_or(out, "  ", &s.goal.nodes, |g| {
+        format!("{}.{} is {}", g.class_name, g.id, g.state)
     });
     line(out, "edge goals:");
     nested_none_or(out, "  ", &s.goal.edges, |g| {

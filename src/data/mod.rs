@@ -59,6 +59,11 @@ impl InstanceSet {
         self.instances.is_empty()
     }
 
+    /// The instance at a position of the package order.
+    pub fn at(&self, index: usize) -> Option<&Instance> {
+        self.instances.get(index)
+    }
+
     pub fn iter(&self) -> std::slice::Iter<'_, Instance> {
         self.instances.iter()
     }
