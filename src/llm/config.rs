@@ -1,0 +1,575 @@
+//! Provider configuration: `[providers.NAME]` and `[prices.MODEL]` tables of
+//! `./eaiw.toml` and the user config file (`docs/CLI.md`), and the unnamed
+//! provider of `--base-url/--model/--api-key-env`.
+//!
+//! Known keys are typed (a wrong type is an error naming file, line and key);
+//! every other key of a provider table is passed through in the request body.
+//! Prices are USD per million tokens; reasoning tokens are billed as output.
+
+use super::error::ConfigError;
+use super::request::{MaxTokensField, Params};
+use super::retry::RetryPolicy;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The project config file, looked up in the current directory.
+pub const PROJECT_FILE: &str = "eaiw.toml";
+
+/// Price of a model, USD per million tokens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Price {
+    pub input_per_mtok: f64,
+    pub output_per_mtok: f64,
+}
+
+impl Price {
+    /// Cost of one call (completion tokens include reasoning tokens).
+    pub fn cost(&self, prompt_tokens: u64, completion_tokens: u64) -> f64 {
+        (prompt_tokens as f64 * self.input_per_mtok
+            + completion_tokens as f64 * self.output_per_mtok)
+            / 1e6
+    }
+}
+
+/// Throughput limits of one provider.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Requests in flight at once.
+    pub concurrency: usize,
+    pub requests_per_minute: Option<u32>,
+    pub tokens_per_minute: Option<u64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            concurrency: 8,
+            requests_per_minute: None,
+            tokens_per_minute: None,
+        }
+    }
+}
+
+/// Everything needed to talk to one OpenAI-compatible endpoint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProviderConfig {
+    /// The config name, or `base_url` for an unnamed provider.
+    pub name: String,
+    /// Up to and including `/v1`; `/chat/completions` is appended.
+    pub base_url: String,
+    pub model: String,
+    /// The environment variable that holds the key; `None` sends no key (local servers).
+    pub api_key_env: Option<String>,
+    pub params: Params,
+    pub limits: Limits,
+    pub retry: RetryPolicy,
+    /// Per-attempt timeout, from send to the end of the body.
+    pub timeout: Duration,
+    pub price: Option<Price>,
+}
+
+impl ProviderConfig {
+    /// An unnamed provider with default limits and no price.
+    pub fn ad_hoc(
+        base_url: impl Into<String>,
+        model: impl Into<String>,
+        api_key_env: Option<String>,
+    ) -> Self {
+        let base_url = base_url.into();
+        ProviderConfig {
+            name: base_url.clone(),
+            base_url,
+            model: model.into(),
+            api_key_env,
+            params: Params::default(),
+            limits: Limits::default(),
+            retry: RetryPolicy::default(),
+            timeout: Duration::from_secs(600),
+            price: None,
+        }
+    }
+}
+
+/// The named providers and the price table, from one or more files.
+#[derive(Debug, Clone, Default)]
+pub struct Config {
+    pub providers: BTreeMap<String, ProviderConfig>,
+    pub prices: BTreeMap<String, Price>,
+    /// The files read, lowest priority first.
+    pub sources: Vec<PathBuf>,
+}
+
+/// `<config dir>/eaiw/config.toml`.
+pub fn user_config_file() -> Option<PathBuf> {
+    dirs::config_dir().map(|d| d.join("eaiw").join("config.toml"))
+}
+
+impl Config {
+    /// Reads the user config file, then `./eaiw.toml` (which wins per provider
+    /// and per price); absent files are skipped.
+    pub fn load_default() -> Result<Config, ConfigError> {
+        let mut files: Vec<PathBuf> = user_config_file().into_iter().collect();
+        files.push(PathBuf::from(PROJECT_FILE));
+        Config::load_files(files.iter().filter(|f| f.is_file()))
+    }
+
+    /// Reads `files` in order; later files win.
+    pub fn load_files<P: AsRef<Path>>(
+        files: impl IntoIterator<Item = P>,
+    ) -> Result<Config, ConfigError> {
+        let mut config = Config::default();
+        for file in files {
+            let file = file.as_ref();
+            let src = std::fs::read_to_string(file).map_err(|e| ConfigError::Read {
+                file: file.to_path_buf(),
+                message: e.to_string(),
+            })?;
+            let one = Config::parse(&src, file)?;
+            config.prices.extend(one.prices);
+            config.providers.extend(one.providers);
+            config.sources.push(file.to_path_buf());
+        }
+        let prices = config.prices.clone();
+        for p in config.providers.values_mut() {
+            if p.price.is_none() {
+                p.price = prices.get(&p.model).copied();
+            }
+        }
+        Ok(config)
+    }
+
+    /// Parses one file's text (`file` names it in errors).
+    pub fn parse(src: &str, file: &Path) -> Result<Config, ConfigError> {
+        let table: toml::Table = toml::from_str(src).map_err(|e| ConfigError::Syntax {
+            file: file.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let at = Locator { src, file };
+        let mut config = Config::default();
+        if let Some(prices) = table.get("prices") {
+            let prices = prices
+                .as_table()
+                .ok_or_else(|| at.error("prices", None, "must be a table of `[prices.MODEL]`"))?;
+            for (model, v) in prices {
+                let section = format!("prices.{model}");
+                let t = v.as_table().ok_or_else(|| {
+                    at.error(&section, None, "must be a table with `input` and `output`")
+                })?;
+                let num = |k: &str| -> Result<f64, ConfigError> {
+                    t.get(k).and_then(as_f64).ok_or_else(|| {
+                        at.error(
+                            &section,
+                            Some(k),
+                            "must be a number (USD per million tokens)",
+                        )
+                    })
+                };
+                config.prices.insert(
+                    model.clone(),
+                    Price {
+                        input_per_mtok: num("input")?,
+                        output_per_mtok: num("output")?,
+                    },
+                );
+            }
+        }
+        if let Some(providers) = table.get("providers") {
+            let providers = providers.as_table().ok_or_else(|| {
+                at.error("providers", None, "must be a table of `[providers.NAME]`")
+            })?;
+            for (name, v) in providers {
+                let section = format!("providers.{name}");
+                let t = v
+                    .as_table()
+                    .ok_or_else(|| at.error(&section, None, "must be a table"))?;
+                config.providers.insert(
+                    name.clone(),
+                    parse_provider(name, t, &at.section(&section))?,
+                );
+            }
+        }
+        Ok(config)
+    }
+
+    /// The provider named `name`.
+    pub fn provider(&self, name: &str) -> Result<&ProviderConfig, ConfigError> {
+        self.providers
+            .get(name)
+            .ok_or_else(|| ConfigError::UnknownProvider {
+                name: name.to_string(),
+                known: if self.providers.is_empty() {
+                    "none".to_string()
+                } else {
+                    self.providers
+                        .keys()
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+                user_file: user_config_file()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| "the user config file".into()),
+            })
+    }
+
+    /// An unnamed provider, priced from the price table when its model is in it.
+    pub fn ad_hoc(
+        &self,
+        base_url: &str,
+        model: &str,
+        api_key_env: Option<String>,
+    ) -> ProviderConfig {
+        let mut p = ProviderConfig::ad_hoc(base_url, model, api_key_env);
+        p.price = self.prices.get(model).copied();
+        p
+    }
+}
+
+fn parse_provider(
+    name: &str,
+    t: &toml::Table,
+    at: &SectionLocator<'_>,
+) -> Result<ProviderConfig, ConfigError> {
+    let string = |k: &str| -> Result<Option<String>, ConfigError> {
+        t.get(k)
+            .map(|v| {
+                v.as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| at.error(k, "must be a string"))
+            })
+            .transpose()
+    };
+    let uint = |k: &str| -> Result<Option<u64>, ConfigError> {
+        t.get(k)
+            .map(|v| {
+                v.as_integer()
+                    .and_then(|i| u64::try_from(i).ok())
+                    .ok_or_else(|| at.error(k, "must be a non-negative integer"))
+            })
+            .transpose()
+    };
+    let float = |k: &str| -> Result<Option<f64>, ConfigError> {
+        t.get(k)
+            .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
+            .transpose()
+    };
+    let base_url = string("base_url")?
+        .ok_or_else(|| at.error("base_url", "is missing (e.g. `https://api.openai.com/v1`)"))?;
+    let model = string("model")?.ok_or_else(|| at.error("model", "is missing"))?;
+    let max_tokens_field = match string("max_tokens_field")?.as_deref() {
+        None => None,
+        Some("max_tokens") => Some(MaxTokensField::MaxTokens),
+        Some("max_completion_tokens") => Some(MaxTokensField::MaxCompletionTokens),
+        Some(_) => {
+            return Err(at.error(
+                "max_tokens_field",
+                "must be \"max_tokens\" or \"max_completion_tokens\"",
+            ));
+        }
+    };
+    let concurrency = uint("concurrency")?.unwrap_or(Limits::default().concurrency as u64);
+    if concurrency == 0 {
+        return Err(at.error("concurrency", "must be at least 1"));
+    }
+    let rpm = uint("requests_per_minute")?;
+    if rpm == Some(0) {
+        return Err(at.error(
+            "requests_per_minute",
+            "must be at least 1 (leave it out for no limit)",
+        ));
+    }
+    let tpm = uint("tokens_per_minute")?;
+    if tpm == Some(0) {
+        return Err(at.error(
+            "tokens_per_minute",
+            "must be at least 1 (leave it out for no limit)",
+        ));
+    }
+    let response_format = t.get("response_format").map(toml_to_json);
+    let price = match (float("price_input")?, float("price_output")?) {
+        (Some(i), Some(o)) => Some(Price {
+            input_per_mtok: i,
+            output_per_mtok: o,
+        }),
+        (None, None) => None,
+        _ => {
+            return Err(at.error(
+                "price_input",
+                "give both `price_input` and `price_output` (USD per million tokens)",
+            ));
+        }
+    };
+    let mut retry = RetryPolicy::default();
+    if let Some(n) = uint("max_retries")? {
+        retry.max_retries =
+            u32::try_from(n).map_err(|_| at.error("max_retries", "is too large"))?;
+    }
+    if let Some(ms) = uint("retry_base_ms")? {
+        retry.base = Duration::from_millis(ms);
+    }
+    if let Some(s) = float("retry_max_secs")? {
+        retry.max_delay = Duration::try_from_secs_f64(s)
+            .map_err(|_| at.error("retry_max_secs", "must be a non-negative number"))?;
+    }
+    let timeout = match float("timeout_secs")? {
+        Some(s) => Duration::try_from_secs_f64(s)
+            .ok()
+            .filter(|d| !d.is_zero())
+            .ok_or_else(|| at.error("timeout_secs", "must be a positive number of seconds"))?,
+        None => Duration::from_secs(600),
+    };
+    let extra = t
+        .iter()
+        .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), toml_to_json(v)))
+        .collect();
+    Ok(ProviderConfig {
+        name: name.to_string(),
+        base_url,
+        model,
+        api_key_env: string("api_key_env")?,
+        params: Params {
+            max_tokens: uint("max_tokens")?,
+            max_tokens_field,
+            reasoning_effort: string("reasoning_effort")?,
+            thinking_budget: t
+                .get("thinking_budget")
+                .map(|v| {
+                    v.as_integer().ok_or_else(|| {
+                        at.error("thinking_budget", "must be an integer (-1 = dynamic)")
+                    })
+                })
+                .transpose()?,
+            thinking_level: string("thinking_level")?,
+            temperature: float("temperature")?,
+            top_p: float("top_p")?,
+            seed: t
+                .get("seed")
+                .map(|v| {
+                    v.as_integer()
+                        .ok_or_else(|| at.error("seed", "must be an integer"))
+                })
+                .transpose()?,
+            response_format,
+            extra,
+        },
+        limits: Limits {
+            concurrency: concurrency as usize,
+            requests_per_minute: rpm
+                .map(|n| {
+                    u32::try_from(n).map_err(|_| at.error("requests_per_minute", "is too large"))
+                })
+                .transpose()?,
+            tokens_per_minute: tpm,
+        },
+        retry,
+        timeout,
+        price,
+    })
+}
+
+/// Provider keys eaiw reads itself; all others go into the request body.
+const KNOWN_KEYS: &[&str] = &[
+    "base_url",
+    "model",
+    "api_key_env",
+    "max_tokens",
+    "max_tokens_field",
+    "reasoning_effort",
+    "thinking_budget",
+    "thinking_level",
+    "temperature",
+    "top_p",
+    "seed",
+    "response_format",
+    "concurrency",
+    "requests_per_minute",
+    "tokens_per_minute",
+    "timeout_secs",
+    "max_retries",
+    "retry_base_ms",
+    "retry_max_secs",
+    "price_input",
+    "price_output",
+];
+
+fn as_f64(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// A TOML value as JSON (datetimes become strings).
+pub fn toml_to_json(v: &toml::Value) -> serde_json::Value {
+    use serde_json::Value as J;
+    match v {
+        toml::Value::String(s) => J::String(s.clone()),
+        toml::Value::Integer(i) => J::from(*i),
+        toml::Value::Float(f) => serde_json::Number::from_f64(*f).map_or(J::Null, J::Number),
+        toml::Value::Boolean(b) => J::Bool(*b),
+        toml::Value::Datetime(d) => J::String(d.to_string()),
+        toml::Value::Array(a) => J::Array(a.iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => J::Object(
+            t.iter()
+                .map(|(k, v)| (k.clone(), toml_to_json(v)))
+                .collect(),
+        ),
+    }
+}
+
+/// Finds the line of a section header or of a key within a section, for errors.
+struct Locator<'a> {
+    src: &'a str,
+    file: &'a Path,
+}
+
+impl<'a> Locator<'a> {
+    fn section(&self, section: &str) -> SectionLocator<'a> {
+        SectionLocator {
+            src: self.src,
+            file: self.file,
+            section: section.to_string(),
+        }
+    }
+
+    fn error(&self, section: &str, key: Option<&str>, message: &str) -> ConfigError {
+        let line = line_of(self.src, section, key);
+        ConfigError::Key {
+            file: self.file.to_path_buf(),
+            line,
+            key: match key {
+                Some(k) => format!("{section}.{k}"),
+                None => section.to_string(),
+            },
+            message: message.to_string(),
+        }
+    }
+}
+
+struct SectionLocator<'a> {
+    src: &'a str,
+    file: &'a Path,
+    section: String,
+}
+
+impl SectionLocator<'_> {
+    fn error(&self, key: &str, message: &str) -> ConfigError {
+        Locator {
+            src: self.src,
+            file: self.file,
+        }
+        .error(&self.section, Some(key), message)
+    }
+}
+
+/// 1-based line of `key` under the `[section]` header (else of the header, else 1).
+fn line_of(src: &str, section: &str, key: Option<&str>) -> usize {
+    let norm = |s: &str| s.replace(['"', '\'', ' '], "");
+    let lines: Vec<&str> = src.lines().collect();
+    let header = lines.iter().position(|l| {
+        let l = l.trim();
+        l.starts_with('[') && norm(l.trim_matches(['[', ']'])) == norm(section)
+    });
+    let Some(h) = header else { return 1 };
+    if let Some(key) = key {
+        for (i, l) in lines.iter().enumerate().skip(h + 1) {
+            let l = l.trim();
+            if l.starts_with('[') {
+                break;
+            }
+            if let Some(rest) = l.strip_prefix(key)
+                && rest.trim_start().starts_with('=')
+            {
+                return i + 1;
+            }
+        }
+    }
+    h + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SRC: &str = r#"
+[prices."gpt-5"]
+input = 1.25
+output = 10
+
+[providers.gpt5]
+base_url = "https://api.openai.com/v1"
+model = "gpt-5"
+api_key_env = "OPENAI_API_KEY"
+reasoning_effort = "medium"
+max_tokens = 128000
+concurrency = 16
+requests_per_minute = 500
+verbosity = "low"
+
+[providers.gemini]
+base_url = "https://generativelanguage.googleapis.com/v1beta/openai"
+model = "gemini-2.5-pro"
+thinking_budget = 32768
+temperature = 1.0
+top_p = 0.95
+max_tokens = 65536
+price_input = 1.25
+price_output = 10.0
+"#;
+
+    #[test]
+    fn parses_cli_md_example_and_prices() {
+        let c = Config::parse(SRC, Path::new("eaiw.toml")).unwrap();
+        let g = &c.providers["gpt5"];
+        assert_eq!(g.limits.concurrency, 16);
+        assert_eq!(g.limits.requests_per_minute, Some(500));
+        assert_eq!(g.params.reasoning_effort.as_deref(), Some("medium"));
+        assert_eq!(g.params.max_tokens, Some(128000));
+        assert_eq!(g.params.extra["verbosity"], "low");
+        assert!(!g.params.extra.contains_key("concurrency"));
+        let gem = &c.providers["gemini"];
+        assert_eq!(gem.params.thinking_budget, Some(32768));
+        assert_eq!(gem.params.top_p, Some(0.95));
+        assert_eq!(gem.price.unwrap().output_per_mtok, 10.0);
+        assert_eq!(c.prices["gpt-5"].input_per_mtok, 1.25);
+    }
+
+    #[test]
+    fn price_table_applies_when_loading_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("eaiw.toml");
+        std::fs::write(&f, SRC).unwrap();
+        let c = Config::load_files([&f]).unwrap();
+        let p = c.providers["gpt5"].price.unwrap();
+        assert!((p.cost(1_000_000, 100_000) - 2.25).abs() < 1e-9);
+        assert_eq!(c.ad_hoc("http://x/v1", "gpt-5", None).price, Some(p));
+        assert!(
+            c.provider("nope")
+                .unwrap_err()
+                .to_string()
+                .contains("gemini, gpt5")
+        );
+    }
+
+    #[test]
+    fn errors_name_file_line_and_key() {
+        let src = "[providers.a]\nbase_url = \"u\"\nmodel = \"m\"\nconcurrency = \"lots\"\n";
+        let e = Config::parse(src, Path::new("conf/eaiw.toml"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "conf/eaiw.toml:4: `providers.a.concurrency`: must be a non-negative integer"
+        );
+        let e = Config::parse("[providers.b]\nmodel = \"m\"\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("x.toml:1: `providers.b.base_url`: is missing"),
+            "{e}"
+        );
+        let e = Config::parse("[providers.b\n", Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml") && e.contains("line 1"), "{e}");
+    }
+}

@@ -1,0 +1,415 @@
+//! The loopback test server: a real HTTP/1.1 chat-completions endpoint on
+//! 127.0.0.1 (never any other address) for tests, benches and TUI demos.
+//!
+//! `POST /v1/chat/completions` answers with a proper `chat.completion` that
+//! echoes the last user message (`"echo: ..."`), with usage. Knobs: a latency,
+//! a script of behaviours for the next requests (500s, 429 with `Retry-After`,
+//! hangs, truncated bodies, malformed JSON, any body), rules that pick a
+//! behaviour by prompt content, and counters (requests, in flight, the most
+//! in flight at once) plus the recorded requests for assertions.
+//!
+//! It runs on its own thread and runtime, so sync and async tests can use it
+//! alike; dropping it stops it.
+
+use serde_json::{Value, json};
+use std::collections::VecDeque;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{TcpListener, TcpStream};
+use tokio_util::sync::CancellationToken;
+
+/// How the server answers one request.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Behavior {
+    /// A chat completion echoing the last user message.
+    Echo,
+    /// Status 200 with this exact body.
+    Body(String),
+    /// This status and body (`{authorization}` in the body is replaced by the
+    /// request's `Authorization` header, as careless servers echo keys), with
+    /// an optional `Retry-After` value.
+    Status {
+        status: u16,
+        body: String,
+        retry_after: Option<String>,
+    },
+    /// Never answers; holds the connection until the client gives up.
+    Hang,
+    /// Announces the full echo body's length, sends half of it, closes.
+    Truncated,
+    /// Status 200 with a body that is not JSON.
+    Malformed,
+}
+
+impl Behavior {
+    /// A status with a JSON error body.
+    pub fn status(status: u16) -> Behavior {
+        Behavior::Status {
+            status,
+            body: format!(r#"{{"error":{{"message":"mock error {status}","type":"mock"}}}}"#),
+            retry_after: None,
+        }
+    }
+
+    /// 429 with `Retry-After: <retry_after>`.
+    pub fn rate_limited(retry_after: &str) -> Behavior {
+        Behavior::Status {
+            status: 429,
+            body: r#"{"error":{"message":"rate limited","type":"requests"}}"#.into(),
+            retry_after: Some(retry_after.into()),
+        }
+    }
+}
+
+/// One request as received.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    pub method: String,
+    pub path: String,
+    /// Header names lower-cased, in arrival order.
+    pub headers: Vec<(String, String)>,
+    pub body: String,
+}
+
+impl Recorded {
+    pub fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// The body as JSON (`Null` when it is not).
+    pub fn json(&self) -> Value {
+        serde_json::from_str(&self.body).unwrap_or(Value::Null)
+    }
+}
+
+#[derive(Default)]
+struct State {
+    latency: Mutex<Duration>,
+    script: Mutex<VecDeque<Behavior>>,
+    rules: Mutex<Vec<(String, Behavior)>>,
+    requests: AtomicUsize,
+    in_flight: AtomicUsize,
+    max_in_flight: AtomicUsize,
+    recorded: Mutex<Vec<Recorded>>,
+}
+
+/// A running loopback server.
+pub struct MockServer {
+    addr: SocketAddr,
+    state: Arc<State>,
+    stop: CancellationToken,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl MockServer {
+    /// Starts a server on 127.0.0.1 with a free port, answering [`Behavior::Echo`].
+    pub fn start() -> MockServer {
+        let state = Arc::new(State::default());
+        let stop = CancellationToken::new();
+        let listener = std::net::TcpListener::bind(("127.0.0.1", 0)).expect("bind 127.0.0.1");
+        listener
+            .set_nonblocking(true)
+            .expect("non-blocking listener");
+        let addr = listener.local_addr().expect("local address");
+        let (s, t) = (Arc::clone(&state), stop.clone());
+        let thread = std::thread::Builder::new()
+            .name("eaiw-mock-server".into())
+            .spawn(move || {
+                let rt = tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build()
+                    .expect("mock server runtime");
+                rt.block_on(serve(listener, s, t));
+            })
+            .expect("mock server thread");
+        MockServer {
+            addr,
+            state,
+            stop,
+            thread: Some(thread),
+        }
+    }
+
+    /// `http://127.0.0.1:PORT/v1`, the `base_url` to configure.
+    pub fn base_url(&self) -> String {
+        format!("http://{}/v1", self.addr)
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Delay before every answer.
+    pub fn set_latency(&self, latency: Duration) {
+        *self.state.latency.lock().expect("latency lock") = latency;
+    }
+
+    /// The next request (after earlier scripted ones) gets `behavior`.
+    pub fn push(&self, behavior: Behavior) {
+        self.state
+            .script
+            .lock()
+            .expect("script lock")
+            .push_back(behavior);
+    }
+
+    /// Requests whose last message contains `needle` always get `behavior`
+    /// (checked before the script).
+    pub fn when_prompt_contains(&self, needle: &str, behavior: Behavior) {
+        self.state
+            .rules
+            .lock()
+            .expect("rules lock")
+            .push((needle.to_string(), behavior));
+    }
+
+    /// Requests received so far.
+    pub fn requests(&self) -> usize {
+        self.state.requests.load(Ordering::SeqCst)
+    }
+
+    /// Requests being handled now.
+    pub fn in_flight(&self) -> usize {
+        self.state.in_flight.load(Ordering::SeqCst)
+    }
+
+    /// The most requests handled at once so far.
+    pub fn max_in_flight(&self) -> usize {
+        self.state.max_in_flight.load(Ordering::SeqCst)
+    }
+
+    /// Every request received, in arrival order.
+    pub fn recorded(&self) -> Vec<Recorded> {
+        self.state.recorded.lock().expect("recorded lock").clone()
+    }
+}
+
+impl Drop for MockServer {
+    fn drop(&mut self) {
+        self.stop.cancel();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+async fn serve(listener: std::net::TcpListener, state: Arc<State>, stop: CancellationToken) {
+    let listener = TcpListener::from_std(listener).expect("tokio listener");
+    loop {
+        let accepted = tokio::select! {
+            _ = stop.cancelled() => return,
+            a = listener.accept() => a,
+        };
+        let Ok((stream, _)) = accepted else { continue };
+        let _ = stream.set_nodelay(true);
+        let (s, t) = (Arc::clone(&state), stop.clone());
+        tokio::spawn(async move {
+            tokio::select! {
+                _ = t.cancelled() => {}
+                _ = connection(stream, s) => {}
+            }
+        });
+    }
+}
+
+/// Serves one keep-alive connection until the client closes it.
+async fn connection(mut stream: TcpStream, state: Arc<State>) {
+    let mut buf: Vec<u8> = Vec::new();
+    loop {
+        let Some(req) = read_request(&mut stream, &mut buf).await else {
+            return;
+        };
+        state.requests.fetch_add(1, Ordering::SeqCst);
+        let now = state.in_flight.fetch_add(1, Ordering::SeqCst) + 1;
+        state.max_in_flight.fetch_max(now, Ordering::SeqCst);
+        let keep = respond(&mut stream, &req, &state).await;
+        state.in_flight.fetch_sub(1, Ordering::SeqCst);
+        state.recorded.lock().expect("recorded lock").push(req);
+        if !keep {
+            return;
+        }
+    }
+}
+
+/// Reads one request (headers, then a `Content-Length` body); `None` at EOF.
+async fn read_request(stream: &mut TcpStream, buf: &mut Vec<u8>) -> Option<Recorded> {
+    let mut chunk = [0u8; 8192];
+    let head_end = loop {
+        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+            break i;
+        }
+        let n = stream.read(&mut chunk).await.ok()?;
+        if n == 0 {
+            return None;
+        }
+        buf.extend_from_slice(&chunk[..n]);
+    };
+    let head = String::from_utf8_lossy(&buf[..head_end]).into_owned();
+    let mut lines = head.split("\r\n");
+    let mut first = lines.next()?.split_whitespace();
+    let (method, path) = (first.next()?.to_string(), first.next()?.to_string());
+    let headers: Vec<(String, String)> = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(n, v)| (n.trim().to_ascii_lowercase(), v.trim().to_string()))
+        .collect();
+    let len: usize = headers
+        .iter()
+        .find(|(n, _)| n == "content-length")
+        .and_then(|(_, v)| v.parse().ok())
+        .unwrap_or(0);
+    let body_start = head_end + 4;
+    while buf.len() < body_start + len {
+        let n = stream.read(&mut chunk).await.ok()?;
+        if n == 0 {
+            return None;
+        }
+        buf.extend_from_slice(&chunk[..n]);
+    }
+    let body = String::from_utf8_lossy(&buf[body_start..body_start + len]).into_owned();
+    buf.drain(..body_start + len);
+    Some(Recorded {
+        method,
+        path,
+        headers,
+        body,
+    })
+}
+
+fn pick(state: &State, req: &Recorded) -> Behavior {
+    let last = req
+        .json()
+        .pointer("/messages")
+        .and_then(Value::as_array)
+        .and_then(|m| m.last())
+        .and_then(|m| m.get("content"))
+        .and_then(Value::as_str)
+        .map(str::to_string)
+        .unwrap_or_default();
+    let rules = state.rules.lock().expect("rules lock");
+    if let Some((_, b)) = rules
+        .iter()
+        .find(|(needle, _)| last.contains(needle.as_str()))
+    {
+        return b.clone();
+    }
+    drop(rules);
+    state
+        .script
+        .lock()
+        .expect("script lock")
+        .pop_front()
+        .unwrap_or(Behavior::Echo)
+}
+
+/// Answers one request; false when the connection must close.
+async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool {
+    if req.method != "POST" || req.path.trim_end_matches('/') != "/v1/chat/completions" {
+        let body = r#"{"error":{"message":"not found"}}"#;
+        return write(stream, 404, body, None).await;
+    }
+    let behavior = pick(state, req);
+    if behavior == Behavior::Hang {
+        // Wait for the client to give up (EOF or error), then close.
+        let mut sink = [0u8; 1024];
+        while matches!(stream.read(&mut sink).await, Ok(n) if n > 0) {}
+        return false;
+    }
+    let latency = *state.latency.lock().expect("latency lock");
+    if !latency.is_zero() {
+        tokio::time::sleep(latency).await;
+    }
+    match behavior {
+        Behavior::Echo => write(stream, 200, &echo(&req.json()), None).await,
+        Behavior::Body(b) => write(stream, 200, &b, None).await,
+        Behavior::Status {
+            status,
+            body,
+            retry_after,
+        } => {
+            let body = body.replace("{authorization}", req.header("authorization").unwrap_or(""));
+            write(stream, status, &body, retry_after.as_deref()).await
+        }
+        Behavior::Malformed => write(stream, 200, "{\"choices\": [{\"message\": oops", None).await,
+        Behavior::Truncated => {
+            let body = echo(&req.json());
+            let head = format!(
+                "HTTP/1.1 200 OK\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n",
+                body.len()
+            );
+            let _ = stream.write_all(head.as_bytes()).await;
+            let _ = stream.write_all(&body.as_bytes()[..body.len() / 2]).await;
+            let _ = stream.shutdown().await;
+            false
+        }
+        Behavior::Hang => unreachable!("handled above"),
+    }
+}
+
+async fn write(stream: &mut TcpStream, status: u16, body: &str, retry_after: Option<&str>) -> bool {
+    let reason = match status {
+        200 => "OK",
+        401 => "Unauthorized",
+        404 => "Not Found",
+        429 => "Too Many Requests",
+        500 => "Internal Server Error",
+        503 => "Service Unavailable",
+        _ => "Status",
+    };
+    let mut head = format!(
+        "HTTP/1.1 {status} {reason}\r\ncontent-type: application/json\r\ncontent-length: {}\r\n",
+        body.len()
+    );
+    if let Some(r) = retry_after {
+        head.push_str(&format!("retry-after: {r}\r\n"));
+    }
+    head.push_str("\r\n");
+    let mut out = head.into_bytes();
+    out.extend_from_slice(body.as_bytes());
+    stream.write_all(&out).await.is_ok()
+}
+
+/// The echo completion for a request body.
+fn echo(req: &Value) -> String {
+    let messages = req
+        .get("messages")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let last = messages
+        .last()
+        .and_then(|m| m.get("content"))
+        .and_then(Value::as_str)
+        .unwrap_or("");
+    let words = |s: &str| s.split_whitespace().count() as u64;
+    let prompt: u64 = messages
+        .iter()
+        .filter_map(|m| m.get("content").and_then(Value::as_str))
+        .map(words)
+        .sum();
+    let content = format!("echo: {last}");
+    let completion = words(&content);
+    json!({
+        "id": "chatcmpl-mock",
+        "object": "chat.completion",
+        "created": 0,
+        "model": req.get("model").cloned().unwrap_or(Value::Null),
+        "choices": [{
+            "index": 0,
+            "message": {"role": "assistant", "content": content, "reasoning_content": "mock reasoning"},
+            "finish_reason": "stop"
+        }],
+        "usage": {
+            "prompt_tokens": prompt,
+            "completion_tokens": completion + 2,
+            "total_tokens": prompt + completion + 2,
+            "completion_tokens_details": {"reasoning_tokens": 2}
+        }
+    })
+    .to_string()
+}

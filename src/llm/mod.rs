@@ -1,0 +1,36 @@
+//! Model providers: the [`Provider`] trait, the OpenAI-compatible client
+//! ([`OpenAiCompatible`]) with its limiter, retries and timeouts, the response
+//! [`Cache`], the [`Replay`] provider for outputs files, usage and cost
+//! accounting, provider config, and the batch executor the run module and the
+//! TUI drive. It knows nothing of EAI.
+//!
+//! [`mock_server`] is the loopback test server used by the tests and benches.
+
+pub mod batch;
+pub mod cache;
+pub mod cached;
+pub mod config;
+pub mod error;
+pub mod limiter;
+pub mod mock_server;
+pub mod openai;
+pub mod provider;
+pub mod replay;
+pub mod reply;
+pub mod request;
+pub mod retry;
+pub mod secret;
+pub mod usage;
+
+pub use batch::{BatchEvent, BatchResult, run_batch};
+pub use cache::{Cache, CacheMode, CacheStats};
+pub use cached::CachedProvider;
+pub use config::{Config, Limits, Price, ProviderConfig};
+pub use error::{ConfigError, LlmError};
+pub use openai::OpenAiCompatible;
+pub use provider::{BoxFuture, Provider};
+pub use replay::Replay;
+pub use reply::{Reply, Usage};
+pub use request::{ChatRequest, MaxTokensField, Message, Params, Role};
+pub use retry::RetryPolicy;
+pub use usage::RunUsage;

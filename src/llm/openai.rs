@@ -1,0 +1,453 @@
+//! The OpenAI-compatible chat-completions provider (OpenAI, Gemini's
+//! compatible endpoint, OpenRouter, vLLM, llama.cpp) over reqwest, with the
+//! provider's limiter, retries and per-attempt timeout.
+
+use super::config::ProviderConfig;
+use super::error::LlmError;
+use super::limiter::Limiter;
+use super::provider::{BoxFuture, Provider};
+use super::reply::{BodyParse, Reply, parse_body};
+use super::request::{ChatRequest, MaxTokensField};
+use super::retry::{retry_after, retryable_status};
+use super::secret::ApiKey;
+use reqwest::header::{AUTHORIZATION, CONTENT_TYPE, HeaderMap, HeaderValue};
+use serde_json::{Map, Value, json};
+use std::time::{Duration, Instant};
+
+/// A provider speaking `POST {base_url}/chat/completions`.
+#[derive(Debug)]
+pub struct OpenAiCompatible {
+    config: ProviderConfig,
+    key: Option<ApiKey>,
+    url: String,
+    http: reqwest::Client,
+    limiter: Limiter,
+}
+
+/// How one attempt ended.
+enum Attempt {
+    Done(Reply),
+    Failed {
+        error: LlmError,
+        retryable: bool,
+        /// The server's `Retry-After`, when it sent one.
+        hint: Option<Duration>,
+        rate_limited: bool,
+    },
+}
+
+impl OpenAiCompatible {
+    /// Builds the provider, reading the API key from `config.api_key_env`.
+    pub fn new(config: ProviderConfig) -> Result<Self, LlmError> {
+        let key = match &config.api_key_env {
+            Some(var) => Some(
+                ApiKey::from_env(var).ok_or_else(|| LlmError::MissingApiKey {
+                    provider: config.name.clone(),
+                    var: var.clone(),
+                })?,
+            ),
+            None => None,
+        };
+        install_crypto_provider();
+        let http = reqwest::Client::builder()
+            .connect_timeout(Duration::from_secs(30).min(config.timeout))
+            .pool_max_idle_per_host(config.limits.concurrency.max(1))
+            .build()
+            .map_err(|e| LlmError::Connection {
+                provider: config.name.clone(),
+                message: format!("cannot build the HTTP client: {e}"),
+                attempts: 0,
+            })?;
+        Ok(OpenAiCompatible {
+            url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
+            limiter: Limiter::new(&config.limits),
+            key,
+            http,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &ProviderConfig {
+        &self.config
+    }
+
+    /// The JSON body sent for `request`: the provider's parameters overlaid
+    /// with the request's, and pass-through keys last.
+    pub fn body(&self, request: &ChatRequest) -> Value {
+        let p = self.config.params.overlay(&request.params);
+        let mut body = Map::new();
+        body.insert("model".into(), json!(self.config.model));
+        body.insert("messages".into(), json!(request.messages));
+        if let Some(n) = p.max_tokens {
+            let field = p
+                .max_tokens_field
+                .unwrap_or_else(|| MaxTokensField::default_for(&self.config.model));
+            body.insert(field.name().into(), json!(n));
+        }
+        if let Some(v) = &p.reasoning_effort {
+            body.insert("reasoning_effort".into(), json!(v));
+        }
+        if let Some(v) = p.temperature {
+            body.insert("temperature".into(), json!(v));
+        }
+        if let Some(v) = p.top_p {
+            body.insert("top_p".into(), json!(v));
+        }
+        if let Some(v) = p.seed {
+            body.insert("seed".into(), json!(v));
+        }
+        if let Some(v) = &p.response_format {
+            body.insert("response_format".into(), v.clone());
+        }
+        if p.thinking_budget.is_some() || p.thinking_level.is_some() {
+            let mut tc = Map::new();
+            if let Some(b) = p.thinking_budget {
+                tc.insert("thinking_budget".into(), json!(b));
+            }
+            if let Some(l) = &p.thinking_level {
+                tc.insert("thinking_level".into(), json!(l));
+            }
+            tc.insert("include_thoughts".into(), json!(true));
+            body.insert(
+                "extra_body".into(),
+                json!({"google": {"thinking_config": Value::Object(tc)}}),
+            );
+        }
+        let mut body = Value::Object(body);
+        merge(&mut body, &Value::Object(p.extra));
+        body
+    }
+
+    async fn complete_inner(&self, request: &ChatRequest) -> Result<Reply, LlmError> {
+        let body = serde_json::to_vec(&self.body(request)).expect("a JSON value serialises");
+        let estimate = request.estimated_prompt_tokens();
+        let policy = &self.config.retry;
+        let mut attempts = 0;
+        loop {
+            attempts += 1;
+            let permit = self.limiter.acquire(estimate).await;
+            let outcome = self.attempt(&body, attempts).await;
+            drop(permit);
+            match outcome {
+                Attempt::Done(reply) => {
+                    self.limiter
+                        .charge_tokens(reply.usage.total().saturating_sub(estimate));
+                    return Ok(reply);
+                }
+                Attempt::Failed {
+                    error,
+                    retryable,
+                    hint,
+                    rate_limited,
+                } => {
+                    if !retryable || attempts > policy.max_retries {
+                        return Err(error);
+                    }
+                    let wait = policy.delay(attempts, hint);
+                    if rate_limited {
+                        self.limiter.pause_for(wait);
+                    }
+                    tokio::time::sleep(wait).await;
+                }
+            }
+        }
+    }
+
+    async fn attempt(&self, body: &[u8], attempts: u32) -> Attempt {
+        let name = &self.config.name;
+        let mut req = self
+            .http
+            .post(&self.url)
+            .timeout(self.config.timeout)
+            .header(CONTENT_TYPE, "application/json")
+            .body(body.to_vec());
+        if let Some(key) = &self.key {
+            match HeaderValue::from_str(&format!("Bearer {}", key.expose())) {
+                Ok(mut v) => {
+                    v.set_sensitive(true);
+                    req = req.header(AUTHORIZATION, v);
+                }
+                Err(_) => {
+                    return Attempt::Failed {
+                        error: LlmError::Connection {
+                            provider: name.clone(),
+                            message: format!(
+                                "the API key in {} has characters not allowed in an HTTP header",
+                                self.config.api_key_env.as_deref().unwrap_or("?")
+                            ),
+                            attempts,
+                        },
+                        retryable: false,
+                        hint: None,
+                        rate_limited: false,
+                    };
+                }
+            }
+        }
+        let started = Instant::now();
+        let transport = |e: reqwest::Error, reading: bool| {
+            let error = if e.is_timeout() {
+                LlmError::Timeout {
+                    provider: name.clone(),
+                    after: self.config.timeout,
+                    attempts,
+                }
+            } else {
+                let what = if reading {
+                    "reading the reply body"
+                } else {
+                    "sending the request"
+                };
+                LlmError::Connection {
+                    provider: name.clone(),
+                    message: self.redact(&format!("{what}: {}", error_chain(&e))),
+                    attempts,
+                }
+            };
+            Attempt::Failed {
+                error,
+                retryable: true,
+                hint: None,
+                rate_limited: false,
+            }
+        };
+        let resp = match req.send().await {
+            Ok(r) => r,
+            Err(e) => return transport(e, false),
+        };
+        let status = resp.status().as_u16();
+        let headers = resp.headers().clone();
+        let text = match resp.text().await {
+            Ok(t) => t,
+            Err(e) => return transport(e, true),
+        };
+        let latency = started.elapsed();
+        if !(200..300).contains(&status) {
+            return self.http_failure(status, &headers, &text, attempts);
+        }
+        match parse_body(&text) {
+            Ok(BodyParse::Completion(p)) => {
+                let cost_usd = self.config.price.and_then(|price| {
+                    (p.usage.prompt_tokens.is_some() || p.usage.completion_tokens.is_some()).then(
+                        || {
+                            price.cost(
+                                p.usage.prompt_tokens.unwrap_or(0),
+                                p.usage.completion_tokens.unwrap_or(0),
+                            )
+                        },
+                    )
+                });
+                Attempt::Done(Reply {
+                    text: p.text,
+                    reasoning: p.reasoning,
+                    usage: p.usage,
+                    cost_usd,
+                    latency,
+                    cached: false,
+                    raw_body: text,
+                    finish_reason: p.finish_reason,
+                    model: p.model,
+                    attempts,
+                })
+            }
+            Ok(BodyParse::ErrorObject { code, message }) => Attempt::Failed {
+                error: LlmError::Api {
+                    provider: name.clone(),
+                    status: code.unwrap_or(status),
+                    message: self.redact(&message),
+                    attempts,
+                },
+                retryable: code.is_some_and(retryable_status),
+                hint: None,
+                rate_limited: code == Some(429),
+            },
+            Err(message) => Attempt::Failed {
+                error: LlmError::BadReply {
+                    provider: name.clone(),
+                    message,
+                    excerpt: self.redact(&excerpt(&text)),
+                },
+                retryable: false,
+                hint: None,
+                rate_limited: false,
+            },
+        }
+    }
+
+    fn http_failure(&self, status: u16, headers: &HeaderMap, text: &str, attempts: u32) -> Attempt {
+        let message = serde_json::from_str::<Value>(text)
+            .ok()
+            .and_then(|v| {
+                v.pointer("/error/message")
+                    .or_else(|| v.get("message"))
+                    .or_else(|| v.get("error"))
+                    .and_then(Value::as_str)
+                    .map(str::to_string)
+            })
+            .unwrap_or_else(|| excerpt(text));
+        let mut message = self.redact(&message);
+        if status == 401 || status == 403 {
+            message.push_str(&format!(
+                " (check the key in {})",
+                self.config
+                    .api_key_env
+                    .as_deref()
+                    .unwrap_or("the api_key_env variable; none is set")
+            ));
+        }
+        Attempt::Failed {
+            error: LlmError::Api {
+                provider: self.config.name.clone(),
+                status,
+                message,
+                attempts,
+            },
+            retryable: retryable_status(status),
+            hint: retry_after(headers),
+            rate_limited: status == 429,
+        }
+    }
+
+    fn redact(&self, text: &str) -> String {
+        match &self.key {
+            Some(k) => k.redact(text),
+            None => text.to_string(),
+        }
+    }
+}
+
+impl Provider for OpenAiCompatible {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn concurrency(&self) -> usize {
+        self.limiter.concurrency()
+    }
+
+    fn cache_material(&self, request: &ChatRequest) -> Option<Value> {
+        Some(json!({
+            "base_url": self.config.base_url.trim_end_matches('/'),
+            "body": self.body(request),
+        }))
+    }
+
+    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>> {
+        Box::pin(self.complete_inner(request))
+    }
+}
+
+/// Makes ring the process's rustls provider (reqwest is built without one).
+/// rustls 0.23.48 deprecates ring's provider for lacking post-quantum key
+/// exchange; we accept that to keep the long aws-lc C build out of the tree.
+#[allow(deprecated)]
+fn install_crypto_provider() {
+    // An error means a provider is already installed, which is all we need.
+    let _ = rustls::crypto::ring::default_provider().install_default();
+}
+
+/// Deep-merges `top` into `base`: objects merge key by key, anything else replaces.
+fn merge(base: &mut Value, top: &Value) {
+    match (base, top) {
+        (Value::Object(b), Value::Object(t)) => {
+            for (k, v) in t {
+                match b.get_mut(k) {
+                    Some(existing) if existing.is_object() && v.is_object() => merge(existing, v),
+                    _ => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (b, t) => *b = t.clone(),
+    }
+}
+
+/// A reqwest error with its causes (its own message rarely says what failed).
+fn error_chain(e: &reqwest::Error) -> String {
+    let mut s = e.to_string();
+    let mut src = std::error::Error::source(e);
+    while let Some(cause) = src {
+        s.push_str(": ");
+        s.push_str(&cause.to_string());
+        src = cause.source();
+    }
+    s
+}
+
+/// The first 300 characters of a body, for error messages.
+fn excerpt(text: &str) -> String {
+    let t: String = text.chars().take(300).collect();
+    if t.len() < text.len() {
+        format!("{t}…")
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::llm::request::{Message, Params};
+
+    fn provider(model: &str, params: Params) -> OpenAiCompatible {
+        let mut c = ProviderConfig::ad_hoc("http://127.0.0.1:9/v1/", model, None);
+        c.params = params;
+        OpenAiCompatible::new(c).unwrap()
+    }
+
+    #[test]
+    fn body_for_gpt5_uses_max_completion_tokens() {
+        let p = provider(
+            "gpt-5",
+            Params {
+                max_tokens: Some(128000),
+                reasoning_effort: Some("medium".into()),
+                ..Params::default()
+            },
+        );
+        let req = ChatRequest::new(vec![Message::system("s"), Message::user("u")]);
+        let b = p.body(&req);
+        assert_eq!(
+            b,
+            json!({"model":"gpt-5","messages":[{"role":"system","content":"s"},{"role":"user","content":"u"}],
+                   "max_completion_tokens":128000,"reasoning_effort":"medium"})
+        );
+        assert_eq!(p.url, "http://127.0.0.1:9/v1/chat/completions");
+    }
+
+    #[test]
+    fn body_for_gemini_with_thinking_sampling_and_extras() {
+        let mut extra = Map::new();
+        extra.insert(
+            "extra_body".into(),
+            json!({"google": {"cached_content": "c"}}),
+        );
+        let p = provider(
+            "gemini-2.5-pro",
+            Params {
+                max_tokens: Some(65536),
+                thinking_budget: Some(1024),
+                temperature: Some(1.0),
+                top_p: Some(0.95),
+                extra,
+                ..Params::default()
+            },
+        );
+        let req = ChatRequest::user("u").with_params(Params {
+            response_format: Some(json!({"type": "json_object"})),
+            temperature: Some(0.0),
+            ..Params::default()
+        });
+        let b = p.body(&req);
+        assert_eq!(b["max_tokens"], 65536);
+        assert_eq!(b["temperature"], 0.0);
+        assert_eq!(b["top_p"], 0.95);
+        assert_eq!(b["response_format"]["type"], "json_object");
+        assert_eq!(
+            b["extra_body"]["google"],
+            json!({"thinking_config": {"thinking_budget": 1024, "include_thoughts": true}, "cached_content": "c"})
+        );
+        assert!(b.get("key").is_none());
+    }
+}

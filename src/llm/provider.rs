@@ -1,0 +1,31 @@
+//! The `Provider` trait: one chat request in, one [`Reply`] out.
+//!
+//! It is object safe (`Arc<dyn Provider>`), so the run module and the TUI can
+//! hold any provider: [`super::OpenAiCompatible`], [`super::Replay`], or either
+//! behind [`super::CachedProvider`]. Cancelling is dropping the future.
+
+use super::error::LlmError;
+use super::reply::Reply;
+use super::request::ChatRequest;
+use std::future::Future;
+use std::pin::Pin;
+
+/// A boxed, sendable future (what `Provider::complete` returns).
+pub type BoxFuture<'a, T> = Pin<Box<dyn Future<Output = T> + Send + 'a>>;
+
+/// Something that answers chat requests.
+pub trait Provider: Send + Sync {
+    /// A name for screens and errors (the config name, or `replay:FILE`).
+    fn name(&self) -> &str;
+
+    /// Requests this provider runs at once; a batch keeps this many in flight.
+    fn concurrency(&self) -> usize;
+
+    /// Everything that determines the reply — endpoint, model, every request
+    /// parameter, the full messages, never the key — as JSON, or `None` when
+    /// replies of this provider must not be cached.
+    fn cache_material(&self, request: &ChatRequest) -> Option<serde_json::Value>;
+
+    /// Answers one request (with this provider's limits and retries).
+    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>>;
+}

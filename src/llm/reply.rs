@@ -1,0 +1,233 @@
+//! A provider's answer and the lenient parse of a chat-completion body.
+//!
+//! Compatible servers differ: content may be a string or a list of parts,
+//! reasoning may come as `reasoning_content`, `reasoning` or `thinking`, usage
+//! may be missing or carry `completion_tokens_details.reasoning_tokens`. Unknown
+//! and missing fields never fail the parse; the raw body is always kept.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::time::Duration;
+
+/// Token counts as the server reported them (absent when it did not).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Usage {
+    pub prompt_tokens: Option<u64>,
+    pub completion_tokens: Option<u64>,
+    /// Reasoning tokens, a part of `completion_tokens` on OpenAI-style servers.
+    pub reasoning_tokens: Option<u64>,
+    pub total_tokens: Option<u64>,
+}
+
+impl Usage {
+    /// Total tokens: the reported total, else prompt + completion.
+    pub fn total(&self) -> u64 {
+        self.total_tokens.unwrap_or_else(|| {
+            self.prompt_tokens.unwrap_or(0) + self.completion_tokens.unwrap_or(0)
+        })
+    }
+}
+
+/// One answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reply {
+    /// The message content (empty when the server sent none).
+    pub text: String,
+    /// Reasoning text, when the server returns it.
+    pub reasoning: Option<String>,
+    pub usage: Usage,
+    /// Cost in USD of the original call, from the price table (None: no price known).
+    pub cost_usd: Option<f64>,
+    /// Time of the successful attempt, from send to the end of the body. A cached
+    /// reply keeps the latency of the call that produced it.
+    pub latency: Duration,
+    /// True when this reply came from the response cache: it cost nothing now.
+    pub cached: bool,
+    /// The body exactly as received.
+    pub raw_body: String,
+    pub finish_reason: Option<String>,
+    /// The model the server says answered.
+    pub model: Option<String>,
+    /// HTTP attempts this call made (0 for cached and replayed replies).
+    pub attempts: u32,
+}
+
+/// What a chat-completion body holds, before latency and cost are known.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParsedBody {
+    pub text: String,
+    pub reasoning: Option<String>,
+    pub usage: Usage,
+    pub finish_reason: Option<String>,
+    pub model: Option<String>,
+}
+
+/// Outcome of reading a 2xx body: a completion, or an error object some
+/// gateways send with status 200.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodyParse {
+    Completion(ParsedBody),
+    /// `{"error": {...}}` with a 2xx status: the HTTP-like code if any and the message.
+    ErrorObject {
+        code: Option<u16>,
+        message: String,
+    },
+}
+
+/// Parses a chat-completion body leniently. Fails only when the body is not
+/// JSON or holds neither `choices` nor an `error` object.
+pub fn parse_body(body: &str) -> Result<BodyParse, String> {
+    let v: Value = serde_json::from_str(body).map_err(|e| format!("invalid JSON: {e}"))?;
+    let Some(obj) = v.as_object() else {
+        return Err("the body is JSON but not an object".into());
+    };
+    if let Some(err) = obj.get("error").filter(|e| !e.is_null())
+        && obj
+            .get("choices")
+            .is_none_or(|c| c.as_array().is_none_or(|a| a.is_empty()))
+    {
+        let message = err
+            .get("message")
+            .and_then(Value::as_str)
+            .map(str::to_string)
+            .unwrap_or_else(|| err.to_string());
+        let code = err
+            .get("code")
+            .and_then(|c| {
+                c.as_u64()
+                    .or_else(|| c.as_str().and_then(|s| s.parse().ok()))
+            })
+            .and_then(|c| u16::try_from(c).ok());
+        return Ok(BodyParse::ErrorObject { code, message });
+    }
+    let Some(choice) = obj
+        .get("choices")
+        .and_then(Value::as_array)
+        .and_then(|a| a.first())
+    else {
+        return Err("no `choices` in the body".into());
+    };
+    let message = choice.get("message").or_else(|| choice.get("delta"));
+    let text = message
+        .and_then(|m| m.get("content"))
+        .map(content_text)
+        .or_else(|| {
+            choice
+                .get("text")
+                .and_then(Value::as_str)
+                .map(str::to_string)
+        })
+        .unwrap_or_default();
+    let reasoning = message.and_then(|m| {
+        ["reasoning_content", "reasoning", "thinking"]
+            .iter()
+            .filter_map(|k| m.get(*k))
+            .map(content_text)
+            .find(|s| !s.is_empty())
+    });
+    Ok(BodyParse::Completion(ParsedBody {
+        text,
+        reasoning,
+        usage: obj.get("usage").map(parse_usage).unwrap_or_default(),
+        finish_reason: choice
+            .get("finish_reason")
+            .and_then(Value::as_str)
+            .map(str::to_string),
+        model: obj.get("model").and_then(Value::as_str).map(str::to_string),
+    }))
+}
+
+/// Text of a content value: a string, or the `text` of a list of parts.
+fn content_text(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Array(parts) => parts
+            .iter()
+            .filter_map(|p| {
+                p.as_str()
+                    .or_else(|| p.get("text").and_then(Value::as_str))
+                    .or_else(|| p.get("content").and_then(Value::as_str))
+            })
+            .collect::<Vec<_>>()
+            .join(""),
+        _ => String::new(),
+    }
+}
+
+fn parse_usage(u: &Value) -> Usage {
+    let n = |v: Option<&Value>| v.and_then(Value::as_u64);
+    let reasoning = n(u.pointer("/completion_tokens_details/reasoning_tokens"))
+        .or_else(|| n(u.get("reasoning_tokens")))
+        .or_else(|| n(u.pointer("/output_tokens_details/reasoning_tokens")));
+    Usage {
+        prompt_tokens: n(u.get("prompt_tokens")).or_else(|| n(u.get("input_tokens"))),
+        completion_tokens: n(u.get("completion_tokens")).or_else(|| n(u.get("output_tokens"))),
+        reasoning_tokens: reasoning,
+        total_tokens: n(u.get("total_tokens")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn completion(body: &str) -> ParsedBody {
+        match parse_body(body).unwrap() {
+            BodyParse::Completion(p) => p,
+            other => panic!("not a completion: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn openai_reply_with_reasoning_tokens() {
+        let p = completion(
+            r#"{"id":"x","object":"chat.completion","model":"gpt-5","choices":[{"index":0,
+            "message":{"role":"assistant","content":"hi","refusal":null},"finish_reason":"stop"}],
+            "usage":{"prompt_tokens":10,"completion_tokens":30,"total_tokens":40,
+            "completion_tokens_details":{"reasoning_tokens":20}},"service_tier":"default"}"#,
+        );
+        assert_eq!(p.text, "hi");
+        assert_eq!(p.finish_reason.as_deref(), Some("stop"));
+        assert_eq!(p.model.as_deref(), Some("gpt-5"));
+        assert_eq!(p.usage.reasoning_tokens, Some(20));
+        assert_eq!(p.usage.total(), 40);
+    }
+
+    #[test]
+    fn vllm_reasoning_content_and_missing_usage() {
+        let p =
+            completion(r#"{"choices":[{"message":{"content":null,"reasoning_content":"think"}}]}"#);
+        assert_eq!(p.text, "");
+        assert_eq!(p.reasoning.as_deref(), Some("think"));
+        assert_eq!(p.usage, Usage::default());
+        assert_eq!(p.usage.total(), 0);
+    }
+
+    #[test]
+    fn content_parts_are_joined() {
+        let p = completion(
+            r#"{"choices":[{"message":{"content":[{"type":"text","text":"a"},{"type":"text","text":"b"}],"reasoning":"r"}}]}"#,
+        );
+        assert_eq!(p.text, "ab");
+        assert_eq!(p.reasoning.as_deref(), Some("r"));
+    }
+
+    #[test]
+    fn error_object_with_status_200() {
+        let r = parse_body(r#"{"error":{"message":"overloaded","code":502}}"#).unwrap();
+        assert_eq!(
+            r,
+            BodyParse::ErrorObject {
+                code: Some(502),
+                message: "overloaded".into()
+            }
+        );
+    }
+
+    #[test]
+    fn not_json_and_no_choices_fail() {
+        assert!(parse_body("{\"choices\": [").is_err());
+        assert!(parse_body("[1]").is_err());
+        assert!(parse_body("{\"id\":1}").is_err());
+    }
+}
