@@ -1,6 +1,7 @@
 //! The `eaiw` command line (clap): each command is a few lines over the library.
 //! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
 
+mod cache_cmd;
 mod data_cmd;
 mod instances;
 mod show;
@@ -44,6 +45,21 @@ pub enum Command {
     Sessions(SessionsCommand),
     /// Write a session's template, provider and instance set as a batch config.
     Export(ExportArgs),
+    /// The LLM response cache: what it holds, or clear it.
+    #[command(subcommand)]
+    Cache(CacheCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum CacheCommand {
+    /// The cache file, its size and its replies per endpoint and model.
+    Stats {
+        /// Print JSON instead of the readable layout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Delete every cached reply (the next run asks the providers again).
+    Clear,
 }
 
 /// `--env` and `--task`, shared by the commands that work on one pair.
@@ -267,5 +283,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
         Some(Command::Sessions(_)) => not_built("sessions", "issue #9, sessions and batch runs"),
         Some(Command::Export(_)) => not_built("export", "issue #9, sessions and batch runs"),
+        Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
+        Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),
     }
 }

@@ -213,6 +213,26 @@ impl Config {
             })
     }
 
+    /// The provider a command line names: `--provider NAME` (with
+    /// `--api-key-env` overriding its variable), or `--base-url` + `--model`.
+    pub fn resolve(
+        &self,
+        name: Option<&str>,
+        base_url: Option<&str>,
+        model: Option<&str>,
+        api_key_env: Option<&str>,
+    ) -> Result<ProviderConfig, ConfigError> {
+        let mut p = match (name, base_url, model) {
+            (Some(name), _, _) => self.provider(name)?.clone(),
+            (None, Some(url), Some(model)) => self.ad_hoc(url, model, None),
+            _ => return Err(ConfigError::NoProvider),
+        };
+        if let Some(var) = api_key_env {
+            p.api_key_env = Some(var.to_string());
+        }
+        Ok(p)
+    }
+
     /// An unnamed provider, priced from the price table when its model is in it.
     pub fn ad_hoc(
         &self,
@@ -254,6 +274,15 @@ fn parse_provider(
             .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
             .transpose()
     };
+    if let Some(k) = t
+        .keys()
+        .find(|k| SECRET_KEYS.contains(&k.to_ascii_lowercase().as_str()))
+    {
+        return Err(at.error(
+            k,
+            "an API key must not be written in a file: export it in an environment variable and name that variable in `api_key_env`",
+        ));
+    }
     let base_url = string("base_url")?
         .ok_or_else(|| at.error("base_url", "is missing (e.g. `https://api.openai.com/v1`)"))?;
     let model = string("model")?.ok_or_else(|| at.error("model", "is missing"))?;
@@ -368,6 +397,17 @@ fn parse_provider(
         price,
     })
 }
+
+/// Keys refused in a provider table: they would put a secret in a file (and,
+/// passed through, in the request body and the cache).
+const SECRET_KEYS: &[&str] = &[
+    "api_key",
+    "apikey",
+    "key",
+    "authorization",
+    "token",
+    "secret",
+];
 
 /// Provider keys eaiw reads itself; all others go into the request body.
 const KNOWN_KEYS: &[&str] = &[
@@ -567,6 +607,15 @@ price_output = 10.0
             e.starts_with("x.toml:1: `providers.b.base_url`: is missing"),
             "{e}"
         );
+        let src = "[providers.c]\nbase_url = \"u\"\nmodel = \"m\"\napi_key = \"sk-1\"\n";
+        let e = Config::parse(src, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("x.toml:4: `providers.c.api_key`: an API key must not be written"),
+            "{e}"
+        );
+        assert!(!e.contains("sk-1"));
         let e = Config::parse("[providers.b\n", Path::new("x.toml"))
             .unwrap_err()
             .to_string();

@@ -85,6 +85,10 @@ pub enum ConfigError {
     #[error("{}: cannot read it: {message}", file.display())]
     Read { file: PathBuf, message: String },
     #[error(
+        "no provider given: use --provider NAME, or --base-url URL --model MODEL [--api-key-env VAR]"
+    )]
+    NoProvider,
+    #[error(
         "no provider named `{name}` (known: {known}); add `[providers.{name}]` to ./eaiw.toml or {user_file}"
     )]
     UnknownProvider {

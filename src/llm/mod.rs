@@ -34,3 +34,19 @@ pub use reply::{Reply, Usage};
 pub use request::{ChatRequest, MaxTokensField, Message, Params, Role};
 pub use retry::RetryPolicy;
 pub use usage::RunUsage;
+
+use std::sync::Arc;
+
+/// The live provider for `config`, behind `cache` unless the mode is
+/// [`CacheMode::Off`] or there is no cache: what `run` and the TUI call.
+pub fn connect(
+    config: ProviderConfig,
+    cache: Option<Arc<Cache>>,
+    mode: CacheMode,
+) -> Result<Arc<dyn Provider>, LlmError> {
+    let live: Arc<dyn Provider> = Arc::new(OpenAiCompatible::new(config)?);
+    Ok(match cache {
+        Some(cache) if mode != CacheMode::Off => Arc::new(CachedProvider::new(live, cache, mode)),
+        _ => live,
+    })
+}
