@@ -18,10 +18,10 @@ use tokio_util::sync::CancellationToken;
 pub enum BatchEvent {
     /// The request was handed to the provider (it may still wait for a limiter slot).
     Started { index: usize },
-    /// The request finished, with a reply or an error.
+    /// The request finished, with a reply or an error (boxed: a reply is large).
     Finished {
         index: usize,
-        result: Result<Reply, LlmError>,
+        result: Box<Result<Reply, LlmError>>,
     },
 }
 
@@ -123,7 +123,7 @@ fn record(
         usage.add(&result);
         send(BatchEvent::Finished {
             index,
-            result: result.clone(),
+            result: Box::new(result.clone()),
         });
         results[index] = Some(result);
     }
