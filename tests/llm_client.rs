@@ -178,7 +178,7 @@ async fn rate_limit_pauses_the_whole_provider() {
     let first = p.complete(&first_req);
     let second = async {
         // Starts once the first has had its 429 (and so set the 2 s pause).
-        while server.recorded().is_empty() {
+        while server.requests() == 0 || server.in_flight() > 0 {
             tokio::time::sleep(Duration::from_millis(5)).await;
         }
         tokio::time::sleep(Duration::from_millis(200)).await;

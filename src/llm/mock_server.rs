@@ -184,7 +184,7 @@ impl MockServer {
         self.state.max_in_flight.load(Ordering::SeqCst)
     }
 
-    /// Every request received, in arrival order.
+    /// Every request received (answered or not), in arrival order.
     pub fn recorded(&self) -> Vec<Recorded> {
         self.state.recorded.lock().expect("recorded lock").clone()
     }
@@ -228,9 +228,10 @@ async fn connection(mut stream: TcpStream, state: Arc<State>) {
         state.requests.fetch_add(1, Ordering::SeqCst);
         let now = state.in_flight.fetch_add(1, Ordering::SeqCst) + 1;
         state.max_in_flight.fetch_max(now, Ordering::SeqCst);
+        // Recorded on arrival, so a client that has its reply always finds its request here.
+        state.recorded.lock().expect("recorded lock").push(req.clone());
         let keep = respond(&mut stream, &req, &state).await;
         state.in_flight.fetch_sub(1, Ordering::SeqCst);
-        state.recorded.lock().expect("recorded lock").push(req);
         if !keep {
             return;
         }
