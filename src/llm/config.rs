@@ -5,6 +5,25 @@
 //! Known keys are typed (a wrong type is an error naming file, line and key);
 //! every other key of a provider table is passed through in the request body.
 //! Prices are USD per million tokens; reasoning tokens are billed as output.
+//!
+//! ```toml
+//! [providers.gpt5]
+//! base_url = "https://api.openai.com/v1"   # required
+//! model = "gpt-5"                          # required
+//! api_key_env = "OPENAI_API_KEY"           # optional; no key is sent without it
+//! reasoning_effort = "medium"              # or thinking_budget = 1024 / thinking_level = "high"
+//! max_tokens = 128000                      # sent as max_completion_tokens for gpt-5/o*,
+//! max_tokens_field = "max_completion_tokens" #   else max_tokens; this overrides the choice
+//! temperature = 1.0                        # top_p, seed, response_format = { type = "json_object" }
+//! concurrency = 16                         # default 8
+//! requests_per_minute = 500                # tokens_per_minute = 2000000
+//! timeout_secs = 600                       # per attempt; max_retries = 6, retry_base_ms = 1000, retry_max_secs = 60
+//! price_input = 1.25                       # USD / 1M tokens, else [prices."gpt-5"] input/output
+//! price_output = 10.0
+//! ```
+//!
+//! `api_key`, `key`, `token`, `secret` and `authorization` are refused: keys
+//! live in the environment only.
 
 use super::error::ConfigError;
 use super::request::{MaxTokensField, Params};

@@ -229,7 +229,11 @@ async fn connection(mut stream: TcpStream, state: Arc<State>) {
         let now = state.in_flight.fetch_add(1, Ordering::SeqCst) + 1;
         state.max_in_flight.fetch_max(now, Ordering::SeqCst);
         // Recorded on arrival, so a client that has its reply always finds its request here.
-        state.recorded.lock().expect("recorded lock").push(req.clone());
+        state
+            .recorded
+            .lock()
+            .expect("recorded lock")
+            .push(req.clone());
         let keep = respond(&mut stream, &req, &state).await;
         state.in_flight.fetch_sub(1, Ordering::SeqCst);
         if !keep {

@@ -49,15 +49,18 @@ impl OpenAiCompatible {
             None => None,
         };
         install_crypto_provider();
-        let http = reqwest::Client::builder()
+        let mut builder = reqwest::Client::builder()
             .connect_timeout(Duration::from_secs(30).min(config.timeout))
-            .pool_max_idle_per_host(config.limits.concurrency.max(1))
-            .build()
-            .map_err(|e| LlmError::Connection {
-                provider: config.name.clone(),
-                message: format!("cannot build the HTTP client: {e}"),
-                attempts: 0,
-            })?;
+            .pool_max_idle_per_host(config.limits.concurrency.max(1));
+        if is_loopback(&config.base_url) {
+            // A local server (vLLM, llama.cpp, the test server) is never behind $HTTP_PROXY.
+            builder = builder.no_proxy();
+        }
+        let http = builder.build().map_err(|e| LlmError::Connection {
+            provider: config.name.clone(),
+            message: format!("cannot build the HTTP client: {e}"),
+            attempts: 0,
+        })?;
         Ok(OpenAiCompatible {
             url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
             limiter: Limiter::new(&config.limits),
@@ -346,6 +349,20 @@ fn install_crypto_provider() {
     let _ = rustls::crypto::ring::default_provider().install_default();
 }
 
+/// Whether `base_url` names this machine (localhost, 127.0.0.0/8, ::1).
+fn is_loopback(base_url: &str) -> bool {
+    let Some(host) = reqwest::Url::parse(base_url)
+        .ok()
+        .and_then(|u| u.host_str().map(|h| h.trim_matches(['[', ']']).to_string()))
+    else {
+        return false;
+    };
+    host.eq_ignore_ascii_case("localhost")
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
 /// Deep-merges `top` into `base`: objects merge key by key, anything else replaces.
 fn merge(base: &mut Value, top: &Value) {
     match (base, top) {
@@ -414,6 +431,9 @@ mod tests {
                    "max_completion_tokens":128000,"reasoning_effort":"medium"})
         );
         assert_eq!(p.url, "http://127.0.0.1:9/v1/chat/completions");
+        assert!(is_loopback(&p.config.base_url) && is_loopback("http://localhost:8000/v1"));
+        assert!(is_loopback("http://[::1]:8000/v1"));
+        assert!(!is_loopback("https://api.openai.com/v1") && !is_loopback("not a url"));
     }
 
     #[test]
