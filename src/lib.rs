@@ -5,3 +5,4 @@
 pub mod cli;
 pub mod data;
 pub mod llm;
+pub mod tui;
