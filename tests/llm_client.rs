@@ -292,6 +292,8 @@ async fn batch_keeps_order_and_the_limit() {
     server.set_latency(Duration::from_millis(10));
     let mut c = config(&server);
     c.limits.concurrency = 5;
+    server.push(Behavior::status(500));
+    server.push(Behavior::rate_limited("0"));
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let out = run_batch(provider(c), prompts(40), CancellationToken::new(), Some(tx)).await;
     assert!(!out.cancelled);
@@ -304,9 +306,11 @@ async fn batch_keeps_order_and_the_limit() {
     }
     assert!(server.max_in_flight() <= 5);
     assert_eq!(out.usage.succeeded, 40);
+    assert_eq!(out.usage.attempts, 42, "two requests were retried once");
     assert_eq!(out.usage.completion_tokens, 40 * 5);
     let mut started = 0;
     let mut finished = 0;
+    let mut retries = Vec::new();
     while let Ok(e) = rx.try_recv() {
         match e {
             eaiw::llm::BatchEvent::Started { index } => {
@@ -314,7 +318,20 @@ async fn batch_keeps_order_and_the_limit() {
                 started += 1;
             }
             eaiw::llm::BatchEvent::Finished { .. } => finished += 1,
+            eaiw::llm::BatchEvent::Retrying { index, notice } => retries.push((index, notice)),
         }
     }
     assert_eq!((started, finished), (40, 40));
+    assert_eq!(retries.len(), 2, "{retries:?}");
+    assert!(retries.iter().all(|(_, n)| n.attempt == 1));
+    assert!(
+        retries
+            .iter()
+            .any(|(_, n)| !n.rate_limited && n.reason.contains("HTTP 500"))
+    );
+    assert!(
+        retries
+            .iter()
+            .any(|(_, n)| n.rate_limited && n.reason.contains("HTTP 429"))
+    );
 }

@@ -76,7 +76,16 @@ async fn key_never_appears_in_errors_debug_cache_or_files() {
         .into_iter()
         .map(ChatRequest::user)
         .collect();
-    let out = run_batch(p.clone(), requests, CancellationToken::new(), None).await;
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+    let out = run_batch(p.clone(), requests, CancellationToken::new(), Some(tx)).await;
+    let mut events = Vec::new();
+    while let Ok(e) = rx.try_recv() {
+        events.push(format!("{e:?}"));
+    }
+    assert!(
+        events.iter().any(|e| e.contains("Retrying")),
+        "the 500 and the timeout were retried"
+    );
     let again = p.complete(&ChatRequest::user("ok one")).await.unwrap();
     assert!(again.cached);
 
@@ -106,7 +115,8 @@ async fn key_never_appears_in_errors_debug_cache_or_files() {
     ))
     .unwrap_err();
 
-    let mut texts = vec![
+    let mut texts = events;
+    texts.extend([
         format!("{out:?}"),
         format!("{again:?}"),
         format!("{live:?}"),
@@ -115,7 +125,7 @@ async fn key_never_appears_in_errors_debug_cache_or_files() {
         format!("{refused_err} {refused_err:?}"),
         format!("{missing} {missing:?}"),
         serde_json::to_string(&again).unwrap(),
-    ];
+    ]);
     let mut errors = 0;
     for r in out.results.iter().flatten() {
         match r {

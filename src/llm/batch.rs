@@ -4,7 +4,7 @@
 //! This is the engine the `run` module and the TUI drive.
 
 use super::error::LlmError;
-use super::provider::Provider;
+use super::provider::{Provider, RetryNotice};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use super::usage::RunUsage;
@@ -18,6 +18,8 @@ use tokio_util::sync::CancellationToken;
 pub enum BatchEvent {
     /// The request was handed to the provider (it may still wait for a limiter slot).
     Started { index: usize },
+    /// An attempt failed and the request will be retried after `notice.wait`.
+    Retrying { index: usize, notice: RetryNotice },
     /// The request finished, with a reply or an error (boxed: a reply is large).
     Finished {
         index: usize,
@@ -74,11 +76,17 @@ pub async fn run_batch(
             send(BatchEvent::Started { index });
             let provider = Arc::clone(&provider);
             let token = cancel.clone();
+            let tx = events.clone();
             running.spawn(async move {
+                let on_retry = move |notice: RetryNotice| {
+                    if let Some(tx) = &tx {
+                        let _ = tx.send(BatchEvent::Retrying { index, notice });
+                    }
+                };
                 tokio::select! {
                     biased;
                     _ = token.cancelled() => (index, None),
-                    r = provider.complete(&request) => (index, Some(r)),
+                    r = provider.complete_observed(&request, &on_retry) => (index, Some(r)),
                 }
             });
         }

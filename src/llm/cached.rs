@@ -4,7 +4,7 @@
 
 use super::cache::{Cache, CacheMode};
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider};
+use super::provider::{BoxFuture, Provider, RetryObserver};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use std::sync::{Arc, Mutex};
@@ -33,13 +33,17 @@ impl CachedProvider {
         std::mem::take(&mut *self.write_errors.lock().expect("write error lock"))
     }
 
-    async fn complete_inner(&self, request: &ChatRequest) -> Result<Reply, LlmError> {
+    async fn complete_inner(
+        &self,
+        request: &ChatRequest,
+        on_retry: RetryObserver<'_>,
+    ) -> Result<Reply, LlmError> {
         let material = match self.mode {
             CacheMode::Off => None,
             _ => self.inner.cache_material(request),
         };
         let Some(material) = material else {
-            return self.inner.complete(request).await;
+            return self.inner.complete_observed(request, on_retry).await;
         };
         let key = Cache::key(&material);
         if self.mode == CacheMode::ReadWrite
@@ -47,7 +51,7 @@ impl CachedProvider {
         {
             return Ok(hit);
         }
-        let reply = self.inner.complete(request).await?;
+        let reply = self.inner.complete_observed(request, on_retry).await?;
         if let Err(e) = self.cache.put(&key, &material, &reply) {
             self.write_errors.lock().expect("write error lock").push(e);
         }
@@ -68,7 +72,11 @@ impl Provider for CachedProvider {
         self.inner.cache_material(request)
     }
 
-    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>> {
-        Box::pin(self.complete_inner(request))
+    fn complete_observed<'a>(
+        &'a self,
+        request: &'a ChatRequest,
+        on_retry: RetryObserver<'a>,
+    ) -> BoxFuture<'a, Result<Reply, LlmError>> {
+        Box::pin(self.complete_inner(request, on_retry))
     }
 }

@@ -28,7 +28,7 @@ pub use cached::CachedProvider;
 pub use config::{Config, Limits, Price, ProviderConfig};
 pub use error::{ConfigError, LlmError};
 pub use openai::OpenAiCompatible;
-pub use provider::{BoxFuture, Provider};
+pub use provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
 pub use replay::Replay;
 pub use reply::{Reply, Usage};
 pub use request::{ChatRequest, MaxTokensField, Message, Params, Role};

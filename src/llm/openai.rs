@@ -5,7 +5,7 @@
 use super::config::ProviderConfig;
 use super::error::LlmError;
 use super::limiter::Limiter;
-use super::provider::{BoxFuture, Provider};
+use super::provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
 use super::reply::{BodyParse, Reply, parse_body};
 use super::request::{ChatRequest, MaxTokensField};
 use super::retry::{retry_after, retryable_status};
@@ -121,7 +121,11 @@ impl OpenAiCompatible {
         body
     }
 
-    async fn complete_inner(&self, request: &ChatRequest) -> Result<Reply, LlmError> {
+    async fn complete_inner(
+        &self,
+        request: &ChatRequest,
+        on_retry: RetryObserver<'_>,
+    ) -> Result<Reply, LlmError> {
         let body = serde_json::to_vec(&self.body(request)).expect("a JSON value serialises");
         let estimate = request.estimated_prompt_tokens();
         let policy = &self.config.retry;
@@ -150,6 +154,12 @@ impl OpenAiCompatible {
                     if rate_limited {
                         self.limiter.pause_for(wait);
                     }
+                    on_retry(RetryNotice {
+                        attempt: attempts,
+                        wait,
+                        rate_limited,
+                        reason: error.to_string(),
+                    });
                     tokio::time::sleep(wait).await;
                 }
             }
@@ -335,8 +345,12 @@ impl Provider for OpenAiCompatible {
         }))
     }
 
-    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>> {
-        Box::pin(self.complete_inner(request))
+    fn complete_observed<'a>(
+        &'a self,
+        request: &'a ChatRequest,
+        on_retry: RetryObserver<'a>,
+    ) -> BoxFuture<'a, Result<Reply, LlmError>> {
+        Box::pin(self.complete_inner(request, on_retry))
     }
 }
 

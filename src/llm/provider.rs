@@ -9,9 +9,26 @@ use super::reply::Reply;
 use super::request::ChatRequest;
 use std::future::Future;
 use std::pin::Pin;
+use std::time::Duration;
 
 /// A boxed, sendable future (what `Provider::complete` returns).
 pub type BoxFuture<'a, T> = Pin<Box<dyn Future<Output = T> + Send + 'a>>;
+
+/// A failed attempt that will be retried: what a screen shows while it waits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RetryNotice {
+    /// The attempt that failed (1 = the first).
+    pub attempt: u32,
+    /// How long the provider waits before the next attempt.
+    pub wait: Duration,
+    /// True for a 429: the whole provider pauses for `wait`.
+    pub rate_limited: bool,
+    /// Why the attempt failed (the error's message; never the key).
+    pub reason: String,
+}
+
+/// Called for every retry of a request.
+pub type RetryObserver<'a> = &'a (dyn Fn(RetryNotice) + Send + Sync);
 
 /// Something that answers chat requests.
 pub trait Provider: Send + Sync {
@@ -26,6 +43,16 @@ pub trait Provider: Send + Sync {
     /// replies of this provider must not be cached.
     fn cache_material(&self, request: &ChatRequest) -> Option<serde_json::Value>;
 
+    /// Answers one request (with this provider's limits and retries),
+    /// telling `on_retry` about each retry.
+    fn complete_observed<'a>(
+        &'a self,
+        request: &'a ChatRequest,
+        on_retry: RetryObserver<'a>,
+    ) -> BoxFuture<'a, Result<Reply, LlmError>>;
+
     /// Answers one request (with this provider's limits and retries).
-    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>>;
+    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>> {
+        self.complete_observed(request, &|_| {})
+    }
 }

@@ -4,7 +4,7 @@
 //! like a live run. Replies are not cached (they cost nothing already).
 
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider};
+use super::provider::{BoxFuture, Provider, RetryObserver};
 use super::reply::{Reply, Usage};
 use super::request::ChatRequest;
 use serde_json::Value;
@@ -147,7 +147,11 @@ impl Provider for Replay {
         None
     }
 
-    fn complete<'a>(&'a self, request: &'a ChatRequest) -> BoxFuture<'a, Result<Reply, LlmError>> {
+    fn complete_observed<'a>(
+        &'a self,
+        request: &'a ChatRequest,
+        _on_retry: RetryObserver<'a>,
+    ) -> BoxFuture<'a, Result<Reply, LlmError>> {
         let answer = self.answer(request);
         Box::pin(async move { answer })
     }
