@@ -5,4 +5,5 @@
 pub mod cli;
 pub mod data;
 pub mod llm;
+pub mod template;
 pub mod tui;

@@ -1,0 +1,345 @@
+//! Prompt templates: files with front matter and a body in one of the
+//! organizers' two placeholder dialects, compiled with precise errors and
+//! rendered per instance; the `official` templates read from the package; the
+//! library scan of `templates/`; and a file watcher for live reload.
+//!
+//! File format (see `templates/README.md`): `templates/<env>/<task>/<name>.md`,
+//! front matter (see [`front`]), then the body. A line `<!-- user -->` splits
+//! the body into a system part (before) and the user part (after).
+
+pub mod dialect;
+pub mod error;
+pub mod front;
+pub mod library;
+pub mod official;
+pub mod pyrepr;
+pub mod pysrc;
+pub mod vars;
+pub mod watch;
+
+pub use dialect::{Body, Dialect, Marker, Replace};
+pub use error::{ErrorKind, Location, TemplateError};
+pub use library::Library;
+pub use vars::{VarSpec, Variables, Vars, catalog};
+
+use crate::data::{Env, Pair, Task};
+use std::path::Path;
+
+/// The line that separates a system part from the user part of a body.
+pub const USER_SPLIT: &str = "<!-- user -->";
+
+/// What a template produces for one instance.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Prompt {
+    pub system: Option<String>,
+    pub user: String,
+}
+
+impl Prompt {
+    /// The single text of the official prompt-file shape: the system part, a blank line, the user part.
+    pub fn joined(&self) -> String {
+        match &self.system {
+            Some(s) => format!("{s}\n\n{}", self.user),
+            None => self.user.clone(),
+        }
+    }
+}
+
+/// The front matter, checked.
+#[derive(Debug, Clone)]
+pub struct Meta {
+    pub name: String,
+    pub pair: Pair,
+    pub description: String,
+    pub parent: Option<String>,
+    pub postprocess: Vec<String>,
+    /// The JSON Schema the reply should follow, where the template names one.
+    pub response_schema: Option<serde_json::Value>,
+}
+
+/// A compiled template file.
+#[derive(Debug, Clone)]
+pub struct Template {
+    pub meta: Meta,
+    /// The file it was read from (as given).
+    pub file: String,
+    system: Option<Body>,
+    user: Body,
+}
+
+impl Template {
+    /// Reads and compiles the template at `path`.
+    pub fn load(path: &Path) -> Result<Template, TemplateError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            TemplateError::new(
+                Location {
+                    file: file.clone(),
+                    line: 1,
+                    column: 1,
+                },
+                ErrorKind::Io(e.to_string()),
+            )
+        })?;
+        Template::parse(path, &text)
+    }
+
+    /// Compiles `text`, the contents of the file at `path`.
+    pub fn parse(path: &Path, text: &str) -> Result<Template, TemplateError> {
+        let file = path.display().to_string();
+        let fm = front::parse(&file, text)?;
+        let at = |offset| Location::of(&file, text, offset);
+        let bad = |key: &str, value: &str, offset: usize, why: String| {
+            TemplateError::new(
+                at(offset),
+                ErrorKind::BadValue {
+                    key: key.into(),
+                    value: value.into(),
+                    why,
+                },
+            )
+        };
+        let mut parents = path.ancestors().skip(1).filter_map(|p| p.file_name());
+        let task_dir = parents.next().and_then(|s| s.to_str()).map(str::to_string);
+        let env_dir = parents.next().and_then(|s| s.to_str()).map(str::to_string);
+        let env = match fm.get("env") {
+            Some((v, o)) => v
+                .parse::<Env>()
+                .map_err(|e| bad("env", v, o, e.to_string()))?,
+            None => env_dir
+                .as_deref()
+                .and_then(|d| d.parse::<Env>().ok())
+                .ok_or_else(|| TemplateError::new(at(0), ErrorKind::MissingKey("env".into())))?,
+        };
+        let task = match fm.get("task") {
+            Some((v, o)) => v
+                .parse::<Task>()
+                .map_err(|e| bad("task", v, o, e.to_string()))?,
+            None => task_dir
+                .as_deref()
+                .and_then(|d| d.parse::<Task>().ok())
+                .ok_or_else(|| TemplateError::new(at(0), ErrorKind::MissingKey("task".into())))?,
+        };
+        let pair = Pair::new(env, task);
+        let name = match fm.get("name") {
+            Some((v, _)) => v.to_string(),
+            None => path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("unnamed")
+                .to_string(),
+        };
+        if name == "official" {
+            let o = fm.get("name").map_or(0, |(_, o)| o);
+            return Err(bad(
+                "name",
+                &name,
+                o,
+                "`official` is the organizers' template; choose another name".into(),
+            ));
+        }
+        let list = |key: &str| -> Vec<String> {
+            fm.get(key)
+                .map(|(v, _)| {
+                    v.split(',')
+                        .map(str::trim)
+                        .filter(|s| !s.is_empty())
+                        .map(str::to_string)
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let dialect = match fm.get("dialect") {
+            None | Some(("format", _)) => Dialect::Format,
+            Some(("markers", _)) => Dialect::Markers {
+                markers: list("markers").iter().map(|m| Marker::angle(m)).collect(),
+                replace: Replace::SinglePass,
+            },
+            Some((v, o)) => {
+                return Err(bad(
+                    "dialect",
+                    v,
+                    o,
+                    "use `format` (Python str.format) or `markers` (`<name>` replacement)".into(),
+                ));
+            }
+        };
+        if dialect == Dialect::Format
+            && let Some((v, o)) = fm.get("markers")
+        {
+            return Err(bad(
+                "markers",
+                v,
+                o,
+                "markers need `dialect: markers`".into(),
+            ));
+        }
+        let response_schema = match fm.get("response_schema") {
+            None => None,
+            Some((v, o)) => {
+                let schema_path = path.parent().unwrap_or(Path::new(".")).join(v);
+                let text = std::fs::read_to_string(&schema_path).map_err(|e| {
+                    TemplateError::new(
+                        at(o),
+                        ErrorKind::BadSchema {
+                            path: schema_path.display().to_string(),
+                            why: e.to_string(),
+                        },
+                    )
+                })?;
+                Some(serde_json::from_str(&text).map_err(|e| {
+                    TemplateError::new(
+                        at(o),
+                        ErrorKind::BadSchema {
+                            path: schema_path.display().to_string(),
+                            why: e.to_string(),
+                        },
+                    )
+                })?)
+            }
+        };
+        let known = vars::names(pair);
+        let body = &text[fm.body_offset..];
+        let split = body
+            .match_indices(USER_SPLIT)
+            .find(|(i, _)| *i == 0 || body.as_bytes()[i - 1] == b'\n')
+            .map(|(i, _)| i);
+        let compile = |part: &str, offset: usize| {
+            Body::compile(
+                part,
+                &dialect,
+                &dialect::Context {
+                    file: &file,
+                    file_text: text,
+                    body_offset: fm.body_offset + offset,
+                    pair: pair.to_string(),
+                    known: &known,
+                },
+            )
+        };
+        let (system, user) = match split {
+            Some(i) => {
+                let after = i + USER_SPLIT.len();
+                let after = after + usize::from(body[after..].starts_with('\n'));
+                let system_text = body[..i].strip_suffix('\n').unwrap_or(&body[..i]);
+                (
+                    Some(compile(system_text, 0)?),
+                    compile(&body[after..], after)?,
+                )
+            }
+            None => (None, compile(body, 0)?),
+        };
+        Ok(Template {
+            meta: Meta {
+                name,
+                pair,
+                description: fm
+                    .get("description")
+                    .map(|(v, _)| v.to_string())
+                    .unwrap_or_default(),
+                parent: fm.get("parent").map(|(v, _)| v.to_string()),
+                postprocess: list("postprocess"),
+                response_schema,
+            },
+            file,
+            system,
+            user,
+        })
+    }
+
+    /// The variables the template uses.
+    pub fn variables(&self) -> Vec<&str> {
+        let mut v = self
+            .system
+            .as_ref()
+            .map(Body::variables)
+            .unwrap_or_default();
+        for n in self.user.variables() {
+            if !v.contains(&n) {
+                v.push(n);
+            }
+        }
+        v
+    }
+
+    /// The prompt for one instance (`instance` names it in errors).
+    pub fn render(&self, instance: &str, vars: &Vars) -> Result<Prompt, TemplateError> {
+        let missing = |name: String| {
+            TemplateError::new(
+                Location {
+                    file: self.file.clone(),
+                    line: 1,
+                    column: 1,
+                },
+                ErrorKind::MissingVariable {
+                    name,
+                    instance: instance.to_string(),
+                },
+            )
+            .with_hint("this is a bug in the variable computation of the pair; please report it")
+        };
+        Ok(Prompt {
+            system: match &self.system {
+                Some(b) => Some(b.render(vars).map_err(missing)?),
+                None => None,
+            },
+            user: self.user.render(vars).map_err(missing)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(path: &str, text: &str) -> Result<Template, TemplateError> {
+        Template::parse(Path::new(path), text)
+    }
+
+    #[test]
+    fn pair_comes_from_the_path_and_the_body_splits() {
+        let t = parse(
+            "templates/behavior/goal_interpretation/t2.md",
+            "---\ndescription: d\n---\nSYS {task_name}\n<!-- user -->\nUSER {{x}} {instruction}\n",
+        )
+        .unwrap();
+        assert_eq!(t.meta.name, "t2");
+        assert_eq!(t.meta.pair.to_string(), "behavior goal_interpretation");
+        let mut v = Vars::default();
+        v.set("task_name", "T".into());
+        v.set("instruction", "I".into());
+        let p = t.render("x", &v).unwrap();
+        assert_eq!(p.system.as_deref(), Some("SYS T"));
+        assert_eq!(p.user, "USER {x} I\n");
+        assert_eq!(t.variables(), vec!["task_name", "instruction"]);
+    }
+
+    #[test]
+    fn errors_point_into_the_file() {
+        let e = parse(
+            "templates/virtualhome/action_sequencing/a.md",
+            "---\nname: a\n---\nline\n  {node_goal}\n",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.at.to_string(),
+            "templates/virtualhome/action_sequencing/a.md:5:4"
+        );
+        assert_eq!(e.hint.as_deref(), Some("did you mean `node_goals`?"));
+        let e = parse("x/a.md", "---\nname: a\n---\n").unwrap_err();
+        assert_eq!(*e.kind, ErrorKind::MissingKey("env".into()));
+        let e = parse(
+            "x/a.md",
+            "---\nenv: virtualhom\ntask: action_sequencing\n---\n",
+        )
+        .unwrap_err();
+        assert_eq!((e.at.line, e.at.column), (2, 1));
+        let e = parse(
+            "templates/behavior/goal_interpretation/m.md",
+            "---\ndialect: markers\nmarkers: task_name\n---\n<task_name> <instruction>\n",
+        )
+        .unwrap_err();
+        assert_eq!(*e.kind, ErrorKind::UnlistedMarker("instruction".into()));
+        assert_eq!((e.at.line, e.at.column), (5, 13));
+    }
+}

@@ -1,0 +1,279 @@
+//! BEHAVIOR variables: goal interpretation's objects, initial literals and
+//! instruction JSON; transition modeling's action skeletons; the BDDL views
+//! our templates use for subgoal decomposition and action sequencing.
+//!
+//! Not computed: the organizers' action-sequencing and subgoal variables
+//! (`init_state`, `target_state`, `obj_list`, TL names) need the BDDL→iGibson
+//! name mapping that iGibson computes at load time. They are read back out of
+//! the package's pre-generated prompt of the instance with the organizers'
+//! template ([`Body::extract`](crate::template::Body::extract)).
+
+use super::{Vars, definition_text, predicates_block};
+use crate::data::*;
+use crate::template::pyrepr::{Py, json_dumps_indent4};
+use serde_json::json;
+use std::collections::HashMap;
+
+pub(super) struct Shared {
+    task: Task,
+    /// The organizers' template, for reading their variables back out of their prompts.
+    organizers: Option<crate::template::official::OrganizersTemplate>,
+    gold: HashMap<String, ActionDefinition>,
+    predicates: String,
+}
+
+impl Shared {
+    pub(super) fn load(data: &EaiData, task: Task) -> Result<Self, DataError> {
+        let pair = Pair::new(Env::Behavior, task);
+        let organizers = if crate::template::official::variables_are_extracted(pair) {
+            crate::template::official::organizers_template(data, pair).map_err(|e| {
+                data.package()
+                    .format_error(&e.at.file, format!("the organizers' template: {e}"))
+            })?
+        } else {
+            None
+        };
+        Ok(if task == Task::TransitionModeling {
+            Shared {
+                task,
+                organizers,
+                gold: data
+                    .gold_actions(Env::Behavior)?
+                    .into_iter()
+                    .map(|a| (a.action_name.clone(), a))
+                    .collect(),
+                predicates: predicates_block(&data.domain_pddl(Env::Behavior)?),
+            }
+        } else {
+            Shared {
+                task,
+                organizers,
+                gold: HashMap::new(),
+                predicates: String::new(),
+            }
+        })
+    }
+
+    pub(super) fn fill(
+        &self,
+        data: &EaiData,
+        inst: &Instance,
+        vars: &mut Vars,
+    ) -> Result<(), DataError> {
+        if let Some(t) = &self.organizers {
+            let prompt = inst.official_prompt.as_ref().map(|p| p.user.as_str());
+            let values = prompt.and_then(|p| t.extract(p)).ok_or_else(|| {
+                data.package().format_error(
+                    &t.member,
+                    format!(
+                        "the package's {} prompt of {} does not have this template's shape",
+                        self.task, inst.id
+                    ),
+                )
+            })?;
+            for (name, value) in values {
+                if name != "task_name" {
+                    vars.set(&name, value);
+                }
+            }
+        }
+        match &inst.data {
+            InstanceData::BehaviorGoalInterpretation(g) => fill_goals(inst, g, vars),
+            InstanceData::BehaviorSubgoalDecomposition(s) => fill_bddl(&s.bddl, vars),
+            InstanceData::BehaviorActionSequencing(a) => fill_bddl(&a.bddl, vars),
+            InstanceData::BehaviorTransitionModeling(t) => self.fill_transition(t, vars),
+            _ => unreachable!("a BEHAVIOR pair has BEHAVIOR data"),
+        }
+        Ok(())
+    }
+
+    fn fill_transition(&self, t: &BhTransition, vars: &mut Vars) {
+        // The organizers collect the plan's action names in a Python set (hash-seeded
+        // order); we keep the order of first use in the gold plan.
+        let mut names: Vec<&str> = Vec::new();
+        for step in &t.gold_plan {
+            let name = step.split(' ').next().unwrap_or("").trim();
+            if !names.contains(&name) {
+                names.push(name);
+            }
+        }
+        let mut handlers = String::new();
+        let mut full = String::new();
+        for name in &names {
+            let params = self
+                .gold
+                .get(*name)
+                .map(|a| a.action_parameters.as_str())
+                .unwrap_or("()");
+            handlers.push_str(&format!(
+                "(:action {name})\n:parameters {params}\n:precondition ()\n:effect ()\n)\n"
+            ));
+            if let Some(a) = self.gold.get(*name) {
+                full.push_str(&definition_text(a));
+            }
+        }
+        // The package's prompts show the problem without its `(same_obj a a)`
+        // identity facts (an older problem_pddl.json); the full text is kept too.
+        vars.set("problem_file", without_identity_facts(&t.problem_pddl));
+        vars.set("problem_file_full", t.problem_pddl.clone());
+        vars.set("action_handler", handlers);
+        vars.set("action_names", names.join(", "));
+        vars.set("gold_action_definitions", full);
+        vars.set("domain_predicates", self.predicates.clone());
+    }
+}
+
+/// `problem` without its ` (same_obj …)` facts.
+fn without_identity_facts(problem: &str) -> String {
+    let mut out = String::with_capacity(problem.len());
+    let mut rest = problem;
+    while let Some(i) = rest.find(" (same_obj ") {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + 1..];
+        match after.find(')') {
+            Some(j) => rest = &after[j + 1..],
+            None => {
+                rest = &rest[i..];
+                break;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+fn literal_py(l: &Literal) -> Py {
+    let inner = Py::strs(std::iter::once(&l.predicate).chain(&l.args));
+    if l.negated {
+        Py::List(vec![Py::str("not"), inner])
+    } else {
+        inner
+    }
+}
+
+fn fill_goals(inst: &Instance, g: &BhGoals, vars: &mut Vars) {
+    vars.set(
+        "object_in_scene",
+        g.objects
+            .iter()
+            .map(|o| format!("{}: {}", o.name, Py::strs(&o.states).repr()))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    vars.set(
+        "all_initial_states",
+        g.initial
+            .iter()
+            .map(|l| literal_py(l).repr())
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    vars.set(
+        "instructions_str",
+        json_dumps_indent4(
+            &json!({"Task Name": inst.task_name, "Goal Instructions": inst.instruction}),
+        ),
+    );
+    vars.set(
+        "initial_states_bddl",
+        g.initial
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    let objects: Vec<_> = g
+        .objects
+        .iter()
+        .map(|o| json!({"name": o.name, "possible_states": o.states}))
+        .collect();
+    vars.set(
+        "relevant_objects_json",
+        serde_json::to_string_pretty(&objects).unwrap_or_default(),
+    );
+}
+
+/// A flat BDDL term (`["not", "sliced", "x"]`) in BDDL syntax.
+fn flat_term(t: &[String]) -> String {
+    match t.split_first() {
+        Some((first, rest)) if first == "not" => format!("(not ({}))", rest.join(" ")),
+        _ => format!("({})", t.join(" ")),
+    }
+}
+
+fn fill_bddl(b: &Bddl, vars: &mut Vars) {
+    vars.set(
+        "bddl_objects",
+        b.name_category
+            .iter()
+            .map(|(n, c)| format!("{n} - {c}"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    vars.set(
+        "bddl_initial",
+        b.initial_condition
+            .iter()
+            .map(|t| flat_term(t))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    vars.set("bddl_goal", goal_section(&b.problem));
+}
+
+/// The `(:goal …)` section of a BDDL problem, balanced parentheses, or empty.
+fn goal_section(problem: &str) -> String {
+    let Some(start) = problem.find("(:goal") else {
+        return String::new();
+    };
+    let mut depth = 0usize;
+    for (i, c) in problem[start..].char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return problem[start..start + i + 1].to_string();
+                }
+            }
+            _ => {}
+        }
+    }
+    problem[start..].to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_print_as_python_lists() {
+        let l = Literal {
+            negated: true,
+            predicate: "inside".into(),
+            args: vec!["a.n.01_1".into(), "b.n.01_1".into()],
+        };
+        assert_eq!(
+            literal_py(&l).repr(),
+            "['not', ['inside', 'a.n.01_1', 'b.n.01_1']]"
+        );
+    }
+
+    #[test]
+    fn identity_facts_are_dropped() {
+        assert_eq!(
+            without_identity_facts("(:init (ontop a b) (same_obj a a) (same_obj b b))"),
+            "(:init (ontop a b))"
+        );
+    }
+
+    #[test]
+    fn goal_section_is_balanced() {
+        let p = "(define (problem x) (:init (a b)) (:goal (and (c d) (not (e f)))) )";
+        assert_eq!(goal_section(p), "(:goal (and (c d) (not (e f))))");
+        assert_eq!(
+            flat_term(&["not".into(), "sliced".into(), "x".into()]),
+            "(not (sliced x))"
+        );
+    }
+}

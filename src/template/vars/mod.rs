@@ -1,0 +1,389 @@
+//! The variables a template gets, per env × task pair: the organizers' names
+//! (filled with exactly the text their prompt generators compute) and richer
+//! ones for our own templates. [`catalog`] documents each pair's set;
+//! [`Variables`] computes them per instance from the typed data.
+
+mod behavior;
+mod virtualhome;
+
+use crate::data::{DataError, EaiData, Env, Instance, Pair, Task};
+use std::collections::HashMap;
+
+/// Variable name → value for one instance.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Vars {
+    map: HashMap<String, String>,
+}
+
+impl Vars {
+    pub fn get(&self, name: &str) -> Option<&str> {
+        self.map.get(name).map(String::as_str)
+    }
+
+    pub fn set(&mut self, name: &str, value: String) {
+        self.map.insert(name.to_string(), value);
+    }
+
+    /// Names with a value, sorted.
+    pub fn names(&self) -> Vec<&str> {
+        let mut v: Vec<&str> = self.map.keys().map(String::as_str).collect();
+        v.sort_unstable();
+        v
+    }
+}
+
+/// One documented variable of a pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VarSpec {
+    pub name: &'static str,
+    /// Whether the organizers' template uses it (their name, their text).
+    pub official: bool,
+    pub description: &'static str,
+}
+
+const fn v(name: &'static str, official: bool, description: &'static str) -> VarSpec {
+    VarSpec {
+        name,
+        official,
+        description,
+    }
+}
+
+const COMMON: [VarSpec; 2] = [
+    v(
+        "task_name",
+        false,
+        "the task category (VirtualHome) or activity name (BEHAVIOR)",
+    ),
+    v(
+        "instruction",
+        false,
+        "the natural-language description (VirtualHome) or goal instruction (BEHAVIOR)",
+    ),
+];
+
+const VH_GI: &[VarSpec] = &[
+    v(
+        "object_in_scene",
+        true,
+        "relevant objects: `name, initial states: [...], possible states: [...]` per line",
+    ),
+    v(
+        "goal_str",
+        true,
+        "`Goal name: …` and `Goal description: …` lines",
+    ),
+    v(
+        "relation_types",
+        true,
+        "str() of the relation-type dict (name → meaning)",
+    ),
+    v(
+        "action_space",
+        true,
+        "str() of the action dict (name → meaning)",
+    ),
+    v(
+        "rel_obj_pairs",
+        true,
+        "str() of relation → set of object names that can be its target",
+    ),
+    v(
+        "relevant_objects_json",
+        false,
+        "JSON list of {id, name, initial_states, possible_states} of the relevant objects",
+    ),
+    v(
+        "relation_table",
+        false,
+        "markdown table `| relation | meaning | allowed targets |`",
+    ),
+    v(
+        "action_table",
+        false,
+        "markdown table `| action | meaning |`",
+    ),
+];
+
+const VH_SD: &[VarSpec] = &[
+    v(
+        "relevant_objects",
+        true,
+        "`| name.id | category | [properties] |` per relevant object, or `None`",
+    ),
+    v(
+        "initial_states",
+        true,
+        "initial state predicates that change, one per line, or `None`",
+    ),
+    v(
+        "final_states",
+        true,
+        "goal state predicates, one per line, or `None`",
+    ),
+    v(
+        "final_actions",
+        true,
+        "action goals, one per line (`A or B`), or `None`",
+    ),
+    v(
+        "necessity",
+        true,
+        "`Yes` when there are action goals, else `No`",
+    ),
+];
+
+const VH_AS: &[VarSpec] = &[
+    v(
+        "object_in_scene",
+        true,
+        "`Objects in the scene:` then `name, id: N, properties: [...]` per line",
+    ),
+    v(
+        "cur_change",
+        true,
+        "the nodes and edges of the initial state that the task changes",
+    ),
+    v("node_goals", true, "`name is STATE` per line"),
+    v("edge_goals", true, "`name is RELATION to name` per line"),
+    v(
+        "action_goals",
+        true,
+        "the required actions, or `There is no action requirement.`",
+    ),
+    v(
+        "relevant_objects_json",
+        false,
+        "JSON list of {id, name, properties, initial_states} of the relevant objects",
+    ),
+];
+
+const VH_TM: &[VarSpec] = &[
+    v("problem_file", true, "the PDDL problem of the instance"),
+    v(
+        "action_handlers",
+        true,
+        "empty `(:action …)` skeletons of the actions to define",
+    ),
+    v(
+        "action_names",
+        false,
+        "the names of the actions to define, comma separated",
+    ),
+    v(
+        "gold_action_definitions",
+        false,
+        "full definitions of the reference actions the instance needs",
+    ),
+    v(
+        "domain_predicates",
+        false,
+        "the `(:predicates …)` block of the domain",
+    ),
+];
+
+const BH_GI: &[VarSpec] = &[
+    v(
+        "object_in_scene",
+        true,
+        "`object: [possible states]` per line",
+    ),
+    v(
+        "all_initial_states",
+        true,
+        "str() of each initial literal, one per line",
+    ),
+    v(
+        "instructions_str",
+        true,
+        "json.dumps of {Task Name, Goal Instructions}, indent 4",
+    ),
+    v(
+        "initial_states_bddl",
+        false,
+        "initial literals in BDDL syntax `(pred a b)`, one per line",
+    ),
+    v(
+        "relevant_objects_json",
+        false,
+        "JSON list of {name, possible_states}",
+    ),
+];
+
+const BH_SD: &[VarSpec] = &[
+    v(
+        "relevant_objects",
+        true,
+        "`{'name': …, 'category': …}` per object, TL names (read from the package's prompt)",
+    ),
+    v(
+        "initial_states",
+        true,
+        "initial states as TL expressions `pred(a, b)` (read from the package's prompt)",
+    ),
+    v(
+        "goal_states",
+        true,
+        "goal states as TL expressions (read from the package's prompt)",
+    ),
+    v(
+        "bddl_objects",
+        false,
+        "`name - category` per object of the BDDL problem",
+    ),
+    v(
+        "bddl_initial",
+        false,
+        "the BDDL :init literals, one per line",
+    ),
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+];
+
+const BH_AS: &[VarSpec] = &[
+    v(
+        "init_state",
+        true,
+        "initial literals as Python lists, iGibson names (read from the package's prompt)",
+    ),
+    v(
+        "target_state",
+        true,
+        "goal terms as Python lists, iGibson names (read from the package's prompt)",
+    ),
+    v(
+        "obj_list",
+        true,
+        "`{'name': …, 'category': …}` per interactable object (read from the package's prompt)",
+    ),
+    v(
+        "bddl_objects",
+        false,
+        "`name - category` per object of the BDDL problem",
+    ),
+    v(
+        "bddl_initial",
+        false,
+        "the BDDL :init literals, one per line",
+    ),
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+];
+
+const BH_TM: &[VarSpec] = &[
+    v(
+        "problem_file",
+        true,
+        "the PDDL problem, without the `same_obj` identity facts (as the package's prompts show it)",
+    ),
+    v(
+        "problem_file_full",
+        false,
+        "the PDDL problem as problem_pddl.json has it, identity facts included",
+    ),
+    v(
+        "action_handler",
+        true,
+        "empty `(:action …)` skeletons of the actions to define",
+    ),
+    v(
+        "action_names",
+        false,
+        "the names of the actions to define, comma separated",
+    ),
+    v(
+        "gold_action_definitions",
+        false,
+        "full definitions of the reference actions the instance needs",
+    ),
+    v(
+        "domain_predicates",
+        false,
+        "the `(:predicates …)` block of the domain",
+    ),
+];
+
+/// The variables of `pair`: the common ones, then the pair's own.
+pub fn catalog(pair: Pair) -> Vec<VarSpec> {
+    let own = match (pair.env, pair.task) {
+        (Env::VirtualHome, Task::GoalInterpretation) => VH_GI,
+        (Env::VirtualHome, Task::SubgoalDecomposition) => VH_SD,
+        (Env::VirtualHome, Task::ActionSequencing) => VH_AS,
+        (Env::VirtualHome, Task::TransitionModeling) => VH_TM,
+        (Env::Behavior, Task::GoalInterpretation) => BH_GI,
+        (Env::Behavior, Task::SubgoalDecomposition) => BH_SD,
+        (Env::Behavior, Task::ActionSequencing) => BH_AS,
+        (Env::Behavior, Task::TransitionModeling) => BH_TM,
+    };
+    COMMON.iter().chain(own).copied().collect()
+}
+
+/// The names of [`catalog`].
+pub fn names(pair: Pair) -> Vec<&'static str> {
+    catalog(pair).iter().map(|s| s.name).collect()
+}
+
+/// Computes the variables of one pair's instances; shared files are read once.
+pub struct Variables<'a> {
+    data: &'a EaiData,
+    pair: Pair,
+    shared: Shared,
+}
+
+enum Shared {
+    VirtualHome(virtualhome::Shared),
+    Behavior(behavior::Shared),
+}
+
+impl<'a> Variables<'a> {
+    pub fn new(data: &'a EaiData, pair: Pair) -> Result<Self, DataError> {
+        let shared = match pair.env {
+            Env::VirtualHome => Shared::VirtualHome(virtualhome::Shared::load(data, pair.task)?),
+            Env::Behavior => Shared::Behavior(behavior::Shared::load(data, pair.task)?),
+        };
+        Ok(Variables { data, pair, shared })
+    }
+
+    pub fn pair(&self) -> Pair {
+        self.pair
+    }
+
+    /// Every variable of [`catalog`] for `inst`.
+    pub fn compute(&self, inst: &Instance) -> Result<Vars, DataError> {
+        let mut vars = Vars::default();
+        vars.set("task_name", inst.task_name.clone());
+        vars.set("instruction", inst.instruction.clone());
+        match &self.shared {
+            Shared::VirtualHome(s) => s.fill(self.data, inst, &mut vars)?,
+            Shared::Behavior(s) => s.fill(self.data, inst, &mut vars)?,
+        }
+        Ok(vars)
+    }
+}
+
+/// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.
+fn predicates_block(domain: &str) -> String {
+    let Some(start) = domain.find("(:predicates") else {
+        return domain.to_string();
+    };
+    let mut depth = 0usize;
+    for (i, c) in domain[start..].char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return domain[start..start + i + 1].to_string();
+                }
+            }
+            _ => {}
+        }
+    }
+    domain[start..].to_string()
+}
+
+/// A definition as the domain writes it.
+fn definition_text(a: &crate::data::ActionDefinition) -> String {
+    format!(
+        "(:action {}\n  :parameters {}\n  :precondition {}\n  :effect {}\n)\n",
+        a.action_name, a.action_parameters, a.action_preconditions, a.action_effects
+    )
+}
