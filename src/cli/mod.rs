@@ -4,7 +4,9 @@
 mod cache_cmd;
 mod data_cmd;
 mod instances;
+mod prompts;
 mod show;
+mod templates_cmd;
 
 use crate::data::{DataError, Env, Task};
 use clap::{Args, Parser, Subcommand};
@@ -286,8 +288,8 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Data(DataCommand::Path)) => data_cmd::path(&mut out),
         Some(Command::Instances(args)) => instances::run(&args, &mut out),
         Some(Command::Show(args)) => show::run(&args, &mut out),
-        Some(Command::Templates(_)) => not_built("templates", "issue #3, templates"),
-        Some(Command::Prompts(_)) => not_built("prompts", "issue #3, templates"),
+        Some(Command::Templates(cmd)) => templates_cmd::run(&cmd, &mut out),
+        Some(Command::Prompts(args)) => prompts::run(&args, &mut out),
         Some(Command::Eval(_)) => not_built("eval", "issues #5-#7, scoring"),
         Some(Command::Run(_)) => not_built("run", "issue #4, providers, and #9, sessions"),
         Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
