@@ -1,11 +1,14 @@
 //! `eaiw prompts`: a template rendered for instances, in the official
 //! prompt-file shape `[{"identifier", "llm_prompt"}]`, identifiers in the
-//! package form the official evaluator expects for the pair.
+//! package form the official evaluator expects for the pair (`27_2`,
+//! `scene_1_27_2` for VirtualHome subgoal decomposition, BEHAVIOR demo names).
+//! `official` gives the package's user prompt alone, as its prompt files do; a
+//! template with a system part gives system, blank line, user.
 
 use super::{Failure, PromptsArgs};
 use crate::data::{EaiData, Instance, Pair};
 use crate::template::official::{official_prompt, organizers_template};
-use crate::template::{Library, Prompt, Variables, library::DEFAULT_DIR};
+use crate::template::{Library, Variables, library::DEFAULT_DIR};
 use std::io::Write;
 use std::path::Path;
 
@@ -40,7 +43,8 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
         for inst in instances {
             let p = official_prompt(organizers_cache.as_ref(), inst, || vars.compute(inst))
                 .map_err(Failure::other)?;
-            entries.push(entry(inst, pair, &p));
+            // The package's prompt files hold the user prompt alone; so does ours.
+            entries.push(entry(inst, pair, &p.user));
         }
     } else {
         let t = lib.find(pair, &args.template).ok_or_else(|| {
@@ -57,7 +61,7 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
             let p = t
                 .render(&inst.id.to_string(), &v)
                 .map_err(|e| Failure::other(e.to_string()))?;
-            entries.push(entry(inst, pair, &p));
+            entries.push(entry(inst, pair, &p.joined()));
         }
     }
     let json = serde_json::to_string_pretty(&entries).map_err(|e| Failure::other(e.to_string()))?;
@@ -69,9 +73,9 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
     Ok(())
 }
 
-fn entry(inst: &Instance, pair: Pair, p: &Prompt) -> serde_json::Value {
+fn entry(inst: &Instance, pair: Pair, prompt: &str) -> serde_json::Value {
     serde_json::json!({
         "identifier": inst.id.package_form(pair.task),
-        "llm_prompt": p.joined(),
+        "llm_prompt": prompt,
     })
 }

@@ -159,42 +159,29 @@ impl Body {
     /// [`render`](Self::render), matching each fixed text at its next
     /// occurrence. `None` when `rendered` does not have the body's shape.
     pub fn extract(&self, rendered: &str) -> Option<Vec<(String, String)>> {
-        let segments = match &self.parts {
+        extract_segments(&self.segments(), rendered)
+    }
+
+    /// Like [`extract`](Self::extract), but only the last line of the text
+    /// before the first variable must match (at its last occurrence): the
+    /// organizers' prompts and the template versions they ship differ there.
+    pub fn extract_after_preamble(&self, rendered: &str) -> Option<Vec<(String, String)>> {
+        let mut segments = self.segments();
+        let Some(Segment::Text(first)) = segments.first() else {
+            return self.extract(rendered);
+        };
+        let trimmed = first.trim_end_matches('\n');
+        let anchor = first[trimmed.rfind('\n').map_or(0, |i| i + 1)..].to_string();
+        let start = rendered.rfind(anchor.as_str())?;
+        segments[0] = Segment::Text(anchor);
+        extract_segments(&segments, &rendered[start..])
+    }
+
+    fn segments(&self) -> Vec<Segment> {
+        match &self.parts {
             Parts::Segments(s) => s.clone(),
             Parts::Chained { text, markers } => split_at_markers(text, markers),
-        };
-        let mut out = Vec::new();
-        let mut rest = rendered;
-        let mut pending: Option<String> = None;
-        for seg in &segments {
-            match seg {
-                Segment::Text(t) => {
-                    let at = if pending.is_some() {
-                        rest.find(t.as_str())?
-                    } else if rest.starts_with(t.as_str()) {
-                        0
-                    } else {
-                        return None;
-                    };
-                    if let Some(var) = pending.take() {
-                        out.push((var, rest[..at].to_string()));
-                    }
-                    rest = &rest[at + t.len()..];
-                }
-                Segment::Var(v) => {
-                    if pending.is_some() {
-                        return None;
-                    }
-                    pending = Some(v.clone());
-                }
-            }
         }
-        match pending {
-            Some(var) => out.push((var, rest.to_string())),
-            None if !rest.is_empty() => return None,
-            None => {}
-        }
-        Some(out)
     }
 
     /// The body with `vars` filled in; `Err(name)` names the first variable without a value.
@@ -220,6 +207,42 @@ impl Body {
             }
         }
     }
+}
+
+/// The values of the variables between the fixed texts of `segments` in `rendered`.
+fn extract_segments(segments: &[Segment], rendered: &str) -> Option<Vec<(String, String)>> {
+    let mut out = Vec::new();
+    let mut rest = rendered;
+    let mut pending: Option<String> = None;
+    for seg in segments {
+        match seg {
+            Segment::Text(t) => {
+                let at = if pending.is_some() {
+                    rest.find(t.as_str())?
+                } else if rest.starts_with(t.as_str()) {
+                    0
+                } else {
+                    return None;
+                };
+                if let Some(var) = pending.take() {
+                    out.push((var, rest[..at].to_string()));
+                }
+                rest = &rest[at + t.len()..];
+            }
+            Segment::Var(v) => {
+                if pending.is_some() {
+                    return None;
+                }
+                pending = Some(v.clone());
+            }
+        }
+    }
+    match pending {
+        Some(var) => out.push((var, rest.to_string())),
+        None if !rest.is_empty() => return None,
+        None => {}
+    }
+    Some(out)
 }
 
 /// The segments of a chained-marker text, markers found left to right.

@@ -185,6 +185,12 @@ impl OrganizersTemplate {
         self.body.extract(prompt)
     }
 
+    /// Like [`extract`](Self::extract), tolerating another text before the
+    /// first variable (the template versions the organizers ship differ there).
+    pub fn extract_after_preamble(&self, prompt: &str) -> Option<Vec<(String, String)>> {
+        self.body.extract_after_preamble(prompt)
+    }
+
     /// The variables it fills, in the organizers' order.
     pub fn variables(&self) -> Vec<&str> {
         self.body.variables()

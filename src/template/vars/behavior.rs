@@ -62,15 +62,17 @@ impl Shared {
     ) -> Result<(), DataError> {
         if let Some(t) = &self.organizers {
             let prompt = inst.official_prompt.as_ref().map(|p| p.user.as_str());
-            let values = prompt.and_then(|p| t.extract(p)).ok_or_else(|| {
-                data.package().format_error(
-                    &t.member,
-                    format!(
-                        "the package's {} prompt of {} does not have this template's shape",
-                        self.task, inst.id
-                    ),
-                )
-            })?;
+            let values = prompt
+                .and_then(|p| t.extract_after_preamble(p))
+                .ok_or_else(|| {
+                    data.package().format_error(
+                        &t.member,
+                        format!(
+                            "the package's {} prompt of {} does not have this template's shape",
+                            self.task, inst.id
+                        ),
+                    )
+                })?;
             for (name, value) in values {
                 if name != "task_name" {
                     vars.set(&name, value);
