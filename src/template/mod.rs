@@ -342,4 +342,30 @@ mod tests {
         assert_eq!(*e.kind, ErrorKind::UnlistedMarker("instruction".into()));
         assert_eq!((e.at.line, e.at.column), (5, 13));
     }
+
+    #[test]
+    fn response_schema_is_read_relative_to_the_template() {
+        let dir = tempfile::tempdir().unwrap();
+        let t_dir = dir.path().join("behavior").join("goal_interpretation");
+        std::fs::create_dir_all(&t_dir).unwrap();
+        std::fs::write(t_dir.join("s.json"), r#"{"type": "object"}"#).unwrap();
+        std::fs::write(t_dir.join("bad.json"), "{nope").unwrap();
+        let path = t_dir.join("t.md");
+        let t = parse(
+            path.to_str().unwrap(),
+            "---\nresponse_schema: s.json\n---\nx\n",
+        )
+        .unwrap();
+        assert_eq!(
+            t.meta.response_schema,
+            Some(serde_json::json!({"type": "object"}))
+        );
+        let e = parse(
+            path.to_str().unwrap(),
+            "---\ndescription: d\nresponse_schema: bad.json\n---\nx\n",
+        )
+        .unwrap_err();
+        assert!(matches!(*e.kind, ErrorKind::BadSchema { .. }));
+        assert_eq!(e.at.line, 3);
+    }
 }

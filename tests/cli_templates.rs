@@ -1,0 +1,109 @@
+//! `eaiw prompts` and `eaiw templates` through the real binary.
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use std::process::Command;
+
+fn eaiw(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn official_prompts_are_the_package_prompts_in_the_package_shape() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let set = data
+        .pair(Pair::new(Env::Behavior, Task::GoalInterpretation))
+        .unwrap();
+    let first = set.iter().next().unwrap();
+    let id = first.id.to_string();
+    let out = eaiw(&[
+        "prompts",
+        "--env",
+        "behavior",
+        "--task",
+        "goal_interpretation",
+        "--template",
+        "official",
+        "--ids",
+        &id,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let entries = v.as_array().unwrap();
+    assert_eq!(entries.len(), 1);
+    let keys: Vec<&String> = entries[0].as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["identifier", "llm_prompt"]);
+    assert_eq!(entries[0]["identifier"], id.as_str());
+    assert_eq!(
+        entries[0]["llm_prompt"].as_str().unwrap(),
+        first.official_prompt.as_ref().unwrap().user
+    );
+}
+
+#[test]
+fn our_template_renders_into_a_file_and_unknown_templates_are_input_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.json");
+    let out = eaiw(&[
+        "prompts",
+        "--env",
+        "behavior",
+        "--task",
+        "transition_modeling",
+        "--template",
+        "inversion_gold",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let entries = v.as_array().unwrap();
+    assert_eq!(entries.len(), 100);
+    let prompt = entries[0]["llm_prompt"].as_str().unwrap();
+    assert!(prompt.contains("(:action "), "{prompt}");
+    assert!(!prompt.contains("<action_handler>"), "{prompt}");
+
+    let out = eaiw(&[
+        "prompts",
+        "--env",
+        "behavior",
+        "--task",
+        "transition_modeling",
+        "--template",
+        "nope",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("inversion_gold"), "{err}");
+}
+
+#[test]
+fn templates_list_shows_official_and_ours_and_check_reports_locations() {
+    let out = eaiw(&["templates", "list"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("official").count(), 8 + 8, "{text}");
+    assert!(text.contains("predicate_table"), "{text}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("behavior/goal_interpretation/bad.md");
+    std::fs::create_dir_all(bad.parent().unwrap()).unwrap();
+    std::fs::write(&bad, "---\ndescription: x\n---\nTask: {task_nam}\n").unwrap();
+    let out = eaiw(&["templates", "check", dir.path().to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("bad.md:4:8"), "{text}");
+    assert!(text.contains("did you mean `task_name`?"), "{text}");
+}
