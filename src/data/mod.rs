@@ -23,7 +23,7 @@ pub use package::{
     cache_dir, fetch, wheel_path,
 };
 pub use pair::{Env, Pair, Task, UnknownName};
-pub use scene::{GraphEdge, GraphNode, SceneGraph, VhScene};
+pub use scene::{GraphEdge, GraphNode, SceneDiff, SceneGraph, VhScene};
 pub use virtualhome::parse_program;
 
 use std::collections::HashMap;

@@ -62,13 +62,24 @@ impl GraphNode {
     }
 }
 
+/// What `MotionPlanner.filter_unique_subdicts(init, final)` finds, and the ids derived from it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SceneDiff {
+    /// Nodes that differ in any field (properties and states compared sorted):
+    /// the organizers' `existing_nodes`. Ascending ids.
+    pub changed: Vec<u32>,
+    /// Changed nodes and both ends of every edge present in only one graph. Ascending.
+    pub relevant: Vec<u32>,
+    /// Edges only in the initial graph, in file order, without repeats.
+    pub initial_only_edges: Vec<GraphEdge>,
+    /// Edges only in the final graph, in file order, without repeats.
+    pub final_only_edges: Vec<GraphEdge>,
+}
+
 impl VhScene {
-    /// Ids of the objects that change between the initial and the final graph:
-    /// nodes that differ in any field (properties and states compared as sets
-    /// in sorted order, as `MotionPlanner.filter_unique_subdicts` does) and both
-    /// ends of every edge present in only one graph. Ascending ids.
-    pub fn relevant_ids(&self) -> Vec<u32> {
-        let mut ids = BTreeSet::new();
+    /// The difference of the initial and the final graph. The organizers keep
+    /// it in Python sets (hash-seeded order); here every list has a fixed order.
+    pub fn diff(&self) -> SceneDiff {
         let initial: Vec<GraphNode> = self
             .initial
             .nodes
@@ -81,20 +92,42 @@ impl VhScene {
             .iter()
             .map(GraphNode::normalized)
             .collect();
+        let mut changed = BTreeSet::new();
         for (side, other) in [(&initial, &last), (&last, &initial)] {
             for n in side.iter() {
                 if !other.contains(n) {
-                    ids.insert(n.id);
+                    changed.insert(n.id);
                 }
             }
         }
-        let initial_edges: HashSet<&GraphEdge> = self.initial.edges.iter().collect();
-        let final_edges: HashSet<&GraphEdge> = self.final_state.edges.iter().collect();
-        for e in initial_edges.symmetric_difference(&final_edges) {
-            ids.insert(e.from_id);
-            ids.insert(e.to_id);
+        let only_in = |a: &SceneGraph, b: &SceneGraph| -> Vec<GraphEdge> {
+            let other: HashSet<&GraphEdge> = b.edges.iter().collect();
+            let mut seen = HashSet::new();
+            a.edges
+                .iter()
+                .filter(|e| !other.contains(e) && seen.insert(*e))
+                .cloned()
+                .collect()
+        };
+        let initial_only_edges = only_in(&self.initial, &self.final_state);
+        let final_only_edges = only_in(&self.final_state, &self.initial);
+        let mut relevant = changed.clone();
+        for e in initial_only_edges.iter().chain(&final_only_edges) {
+            relevant.insert(e.from_id);
+            relevant.insert(e.to_id);
         }
-        ids.into_iter().collect()
+        SceneDiff {
+            changed: changed.into_iter().collect(),
+            relevant: relevant.into_iter().collect(),
+            initial_only_edges,
+            final_only_edges,
+        }
+    }
+
+    /// Ids of the objects that change between the initial and the final graph
+    /// ([`SceneDiff::relevant`]), ascending.
+    pub fn relevant_ids(&self) -> Vec<u32> {
+        self.diff().relevant
     }
 
     /// Edges of the initial graph whose two ends are both among `ids`.
@@ -132,6 +165,10 @@ mod tests {
                    "edges": [{"from_id": 2, "relation_type": "INSIDE", "to_id": 3}]}),
         );
         assert_eq!(s.relevant_ids(), vec![1, 2, 3, 4]);
+        let d = s.diff();
+        assert_eq!(d.changed, vec![1]);
+        assert_eq!(d.initial_only_edges.len(), 1);
+        assert_eq!(d.final_only_edges[0].relation_type, "INSIDE");
     }
 
     #[test]
