@@ -11,7 +11,7 @@ use super::{Vars, definition_text, predicates_block};
 use crate::data::*;
 use crate::template::pyrepr::{Py, str_list};
 use serde_json::{Value, json};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 
 const RES: &str = "virtualhome_eval/resources/";
 
@@ -92,7 +92,7 @@ impl Shared {
             return self.fill_transition(transition, vars);
         }
         let scene = data.vh_scene(&script.file_id)?;
-        let diff = Diff::of(&scene);
+        let diff = scene.diff();
         match self.task {
             Task::GoalInterpretation => self.fill_goal_interpretation(inst, &scene, &diff, vars),
             Task::SubgoalDecomposition => fill_subgoal(&scene, &diff, &script.goal, vars),
@@ -106,14 +106,14 @@ impl Shared {
         &self,
         inst: &Instance,
         scene: &VhScene,
-        diff: &Diff,
+        diff: &SceneDiff,
         vars: &mut Vars,
     ) {
         let mut text = String::new();
         let mut json_objects = Vec::new();
         let mut has_character = false;
         let mut last: Option<(String, String)> = None;
-        for id in &diff.all {
+        for id in &diff.relevant {
             let Some(node) = scene.initial.node(*id) else {
                 continue;
             };
@@ -214,57 +214,6 @@ impl Shared {
     }
 }
 
-/// `filter_unique_subdicts` of the initial and final graph, and the ids derived from it.
-struct Diff {
-    /// Ids of nodes that differ (the organizers' `existing_nodes`), ascending.
-    changed: Vec<u32>,
-    /// Every relevant id: changed nodes and both ends of changed edges, ascending.
-    all: Vec<u32>,
-    /// Edges only in the initial graph, in file order.
-    initial_edges: Vec<GraphEdge>,
-}
-
-impl Diff {
-    fn of(scene: &VhScene) -> Diff {
-        let norm = |n: &GraphNode| {
-            let mut n = n.clone();
-            n.properties.sort();
-            n.states.sort();
-            n
-        };
-        let init: Vec<GraphNode> = scene.initial.nodes.iter().map(norm).collect();
-        let last: Vec<GraphNode> = scene.final_state.nodes.iter().map(norm).collect();
-        let mut changed = BTreeSet::new();
-        for (side, other) in [(&init, &last), (&last, &init)] {
-            for n in side.iter() {
-                if !other.contains(n) {
-                    changed.insert(n.id);
-                }
-            }
-        }
-        let unique = |a: &SceneGraph, b: &SceneGraph| -> Vec<GraphEdge> {
-            let mut seen = BTreeSet::new();
-            a.edges
-                .iter()
-                .filter(|e| !b.edges.contains(e) && seen.insert((*e).clone()))
-                .cloned()
-                .collect()
-        };
-        let initial_edges = unique(&scene.initial, &scene.final_state);
-        let final_edges = unique(&scene.final_state, &scene.initial);
-        let mut all = changed.clone();
-        for e in initial_edges.iter().chain(&final_edges) {
-            all.insert(e.from_id);
-            all.insert(e.to_id);
-        }
-        Diff {
-            changed: changed.into_iter().collect(),
-            all: all.into_iter().collect(),
-            initial_edges,
-        }
-    }
-}
-
 fn sorted(v: &[String]) -> Vec<String> {
     let mut v = v.to_vec();
     v.sort();
@@ -298,7 +247,7 @@ fn state_predicate(relation: &str) -> &str {
     }
 }
 
-fn fill_subgoal(scene: &VhScene, diff: &Diff, goal: &VhGoal, vars: &mut Vars) {
+fn fill_subgoal(scene: &VhScene, diff: &SceneDiff, goal: &VhGoal, vars: &mut Vars) {
     let none_if_empty = |lines: Vec<String>| {
         if lines.is_empty() {
             "None".to_string()
@@ -310,7 +259,7 @@ fn fill_subgoal(scene: &VhScene, diff: &Diff, goal: &VhGoal, vars: &mut Vars) {
         .initial
         .nodes
         .iter()
-        .filter(|n| diff.all.contains(&n.id))
+        .filter(|n| diff.relevant.contains(&n.id))
         .map(|n| {
             format!(
                 "| {}.{} | {} | {} |",
@@ -329,7 +278,7 @@ fn fill_subgoal(scene: &VhScene, diff: &Diff, goal: &VhGoal, vars: &mut Vars) {
             }
         }
     }
-    for e in &diff.initial_edges {
+    for e in &diff.initial_only_edges {
         // The organizers' BETWEEN pairing never fires (its list starts empty), and CLOSE is skipped.
         if e.relation_type == "BETWEEN" || e.relation_type == "CLOSE" {
             continue;
@@ -395,10 +344,10 @@ fn relation(r: &str) -> String {
     }
 }
 
-fn fill_action_sequencing(scene: &VhScene, diff: &Diff, goal: &VhGoal, vars: &mut Vars) {
+fn fill_action_sequencing(scene: &VhScene, diff: &SceneDiff, goal: &VhGoal, vars: &mut Vars) {
     let mut objects = String::from("Objects in the scene:\n");
     let mut json_objects = Vec::new();
-    for id in &diff.all {
+    for id in &diff.relevant {
         if let Some(n) = scene.initial.node(*id) {
             let props = sorted(&n.properties);
             objects.push_str(&format!(
@@ -424,7 +373,7 @@ fn fill_action_sequencing(scene: &VhScene, diff: &Diff, goal: &VhGoal, vars: &mu
         }
     }
     change.push_str("\nEdges:\n");
-    for e in &diff.initial_edges {
+    for e in &diff.initial_only_edges {
         let rel = if e.relation_type == "CLOSE" {
             "NEAR"
         } else {
