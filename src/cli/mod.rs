@@ -264,7 +264,7 @@ impl From<std::io::Error> for Failure {
 /// A command whose issue has not landed yet: says so and which commands work.
 fn not_built(what: &str, issue: &str) -> Result<(), Failure> {
     Err(Failure::other(format!(
-        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw` (the TUI, browsing), `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`, `eaiw cache stats|clear`."
+        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw` (the TUI, browsing), `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`, `eaiw templates`, `eaiw prompts`, `eaiw cache stats|clear`."
     )))
 }
 
