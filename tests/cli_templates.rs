@@ -94,7 +94,8 @@ fn templates_list_shows_official_and_ours_and_check_reports_locations() {
     let out = eaiw(&["templates", "list"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(text.matches("official").count(), 8 + 8, "{text}");
+    let official_rows = text.lines().filter(|l| l.starts_with("official ")).count();
+    assert_eq!(official_rows, 8, "{text}");
     assert!(text.contains("predicate_table"), "{text}");
 
     let dir = tempfile::tempdir().unwrap();
