@@ -108,3 +108,26 @@ fn templates_list_shows_official_and_ours_and_check_reports_locations() {
     assert!(text.contains("bad.md:4:8"), "{text}");
     assert!(text.contains("did you mean `task_name`?"), "{text}");
 }
+
+#[test]
+fn official_prompt_file_equals_the_package_file_for_virtualhome_subgoals() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let member = "virtualhome_eval/evaluation/subgoal_decomposition/prompts/helm_prompts.json";
+    let package: serde_json::Value = data.package().read_json(member).unwrap();
+    let out = eaiw(&[
+        "prompts",
+        "--env",
+        "virtualhome",
+        "--task",
+        "subgoal_decomposition",
+        "--template",
+        "official",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ours: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(ours, package);
+}
