@@ -7,7 +7,7 @@
 
 use super::{Failure, PromptsArgs};
 use crate::data::{EaiData, Instance, Pair};
-use crate::template::official::{official_prompt, organizers_template};
+use crate::template::select::{Choice, OFFICIAL};
 use crate::template::{Library, Variables, library::DEFAULT_DIR};
 use std::io::Write;
 use std::path::Path;
@@ -17,15 +17,13 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
     let data = EaiData::fetch_and_open()?;
     let set = data.pair(pair)?;
     let lib = Library::scan(Path::new(DEFAULT_DIR));
-    if args.template != "official"
-        && let Some(e) = lib.errors.iter().find(|e| {
-            Path::new(&e.at.file)
-                .file_stem()
-                .is_some_and(|s| s == args.template.as_str())
-        })
-    {
-        return Err(Failure::input(e.to_string()));
-    }
+    let choice = Choice::resolve(&data, &lib, pair, &args.template).map_err(|e| {
+        if args.template == OFFICIAL {
+            Failure::other(e)
+        } else {
+            Failure::input(e)
+        }
+    })?;
     let vars = Variables::new(&data, pair)?;
     let instances: Vec<&Instance> = if args.ids.is_empty() {
         set.iter().collect()
@@ -35,34 +33,12 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
             .map(|id| set.find(id))
             .collect::<Result<_, _>>()?
     };
-    let organizers_cache;
     let mut entries = Vec::with_capacity(instances.len());
-    if args.template == "official" {
-        organizers_cache =
-            organizers_template(&data, pair).map_err(|e| Failure::other(e.to_string()))?;
-        for inst in instances {
-            let p = official_prompt(organizers_cache.as_ref(), inst, || vars.compute(inst))
-                .map_err(Failure::other)?;
-            // The package's prompt files hold the user prompt alone; so does ours.
-            entries.push(entry(inst, pair, &p.user));
-        }
-    } else {
-        let t = lib.find(pair, &args.template).ok_or_else(|| {
-            let names: Vec<&str> = lib.for_pair(pair).map(|t| t.meta.name.as_str()).collect();
-            Failure::input(format!(
-                "no template `{}` for {pair} in {DEFAULT_DIR}/; have: official{}{}",
-                args.template,
-                if names.is_empty() { "" } else { ", " },
-                names.join(", ")
-            ))
-        })?;
-        for inst in instances {
-            let v = vars.compute(inst)?;
-            let p = t
-                .render(&inst.id.to_string(), &v)
-                .map_err(|e| Failure::other(e.to_string()))?;
-            entries.push(entry(inst, pair, &p.joined()));
-        }
+    for inst in instances {
+        let p = choice.render(&vars, inst).map_err(Failure::other)?;
+        // The package's prompt files hold the user prompt alone; so does `official`.
+        let text = if choice.is_official() { p.user } else { p.joined() };
+        entries.push(entry(inst, pair, &text));
     }
     let json = serde_json::to_string_pretty(&entries).map_err(|e| Failure::other(e.to_string()))?;
     match &args.out {
