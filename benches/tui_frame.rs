@@ -4,11 +4,13 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eaiw::data::EaiData;
+use eaiw::template::Library;
 use eaiw::tui::app::App;
 use eaiw::tui::keys::Action;
 use eaiw::tui::{DEFAULT_PAIR, draw};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
+use std::path::Path;
 use std::sync::Arc;
 
 fn frames(c: &mut Criterion) {
@@ -18,13 +20,27 @@ fn frames(c: &mut Criterion) {
     group.bench_function("first frame (open data + load pair + draw)", |b| {
         b.iter(|| {
             let data = Arc::new(EaiData::open_cached().unwrap());
-            let app = App::new(data, DEFAULT_PAIR, None, None).unwrap();
+            let app = App::new(
+                data,
+                DEFAULT_PAIR,
+                None,
+                None,
+                Library::scan(Path::new("templates")),
+            )
+            .unwrap();
             let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
             terminal.draw(|f| draw::draw(f, &app)).unwrap();
         })
     });
     let data = Arc::new(EaiData::open_cached().unwrap());
-    let mut app = App::new(data, DEFAULT_PAIR, None, None).unwrap();
+    let mut app = App::new(
+        data,
+        DEFAULT_PAIR,
+        None,
+        None,
+        Library::scan(Path::new("templates")),
+    )
+    .unwrap();
     let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
     group.bench_function("move selection + redraw", |b| {
         b.iter(|| {

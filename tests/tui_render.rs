@@ -1,11 +1,13 @@
 //! The real TUI app drawn into ratatui's `TestBackend`, driven by key events.
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::template::Library;
 use eaiw::tui::app::App;
 use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
 fn data() -> Arc<EaiData> {
@@ -14,8 +16,16 @@ fn data() -> Arc<EaiData> {
         .clone()
 }
 
+fn library() -> Library {
+    Library::scan(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("templates")
+            .as_path(),
+    )
+}
+
 fn app(pair: Pair) -> App {
-    App::new(data(), pair, None, None).unwrap()
+    App::new(data(), pair, None, None, library()).unwrap()
 }
 
 fn keys(app: &mut App, text: &str) {
@@ -114,16 +124,109 @@ fn switching_task_and_environment_reloads_list_and_detail() {
         Pair::new(Env::Behavior, Task::SubgoalDecomposition)
     );
     assert_eq!(app.set.len(), 100);
-    assert!(app.detail_text().contains("Official prompt: user"));
+    let text = app.detail_text();
+    assert!(
+        text.contains("── system ──") && text.contains("── user ──"),
+        "{text}"
+    );
+    assert!(
+        text.contains("Target Task: assembling_gift_baskets"),
+        "{text}"
+    );
     keys(&mut app, "[[");
     assert_eq!(app.pair.task, Task::TransitionModeling);
 }
 
 #[test]
-fn the_official_prompt_tab_says_when_the_package_has_none() {
+fn the_official_prompt_of_virtualhome_goal_interpretation_is_the_organizers_template_filled() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "2");
-    assert!(app.detail_text().contains("ships no pre-generated prompt"));
+    let text = app.detail_text();
+    assert!(text.starts_with("Template `official`"), "{text}");
+    assert!(text.contains("Goal name: Wash clothes"), "{text}");
+}
+
+#[test]
+fn t_cycles_through_the_templates_of_the_pair() {
+    let mut app = app(DEFAULT_PAIR);
+    keys(&mut app, "2t");
+    assert_ne!(app.template, "official");
+    let text = app.detail_text().to_string();
+    assert!(
+        text.starts_with(&format!("Template `{}`", app.template)),
+        "{text}"
+    );
+    assert!(
+        text.contains("Wash clothes"),
+        "rendered for the selected instance:\n{text}"
+    );
+    let s = self::text(&screen(&app, 120, 30));
+    assert!(s.contains(&format!("template: {}", app.template)), "{s}");
+    let count = 1 + app.library.for_pair(DEFAULT_PAIR).count();
+    for _ in 1..count {
+        keys(&mut app, "t");
+    }
+    assert_eq!(app.template, "official", "wraps around");
+}
+
+#[test]
+fn saving_a_template_in_an_editor_reloads_it_live_and_a_broken_save_keeps_the_last_good() {
+    use eaiw::template::watch::TemplateWatcher;
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&folder).unwrap();
+    let file = folder.join("mine.md");
+    let front = "---\nname: mine\ndescription: a test template\ndialect: markers\nmarkers: task_name\n---\n";
+    std::fs::write(&file, format!("{front}First version for <task_name>.\n")).unwrap();
+    let (_watcher, reloads) = TemplateWatcher::start(dir.path()).unwrap();
+    let mut app = App::new(
+        data(),
+        DEFAULT_PAIR,
+        Some("mine"),
+        None,
+        Library::scan(dir.path()),
+    )
+    .unwrap();
+    keys(&mut app, "2");
+    assert!(
+        app.detail_text()
+            .contains("First version for Wash clothes.")
+    );
+
+    let wait_until = |app: &mut App, what: &str, done: &dyn Fn(&App) -> bool| {
+        let start = Instant::now();
+        while !done(app) {
+            assert!(
+                start.elapsed() < Duration::from_secs(30),
+                "no reload: {what}"
+            );
+            if let Ok(r) = reloads.recv_timeout(Duration::from_millis(200)) {
+                handle(app, AppEvent::Template(Box::new(r)));
+            }
+        }
+    };
+    std::fs::write(&file, format!("{front}Second version for <task_name>.\n")).unwrap();
+    wait_until(&mut app, "second version", &|a| {
+        a.detail_text().contains("Second version for Wash clothes.")
+    });
+
+    std::fs::write(&file, format!("{front}Broken <task_nmae> here.\n")).unwrap();
+    wait_until(&mut app, "broken save", &|a| {
+        matches!(&a.status, eaiw::tui::app::Status::Error(_))
+    });
+    let eaiw::tui::app::Status::Error(msg) = &app.status else {
+        unreachable!()
+    };
+    assert!(
+        msg.contains("mine.md:7:") && msg.contains("task_name"),
+        "{msg}"
+    );
+    assert!(
+        app.detail_text()
+            .contains("Second version for Wash clothes."),
+        "last good kept"
+    );
 }
 
 #[test]

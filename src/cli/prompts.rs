@@ -37,7 +37,11 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
     for inst in instances {
         let p = choice.render(&vars, inst).map_err(Failure::other)?;
         // The package's prompt files hold the user prompt alone; so does `official`.
-        let text = if choice.is_official() { p.user } else { p.joined() };
+        let text = if choice.is_official() {
+            p.user
+        } else {
+            p.joined()
+        };
         entries.push(entry(inst, pair, &text));
     }
     let json = serde_json::to_string_pretty(&entries).map_err(|e| Failure::other(e.to_string()))?;

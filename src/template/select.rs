@@ -21,7 +21,12 @@ pub enum Choice {
 impl Choice {
     /// Finds `name` for `pair`: `official`, or a compiled template of `lib`.
     /// A name whose file does not compile reports that file's error.
-    pub fn resolve(data: &EaiData, lib: &Library, pair: Pair, name: &str) -> Result<Choice, String> {
+    pub fn resolve(
+        data: &EaiData,
+        lib: &Library,
+        pair: Pair,
+        name: &str,
+    ) -> Result<Choice, String> {
         if name == OFFICIAL {
             return organizers_template(data, pair)
                 .map(Choice::Official)
@@ -55,7 +60,8 @@ impl Choice {
             }
             Choice::Library(t) => {
                 let v = vars.compute(inst).map_err(|e| e.to_string())?;
-                t.render(&inst.id.to_string(), &v).map_err(|e| e.to_string())
+                t.render(&inst.id.to_string(), &v)
+                    .map_err(|e| e.to_string())
             }
         }
     }

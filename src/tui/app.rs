@@ -2,8 +2,11 @@
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
 use super::keys::Action;
-use crate::data::describe::{render, render_prompt};
+use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
+use crate::template::select::{Choice, OFFICIAL, names};
+use crate::template::watch::Reload;
+use crate::template::{Library, Prompt, Variables};
 use std::cell::Cell;
 use std::sync::Arc;
 
@@ -40,6 +43,7 @@ pub enum Status {
 pub struct Detail {
     pub index: usize,
     pub truth: Result<String, String>,
+    /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
 }
 
@@ -48,7 +52,11 @@ pub struct App {
     data: Arc<EaiData>,
     pub pair: Pair,
     pub set: Arc<InstanceSet>,
+    /// The compiled templates of `templates/`, kept current by the watcher.
+    pub library: Library,
+    /// The chosen template's name, and the template itself or why it is unusable.
     pub template: String,
+    choice: Result<Choice, String>,
     pub filter: String,
     /// Indices into `set` of the instances that pass the filter.
     pub visible: Vec<usize>,
@@ -71,35 +79,39 @@ pub struct App {
 }
 
 impl App {
-    /// Opens the workbench on `pair`. `template` other than `official` and a
-    /// provider are accepted but not built yet: the status line says so.
+    /// Opens the workbench on `pair` with `template` (default `official`) of
+    /// `library`. Running through a provider is not built in the TUI yet: the
+    /// status line says so.
     pub fn new(
         data: Arc<EaiData>,
         pair: Pair,
         template: Option<&str>,
         provider: Option<&str>,
+        library: Library,
     ) -> Result<App, DataError> {
         let set = data.pair(pair)?;
         let mut status = Status::Info(
-            "no provider configured: running templates is not built yet (issue #4) · ? for help"
+            "running templates from the TUI is not built yet (issue #8) · t: next template · ? for help"
                 .to_string(),
         );
         if let Some(p) = provider {
             status = Status::Error(format!(
-                "provider `{p}`: providers are not built yet (issue #4); browsing only"
+                "provider `{p}`: running from the TUI is not built yet (issue #8); browsing only"
             ));
         }
-        if let Some(t) = template.filter(|t| *t != "official") {
-            status = Status::Error(format!(
-                "template `{t}`: templates are not built yet (issue #3); showing the official prompt"
-            ));
+        let template = template.unwrap_or(OFFICIAL).to_string();
+        let choice = Choice::resolve(&data, &library, pair, &template);
+        if let Err(e) = &choice {
+            status = Status::Error(e.clone());
         }
         let mut app = App {
             data,
             pair,
             visible: (0..set.len()).collect(),
             set,
-            template: "official".to_string(),
+            library,
+            template,
+            choice,
             filter: String::new(),
             cursor: 0,
             focus: Focus::List,
@@ -161,6 +173,7 @@ impl App {
             Action::ShowPrompt => self.set_tab(DetailTab::Prompt),
             Action::NextTask => self.step_task(1),
             Action::PrevTask => self.step_task(Task::ALL.len() - 1),
+            Action::NextTemplate => self.next_template(),
             Action::SwitchEnv => {
                 let env = match self.pair.env {
                     Env::VirtualHome => Env::Behavior,
@@ -254,6 +267,72 @@ impl App {
         self.switch_pair(Pair::new(self.pair.env, task));
     }
 
+    fn next_template(&mut self) {
+        let all = names(&self.library, self.pair);
+        let i = all
+            .iter()
+            .position(|n| *n == self.template)
+            .map_or(0, |i| (i + 1) % all.len());
+        self.select_template(&all[i]);
+    }
+
+    /// Uses the template `name` of the current pair from now on.
+    pub fn select_template(&mut self, name: &str) {
+        self.template = name.to_string();
+        self.choice = Choice::resolve(&self.data, &self.library, self.pair, name);
+        self.status = match &self.choice {
+            Ok(_) => Status::Info(format!("template {name}")),
+            Err(e) => Status::Error(e.clone()),
+        };
+        self.rerender();
+    }
+
+    /// A template file changed on disk: update the library, keep the last good
+    /// version of a broken file, and re-render.
+    pub fn apply_reload(&mut self, reload: Reload) {
+        match reload {
+            Reload::Updated(t) => {
+                let same = |file: &str| same_file(file, &t.file);
+                self.library.errors.retain(|e| !same(&e.at.file));
+                self.library.templates.retain(|old| !same(&old.file));
+                let name = t.meta.name.clone();
+                let ours = t.meta.pair == self.pair && name == self.template;
+                self.status = Status::Info(format!("reloaded {}", t.file));
+                self.library.templates.push(t);
+                self.library.templates.sort_by(|a, b| a.file.cmp(&b.file));
+                if ours {
+                    self.choice = Choice::resolve(&self.data, &self.library, self.pair, &name);
+                }
+            }
+            Reload::Broken { error, .. } => {
+                // The library still holds the last good version of the file.
+                self.status = Status::Error(format!("{error} (still using the last good version)"));
+            }
+            Reload::Removed { path } => {
+                let file = path.display().to_string();
+                self.library
+                    .templates
+                    .retain(|t| !same_file(&t.file, &file));
+                self.status = Status::Info(format!("{file} was removed"));
+                if self.library.find(self.pair, &self.template).is_none()
+                    && self.template != OFFICIAL
+                {
+                    self.template = OFFICIAL.to_string();
+                    self.choice = Choice::resolve(&self.data, &self.library, self.pair, OFFICIAL);
+                }
+            }
+            Reload::WatchError(e) => self.status = Status::Error(format!("template watcher: {e}")),
+        }
+        self.rerender();
+    }
+
+    fn rerender(&mut self) {
+        self.detail = None;
+        let scroll = self.detail_scroll;
+        self.refresh_detail();
+        self.detail_scroll = scroll;
+    }
+
     /// Shows another pair, keeping the selected instance when it exists there.
     pub fn switch_pair(&mut self, pair: Pair) {
         let keep = self.selected().map(|i| i.id.to_string());
@@ -262,6 +341,10 @@ impl App {
                 self.pair = pair;
                 self.set = set;
                 self.detail = None;
+                if self.library.find(pair, &self.template).is_none() {
+                    self.template = OFFICIAL.to_string();
+                }
+                self.choice = Choice::resolve(&self.data, &self.library, pair, &self.template);
                 self.cursor = 0;
                 self.list_offset.set(0);
                 self.set_filter(self.filter.clone());
@@ -356,11 +439,19 @@ impl App {
             Ok::<_, DataError>(text)
         })()
         .map_err(|e| e.to_string());
-        let mut prompt = String::new();
-        render_prompt(&mut prompt, inst);
-        if prompt.is_empty() {
-            prompt = "The package ships no pre-generated prompt for this pair: the organizers generate it.\nRendering the `official` template here comes with the templates (issue #3).".to_string();
+        let prompt = match &self.choice {
+            Err(e) => Err(e.clone()),
+            Ok(choice) => Variables::new(&self.data, self.pair)
+                .map_err(|e| e.to_string())
+                .and_then(|vars| choice.render(&vars, inst)),
         }
+        .map(|p| prompt_text(&self.template, &p))
+        .unwrap_or_else(|e| {
+            format!(
+                "The template `{}` does not render here:\n\n{e}",
+                self.template
+            )
+        });
         self.detail = Some(Detail {
             index,
             truth,
@@ -381,4 +472,23 @@ impl App {
             },
         }
     }
+}
+
+/// Two spellings of one template file (relative as scanned, absolute from the watcher).
+fn same_file(a: &str, b: &str) -> bool {
+    let canon = |p: &str| std::fs::canonicalize(p).unwrap_or_else(|_| p.into());
+    a == b || canon(a) == canon(b)
+}
+
+/// The prompt as the detail pane shows it: system part, then user part.
+fn prompt_text(template: &str, p: &Prompt) -> String {
+    let mut out = format!("Template `{template}`\n\n");
+    if let Some(system) = &p.system {
+        out.push_str("── system ──\n");
+        out.push_str(system);
+        out.push_str("\n\n");
+    }
+    out.push_str("── user ──\n");
+    out.push_str(&p.user);
+    out
 }

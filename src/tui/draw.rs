@@ -122,7 +122,7 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         Span::raw(" "),
         tab("1 ground truth", app.tab == DetailTab::Truth),
         Span::raw(" │ "),
-        tab("2 official prompt", app.tab == DetailTab::Prompt),
+        tab("2 prompt", app.tab == DetailTab::Prompt),
         Span::raw(" "),
     ]);
     let block = pane(String::new(), app.focus == Focus::Detail).title(title);
@@ -190,7 +190,7 @@ fn draw_help(frame: &mut Frame, area: Rect) {
         .collect();
     lines.push(Line::raw(""));
     lines.push(Line::styled(
-        "Built: browsing the data. Not built yet: templates, runs, scores, sessions.",
+        "Built: browsing, templates with live reload. Not built yet: runs, scores, sessions.",
         Style::new().fg(Color::DarkGray),
     ));
     frame.render_widget(Clear, popup);

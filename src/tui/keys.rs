@@ -22,6 +22,7 @@ pub enum Action {
     NextTask,
     PrevTask,
     SwitchEnv,
+    NextTemplate,
     StartFilter,
     StartJump,
     /// A key that belongs to a part that is not built yet.
@@ -110,12 +111,13 @@ pub fn normal(key: KeyEvent) -> Option<Action> {
         KeyCode::Char(']') => Action::NextTask,
         KeyCode::Char('[') => Action::PrevTask,
         KeyCode::Char('e') => Action::SwitchEnv,
+        KeyCode::Char('t') => Action::NextTemplate,
         KeyCode::Char('/') => Action::StartFilter,
         KeyCode::Char(':') => Action::StartJump,
-        KeyCode::Char('r') => {
-            Action::NotBuilt("running a template (providers, issue #4; TUI run, issue #8)")
-        }
-        KeyCode::Char('E') => Action::NotBuilt("editing templates (issue #3 and #8)"),
+        KeyCode::Char('r') => Action::NotBuilt("running a template from the TUI (issue #8)"),
+        KeyCode::Char('E') => Action::NotBuilt(
+            "the in-TUI editor (issue #8); edit the template file in your editor, it reloads on save",
+        ),
         KeyCode::Char('s') => Action::NotBuilt("sessions (issue #9)"),
         _ => return None,
     })

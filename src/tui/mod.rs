@@ -9,6 +9,9 @@ pub mod draw;
 pub mod keys;
 
 use crate::data::{self, DataError, EaiData, Env, Pair, Task};
+use crate::template::Library;
+use crate::template::library::DEFAULT_DIR;
+use crate::template::watch::{Reload, TemplateWatcher};
 use app::App;
 use ratatui::Terminal;
 use ratatui::backend::Backend;
@@ -21,6 +24,8 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 pub enum AppEvent {
     Key(KeyEvent),
     Resize,
+    /// A template file changed on disk.
+    Template(Box<Reload>),
 }
 
 /// Why the TUI could not start or stopped.
@@ -39,7 +44,8 @@ pub const DEFAULT_PAIR: Pair = Pair {
 };
 
 /// Starts the workbench in the terminal. A missing dataset is fetched first,
-/// with pip's progress on the plain terminal.
+/// with pip's progress on the plain terminal. Templates come from
+/// `templates/` under the working directory, watched for live reload.
 pub fn run(
     env: Option<Env>,
     task: Option<Task>,
@@ -51,8 +57,13 @@ pub fn run(
         env.unwrap_or(DEFAULT_PAIR.env),
         task.unwrap_or(DEFAULT_PAIR.task),
     );
-    let mut app = App::new(data, pair, template, provider)?;
+    let dir = std::path::Path::new(DEFAULT_DIR);
+    let mut app = App::new(data, pair, template, provider, Library::scan(dir))?;
     let (tx, rx) = channel();
+    let _watcher = dir
+        .is_dir()
+        .then(|| watch_templates(dir, tx.clone()))
+        .flatten();
     spawn_input(tx);
     let mut terminal = ratatui::init();
     let result = event_loop(&mut terminal, &mut app, &rx, suspend);
@@ -72,6 +83,20 @@ fn open_or_fetch() -> Result<EaiData, DataError> {
         }
         other => other,
     }
+}
+
+/// Forwards template reloads into the event channel; `None` (and no live
+/// reload) when the directory cannot be watched.
+fn watch_templates(dir: &std::path::Path, tx: Sender<AppEvent>) -> Option<TemplateWatcher> {
+    let (watcher, reloads) = TemplateWatcher::start(dir).ok()?;
+    std::thread::spawn(move || {
+        for r in reloads {
+            if tx.send(AppEvent::Template(Box::new(r))).is_err() {
+                break;
+            }
+        }
+    });
+    Some(watcher)
 }
 
 /// Reads terminal events on a thread of its own and forwards them.
@@ -122,7 +147,11 @@ where
 
 /// Applies one event to the app.
 pub fn handle(app: &mut App, ev: AppEvent) {
-    let AppEvent::Key(key) = ev else { return };
+    let key = match ev {
+        AppEvent::Key(key) => key,
+        AppEvent::Template(reload) => return app.apply_reload(*reload),
+        AppEvent::Resize => return,
+    };
     let action = if app.input.is_some() {
         keys::input(key)
     } else {
