@@ -2,6 +2,7 @@
 //! benchmark. The library is the pipeline (see `docs/ARCHITECTURE.md`); the
 //! `eaiw` binary is a thin command line over it.
 
+pub mod atomic;
 pub mod cli;
 pub mod data;
 pub mod llm;

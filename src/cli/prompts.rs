@@ -46,7 +46,7 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
     }
     let json = serde_json::to_string_pretty(&entries).map_err(|e| Failure::other(e.to_string()))?;
     match &args.out {
-        Some(path) => std::fs::write(path, json + "\n")
+        Some(path) => crate::atomic::write(path, (json + "\n").as_bytes())
             .map_err(|e| Failure::other(format!("writing {}: {e}", path.display())))?,
         None => writeln!(out, "{json}")?,
     }
