@@ -4,4 +4,6 @@
 
 pub mod cli;
 pub mod data;
+pub mod sim;
+pub mod task;
 pub mod tui;

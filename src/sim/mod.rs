@@ -1,0 +1,4 @@
+//! Symbolic simulators that execute an agent's plan the way the official EAI
+//! evaluators do.
+
+pub mod virtualhome;

@@ -1,0 +1,5 @@
+//! Scoring of agent replies per task, in parity with the official evaluators.
+
+pub mod vh_action_sequencing;
+mod vh_as_reply;
+pub mod vh_pyset;
