@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::collections::{BTreeSet, HashSet};
+use std::collections::{BTreeSet, HashMap, HashSet};
 
 /// The initial and final graph of one script (`init_and_final_graphs/.../file<ID>.json`).
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -52,13 +52,33 @@ impl SceneGraph {
     }
 }
 
+/// A node as the official diff compares it: properties and states sorted.
+type NodeKey<'a> = (
+    u32,
+    &'a str,
+    Option<&'a str>,
+    Vec<&'a str>,
+    Vec<&'a str>,
+    Option<&'a str>,
+    Option<&'a Value>,
+);
+
 impl GraphNode {
-    /// The node as the official diff compares it: properties and states sorted.
-    fn normalized(&self) -> GraphNode {
-        let mut n = self.clone();
-        n.properties.sort();
-        n.states.sort();
-        n
+    fn key(&self) -> NodeKey<'_> {
+        fn sorted(v: &[String]) -> Vec<&str> {
+            let mut v: Vec<&str> = v.iter().map(String::as_str).collect();
+            v.sort_unstable();
+            v
+        }
+        (
+            self.id,
+            &self.class_name,
+            self.category.as_deref(),
+            sorted(&self.properties),
+            sorted(&self.states),
+            self.prefab_name.as_deref(),
+            self.bounding_box.as_ref(),
+        )
     }
 }
 
@@ -69,22 +89,21 @@ impl VhScene {
     /// ends of every edge present in only one graph. Ascending ids.
     pub fn relevant_ids(&self) -> Vec<u32> {
         let mut ids = BTreeSet::new();
-        let initial: Vec<GraphNode> = self
-            .initial
-            .nodes
-            .iter()
-            .map(GraphNode::normalized)
-            .collect();
-        let last: Vec<GraphNode> = self
-            .final_state
-            .nodes
-            .iter()
-            .map(GraphNode::normalized)
-            .collect();
+        // Equal nodes have equal ids: compare each node only with the other
+        // side's nodes of the same id.
+        fn keys(nodes: &[GraphNode]) -> HashMap<u32, Vec<NodeKey<'_>>> {
+            let mut m: HashMap<u32, Vec<NodeKey<'_>>> = HashMap::new();
+            for n in nodes {
+                m.entry(n.id).or_default().push(n.key());
+            }
+            m
+        }
+        let (initial, last) = (keys(&self.initial.nodes), keys(&self.final_state.nodes));
         for (side, other) in [(&initial, &last), (&last, &initial)] {
-            for n in side.iter() {
-                if !other.contains(n) {
-                    ids.insert(n.id);
+            for (id, nodes) in side {
+                let same = other.get(id).map(Vec::as_slice).unwrap_or(&[]);
+                if nodes.iter().any(|n| !same.contains(n)) {
+                    ids.insert(*id);
                 }
             }
         }
