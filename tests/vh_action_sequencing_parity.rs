@@ -160,6 +160,7 @@ fn corpus_variants_match_the_official_evaluator() {
     let Some(root) = shared("parity/virtualhome/action_sequencing") else {
         return;
     };
+    let t = std::time::Instant::now();
     let insts = instances();
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
         .expect("corpus")

@@ -26,7 +26,7 @@ use super::vh_as_reply::{Parsed, ReplyAction, parse_reply, py_str, to_json};
 use super::vh_pyset::python_set_order;
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
-    ErrorCode, Scene, SceneError, St, StepChange, VhState, execute, parse_script_line,
+    ErrorCode, History, Scene, SceneError, St, StepChange, VhState, execute, parse_script_line,
     relabel_temporal_order,
 };
 use serde::Serialize;
@@ -332,7 +332,7 @@ pub fn score(inst: &AsInstance, llm_output: &str) -> InstanceResult {
 fn simulate(inst: &AsInstance, lines: &[String], r: &mut InstanceResult) {
     let scene = &inst.scene;
     let mut state = scene.initial_state();
-    let mut history: Vec<VhState> = vec![state.clone()];
+    let mut history = History::new(scene.initial());
     let mut done: Vec<&str> = Vec::new();
     let mut stop: Option<ErrorCode> = None;
     for line in lines {
@@ -373,10 +373,10 @@ fn simulate(inst: &AsInstance, lines: &[String], r: &mut InstanceResult) {
                     ok: true,
                     error_type: None,
                     messages: Vec::new(),
-                    change,
+                    change: change.clone(),
                 });
                 done.push(line);
-                history.push(state.clone());
+                history.push(change);
             }
             Err((code, messages)) => {
                 r.steps.push(Step {

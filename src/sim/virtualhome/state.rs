@@ -188,6 +188,11 @@ impl Scene {
         self.initial.clone()
     }
 
+    /// The state before any action, borrowed.
+    pub fn initial(&self) -> &VhState {
+        &self.initial
+    }
+
     /// The acting character (the `character` node with the lowest id).
     pub fn character(&self) -> u32 {
         self.char_id
