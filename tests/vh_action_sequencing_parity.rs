@@ -208,3 +208,32 @@ fn corpus_variants_match_the_official_evaluator() {
         diffs.join("\n")
     );
 }
+
+#[test]
+fn peer_outputs_match_the_official_summary() {
+    let Some(path) = shared("peer-outputs/v2/virtualhome_action_sequencing_outputs.json") else {
+        return;
+    };
+    let insts = instances();
+    let responses = read_json(&path);
+    // Only scene 1 has ground truth; `scene_1_27_2` is the official `27_2`.
+    let results: Vec<InstanceResult> = responses
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter_map(|r| {
+            let id = r["identifier"].as_str()?.strip_prefix("scene_1_")?;
+            Some(score(
+                &insts[id],
+                r["llm_output"].as_str().expect("llm_output"),
+            ))
+        })
+        .collect();
+    assert_eq!(results.len(), 342);
+    let expected = read_json(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected/vh_action_sequencing_peer_v2_summary.json"),
+    );
+    let diffs = compare_summary("peer_v2", &summarize(&results), &expected);
+    assert!(diffs.is_empty(), "{}", diffs.join("\n"));
+}
