@@ -15,3 +15,6 @@ pub use exec::{Connective, ErrorCode, Failure, Precond, execute};
 pub use script::{Action, ScriptLine, ScriptParseError, parse_script_line};
 pub use state::{EdgeChange, NodeChange, Scene, SceneError, StepChange, VhState};
 pub use types::{Prop, Rel, St};
+
+#[cfg(test)]
+mod tests;
