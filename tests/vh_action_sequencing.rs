@@ -1,16 +1,18 @@
-//! Parity of the Rust action-sequencing scorer with the official evaluator:
-//! every variant of the corpus in `../shared/parity/virtualhome/action_sequencing/`
+//! The action-sequencing scorer against the official evaluator: the gold
+//! programs of the package (official numbers of the corpus runs `gt` and
+//! `gt_dup_first`, needing no shared files), single behaviours, every variant of the corpus in `../shared/parity/virtualhome/action_sequencing/`
 //! (summary to 1e-9 on every metric, `error_info.json` per instance), and the
 //! peer outputs of `../shared/peer-outputs/v2/` against the official summary
 //! committed in `tests/expected/`.
 
-use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::data::{EaiData, Env, Pair, ProgramStep, Task};
 use eaiw::task::vh_action_sequencing::{
     AsInstance, InstanceResult, Metrics, Verdict, score, summarize,
 };
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 fn shared(rel: &str) -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -24,19 +26,179 @@ fn shared(rel: &str) -> Option<PathBuf> {
     }
 }
 
-/// All 342 prepared instances, keyed by the official identifier (`27_2`).
-fn instances() -> HashMap<String, AsInstance> {
-    let data = EaiData::fetch_and_open().expect("data");
-    let set = data
-        .pair(Pair::new(Env::VirtualHome, Task::ActionSequencing))
-        .expect("pair");
-    let mut out = HashMap::new();
-    for inst in set.iter() {
-        let file_id = inst.data.vh_script().expect("vh").file_id.clone();
-        let scene = data.vh_scene(&file_id).expect("scene");
-        out.insert(file_id, AsInstance::new(inst, &scene).expect("instance"));
-    }
-    out
+struct Prepared {
+    /// Package order.
+    order: Vec<String>,
+    by_id: HashMap<String, (AsInstance, Vec<ProgramStep>)>,
+}
+
+/// All 342 prepared instances with their gold programs, keyed by the official
+/// identifier (`27_2`), loaded once for all tests of this file.
+fn prepared() -> &'static Prepared {
+    static PREPARED: OnceLock<Prepared> = OnceLock::new();
+    PREPARED.get_or_init(|| {
+        let data = EaiData::fetch_and_open().expect("data");
+        let set = data
+            .pair(Pair::new(Env::VirtualHome, Task::ActionSequencing))
+            .expect("pair");
+        let mut p = Prepared {
+            order: Vec::new(),
+            by_id: HashMap::new(),
+        };
+        for inst in set.iter() {
+            let script = inst.data.vh_script().expect("vh");
+            let scene = data.vh_scene(&script.file_id).expect("scene");
+            let prepared = AsInstance::new(inst, &scene).expect("instance");
+            p.order.push(script.file_id.clone());
+            p.by_id
+                .insert(script.file_id.clone(), (prepared, script.program.clone()));
+        }
+        p
+    })
+}
+
+fn inst(id: &str) -> &'static AsInstance {
+    &prepared().by_id[id].0
+}
+
+/// A reply in the official format: `{"WALK": ["dining_room", 201], ...}`.
+fn reply(steps: &[ProgramStep]) -> String {
+    let pairs: Vec<String> = steps
+        .iter()
+        .map(|s| {
+            let args: Vec<String> = s
+                .args
+                .iter()
+                .map(|a| format!("\"{}\", {}", a.name, a.id))
+                .collect();
+            format!("\"{}\": [{}]", s.action, args.join(", "))
+        })
+        .collect();
+    format!("{{{}}}", pairs.join(", "))
+}
+
+fn official(values: [f64; 13]) -> Value {
+    let [
+        sr,
+        st,
+        rel,
+        act,
+        tot,
+        exec,
+        parse,
+        hall,
+        arg,
+        order,
+        missing,
+        afford,
+        add,
+    ] = values;
+    serde_json::json!({
+        "goal_evaluation": {"task_success_rate": sr, "state_goal": st, "relation_goal": rel,
+                            "action_goal": act, "total_goal": tot},
+        "trajectory_evaluation": {"execution_success_rate": exec,
+            "grammar_error": {"parsing": parse, "hallucination": hall, "predicate_argument_number": arg},
+            "runtime_error": {"wrong_order": order, "missing_step": missing,
+                              "affordance_error": afford, "additional_step": add}}
+    })
+}
+
+#[test]
+fn gold_programs_give_the_official_numbers() {
+    let p = prepared();
+    let verbatim: Vec<InstanceResult> = p
+        .order
+        .iter()
+        .map(|id| score(inst(id), &reply(&p.by_id[id].1)))
+        .collect();
+    assert_eq!(
+        verbatim
+            .iter()
+            .filter(|r| r.verdict == Verdict::Excluded)
+            .count(),
+        37
+    );
+    // Official summaries of the corpus runs `gt` and `gt_dup_first` (eai-eval 1.0.5).
+    let d = compare_summary(
+        "gt",
+        &summarize(&verbatim),
+        &official([
+            2.623, 5.036, 7.2222, 0.0, 4.4554, 89.2, 0.0, 8.8525, 0.0, 0.3279, 1.6393, 0.0, 0.0,
+        ]),
+    );
+    assert!(d.is_empty(), "{}", d.join("\n"));
+    let doubled: Vec<InstanceResult> = p
+        .order
+        .iter()
+        .map(|id| {
+            let prog = &p.by_id[id].1;
+            let mut steps = prog[..1].to_vec();
+            steps.extend(prog.iter().cloned());
+            score(inst(id), &reply(&steps))
+        })
+        .collect();
+    let d = compare_summary(
+        "gt_dup_first",
+        &summarize(&doubled),
+        &official([
+            86.8852, 85.2518, 91.1111, 83.7838, 86.6337, 89.2, 0.0, 8.8525, 0.0, 0.3279, 1.6393,
+            0.0, 0.0,
+        ]),
+    );
+    assert!(d.is_empty(), "{}", d.join("\n"));
+}
+
+#[test]
+fn single_replies_follow_the_official_quirks() {
+    let i = inst("11_1");
+    let gold = &prepared().by_id["11_1"].1;
+    let nested = score(i, r#"{"actions": [{"WALK": ["bedroom", 67]}]}"#);
+    assert_eq!(
+        (nested.verdict, nested.parsing_count),
+        (Verdict::ParsingError, 2)
+    );
+    let empty = score(i, r#"{"SLEEP": []}"#);
+    assert_eq!(
+        (empty.verdict, empty.parsing_count),
+        (Verdict::ParsingError, 1)
+    );
+    let plugin = score(i, r#"{"WALK": ["bedroom", 67], "PLUGIN": ["bedroom", 67]}"#);
+    assert_eq!(plugin.verdict, Verdict::HallucinationError);
+    let arity = score(i, r#"{"WALK": ["bedroom", 67, "bedroom", 67]}"#);
+    assert_eq!(arity.verdict, Verdict::ParameterError);
+    let copy = score(i, &reply(gold));
+    assert_eq!(
+        (copy.verdict, copy.executable, copy.goals.all_success),
+        (Verdict::GoldCopy, true, false)
+    );
+    let lower = score(i, &reply(gold).replace("WALK", "walk"));
+    assert!(
+        lower
+            .official_crash
+            .as_deref()
+            .unwrap()
+            .starts_with("KeyError")
+    );
+    let short = score(
+        i,
+        r#"{"WALK": ["bedroom", 67], "LOOKAT_SHORT": ["bedroom", 67]}"#,
+    );
+    assert_eq!(short.error_type.as_deref(), Some("unseen_object"));
+    assert_eq!(short.first_failure, Some(1));
+    assert!(
+        short
+            .official_crash
+            .as_deref()
+            .unwrap()
+            .starts_with("TypeError")
+    );
+    // The step trace: what each executed step changed, and the goals met at the end.
+    let mut steps = gold[..1].to_vec();
+    steps.extend(gold.iter().cloned());
+    let run = score(i, &reply(&steps));
+    assert_eq!(run.verdict, Verdict::Executable);
+    assert!(run.goals.all_success && run.steps.iter().all(|s| s.ok));
+    assert!(run.steps.iter().any(|s| !s.change.nodes.is_empty()));
 }
 
 fn read_json(p: &Path) -> Value {
@@ -46,14 +208,14 @@ fn read_json(p: &Path) -> Value {
     .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-fn score_file(insts: &HashMap<String, AsInstance>, responses: &Value) -> Vec<InstanceResult> {
+fn score_file(responses: &Value) -> Vec<InstanceResult> {
     responses
         .as_array()
         .expect("list")
         .iter()
         .map(|r| {
             let id = r["identifier"].as_str().expect("identifier");
-            score(&insts[id], r["llm_output"].as_str().expect("llm_output"))
+            score(inst(id), r["llm_output"].as_str().expect("llm_output"))
         })
         .collect()
 }
@@ -160,8 +322,6 @@ fn corpus_variants_match_the_official_evaluator() {
     let Some(root) = shared("parity/virtualhome/action_sequencing") else {
         return;
     };
-    let t = std::time::Instant::now();
-    let insts = instances();
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
         .expect("corpus")
         .map(|e| e.expect("entry").path())
@@ -173,7 +333,7 @@ fn corpus_variants_match_the_official_evaluator() {
     for dir in &dirs {
         let name = dir.file_name().unwrap().to_str().unwrap().to_string();
         let (input, output) = variant_paths(dir);
-        let results = score_file(&insts, &read_json(&input));
+        let results = score_file(&read_json(&input));
         let ours = summarize(&results);
         if name.starts_with("crash_") {
             // The official run crashed: each response must be flagged as a crash case.
@@ -214,7 +374,6 @@ fn peer_outputs_match_the_official_summary() {
     let Some(path) = shared("peer-outputs/v2/virtualhome_action_sequencing_outputs.json") else {
         return;
     };
-    let insts = instances();
     let responses = read_json(&path);
     // Only scene 1 has ground truth; `scene_1_27_2` is the official `27_2`.
     let results: Vec<InstanceResult> = responses
@@ -224,7 +383,7 @@ fn peer_outputs_match_the_official_summary() {
         .filter_map(|r| {
             let id = r["identifier"].as_str()?.strip_prefix("scene_1_")?;
             Some(score(
-                &insts[id],
+                inst(id),
                 r["llm_output"].as_str().expect("llm_output"),
             ))
         })
