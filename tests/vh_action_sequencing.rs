@@ -396,3 +396,47 @@ fn peer_outputs_match_the_official_summary() {
     let diffs = compare_summary("peer_v2", &summarize(&results), &expected);
     assert!(diffs.is_empty(), "{}", diffs.join("\n"));
 }
+
+/// Prints our `summary.json` for any response file:
+/// `EAIW_VH_AS_OUTPUTS=path/to/x_outputs.json cargo test --test vh_action_sequencing print_summary -- --ignored --nocapture`.
+/// Identifiers may be `27_2` or `scene_1_27_2`; other scenes have no ground truth and are skipped.
+#[test]
+#[ignore = "harness: needs EAIW_VH_AS_OUTPUTS"]
+fn print_summary() {
+    let Ok(path) = std::env::var("EAIW_VH_AS_OUTPUTS") else {
+        println!("skipped: set EAIW_VH_AS_OUTPUTS to a response file");
+        return;
+    };
+    let responses = read_json(Path::new(&path));
+    let mut skipped = 0;
+    let results: Vec<InstanceResult> = responses
+        .as_array()
+        .expect("a JSON list of {identifier, llm_output}")
+        .iter()
+        .filter_map(|r| {
+            let id = r["identifier"].as_str().expect("identifier");
+            let id = id.strip_prefix("scene_1_").unwrap_or(id);
+            match prepared().by_id.get(id) {
+                Some((i, _)) => Some(score(i, r["llm_output"].as_str().expect("llm_output"))),
+                None => {
+                    skipped += 1;
+                    None
+                }
+            }
+        })
+        .collect();
+    let m = summarize(&results);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&m.to_official_json()).unwrap()
+    );
+    let crashes = results
+        .iter()
+        .filter(|r| r.official_crash.is_some())
+        .count();
+    println!(
+        "{} scored, {skipped} skipped (no scene-1 ground truth), {crashes} on which the official evaluator crashes, zero denominators: {:?}",
+        results.iter().filter(|r| r.scored()).count(),
+        m.zero_denominators
+    );
+}
