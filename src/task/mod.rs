@@ -3,3 +3,5 @@
 pub mod vh_action_sequencing;
 mod vh_as_reply;
 pub mod vh_pyset;
+pub mod vh_subgoal;
+pub mod vh_tl;

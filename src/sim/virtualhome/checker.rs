@@ -110,18 +110,44 @@ fn found_in_history(scene: &Scene, history: &History, negate: bool, pre: &Precon
     }
 }
 
-/// Re-labels `failure` against the trajectory so far. Only MISSING_STEP is
-/// re-examined; the connective combines the preconditions (`and`: all,
-/// `or`: any, none: the first, `false` when none was recorded).
-pub fn relabel_temporal_order(scene: &Scene, history: &History, failure: Failure) -> Failure {
+/// Whether `(negate, pre)` is satisfied in one of `states`.
+fn found_in_states(scene: &Scene, states: &[&VhState], negate: bool, pre: &Precond) -> bool {
+    states.iter().any(|s| {
+        let holds = match pre {
+            Precond::Edge {
+                from_id,
+                relation,
+                to_id,
+            } => edge_count(s, (*from_id, relation, *to_id)) > 0,
+            Precond::Node { id, state } => s.has_state(scene, *id, *state),
+        };
+        holds != negate
+    })
+}
+
+/// The subgoal-decomposition copy of the checker, over explicit states. It
+/// lacks the empty-list guard: a MISSING_STEP without recorded precondition
+/// and without connective raises `IndexError` there, returned as `Err`.
+pub fn relabel_temporal_order_in(
+    scene: &Scene,
+    states: &[&VhState],
+    failure: Failure,
+) -> Result<Failure, &'static str> {
     if failure.code != Some(ErrorCode::MissingStep) {
-        return failure;
+        return Ok(failure);
+    }
+    if failure.connective.is_none() && failure.preconds.is_empty() {
+        return Err("IndexError: list index out of range");
     }
     let found: Vec<bool> = failure
         .preconds
         .iter()
-        .map(|(neg, pre)| found_in_history(scene, history, *neg, pre))
+        .map(|(neg, pre)| found_in_states(scene, states, *neg, pre))
         .collect();
+    Ok(combine(failure, &found))
+}
+
+fn combine(failure: Failure, found: &[bool]) -> Failure {
     let relabel = match failure.connective {
         Some(Connective::And) => found.iter().all(|&f| f),
         Some(Connective::Or) => found.iter().any(|&f| f),
@@ -138,4 +164,19 @@ pub fn relabel_temporal_order(scene: &Scene, history: &History, failure: Failure
     } else {
         failure
     }
+}
+
+/// Re-labels `failure` against the trajectory so far. Only MISSING_STEP is
+/// re-examined; the connective combines the preconditions (`and`: all,
+/// `or`: any, none: the first, `false` when none was recorded).
+pub fn relabel_temporal_order(scene: &Scene, history: &History, failure: Failure) -> Failure {
+    if failure.code != Some(ErrorCode::MissingStep) {
+        return failure;
+    }
+    let found: Vec<bool> = failure
+        .preconds
+        .iter()
+        .map(|(neg, pre)| found_in_history(scene, history, *neg, pre))
+        .collect();
+    combine(failure, &found)
 }

@@ -10,7 +10,7 @@ mod script;
 mod state;
 mod types;
 
-pub use checker::{History, relabel_temporal_order};
+pub use checker::{History, relabel_temporal_order, relabel_temporal_order_in};
 pub use exec::{Connective, ErrorCode, Failure, Precond, execute};
 pub use script::{Action, ScriptLine, ScriptParseError, parse_script_line};
 pub use state::{EdgeChange, NodeChange, Scene, SceneError, StepChange, VhState};

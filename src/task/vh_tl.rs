@@ -1,0 +1,526 @@
+//! The "simple TL" formulas of VirtualHome subgoal decomposition
+//! (`tl_formula/simple_tl_parser.py`, `tl_formula/simple_tl.py`): the
+//! grammar (`then` < `or` < `and` < `not` / primitive / parentheses /
+//! quantifiers), the classification of primitives by the vocabulary, and the
+//! "eventually" semantics on a trajectory of states and actions.
+
+use std::fmt;
+
+/// A primitive: a proposition (`ONTOP(a.1, b.2)`) or an action (`TOUCH(x)`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Prim {
+    pub name: String,
+    pub args: Vec<String>,
+    pub is_action: bool,
+}
+
+impl fmt::Display for Prim {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}({})", self.name, self.args.join(", "))
+    }
+}
+
+/// A parsed formula.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Tl {
+    Prim(Prim),
+    Not(Box<Tl>),
+    And(Vec<Tl>),
+    Or(Vec<Tl>),
+    Then(Vec<Tl>),
+    Forall(String, Box<Tl>),
+    Exists(String, Box<Tl>),
+    ForN(u64, String, Box<Tl>),
+}
+
+/// Why a formula was rejected. `UnknownPrimitive` is the official
+/// "Unknown primitive" error; everything else is a parse error.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TlError {
+    Syntax(String),
+    UnknownPrimitive(String),
+    /// `SimpleTLAnd` of a state goal and a temporal goal (an assertion).
+    MixedAnd,
+}
+
+/// The names a formula may use.
+pub struct TlVocab<'a> {
+    pub predicates: &'a [String],
+    pub actions: &'a [String],
+}
+
+/// Raw tree, before primitives are classified (the Lark parse tree).
+enum Raw {
+    Prim(String, Vec<String>),
+    Not(Box<Raw>),
+    And(Vec<Raw>),
+    Or(Vec<Raw>),
+    Then(Vec<Raw>),
+    Forall(String, Box<Raw>),
+    Exists(String, Box<Raw>),
+    ForN(u64, String, Box<Raw>),
+}
+
+struct P<'s> {
+    s: &'s [u8],
+    i: usize,
+}
+
+fn word_char(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_' || c >= 0x80
+}
+
+impl P<'_> {
+    fn ws(&mut self) {
+        while self.i < self.s.len() && matches!(self.s[self.i], b' ' | b'\t' | b'\n' | b'\r' | 0x0c)
+        {
+            self.i += 1;
+        }
+    }
+
+    fn err<T>(&self, what: &str) -> Result<T, TlError> {
+        Err(TlError::Syntax(format!("{what} at position {}", self.i)))
+    }
+
+    fn lit(&mut self, l: &str) -> bool {
+        self.ws();
+        if self.s[self.i..].starts_with(l.as_bytes()) {
+            self.i += l.len();
+            true
+        } else {
+            false
+        }
+    }
+
+    fn expect(&mut self, l: &str) -> Result<(), TlError> {
+        if self.lit(l) {
+            Ok(())
+        } else {
+            self.err(&format!("expected `{l}`"))
+        }
+    }
+
+    /// `VARNAME: /[a-zA-Z_\-]\w*/`
+    fn varname(&mut self) -> Option<String> {
+        self.ws();
+        let start = self.i;
+        match self.s.get(self.i) {
+            Some(c) if c.is_ascii_alphabetic() || *c == b'_' || *c == b'-' => self.i += 1,
+            _ => return None,
+        }
+        while self.i < self.s.len() && word_char(self.s[self.i]) {
+            self.i += 1;
+        }
+        Some(String::from_utf8_lossy(&self.s[start..self.i]).into_owned())
+    }
+
+    /// `VARNAME` or `VARNAMEWITHID: /[a-zA-Z_\-]\w*\.[0-9]+/`
+    fn object(&mut self) -> Option<String> {
+        let mut name = self.varname()?;
+        if self.s.get(self.i) == Some(&b'.')
+            && self.s.get(self.i + 1).is_some_and(u8::is_ascii_digit)
+        {
+            let start = self.i;
+            self.i += 1;
+            while self.i < self.s.len() && self.s[self.i].is_ascii_digit() {
+                self.i += 1;
+            }
+            name.push_str(std::str::from_utf8(&self.s[start..self.i]).unwrap_or(""));
+        }
+        Some(name)
+    }
+
+    /// A keyword in primitive position: a whole word.
+    fn keyword(&mut self, k: &str) -> bool {
+        self.ws();
+        let save = self.i;
+        if self.lit(k) && !self.s.get(self.i).is_some_and(|&c| word_char(c)) {
+            return true;
+        }
+        self.i = save;
+        false
+    }
+
+    fn then(&mut self) -> Result<Raw, TlError> {
+        let mut items = vec![self.or()?];
+        while self.lit("then") {
+            items.push(self.or()?);
+        }
+        Ok(if items.len() == 1 {
+            items.pop().expect("one")
+        } else {
+            Raw::Then(items)
+        })
+    }
+
+    fn or(&mut self) -> Result<Raw, TlError> {
+        let mut items = vec![self.and()?];
+        while self.lit("or") {
+            items.push(self.and()?);
+        }
+        Ok(if items.len() == 1 {
+            items.pop().expect("one")
+        } else {
+            Raw::Or(items)
+        })
+    }
+
+    fn and(&mut self) -> Result<Raw, TlError> {
+        let mut items = vec![self.unary()?];
+        while self.lit("and") {
+            items.push(self.unary()?);
+        }
+        Ok(if items.len() == 1 {
+            items.pop().expect("one")
+        } else {
+            Raw::And(items)
+        })
+    }
+
+    fn body(&mut self) -> Result<Raw, TlError> {
+        self.expect(".")?;
+        self.expect("(")?;
+        let inner = self.then()?;
+        self.expect(")")?;
+        Ok(inner)
+    }
+
+    fn unary(&mut self) -> Result<Raw, TlError> {
+        if self.keyword("not") {
+            return Ok(Raw::Not(Box::new(self.unary()?)));
+        }
+        if self.lit("(") {
+            let inner = self.then()?;
+            self.expect(")")?;
+            return Ok(inner);
+        }
+        for (k, q) in [("forall", 0), ("exists", 1)] {
+            if self.keyword(k) {
+                let Some(var) = self.varname() else {
+                    return self.err("expected a variable");
+                };
+                let body = Box::new(self.body()?);
+                return Ok(if q == 0 {
+                    Raw::Forall(var, body)
+                } else {
+                    Raw::Exists(var, body)
+                });
+            }
+        }
+        if self.keyword("forn") {
+            self.ws();
+            let start = self.i;
+            while self.i < self.s.len() && self.s[self.i].is_ascii_digit() {
+                self.i += 1;
+            }
+            let Ok(n) = std::str::from_utf8(&self.s[start..self.i])
+                .unwrap_or("")
+                .parse()
+            else {
+                return self.err("expected a number");
+            };
+            self.expect(".")?;
+            let Some(var) = self.varname() else {
+                return self.err("expected a variable");
+            };
+            return Ok(Raw::ForN(n, var, Box::new(self.body()?)));
+        }
+        let Some(name) = self.varname() else {
+            return self.err("expected a primitive");
+        };
+        self.expect("(")?;
+        let mut args = Vec::new();
+        if !self.lit(")") {
+            loop {
+                match self.object() {
+                    Some(o) => args.push(o),
+                    None => return self.err("expected an object"),
+                }
+                if self.lit(")") {
+                    break;
+                }
+                self.expect(",")?;
+            }
+        }
+        Ok(Raw::Prim(name, args))
+    }
+}
+
+fn classify(raw: Raw, v: &TlVocab) -> Result<Tl, TlError> {
+    let all = |items: Vec<Raw>| {
+        items
+            .into_iter()
+            .map(|r| classify(r, v))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    Ok(match raw {
+        Raw::Prim(name, args) => {
+            let is_action = if v.predicates.contains(&name) {
+                false
+            } else if v.actions.contains(&name) {
+                true
+            } else {
+                return Err(TlError::UnknownPrimitive(name));
+            };
+            Tl::Prim(Prim {
+                name,
+                args,
+                is_action,
+            })
+        }
+        Raw::Not(a) => Tl::Not(Box::new(classify(*a, v)?)),
+        Raw::And(items) => {
+            let items = all(items)?;
+            let first = items[0].is_state_goal();
+            if items.iter().any(|i| i.is_state_goal() != first) {
+                return Err(TlError::MixedAnd);
+            }
+            Tl::And(items)
+        }
+        Raw::Or(items) => Tl::Or(all(items)?),
+        Raw::Then(items) => Tl::Then(all(items)?),
+        Raw::Forall(var, a) => Tl::Forall(var, Box::new(classify(*a, v)?)),
+        Raw::Exists(var, a) => Tl::Exists(var, Box::new(classify(*a, v)?)),
+        Raw::ForN(n, var, a) => Tl::ForN(n, var, Box::new(classify(*a, v)?)),
+    })
+}
+
+/// `parse_simple_tl(text, predicates, actions)`.
+pub fn parse_tl(text: &str, v: &TlVocab) -> Result<Tl, TlError> {
+    let mut p = P {
+        s: text.as_bytes(),
+        i: 0,
+    };
+    let raw = p.then()?;
+    p.ws();
+    if p.i != p.s.len() {
+        return p.err("unexpected input");
+    }
+    classify(raw, v)
+}
+
+impl Tl {
+    /// `is_state_goal`: evaluated on single state-action pairs ("eventually").
+    pub fn is_state_goal(&self) -> bool {
+        match self {
+            Tl::Prim(_) => true,
+            Tl::Not(a) | Tl::Forall(_, a) | Tl::Exists(_, a) | Tl::ForN(_, _, a) => {
+                a.is_state_goal()
+            }
+            Tl::And(items) => items[0].is_state_goal(),
+            Tl::Or(items) => items.iter().all(Tl::is_state_goal),
+            Tl::Then(_) => false,
+        }
+    }
+
+    /// `extract_propositions_and_actions`: propositions first, then actions;
+    /// quantified variables become `<wildcard>`.
+    pub fn primitives(&self) -> (Vec<Prim>, Vec<Prim>) {
+        fn walk(t: &Tl, vars: &mut Vec<String>, props: &mut Vec<Prim>, acts: &mut Vec<Prim>) {
+            match t {
+                Tl::Prim(p) => {
+                    let mut p = p.clone();
+                    for a in &mut p.args {
+                        if vars.contains(a) {
+                            *a = "<wildcard>".into();
+                        }
+                    }
+                    if p.is_action {
+                        acts.push(p)
+                    } else {
+                        props.push(p)
+                    }
+                }
+                Tl::Not(a) => walk(a, vars, props, acts),
+                Tl::And(items) | Tl::Or(items) | Tl::Then(items) => {
+                    for i in items {
+                        walk(i, vars, props, acts);
+                    }
+                }
+                Tl::Forall(v, a) | Tl::Exists(v, a) | Tl::ForN(_, v, a) => {
+                    vars.push(v.clone());
+                    walk(a, vars, props, acts);
+                    vars.pop();
+                }
+            }
+        }
+        let (mut props, mut acts) = (Vec::new(), Vec::new());
+        walk(self, &mut Vec::new(), &mut props, &mut acts);
+        (props, acts)
+    }
+}
+
+/// One state of a trajectory, as the formula sees it.
+pub trait TlState {
+    /// Whether the ground proposition holds.
+    fn holds(&self, p: &Prim) -> bool;
+    /// `state.objects`: every object as `name.id`.
+    fn objects(&self) -> &[String];
+}
+
+/// An executed action: name and `name.id` arguments.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TlAction {
+    pub name: String,
+    pub args: Vec<String>,
+}
+
+fn ground(p: &Prim, map: &[(String, String)]) -> Prim {
+    let mut g = p.clone();
+    for a in &mut g.args {
+        if let Some((_, v)) = map.iter().rev().find(|(k, _)| k == a) {
+            *a = v.clone();
+        }
+    }
+    g
+}
+
+fn eval_state<S: TlState>(
+    t: &Tl,
+    s: &S,
+    a: Option<&TlAction>,
+    map: &mut Vec<(String, String)>,
+) -> bool {
+    match t {
+        Tl::Prim(p) => {
+            let g = ground(p, map);
+            if p.is_action {
+                a.is_some_and(|a| a.name == g.name && a.args == g.args)
+            } else {
+                s.holds(&g)
+            }
+        }
+        Tl::Not(x) => !eval_state(x, s, a, map),
+        Tl::And(items) => items.iter().all(|i| eval_state(i, s, a, map)),
+        Tl::Or(items) => items.iter().any(|i| eval_state(i, s, a, map)),
+        Tl::Exists(v, x) | Tl::Forall(v, x) => {
+            let exists = matches!(t, Tl::Exists(..));
+            let mut result = !exists;
+            for o in s.objects() {
+                map.push((v.clone(), o.clone()));
+                let r = eval_state(x, s, a, map);
+                map.pop();
+                if r == exists {
+                    result = exists;
+                    break;
+                }
+            }
+            result
+        }
+        Tl::ForN(n, v, x) => {
+            let mut count = 0;
+            for o in s.objects() {
+                map.push((v.clone(), o.clone()));
+                count += eval_state(x, s, a, map) as u64;
+                map.pop();
+            }
+            count >= *n
+        }
+        Tl::Then(_) => false,
+    }
+}
+
+/// `(rv, shortest_prefix)` of `expression.eval(trajectory)`.
+fn eval<S: TlState>(
+    t: &Tl,
+    states: &[&S],
+    actions: &[TlAction],
+    map: &mut Vec<(String, String)>,
+) -> Option<usize> {
+    let pairs = states.len();
+    // Pair i carries action i; the last state carries none.
+    let action = |i: usize| actions.get(i);
+    if t.is_state_goal() {
+        return (0..pairs)
+            .find(|&i| eval_state(t, states[i], action(i), map))
+            .map(|i| i + 1);
+    }
+    match t {
+        Tl::And(items) => {
+            let mut best = 0;
+            for i in items {
+                best = best.max(eval(i, states, actions, map)?);
+            }
+            Some(best)
+        }
+        Tl::Or(items) => items
+            .iter()
+            .filter_map(|i| eval(i, states, actions, map))
+            .min(),
+        Tl::Then(items) => {
+            let mut used = 0;
+            for i in items {
+                let (s, a) = if used >= states.len() {
+                    (&states[..0], &actions[..0])
+                } else {
+                    (&states[used..], &actions[used.min(actions.len())..])
+                };
+                used += eval(i, s, a, map)?;
+            }
+            Some(states.len())
+        }
+        Tl::Exists(v, x) => {
+            let objects: Vec<String> = states
+                .first()
+                .map(|s| s.objects().to_vec())
+                .unwrap_or_default();
+            let mut best = None;
+            for o in objects {
+                map.push((v.clone(), o));
+                if let Some(r) = eval(x, states, actions, map) {
+                    best = Some(best.map_or(r, |b: usize| b.min(r)));
+                }
+                map.pop();
+            }
+            best
+        }
+        // Temporal `not`, `forall`, `forn` never occur in the goals.
+        _ => None,
+    }
+}
+
+/// `eval_simple_tl(expression, StateActionSequence(states, actions))`:
+/// `states` has one more entry than `actions` (the last state has no action).
+pub fn eval_trajectory<S: TlState>(t: &Tl, states: &[&S], actions: &[TlAction]) -> bool {
+    eval(t, states, actions, &mut Vec::new()).is_some()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vocab() -> (Vec<String>, Vec<String>) {
+        (
+            ["ON", "ONTOP", "CLOSED"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            ["TOUCH", "SLEEP"].iter().map(|s| s.to_string()).collect(),
+        )
+    }
+
+    #[test]
+    fn precedence_and_errors() {
+        let (p, a) = vocab();
+        let v = TlVocab {
+            predicates: &p,
+            actions: &a,
+        };
+        let t = parse_tl("ON(a.1) and CLOSED(a.1) or ON(b.2) then TOUCH(a.1)", &v).unwrap();
+        assert!(
+            matches!(&t, Tl::Then(items) if matches!(&items[0], Tl::Or(o) if matches!(&o[0], Tl::And(_))))
+        );
+        let q = parse_tl("exists x0. ((TOUCH(x0) or TOUCH(x0))) then (ON(tv.4))", &v).unwrap();
+        assert!(matches!(q, Tl::Then(_)));
+        assert_eq!(parse_tl("SLEEP()", &v).unwrap().primitives().1.len(), 1);
+        assert_eq!(
+            parse_tl("POUR(a.1, b.2)", &v),
+            Err(TlError::UnknownPrimitive("POUR".into()))
+        );
+        assert!(matches!(parse_tl("", &v), Err(TlError::Syntax(_))));
+        assert!(matches!(
+            parse_tl("ON(a.1) ON(b.2)", &v),
+            Err(TlError::Syntax(_))
+        ));
+    }
+}

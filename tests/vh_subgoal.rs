@@ -1,0 +1,191 @@
+//! The subgoal-decomposition scorer against the official evaluator on the
+//! corpus in `../shared/parity/virtualhome/subgoal_decomposition/`: summary to
+//! 1e-9 and, per instance, `success` and the report kind of `error_info.json`.
+//! The default suite scores the first `SUBSET` responses of each variant
+//! against the per-instance results; the ignored test runs every response
+//! and also compares the summaries.
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::task::vh_subgoal::{SgCategory, SgInstance, SgResult, SgVocab, score, summarize};
+use serde_json::Value;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const SUBSET: usize = 12;
+
+fn shared(rel: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared")
+        .join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!("skipped: ../shared/{rel} absent");
+        None
+    }
+}
+
+fn prepared() -> &'static (SgVocab, HashMap<String, SgInstance>) {
+    static P: OnceLock<(SgVocab, HashMap<String, SgInstance>)> = OnceLock::new();
+    P.get_or_init(|| {
+        let data = EaiData::fetch_and_open().expect("data");
+        let vocab: Value = data
+            .package()
+            .read_json("virtualhome_eval/resources/vocabulary.json")
+            .expect("vocabulary");
+        let vocab = SgVocab::from_json(&vocab).expect("vocabulary shape");
+        let set = data
+            .pair(Pair::new(Env::VirtualHome, Task::SubgoalDecomposition))
+            .expect("pair");
+        let mut by_id = HashMap::new();
+        for inst in set.iter() {
+            let file_id = &inst.data.vh_script().expect("vh").file_id;
+            let scene = data.vh_scene(file_id).expect("scene");
+            let sg = SgInstance::new(inst, &scene).expect("instance");
+            by_id.insert(sg.id.clone(), sg);
+        }
+        (vocab, by_id)
+    })
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn category_name(c: SgCategory) -> &'static str {
+    match c {
+        SgCategory::NotParseable => "NotParseable",
+        SgCategory::Hallucination => "Hallucination",
+        SgCategory::Runtime => "Runtime",
+        SgCategory::GoalUnreachable => "GoalUnreachable",
+        SgCategory::Correct => "Correct",
+    }
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
+    }
+}
+
+/// Scores the first `limit` responses of every variant; returns the differences.
+fn run(limit: Option<usize>) -> Vec<String> {
+    let Some(root) = shared("parity/virtualhome/subgoal_decomposition") else {
+        return Vec::new();
+    };
+    let (vocab, insts) = prepared();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
+        .expect("corpus")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    let mut diffs = Vec::new();
+    for dir in &dirs {
+        let name = dir.file_name().unwrap().to_str().unwrap().to_string();
+        let input = dir.join(format!(
+            "input/virtualhome/subgoal_decomposition/{name}_outputs.json"
+        ));
+        let out = dir.join(format!(
+            "output/virtualhome/evaluate_results/subgoal_decomposition/{name}"
+        ));
+        let responses = read_json(&input);
+        let list = responses.as_array().expect("list");
+        let take = limit.unwrap_or(list.len()).min(list.len());
+        let results: Vec<SgResult> = list[..take]
+            .iter()
+            .map(|r| {
+                let id = r["identifier"].as_str().expect("identifier");
+                score(
+                    &insts[id],
+                    vocab,
+                    r["llm_output"].as_str().expect("llm_output"),
+                )
+            })
+            .collect();
+        let info = read_json(&out.join("error_info.json"));
+        let mut agree = 0;
+        for r in &results {
+            let o = &info[&r.id];
+            let kind = o["info"]
+                .as_str()
+                .unwrap_or("")
+                .trim_start_matches("('")
+                .split('\'')
+                .next()
+                .unwrap_or("");
+            let ours = category_name(r.category);
+            if o["success"].as_bool() == Some(r.category == SgCategory::Correct) && kind == ours {
+                agree += 1;
+            } else {
+                diffs.push(format!(
+                    "{name}/{}: ours {ours} ({}), official {kind}",
+                    r.id, r.message
+                ));
+            }
+        }
+        let mut line = format!("{name}: instances {agree}/{}", results.len());
+        if take == list.len() {
+            let mut want = Vec::new();
+            flatten("", &read_json(&out.join("summary.json")), &mut want);
+            let ours = summarize(&results);
+            let keys: Vec<&String> = ours.iter().map(|(k, _)| k).collect();
+            let want_keys: Vec<&String> = want.iter().map(|(k, _)| k).collect();
+            if keys != want_keys {
+                diffs.push(format!("{name}: keys {keys:?} != {want_keys:?}"));
+            }
+            let mut same = true;
+            for (k, v) in &want {
+                let o = ours.iter().find(|(ok, _)| ok == k).map(|(_, v)| *v);
+                if o.is_none_or(|o| (o - v).abs() > 1e-9) {
+                    same = false;
+                    diffs.push(format!("{name}: {k} = {o:?}, official {v}"));
+                }
+            }
+            line.push_str(if same {
+                "; summary equal"
+            } else {
+                "; summary DIFFERS"
+            });
+        }
+        println!("{line}");
+    }
+    diffs
+}
+
+#[test]
+fn corpus_subsets_match_per_instance() {
+    let diffs = run(Some(SUBSET));
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
+
+#[test]
+#[ignore = "scores all 1,033 corpus responses (the SG search is the slow part); run with --ignored"]
+fn corpus_full_matches_the_official_evaluator() {
+    let diffs = run(None);
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
