@@ -64,9 +64,7 @@ impl SgVocab {
         let mut predicate_arity = HashMap::new();
         for p in &predicates {
             let vh = to_vh.get(p)?;
-            let n = if props.contains(vh) {
-                1
-            } else if states.contains(vh) && st_tl.get(vh) == Some(p) {
+            let n = if props.contains(vh) || (states.contains(vh) && st_tl.get(vh) == Some(p)) {
                 1
             } else if rels.contains(vh) && rel_tl.get(vh) == Some(p) {
                 2
@@ -282,10 +280,6 @@ fn read_plan(reply: &str) -> Result<(Vec<String>, bool), String> {
     Ok((plan, nondet))
 }
 
-fn same_shape(a: &Tl, b: &Tl) -> bool {
-    a == b
-}
-
 /// `sample_a_determined_path_from_tl_expr` (first alternative of an `or`).
 fn sample(t: &Tl, nondet: &mut bool) -> Result<Vec<Tl>, String> {
     Ok(match t {
@@ -317,7 +311,7 @@ fn sample(t: &Tl, nondet: &mut bool) -> Result<Vec<Tl>, String> {
             _ => return Err("AttributeError: object has no attribute 'arg'".into()),
         },
         Tl::Or(items) => {
-            *nondet |= items.iter().any(|i| !same_shape(i, &items[0]));
+            *nondet |= items.iter().any(|i| i != &items[0]);
             sample(&items[0], nondet)?
         }
         _ => return Err("ValueError: Unknown expression type.".into()),
