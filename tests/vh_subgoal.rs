@@ -189,3 +189,59 @@ fn corpus_full_matches_the_official_evaluator() {
         diffs.join("\n")
     );
 }
+
+fn plan(lines: &[&str]) -> String {
+    serde_json::json!({"necessity_to_use_action": "no", "actions_to_include": [], "output": lines})
+        .to_string()
+}
+
+#[test]
+fn single_replies_follow_the_official_quirks() {
+    let (vocab, insts) = prepared();
+    let i = &insts["scene_1_27_2"];
+    let kind = |reply: &str| score(i, vocab, reply).category;
+    assert_eq!(kind("no json here"), SgCategory::NotParseable);
+    assert_eq!(
+        kind(&plan(&["FLY(character.65)"])),
+        SgCategory::Hallucination
+    );
+    assert_eq!(
+        kind(&plan(&["not OPEN(washing_machine.1001)"])),
+        SgCategory::NotParseable
+    );
+    let between = score(
+        i,
+        vocab,
+        &plan(&["BETWEEN(soap.1002, washing_machine.1001, character.65)"]),
+    );
+    assert!(between.incorrect_param_length && between.category == SgCategory::Hallucination);
+    let missing = score(
+        i,
+        vocab,
+        &plan(&["NEXT_TO(character.65, washing_machine.999)"]),
+    );
+    assert!(missing.object_not_in_scene);
+    let good = plan(&[
+        "NEXT_TO(character.65, washing_machine.1001)",
+        "OPEN(washing_machine.1001)",
+        "ONTOP(soap.1002, washing_machine.1001)",
+        "ONTOP(clothes_jacket.1003, washing_machine.1001)",
+        "CLOSED(washing_machine.1001)",
+        "PLUGGED_IN(washing_machine.1001)",
+        "ON(washing_machine.1001)",
+    ]);
+    let r = score(i, vocab, &good);
+    assert_eq!(r.category, SgCategory::Correct, "{r:?}");
+    assert!(r.actions.iter().any(|a| a.starts_with("[SWITCHON]")));
+    // Its goal formula uses POUR, which the vocabulary lacks: never scorable.
+    assert_eq!(
+        score(&insts["scene_1_183_2"], vocab, &plan(&["SLEEP"])).category,
+        SgCategory::NotParseable
+    );
+    let either = score(
+        i,
+        vocab,
+        &plan(&["ON(washing_machine.1001) or OFF(washing_machine.1001)"]),
+    );
+    assert!(either.nondeterministic);
+}
