@@ -245,3 +245,49 @@ fn single_replies_follow_the_official_quirks() {
     );
     assert!(either.nondeterministic);
 }
+
+/// The scene-1 peer replies of `../shared/peer-outputs/v2/` against the
+/// official summary in `tests/expected/` (see its README for the command).
+#[test]
+fn peer_outputs_match_the_official_summary() {
+    let Some(path) = shared("peer-outputs/v2/virtualhome_subgoal_decomposition_outputs.json")
+    else {
+        return;
+    };
+    let (vocab, insts) = prepared();
+    let results: Vec<SgResult> = read_json(&path)
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter(|r| {
+            r["identifier"]
+                .as_str()
+                .is_some_and(|i| i.starts_with("scene_1_"))
+        })
+        .map(|r| {
+            score(
+                &insts[r["identifier"].as_str().unwrap()],
+                vocab,
+                r["llm_output"].as_str().expect("llm_output"),
+            )
+        })
+        .collect();
+    let mut want = Vec::new();
+    flatten(
+        "",
+        &read_json(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/expected/vh_subgoal_decomposition_peer_v2_summary.json"),
+        ),
+        &mut want,
+    );
+    let ours = summarize(&results);
+    for (k, v) in &want {
+        let o = ours.iter().find(|(ok, _)| ok == k).map(|(_, v)| *v);
+        assert!(
+            o.is_some_and(|o| (o - v).abs() <= 1e-9),
+            "{k} = {o:?}, official {v}"
+        );
+    }
+    assert_eq!(ours.len(), want.len());
+}
