@@ -233,6 +233,8 @@ fn single_replies_follow_the_official_quirks() {
     let r = score(i, vocab, &good);
     assert_eq!(r.category, SgCategory::Correct, "{r:?}");
     assert!(r.actions.iter().any(|a| a.starts_with("[SWITCHON]")));
+    assert_eq!(r.steps.len(), r.actions.len());
+    assert!(r.steps.iter().all(|s| s.ok) && r.steps.iter().any(|s| !s.change.nodes.is_empty()));
     // Its goal formula uses POUR, which the vocabulary lacks: never scorable.
     assert_eq!(
         score(&insts["scene_1_183_2"], vocab, &plan(&["SLEEP"])).category,

@@ -5,7 +5,9 @@
 //! the official error analysis, the TL goal check on the trajectory, the goal
 //! counts, and the summary (fractions, not percentages).
 //!
-//! Differences, each flagged on the result: the official code picks one
+//! The official code catches every exception of an instance and reports it
+//! as `NotParseable`; so does this port (the message names the exception),
+//! so no input makes it fail. Differences, each flagged on the result: the official code picks one
 //! alternative of an `or` with `random.choice` (unseeded); this port takes
 //! the first and sets `nondeterministic` when the alternatives differ.
 //! Every Python exception the official code catches is `NotParseable` here too.
@@ -13,7 +15,8 @@
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
-    ErrorCode, Rel, Scene, St, VhState, execute, parse_script_line, relabel_temporal_order_in,
+    ErrorCode, Rel, Scene, St, StepChange, VhState, execute, parse_script_line,
+    relabel_temporal_order_in,
 };
 use regex::Regex;
 use serde::Serialize;
@@ -188,6 +191,16 @@ pub struct SgGoalCounts {
     pub action_success: usize,
 }
 
+/// One action of the reported branch replayed from the initial state, with
+/// the state change it caused.
+#[derive(Debug, Clone, Serialize)]
+pub struct SgStep {
+    pub action: String,
+    pub ok: bool,
+    pub error_type: Option<String>,
+    pub change: StepChange,
+}
+
 /// The result of one instance.
 #[derive(Debug, Clone, Serialize)]
 pub struct SgResult {
@@ -204,6 +217,8 @@ pub struct SgResult {
     /// The reported branch: its actions and errors.
     pub actions: Vec<String>,
     pub errors: Vec<SgError>,
+    /// The reported actions replayed from the initial state (what the goal counts see).
+    pub steps: Vec<SgStep>,
     /// Counts for Runtime / GoalUnreachable / Correct; raw goal totals with 0
     /// successes otherwise.
     pub goals: SgGoalCounts,
@@ -224,6 +239,7 @@ impl SgResult {
             subgoals: Vec::new(),
             actions: Vec::new(),
             errors: Vec::new(),
+            steps: Vec::new(),
             goals: SgGoalCounts {
                 node_tot: inst.node_goals.len(),
                 edge_tot: inst.raw_edge_goals,
@@ -636,12 +652,23 @@ fn sub_str(t: &Tl) -> String {
 }
 
 /// `get_action_seq_rst`: replay the actions from the initial state and count goals.
-fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<SgGoalCounts, String> {
+fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<(SgGoalCounts, Vec<SgStep>), String> {
     let scene = &inst.scene;
     let mut state = scene.initial_state();
+    let mut steps = Vec::new();
     for a in actions {
         let line = parse_script_line(&a.line).map_err(|e| format!("ScriptParseException: {e}"))?;
-        let _ = execute(scene, &mut state, &line);
+        let outcome = execute(scene, &mut state, &line);
+        steps.push(SgStep {
+            action: a.line.clone(),
+            ok: outcome.is_ok(),
+            error_type: outcome
+                .as_ref()
+                .err()
+                .and_then(|f| f.code)
+                .map(|c| c.name().to_string()),
+            change: outcome.unwrap_or_default(),
+        });
     }
     let node_success = inst
         .node_goals
@@ -671,14 +698,15 @@ fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<SgGoalCounts, Strin
             break;
         }
     }
-    Ok(SgGoalCounts {
+    let counts = SgGoalCounts {
         node_tot: inst.node_goals.len(),
         node_success,
         edge_tot: inst.edge_goals.len(),
         edge_success,
         action_tot: inst.action_goals.len(),
         action_success,
-    })
+    };
+    Ok((counts, steps))
 }
 
 /// Scores one reply.
@@ -806,7 +834,7 @@ fn run(
     };
     r.actions = chosen.0.iter().map(|a| a.line.clone()).collect();
     r.errors = chosen.1.clone();
-    r.goals = goal_counts(inst, &chosen.0)?;
+    (r.goals, r.steps) = goal_counts(inst, &chosen.0)?;
     Ok(())
 }
 
