@@ -152,6 +152,14 @@ fn gold_programs_give_the_official_numbers() {
 fn single_replies_follow_the_official_quirks() {
     let i = inst("11_1");
     let gold = &prepared().by_id["11_1"].1;
+    for odd in ["", "{", "\u{1F600}"] {
+        assert_eq!(score(i, odd).verdict, Verdict::ParsingError, "{odd}");
+    }
+    // A list of one-key objects is read like an object; a float id is no relevant object.
+    let list = score(i, r#"[{"WALK": ["bedroom", 67]}]"#);
+    assert_eq!(list.verdict, Verdict::Executable);
+    let float = score(i, r#"{"WALK": ["bedroom", 67.0]}"#);
+    assert_eq!(float.verdict, Verdict::HallucinationError);
     let nested = score(i, r#"{"actions": [{"WALK": ["bedroom", 67]}]}"#);
     assert_eq!(
         (nested.verdict, nested.parsing_count),

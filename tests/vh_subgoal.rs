@@ -240,6 +240,15 @@ fn single_replies_follow_the_official_quirks() {
         score(&insts["scene_1_183_2"], vocab, &plan(&["SLEEP"])).category,
         SgCategory::NotParseable
     );
+    for odd in [
+        "",
+        "{",
+        r#"{"output": [1, 2]}"#,
+        r#"{"output": ["ON(\u00e9t\u00e9.1) and"]}"#,
+        "{\"output\": [\"ON(a.1\"]}",
+    ] {
+        assert_eq!(kind(odd), SgCategory::NotParseable, "{odd}");
+    }
     let either = score(
         i,
         vocab,
