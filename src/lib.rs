@@ -7,4 +7,6 @@ pub mod cli;
 pub mod data;
 pub mod llm;
 pub mod template;
+pub mod sim;
+pub mod task;
 pub mod tui;
