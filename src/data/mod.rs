@@ -200,6 +200,13 @@ impl EaiData {
         self.package.read_json(&virtualhome::graphs_member(file_id))
     }
 
+    /// The same scene file as raw JSON, key order and number forms kept: the
+    /// official code compares `str()` of these dicts, so scorers that mirror it
+    /// need the file exactly as `json.load` sees it.
+    pub fn vh_scene_json(&self, file_id: &str) -> Result<serde_json::Value, DataError> {
+        self.package.read_json(&virtualhome::graphs_member(file_id))
+    }
+
     /// The gold action definitions of transition modeling for `env`.
     pub fn gold_actions(&self, env: Env) -> Result<Vec<ActionDefinition>, DataError> {
         match env {
