@@ -2,6 +2,7 @@
 //! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
 
 mod data_cmd;
+mod eval;
 mod instances;
 mod show;
 
@@ -262,7 +263,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Show(args)) => show::run(&args, &mut out),
         Some(Command::Templates(_)) => not_built("templates", "issue #3, templates"),
         Some(Command::Prompts(_)) => not_built("prompts", "issue #3, templates"),
-        Some(Command::Eval(_)) => not_built("eval", "issues #5-#7, scoring"),
+        Some(Command::Eval(args)) => eval::run(&args, &mut out),
         Some(Command::Run(_)) => not_built("run", "issue #4, providers, and #9, sessions"),
         Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
         Some(Command::Sessions(_)) => not_built("sessions", "issue #9, sessions and batch runs"),

@@ -3,6 +3,7 @@
 //! into strings, `round`, numbers that print as Python prints them, and the
 //! hash/set layout of CPython under `PYTHONHASHSEED=0` ([`hash`]).
 
+pub mod dynamic;
 pub mod hash;
 
 use serde::{Serialize, Serializer};

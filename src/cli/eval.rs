@@ -1,0 +1,58 @@
+//! `eaiw eval`: scores an outputs file with the official evaluator's parsing
+//! and metrics (`docs/CLI.md` gives the JSON shape).
+
+use super::{EvalArgs, Failure};
+use crate::data::{EaiData, Pair, Task};
+use crate::pddl::fast_downward::FastDownward;
+use crate::task::outputs::read_outputs;
+use crate::task::record::Verdict;
+use crate::task::scorer::{ScoreError, Scorer};
+use std::io::Write;
+
+pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
+    if args.session.is_some() {
+        return Err(Failure::input(
+            "`eaiw eval --session` is not built yet (issue #9, sessions); run without --session",
+        ));
+    }
+    let pair = Pair::new(args.pair.env, args.pair.task);
+    let entries = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
+    let data = EaiData::open_cached()?;
+    let planner = match pair.task {
+        Task::TransitionModeling => {
+            Some(FastDownward::from_env().map_err(|e| Failure::other(e.to_string()))?)
+        }
+        _ => None,
+    };
+    let report = Scorer::new(&data, planner)
+        .score(pair, &entries)
+        .map_err(|e| match e {
+            ScoreError::Data(d) => Failure::from(d),
+            other => Failure::other(other.to_string()),
+        })?;
+    if args.json {
+        serde_json::to_writer_pretty(&mut *out, &report).map_err(std::io::Error::other)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    writeln!(out, "{pair}: {} scored, {} skipped", report.scored, report.skipped.len())?;
+    if let Some(c) = &report.official_crash {
+        writeln!(out, "note: the official evaluator would stop here without a summary: {c}")?;
+    }
+    writeln!(out, "{}", serde_json::to_string_pretty(&report.metrics).unwrap_or_default())?;
+    let failed: Vec<_> = report.instances.iter().filter(|r| !r.success).collect();
+    writeln!(out, "{} of {} instances not perfect", failed.len(), report.instances.len())?;
+    for r in failed.iter().take(20) {
+        let verdict = match r.verdict {
+            Verdict::Scored => "scored",
+            Verdict::FormatError => "format error",
+            Verdict::Crash => "crash",
+        };
+        let lenient = r.lenient.as_ref().map(|l| format!(" — {}", l.message)).unwrap_or_default();
+        writeln!(out, "  {} [{verdict}] {}{lenient}", r.identifier, r.errors.join(", "))?;
+    }
+    if report.skipped.len() > 0 {
+        writeln!(out, "skipped (no ground truth or superseded): {}", report.skipped.join(", "))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,235 @@
+//! The Fast Downward adapter: runs the planner as the official evaluator does
+//! (`fast-downward.py --alias lama-first --sas-file …`, success iff the output
+//! says `Solution found!` within the time limit), as a subprocess only (Fast
+//! Downward is GPL; it is never linked or vendored).
+//!
+//! Where it is: `$EAIW_FAST_DOWNWARD` (the `fast-downward.py` driver or its
+//! directory), e.g. from `pip install up-fast-downward`. Version skew: FD ≥
+//! 24.06 rejects one BEHAVIOR problem (`cleaning_floors`, an object declared
+//! only in `:init`) that the official results count as solvable; the older
+//! driver in `$EAIW_FAST_DOWNWARD_FALLBACK` (up-fast-downward 0.4.2, FD 23.06)
+//! is then asked, as the parity corpus did. Verdicts are cached on disk by a
+//! hash of (planner, domain, problem); calls run in parallel up to the cores.
+
+use sha2::{Digest, Sha256};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+pub const FD_ENV: &str = "EAIW_FAST_DOWNWARD";
+pub const FD_FALLBACK_ENV: &str = "EAIW_FAST_DOWNWARD_FALLBACK";
+pub const PYTHON_ENV: &str = "EAIW_PYTHON";
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    #[error(
+        "Fast Downward not found: set {FD_ENV} to its `fast-downward.py` (e.g. `python3 -m pip install --target DIR up-fast-downward==0.5.2`, then {FD_ENV}=DIR/up_fast_downward/downward/fast-downward.py); transition modeling's planner success rate needs it"
+    )]
+    Missing,
+    #[error("{FD_ENV}={0}: no fast-downward.py there")]
+    BadPath(String),
+}
+
+/// A planner verdict.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "verdict", content = "detail")]
+pub enum Verdict {
+    Solved,
+    /// No plan: FD's exit code and the last lines of its output.
+    Failed(String),
+    TimedOut,
+}
+
+impl Verdict {
+    pub fn solved(&self) -> bool {
+        matches!(self, Verdict::Solved)
+    }
+}
+
+/// A located Fast Downward with its cache.
+#[derive(Debug, Clone)]
+pub struct FastDownward {
+    driver: PathBuf,
+    fallback: Option<PathBuf>,
+    python: PathBuf,
+    cache: Option<PathBuf>,
+}
+
+fn driver_at(p: &Path) -> Option<PathBuf> {
+    if p.is_file() {
+        return Some(p.to_path_buf());
+    }
+    [
+        p.join("fast-downward.py"),
+        p.join("up_fast_downward/downward/fast-downward.py"),
+    ]
+    .into_iter()
+    .find(|c| c.is_file())
+}
+
+impl FastDownward {
+    /// From the environment (see the module doc); the cache goes under the
+    /// eaiw cache directory.
+    pub fn from_env() -> Result<Self, PlannerError> {
+        let raw = std::env::var_os(FD_ENV).ok_or(PlannerError::Missing)?;
+        let driver = driver_at(Path::new(&raw))
+            .ok_or_else(|| PlannerError::BadPath(raw.to_string_lossy().into_owned()))?;
+        let fallback = std::env::var_os(FD_FALLBACK_ENV).and_then(|p| driver_at(Path::new(&p)));
+        let cache = crate::data::cache_dir().ok().map(|d| d.join("planner"));
+        Ok(Self::new(driver, fallback, cache))
+    }
+
+    pub fn new(driver: PathBuf, fallback: Option<PathBuf>, cache: Option<PathBuf>) -> Self {
+        let python = std::env::var_os(PYTHON_ENV)
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from("python3"));
+        FastDownward {
+            driver,
+            fallback,
+            python,
+            cache,
+        }
+    }
+
+    fn key(&self, domain: &str, problem: &str, timeout: Duration) -> String {
+        let mut h = Sha256::new();
+        for part in [
+            self.driver.to_string_lossy().as_ref(),
+            &self
+                .fallback
+                .as_ref()
+                .map(|p| p.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            &timeout.as_secs().to_string(),
+            domain,
+            problem,
+        ] {
+            h.update(part.as_bytes());
+            h.update([0]);
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Plans one (domain, problem), from the cache when it was planned before.
+    pub fn plan(&self, domain: &str, problem: &str, timeout: Duration) -> Verdict {
+        let key = self.key(domain, problem, timeout);
+        let cached = self.cache.as_ref().map(|d| d.join(format!("{key}.json")));
+        if let Some(v) = cached
+            .as_ref()
+            .and_then(|p| std::fs::read_to_string(p).ok())
+            .and_then(|t| serde_json::from_str(&t).ok())
+        {
+            return v;
+        }
+        let mut verdict = self.run(&self.driver, domain, problem, timeout);
+        if let (Verdict::Failed(out), Some(old)) = (&verdict, &self.fallback)
+            && (out.contains("Undefined object") || out.contains("translate exit code: 31"))
+        {
+            verdict = self.run(old, domain, problem, timeout);
+        }
+        if let (Some(path), false) = (cached, matches!(verdict, Verdict::TimedOut)) {
+            write_atomic(&path, &serde_json::to_string(&verdict).unwrap_or_default());
+        }
+        verdict
+    }
+
+    /// Plans many jobs, at most one per core at a time; results in job order.
+    pub fn plan_all(&self, jobs: &[(String, String)], timeout: Duration) -> Vec<Verdict> {
+        let workers = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+            .min(jobs.len().max(1));
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let results = std::sync::Mutex::new(vec![None; jobs.len()]);
+        std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some((d, p)) = jobs.get(i) else { break };
+                        let v = self.plan(d, p, timeout);
+                        results.lock().expect("planner results")[i] = Some(v);
+                    }
+                });
+            }
+        });
+        results
+            .into_inner()
+            .expect("planner results")
+            .into_iter()
+            .map(|v| v.unwrap_or(Verdict::Failed("not run".into())))
+            .collect()
+    }
+
+    fn run(&self, driver: &Path, domain: &str, problem: &str, timeout: Duration) -> Verdict {
+        let Ok(dir) = tempfile::tempdir() else {
+            return Verdict::Failed("cannot create a temporary directory".into());
+        };
+        let (dom, prob) = (dir.path().join("domain.pddl"), dir.path().join("problem.pddl"));
+        if std::fs::write(&dom, domain).is_err() || std::fs::write(&prob, problem).is_err() {
+            return Verdict::Failed("cannot write the PDDL files".into());
+        }
+        let start = Instant::now();
+        let child = Command::new(&self.python)
+            .arg(driver)
+            .args(["--alias", "lama-first", "--sas-file", "output.sas"])
+            .arg(&dom)
+            .arg(&prob)
+            .current_dir(dir.path())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn();
+        let mut child = match child {
+            Ok(c) => c,
+            Err(e) => return Verdict::Failed(format!("cannot run {}: {e}", self.python.display())),
+        };
+        let (mut out, mut err) = (child.stdout.take(), child.stderr.take());
+        let reader = std::thread::spawn(move || {
+            let mut text = String::new();
+            if let Some(o) = out.as_mut() {
+                let _ = o.read_to_string(&mut text);
+            }
+            if let Some(e) = err.as_mut() {
+                let _ = e.read_to_string(&mut text);
+            }
+            text
+        });
+        let status = loop {
+            match child.try_wait() {
+                Ok(Some(s)) => break Some(s),
+                Ok(None) if start.elapsed() > timeout => {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break None;
+                }
+                Ok(None) => std::thread::sleep(Duration::from_millis(20)),
+                Err(_) => break None,
+            }
+        };
+        let text = reader.join().unwrap_or_default();
+        match status {
+            None => Verdict::TimedOut,
+            Some(_) if start.elapsed() > timeout => Verdict::TimedOut,
+            Some(_) if text.contains("Solution found!") => Verdict::Solved,
+            Some(s) => {
+                let tail: Vec<&str> = text.lines().rev().take(6).collect();
+                let tail: Vec<&str> = tail.into_iter().rev().collect();
+                Verdict::Failed(format!("exit {:?}: {}", s.code(), tail.join("\n")))
+            }
+        }
+    }
+}
+
+fn write_atomic(path: &Path, text: &str) {
+    if let Some(dir) = path.parent()
+        && std::fs::create_dir_all(dir).is_ok()
+        && let Ok(mut tmp) = tempfile::NamedTempFile::new_in(dir)
+    {
+        use std::io::Write;
+        if tmp.write_all(text.as_bytes()).is_ok() {
+            let _ = tmp.persist(path);
+        }
+    }
+}

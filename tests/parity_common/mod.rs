@@ -1,0 +1,60 @@
+//! Shared helpers of the parity tests: corpus paths and metric comparison.
+#![allow(dead_code)]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+pub fn shared(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!("skipped: ../shared/{rel} absent");
+        None
+    }
+}
+
+/// The single file under `dir` whose name ends with `suffix` (recursively).
+pub fn find_file(dir: &Path, suffix: &str) -> Option<PathBuf> {
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).ok()?.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.to_string_lossy().ends_with(suffix) {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// Every number of `want` equals `got` at the same path within 1e-9.
+pub fn compare(want: &Value, got: &Value, path: &str, diffs: &mut Vec<String>) {
+    match (want, got) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, v) in a {
+                match b.get(k) {
+                    Some(w) => compare(v, w, &format!("{path}.{k}"), diffs),
+                    None => diffs.push(format!("{path}.{k} missing")),
+                }
+            }
+            for k in b.keys().filter(|k| !a.contains_key(*k)) {
+                diffs.push(format!("{path}.{k} extra"));
+            }
+        }
+        (Value::Number(a), Value::Number(b)) => {
+            let (x, y) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+            if (x - y).abs() > 1e-9 {
+                diffs.push(format!("{path}: official {x} ours {y}"));
+            }
+        }
+        (a, b) if a == b => {}
+        (a, b) => diffs.push(format!("{path}: official {a} ours {b}")),
+    }
+}
+
+pub fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
