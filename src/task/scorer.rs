@@ -282,12 +282,12 @@ impl<'a> Scorer<'a> {
         let verdicts = match (&self.planner, jobs.is_empty()) {
             (_, true) => Vec::new(),
             (Some(fd), false) => fd.plan_all(&jobs, planner_timeout(pair.env)),
-            (None, false) => return Err(PlannerError::Missing.into()),
+            (None, false) => Vec::new(),
         };
         let mut verdicts = verdicts.into_iter();
         let mut solved_of = Vec::new();
         for (s, _, _) in scored.iter_mut() {
-            let solved = if s.domain.is_some() {
+            let solved = if s.domain.is_some() && self.planner.is_some() {
                 verdicts.next().map(|v| {
                     let ok = v.solved();
                     (ok, (!ok).then(|| format!("{v:?}")))
@@ -296,13 +296,13 @@ impl<'a> Scorer<'a> {
                 None
             };
             transition::with_planner(s, solved.as_ref().map(|x| x.0), solved.and_then(|x| x.1));
-            solved_of.push(s.record.success);
+            solved_of.push(self.planner.as_ref().map(|_| s.record.success));
         }
         let items: Vec<(&transition::TmCounts, &[String], Option<bool>)> = scored
             .iter()
             .zip(&solved_of)
             .filter(|((s, _, _), _)| s.record.verdict != Verdict::Crash)
-            .map(|((s, c, _), ok)| (&s.counts, c.as_slice(), Some(*ok)))
+            .map(|((s, c, _), ok)| (&s.counts, c.as_slice(), *ok))
             .collect();
         let metrics = match transition::summary(&items, entries.len()) {
             Ok(m) => m,

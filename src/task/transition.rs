@@ -184,6 +184,8 @@ pub fn with_planner(s: &mut TmScored, solved: Option<bool>, detail: Option<Strin
 /// The official summary over (counts, categories, planner success) of the
 /// scored replies, or the exception that aborts the official run.
 pub fn summary(items: &[(&TmCounts, &[String], Option<bool>)], responses: usize) -> Result<Value, String> {
+    // Without a planner the planner fields are null, never guessed.
+    let planned = items.iter().all(|(_, _, s)| s.is_some());
     let mut full: HashMap<&str, [i64; 3]> = HashMap::new();
     let mut success: HashMap<&str, [i64; 2]> = HashMap::new();
     let (mut halluc, mut total_pred) = (0, 0);
@@ -252,14 +254,14 @@ pub fn summary(items: &[(&TmCounts, &[String], Option<bool>)], responses: usize)
         out.insert(
             c.to_string(),
             json!({"precision": p, "recall": r, "f1": f,
-                   "planner_success_rate": PyNum::Float(s[0] as f64 / s[1] as f64).percent4()}),
+                   "planner_success_rate": planned.then(|| PyNum::Float(s[0] as f64 / s[1] as f64).percent4())}),
         );
     }
     let [p, r, f] = prf(overall)?;
     let rate = PyNum::ratio_or_int_zero(ts as f64, ta as f64).percent4();
     out.insert(
         "overall".into(),
-        json!({"precision": p, "recall": r, "f1": f, "planner_success_rate": rate}),
+        json!({"precision": p, "recall": r, "f1": f, "planner_success_rate": planned.then_some(rate)}),
     );
     Ok(Value::Object(out))
 }
