@@ -22,7 +22,9 @@ fn variants(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
 
 #[test]
 fn virtualhome_goal_interpretation_matches_every_variant() {
-    let Some(root) = shared("parity/virtualhome/goal_interpretation") else { return };
+    let Some(root) = shared("parity/virtualhome/goal_interpretation") else {
+        return;
+    };
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
@@ -34,7 +36,10 @@ fn virtualhome_goal_interpretation_matches_every_variant() {
         total += 1;
         let Some(summary) = find_file(&v.join("output"), "summary.json") else {
             // Crash reproducers: the official run has no summary; we must say so.
-            assert!(report.official_crash.is_some(), "{name}: official crashed, we did not flag it");
+            assert!(
+                report.official_crash.is_some(),
+                "{name}: official crashed, we did not flag it"
+            );
             matched += 1;
             continue;
         };
@@ -57,7 +62,9 @@ fn virtualhome_goal_interpretation_matches_every_variant() {
 
 #[test]
 fn behavior_goal_interpretation_matches_every_variant_and_demo() {
-    let Some(root) = shared("parity/behavior/goal_interpretation") else { return };
+    let Some(root) = shared("parity/behavior/goal_interpretation") else {
+        return;
+    };
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(Env::Behavior, Task::GoalInterpretation);
@@ -70,12 +77,22 @@ fn behavior_goal_interpretation_matches_every_variant_and_demo() {
         let mut diffs = Vec::new();
         let summary = find_file(&v.join("official_output/summary"), ".json").unwrap();
         compare(&read_json(&summary), &report.metrics, &name, &mut diffs);
-        let detailed = read_json(&find_file(&v.join("official_output/log/detailed_analyses"), ".json").unwrap());
+        let detailed = read_json(
+            &find_file(&v.join("official_output/log/detailed_analyses"), ".json").unwrap(),
+        );
         for rec in &report.instances {
             let want = &detailed[&rec.identifier]["overall"];
-            for key in ["num_satisfied_conditions", "num_unsatisfied_conditions", "num_false_positive_conditions", "num_predicted_conditions"] {
+            for key in [
+                "num_satisfied_conditions",
+                "num_unsatisfied_conditions",
+                "num_false_positive_conditions",
+                "num_predicted_conditions",
+            ] {
                 if want[key] != rec.counts[key] {
-                    diffs.push(format!("{name}/{}: {key} official {} ours {}", rec.identifier, want[key], rec.counts[key]));
+                    diffs.push(format!(
+                        "{name}/{}: {key} official {} ours {}",
+                        rec.identifier, want[key], rec.counts[key]
+                    ));
                 }
             }
         }

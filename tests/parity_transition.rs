@@ -40,12 +40,19 @@ fn run_variants(env: Env, root: &std::path::Path, input_dir: &str, output_dir: &
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(env, Task::TransitionModeling);
-    let mut dirs: Vec<_> = std::fs::read_dir(root).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    let mut dirs: Vec<_> = std::fs::read_dir(root)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
     dirs.sort();
     let (mut matched, mut total, mut failures) = (0, 0, Vec::new());
     for v in dirs {
         let name = v.file_name().unwrap().to_string_lossy().to_string();
-        let Some(input) = find_file(&v.join(input_dir), "_outputs.json") else { continue };
+        let Some(input) = find_file(&v.join(input_dir), "_outputs.json") else {
+            continue;
+        };
         let report = scorer.score(pair, &read_outputs(&input).unwrap()).unwrap();
         total += 1;
         match find_file(&v.join(output_dir), "summary.json") {
@@ -72,13 +79,17 @@ fn run_variants(env: Env, root: &std::path::Path, input_dir: &str, output_dir: &
 
 #[test]
 fn virtualhome_predicate_metrics_match_every_variant() {
-    let Some(root) = shared("parity/virtualhome/transition_modeling") else { return };
+    let Some(root) = shared("parity/virtualhome/transition_modeling") else {
+        return;
+    };
     run_variants(Env::VirtualHome, &root, "input", "output");
 }
 
 #[test]
 fn behavior_predicate_metrics_match_every_variant() {
-    let Some(root) = shared("parity/behavior/transition_modeling") else { return };
+    let Some(root) = shared("parity/behavior/transition_modeling") else {
+        return;
+    };
     run_variants(Env::Behavior, &root, "responses", "official_output");
 }
 
@@ -92,7 +103,9 @@ fn fd(version: &str) -> Option<PathBuf> {
 
 #[test]
 fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
-    let Some(root) = shared("parity/behavior/transition_modeling") else { return };
+    let Some(root) = shared("parity/behavior/transition_modeling") else {
+        return;
+    };
     let (Some(new), old) = (fd("0.5.2"), fd("0.4.2")) else {
         println!("skipped: target/fd/0.5.2 absent (.ci/run installs up-fast-downward there)");
         return;
@@ -105,7 +118,8 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
     let mut checked = 0;
     for variant in ["perfect", "missing_predicates", "hallucinated", "malformed"] {
         let v = root.join(variant);
-        let entries = read_outputs(&find_file(&v.join("responses"), "_outputs.json").unwrap()).unwrap();
+        let entries =
+            read_outputs(&find_file(&v.join("responses"), "_outputs.json").unwrap()).unwrap();
         let subset: Vec<_> = entries.into_iter().step_by(10).collect();
         let report = scorer.score(pair, &subset).unwrap();
         let per_demo = read_json(&v.join("official_output/per_demo_results.json"));
@@ -117,11 +131,20 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
                 .map(|m| m.values().any(|s| s[0].as_i64() == Some(1)))
                 .unwrap_or(false);
             checked += 1;
-            if official.is_object() && ok != rec.success && official.get("format_wrong_num").and_then(Value::as_i64) != Some(1) {
-                mismatches.push(format!("{variant}/{}: official {ok} ours {}", rec.identifier, rec.success));
+            if official.is_object()
+                && ok != rec.success
+                && official.get("format_wrong_num").and_then(Value::as_i64) != Some(1)
+            {
+                mismatches.push(format!(
+                    "{variant}/{}: official {ok} ours {}",
+                    rec.identifier, rec.success
+                ));
             }
         }
     }
-    println!("behavior planner verdicts checked: {checked}, mismatches {}", mismatches.len());
+    println!(
+        "behavior planner verdicts checked: {checked}, mismatches {}",
+        mismatches.len()
+    );
     assert!(mismatches.is_empty(), "{mismatches:#?}");
 }

@@ -10,9 +10,10 @@ use std::path::PathBuf;
 fn corpus_log() -> Option<String> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/parity/virtualhome/goal_interpretation/gt/run");
-    let entry = std::fs::read_dir(&dir).ok()?.flatten().find(|e| {
-        e.file_name().to_string_lossy().ends_with(".log.gz")
-    })?;
+    let entry = std::fs::read_dir(&dir)
+        .ok()?
+        .flatten()
+        .find(|e| e.file_name().to_string_lossy().ends_with(".log.gz"))?;
     let mut text = String::new();
     flate2::read::GzDecoder::new(std::fs::File::open(entry.path()).ok()?)
         .read_to_string(&mut text)

@@ -35,24 +35,54 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         writeln!(out)?;
         return Ok(());
     }
-    writeln!(out, "{pair}: {} scored, {} skipped", report.scored, report.skipped.len())?;
+    writeln!(
+        out,
+        "{pair}: {} scored, {} skipped",
+        report.scored,
+        report.skipped.len()
+    )?;
     if let Some(c) = &report.official_crash {
-        writeln!(out, "note: the official evaluator would stop here without a summary: {c}")?;
+        writeln!(
+            out,
+            "note: the official evaluator would stop here without a summary: {c}"
+        )?;
     }
-    writeln!(out, "{}", serde_json::to_string_pretty(&report.metrics).unwrap_or_default())?;
+    writeln!(
+        out,
+        "{}",
+        serde_json::to_string_pretty(&report.metrics).unwrap_or_default()
+    )?;
     let failed: Vec<_> = report.instances.iter().filter(|r| !r.success).collect();
-    writeln!(out, "{} of {} instances not perfect", failed.len(), report.instances.len())?;
+    writeln!(
+        out,
+        "{} of {} instances not perfect",
+        failed.len(),
+        report.instances.len()
+    )?;
     for r in failed.iter().take(20) {
         let verdict = match r.verdict {
             Verdict::Scored => "scored",
             Verdict::FormatError => "format error",
             Verdict::Crash => "crash",
         };
-        let lenient = r.lenient.as_ref().map(|l| format!(" — {}", l.message)).unwrap_or_default();
-        writeln!(out, "  {} [{verdict}] {}{lenient}", r.identifier, r.errors.join(", "))?;
+        let lenient = r
+            .lenient
+            .as_ref()
+            .map(|l| format!(" — {}", l.message))
+            .unwrap_or_default();
+        writeln!(
+            out,
+            "  {} [{verdict}] {}{lenient}",
+            r.identifier,
+            r.errors.join(", ")
+        )?;
     }
-    if report.skipped.len() > 0 {
-        writeln!(out, "skipped (no ground truth or superseded): {}", report.skipped.join(", "))?;
+    if !report.skipped.is_empty() {
+        writeln!(
+            out,
+            "skipped (no ground truth or superseded): {}",
+            report.skipped.join(", ")
+        )?;
     }
     Ok(())
 }

@@ -111,7 +111,11 @@ pub fn extract_actions(content: &str) -> Result<Vec<ActionText>, ExtractError> {
             Some(slot) => *slot = action,
             None => out.push(action),
         }
-        let first_close = effs.chars().position(|ch| ch == ')').map(|p| p as i64).unwrap_or(-1);
+        let first_close = effs
+            .chars()
+            .position(|ch| ch == ')')
+            .map(|p| p as i64)
+            .unwrap_or(-1);
         idx = (first_close + eff as i64 + 1).max(0) as usize;
     }
     Ok(out)
@@ -130,7 +134,10 @@ pub fn complete_domain(header: &str, predicted: &[ActionText], gold: &[ActionTex
     for a in predicted {
         write(&mut d, a);
     }
-    for a in gold.iter().filter(|g| !predicted.iter().any(|p| p.name == g.name)) {
+    for a in gold
+        .iter()
+        .filter(|g| !predicted.iter().any(|p| p.name == g.name))
+    {
         write(&mut d, a);
     }
     d.push(')');
@@ -154,7 +161,9 @@ mod tests {
 
     #[test]
     fn unbalanced_bodies_become_empty_and_unbalanced_parameters_raise() {
-        let a = extract_actions("(:action a :parameters (?x) :precondition (and (p ?x) :effect (q ?x)").unwrap();
+        let a =
+            extract_actions("(:action a :parameters (?x) :precondition (and (p ?x) :effect (q ?x)")
+                .unwrap();
         assert_eq!(a[0].preconditions, "(()");
         assert_eq!(a[0].effects, "(q ?x)");
         assert!(extract_actions("(:action a :parameters (?x :precondition :effect").is_err());

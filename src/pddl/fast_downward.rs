@@ -166,7 +166,10 @@ impl FastDownward {
         let Ok(dir) = tempfile::tempdir() else {
             return Verdict::Failed("cannot create a temporary directory".into());
         };
-        let (dom, prob) = (dir.path().join("domain.pddl"), dir.path().join("problem.pddl"));
+        let (dom, prob) = (
+            dir.path().join("domain.pddl"),
+            dir.path().join("problem.pddl"),
+        );
         if std::fs::write(&dom, domain).is_err() || std::fs::write(&prob, problem).is_err() {
             return Verdict::Failed("cannot write the PDDL files".into());
         }

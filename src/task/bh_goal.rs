@@ -16,7 +16,14 @@ use crate::data::{BhGoals, Literal};
 use serde_json::{Value, json};
 
 const NODE_STATES: [&str; 8] = [
-    "cooked", "dusty", "frozen", "open", "sliced", "soaked", "stained", "toggled_on",
+    "cooked",
+    "dusty",
+    "frozen",
+    "open",
+    "sliced",
+    "soaked",
+    "stained",
+    "toggled_on",
 ];
 const EDGE_STATES: [&str; 6] = ["inside", "nextto", "onfloor", "ontop", "touching", "under"];
 
@@ -143,7 +150,11 @@ fn valid_state(c: &Value) -> Result<bool, Raise> {
 }
 
 fn valid_objects(c: &Value, legal: &[Value]) -> Result<bool, Raise> {
-    let body = if is_not(c)? { dynamic::index(c, 1)? } else { c.clone() };
+    let body = if is_not(c)? {
+        dynamic::index(c, 1)?
+    } else {
+        c.clone()
+    };
     let n = dynamic::len(&body)?;
     let used: Vec<Value> = match n {
         2 => vec![dynamic::index(&body, 1)?],
@@ -192,7 +203,11 @@ pub fn evaluate(gold: &BhGoals, prediction: &Value) -> Result<(DemoResult, Vec<I
         .filter(|p| !r.satisfied.iter().any(|s| py_eq(s, p)))
         .cloned()
         .collect();
-    let legal: Vec<Value> = gold.objects.iter().map(|o| Value::String(o.name.clone())).collect();
+    let legal: Vec<Value> = gold
+        .objects
+        .iter()
+        .map(|o| Value::String(o.name.clone()))
+        .collect();
     let mut items = Vec::new();
     for c in &predicted {
         let length = correct_length(c)?;
@@ -220,7 +235,12 @@ pub fn evaluate(gold: &BhGoals, prediction: &Value) -> Result<(DemoResult, Vec<I
         items.push(ItemDiff::new(kind_of(c)?, c.to_string(), status, category));
     }
     for c in &r.unsatisfied {
-        items.push(ItemDiff::new(kind_of(c)?, c.to_string(), MatchStatus::FalseNegative, Some("missing")));
+        items.push(ItemDiff::new(
+            kind_of(c)?,
+            c.to_string(),
+            MatchStatus::FalseNegative,
+            Some("missing"),
+        ));
     }
     r.predicted = predicted;
     Ok((r, items))
@@ -237,9 +257,17 @@ fn kind_of(c: &Value) -> Result<&'static str, Raise> {
 }
 
 /// Scores one reply into a record (and the demo lists for aggregation).
-pub fn score(identifier: &str, gold: &BhGoals, reply: &str) -> (InstanceRecord, Option<DemoResult>) {
+pub fn score(
+    identifier: &str,
+    gold: &BhGoals,
+    reply: &str,
+) -> (InstanceRecord, Option<DemoResult>) {
     let (parsed, error) = official_parse(reply);
-    let verdict = if error.is_some() { Verdict::FormatError } else { Verdict::Scored };
+    let verdict = if error.is_some() {
+        Verdict::FormatError
+    } else {
+        Verdict::Scored
+    };
     match evaluate(gold, &parsed) {
         Ok((r, items)) => {
             let mut errors = InstanceRecord::collect_errors(&items);
@@ -319,7 +347,12 @@ pub fn summary(demos: &[&DemoResult]) -> Result<Value, Raise> {
         Ok(n)
     };
     let part = |f: fn(&Value) -> Result<bool, Raise>, name: &str| -> Result<Value, Raise> {
-        let (p, s, u, x) = (filter(&pred, f)?, filter(&sat, f)?, filter(&unsat, f)?, filter(&fp, f)?);
+        let (p, s, u, x) = (
+            filter(&pred, f)?,
+            filter(&sat, f)?,
+            filter(&unsat, f)?,
+            filter(&fp, f)?,
+        );
         let mut m = serde_json::Map::new();
         m.insert("num_predicted_conditions".into(), json!(p));
         m.insert("num_GT_conditions".into(), json!(s + u));
@@ -360,7 +393,10 @@ mod tests {
 
     #[test]
     fn first_brace_free_object_takes_the_innermost() {
-        assert_eq!(first_brace_free_object(r#"x {"a": {"b": 1}} y"#), Some(r#"{"b": 1}"#));
+        assert_eq!(
+            first_brace_free_object(r#"x {"a": {"b": 1}} y"#),
+            Some(r#"{"b": 1}"#)
+        );
         assert_eq!(first_brace_free_object("no braces"), None);
         assert_eq!(first_brace_free_object("} {a} {b}"), Some("{a}"));
     }

@@ -13,7 +13,10 @@ fn drop_reasoning(s: &str, repairs: &mut Vec<String>) -> String {
     let mut out = s.to_string();
     for (open, close) in [("<think>", "</think>"), ("<reasoning>", "</reasoning>")] {
         while let Some(a) = out.find(open) {
-            let end = out[a..].find(close).map(|b| a + b + close.len()).unwrap_or(out.len());
+            let end = out[a..]
+                .find(close)
+                .map(|b| a + b + close.len())
+                .unwrap_or(out.len());
             out.replace_range(a..end, "");
             repairs.push("reasoning block removed".into());
         }
@@ -24,7 +27,16 @@ fn drop_reasoning(s: &str, repairs: &mut Vec<String>) -> String {
 fn fenced(s: &str) -> Option<&str> {
     let a = s.find("```")?;
     let body = &s[a + 3..];
-    let body = body.split_once('\n').map(|(first, rest)| if first.trim().chars().all(|c| c.is_alphanumeric()) { rest } else { body }).unwrap_or(body);
+    let body = body
+        .split_once('\n')
+        .map(|(first, rest)| {
+            if first.trim().chars().all(|c| c.is_alphanumeric()) {
+                rest
+            } else {
+                body
+            }
+        })
+        .unwrap_or(body);
     Some(body.split("```").next().unwrap_or(body))
 }
 
@@ -88,7 +100,11 @@ pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
         None => text.clone(),
     };
     if let Some(a) = body.find('{') {
-        let end = body.rfind('}').filter(|&e| e > a).map(|e| e + 1).unwrap_or(body.len());
+        let end = body
+            .rfind('}')
+            .filter(|&e| e > a)
+            .map(|e| e + 1)
+            .unwrap_or(body.len());
         if a > 0 || end < body.len() {
             repairs.push("prose around the object".into());
         }
@@ -108,7 +124,9 @@ pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
     }
     let closed = close_truncated(&fixed);
     repairs.push("truncation closed".into());
-    serde_json::from_str::<Value>(&closed).ok().map(|v| (v, repairs))
+    serde_json::from_str::<Value>(&closed)
+        .ok()
+        .map(|v| (v, repairs))
 }
 
 /// The note for a VirtualHome goal-interpretation record.
@@ -126,7 +144,15 @@ pub fn note_vh_goal(
         repairs,
         message: format!(
             "would score TP/FP/FN node {}/{}/{}, edge {}/{}/{}, action {}/{}/{} if well-formed",
-            c.tp_node, c.fp_node, c.fn_node, c.tp_edge, c.fp_edge, c.fn_edge, c.tp_action, c.fp_action, c.fn_action
+            c.tp_node,
+            c.fp_node,
+            c.fn_node,
+            c.tp_edge,
+            c.fp_edge,
+            c.fn_edge,
+            c.tp_action,
+            c.fp_action,
+            c.fn_action
         ),
     })
 }
@@ -160,7 +186,9 @@ mod tests {
 
     #[test]
     fn repairs_the_usual_damage() {
-        let (v, r) = repair_json("<think>{not this}</think>Here:\n```json\n{'a': [1, 2,], 'b': True}\n```").unwrap();
+        let (v, r) =
+            repair_json("<think>{not this}</think>Here:\n```json\n{'a': [1, 2,], 'b': True}\n```")
+                .unwrap();
         assert_eq!(v, json!({"a": [1, 2], "b": true}));
         assert!(r.iter().any(|x| x.contains("reasoning")));
         let (v, _) = repair_json(r#"{"a": [1, 2"#).unwrap();

@@ -110,7 +110,9 @@ fn parse_pddl(s: &str) -> Result<Node, String> {
                         match n {
                             Node::Atom(a) => words.push(a.as_str()),
                             Node::Tuple(_) => {
-                                return Err("TypeError: sequence item: expected str, tuple found".into());
+                                return Err(
+                                    "TypeError: sequence item: expected str, tuple found".into()
+                                );
                             }
                         }
                     }
@@ -156,7 +158,9 @@ fn align(e1: Node, e2: Node) -> Result<(Node, Node), String> {
     if op1 == op2 && (op1 == "exists" || op1 == "forall") {
         let var_name = |v: &Node| match v {
             Node::Atom(a) => Ok(strip(a.split('-').next().unwrap_or("")).to_string()),
-            Node::Tuple(_) => Err("AttributeError: 'tuple' object has no attribute 'split'".to_string()),
+            Node::Tuple(_) => {
+                Err("AttributeError: 'tuple' object has no attribute 'split'".to_string())
+            }
         };
         let (v1, v2) = (var_name(&t1[1])?, var_name(&t2[1])?);
         let var2 = replace_in(&t2[1], &v2, &v1);
@@ -270,7 +274,11 @@ fn match_exprs(e1: &Expr, e2: &Expr) -> Matched {
                 .filter(|(j, _)| !cols.contains(j))
                 .map(|(_, e)| e.clone())
                 .collect();
-            let score = if min > 0 { total as f64 / min as f64 } else { 0.0 };
+            let score = if min > 0 {
+                total as f64 / min as f64
+            } else {
+                0.0
+            };
             (score, matched, um1, um2)
         }
         _ => (0.0, vec![], vec![e1.clone()], vec![e2.clone()]),
@@ -353,7 +361,9 @@ fn hopcroft_karp(adj: &[Vec<bool>], ncols: usize) -> Vec<Option<usize>> {
             }
         }
     }
-    x.into_iter().map(|c| (c >= 0).then_some(c as usize)).collect()
+    x.into_iter()
+        .map(|c| (c >= 0).then_some(c as usize))
+        .collect()
 }
 
 fn names(e: &Expr, out: &mut BTreeSet<String>) {
@@ -415,16 +425,27 @@ mod tests {
         assert_eq!(m.unmatched_pred, set(&["next_to"]));
         assert_eq!(m.unmatched_gold, set(&["grabbable", "next_to"]));
         let m = logic_match("(and (next_to ?c ?o))", "(and (next_to ?char ?obj))");
-        assert_eq!((m.unmatched_pred, m.unmatched_gold), (set(&["next_to"]), set(&["next_to"])));
+        assert_eq!(
+            (m.unmatched_pred, m.unmatched_gold),
+            (set(&["next_to"]), set(&["next_to"]))
+        );
         let m = logic_match("(and (next_to ?char ?obj) (grabbable ?obj)", gold);
         assert_eq!(m, LogicMatch::default());
     }
 
+    // Checked against the official function: renaming `?o` to `?x` also turns
+    // `?obj` into `?xbj`, so the bodies differ; with equal names they match.
     #[test]
-    fn quantifier_variables_are_renamed() {
+    fn quantifier_renaming_is_plain_substring_replacement() {
         let m = logic_match(
             "(forall (?x - object) (not (inside ?x ?obj)))",
             "(forall (?o - object) (not (inside ?o ?obj)))",
+        );
+        assert_eq!(m.matched, set(&[]));
+        assert_eq!((m.unmatched_pred, m.unmatched_gold), (set(&["inside"]), set(&["inside"])));
+        let m = logic_match(
+            "(forall (?x - object) (not (inside ?x ?obj)))",
+            "(forall (?x - object) (not (inside ?x ?obj)))",
         );
         assert_eq!(m.matched, set(&["inside"]));
     }

@@ -89,11 +89,18 @@ mod tests {
 
     #[test]
     fn reads_entries_and_names_bad_ones() {
-        let e = parse_outputs(r#"[{"identifier": "27_2", "llm_output": "x", "extra": 1}]"#, "f.json").unwrap();
+        let e = parse_outputs(
+            r#"[{"identifier": "27_2", "llm_output": "x", "extra": 1}]"#,
+            "f.json",
+        )
+        .unwrap();
         assert_eq!(e[0].identifier, "27_2");
         let err = parse_outputs(r#"[{"identifier": "27_2"}]"#, "f.json").unwrap_err();
         assert!(err.to_string().contains("entry 0 (27_2)"), "{err}");
         let err = parse_outputs("[1,", "f.json").unwrap_err();
-        assert!(err.to_string().starts_with("f.json: not JSON at line 1"), "{err}");
+        assert!(
+            err.to_string().starts_with("f.json: not JSON at line 1"),
+            "{err}"
+        );
     }
 }

@@ -33,11 +33,14 @@ pub fn planner_timeout(env: Env) -> Duration {
     })
 }
 
+/// A VirtualHome name → id map, shared between runs.
+type NameMap = Arc<Vec<(String, i64)>>;
+
 /// A scorer over the EAI data, with caches.
 pub struct Scorer<'a> {
     data: &'a EaiData,
     planner: Option<FastDownward>,
-    names: Mutex<HashMap<String, Arc<Vec<(String, i64)>>>>,
+    names: Mutex<HashMap<String, NameMap>>,
 }
 
 impl<'a> Scorer<'a> {
@@ -115,7 +118,11 @@ impl<'a> Scorer<'a> {
             };
             let (mut rec, counts) = vh_goal::score(&e.identifier, &script.goal, &names, reply);
             if rec.verdict == Verdict::Crash {
-                crash.get_or_insert(format!("{}: {}", e.identifier, rec.detail.clone().unwrap_or_default()));
+                crash.get_or_insert(format!(
+                    "{}: {}",
+                    e.identifier,
+                    rec.detail.clone().unwrap_or_default()
+                ));
             } else {
                 total.add(&counts);
             }
@@ -128,7 +135,10 @@ impl<'a> Scorer<'a> {
         Ok(Report {
             env: pair.env,
             task: pair.task,
-            scored: records.iter().filter(|r| r.verdict != Verdict::Crash).count(),
+            scored: records
+                .iter()
+                .filter(|r| r.verdict != Verdict::Crash)
+                .count(),
             skipped,
             metrics: vh_goal::summary(&total),
             instances: records,
@@ -142,13 +152,17 @@ impl<'a> Scorer<'a> {
             let cache = self.names.lock().expect("name cache");
             ids.iter().filter(|i| !cache.contains_key(*i)).collect()
         };
-        let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        let workers = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
         let next = std::sync::atomic::AtomicUsize::new(0);
         let failure = Mutex::new(None);
         std::thread::scope(|s| {
             for _ in 0..workers {
                 s.spawn(|| {
-                    while let Some(id) = todo.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) {
+                    while let Some(id) =
+                        todo.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+                    {
                         if let Err(e) = self.name_map(id) {
                             failure.lock().expect("failure").get_or_insert(e);
                         }
@@ -196,10 +210,13 @@ impl<'a> Scorer<'a> {
             match demo {
                 Some(d) => results.push(d),
                 None => {
-                    crash.get_or_insert(format!("{id}: {}", rec.detail.clone().unwrap_or_default()));
+                    crash
+                        .get_or_insert(format!("{id}: {}", rec.detail.clone().unwrap_or_default()));
                 }
             }
-            rec.lenient = lenient::note_bh_goal(reply, &rec, |v| bh_goal::evaluate(gold, v).ok().map(|(d, _)| d));
+            rec.lenient = lenient::note_bh_goal(reply, &rec, |v| {
+                bh_goal::evaluate(gold, v).ok().map(|(d, _)| d)
+            });
             records.push(rec);
         }
         if !missing.is_empty() && crash.is_none() {
@@ -244,7 +261,9 @@ impl<'a> Scorer<'a> {
                     .unwrap_or_default(),
                 Env::Behavior => e.identifier.clone(),
             };
-            let inst = set.get(&e.identifier).filter(|_| known.contains(&package_id));
+            let inst = set
+                .get(&e.identifier)
+                .filter(|_| known.contains(&package_id));
             let Some(inst) = inst else {
                 if !e.identifier.starts_with("scene_") || e.identifier.starts_with("scene_1_") {
                     crash.get_or_insert(format!(
@@ -271,7 +290,11 @@ impl<'a> Scorer<'a> {
             };
             let s = transition::score(&e.identifier, gold_names, &tables, reply);
             if s.record.verdict == Verdict::Crash {
-                crash.get_or_insert(format!("{}: {}", e.identifier, s.record.detail.clone().unwrap_or_default()));
+                crash.get_or_insert(format!(
+                    "{}: {}",
+                    e.identifier,
+                    s.record.detail.clone().unwrap_or_default()
+                ));
             }
             scored.push((s, categories.clone(), problem.clone()));
         }
@@ -311,14 +334,26 @@ impl<'a> Scorer<'a> {
                 Value::Null
             }
         };
-        let format_wrong: i64 = scored.iter().map(|(s, _, _)| s.counts.format_wrong_num).sum();
-        let halluc: i64 = scored.iter().map(|(s, _, _)| s.counts.hallucination_num).sum();
-        let predicted: i64 = scored.iter().map(|(s, _, _)| s.counts.total_predict_action_num).sum();
+        let format_wrong: i64 = scored
+            .iter()
+            .map(|(s, _, _)| s.counts.format_wrong_num)
+            .sum();
+        let halluc: i64 = scored
+            .iter()
+            .map(|(s, _, _)| s.counts.hallucination_num)
+            .sum();
+        let predicted: i64 = scored
+            .iter()
+            .map(|(s, _, _)| s.counts.total_predict_action_num)
+            .sum();
         let records: Vec<InstanceRecord> = scored.into_iter().map(|(s, _, _)| s.record).collect();
         Ok(Report {
             env: pair.env,
             task: pair.task,
-            scored: records.iter().filter(|r| r.verdict != Verdict::Crash).count(),
+            scored: records
+                .iter()
+                .filter(|r| r.verdict != Verdict::Crash)
+                .count(),
             skipped,
             metrics,
             instances: records,

@@ -104,7 +104,11 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
                 format_wrong_num: 1,
                 ..TmCounts::default()
             };
-            return TmScored { record, counts, domain: None };
+            return TmScored {
+                record,
+                counts,
+                domain: None,
+            };
         }
     };
     let mut c = TmCounts::default();
@@ -123,10 +127,19 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
         let Some(g) = tables.gold.iter().find(|g| g.name == a.name) else {
             record.verdict = Verdict::Crash;
             record.detail = Some(format!("KeyError: '{}' (no gold definition)", a.name));
-            return TmScored { record, counts: TmCounts::default(), domain: None };
+            return TmScored {
+                record,
+                counts: TmCounts::default(),
+                domain: None,
+            };
         };
         for (part, pred, gold, table) in [
-            ("precondition", &a.preconditions, &g.preconditions, &mut c.precond),
+            (
+                "precondition",
+                &a.preconditions,
+                &g.preconditions,
+                &mut c.precond,
+            ),
             ("effect", &a.effects, &g.effects, &mut c.effect),
         ] {
             let m = logic_match(pred, gold);
@@ -139,12 +152,21 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
                 for p in names.iter().filter(|p| *p != "()") {
                     let Some(cat) = tables.pred2category.get(p) else {
                         if slot == 1 {
-                            record.items.push(ItemDiff::new(&kind, p.clone(), MatchStatus::NotCounted, Some("unknown_predicate")));
+                            record.items.push(ItemDiff::new(
+                                &kind,
+                                p.clone(),
+                                MatchStatus::NotCounted,
+                                Some("unknown_predicate"),
+                            ));
                             continue;
                         }
                         record.verdict = Verdict::Crash;
                         record.detail = Some(format!("KeyError: '{p}' (pred2category)"));
-                        return TmScored { record, counts: TmCounts::default(), domain: None };
+                        return TmScored {
+                            record,
+                            counts: TmCounts::default(),
+                            domain: None,
+                        };
                     };
                     table.entry(cat.clone()).or_insert([0; 3])[slot] += 1;
                     let category = match slot {
@@ -152,14 +174,20 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
                         1 => Some("wrong_predicate"),
                         _ => Some("missing_predicate"),
                     };
-                    record.items.push(ItemDiff::new(&kind, p.clone(), status, category));
+                    record
+                        .items
+                        .push(ItemDiff::new(&kind, p.clone(), status, category));
                 }
             }
         }
     }
     record.errors = InstanceRecord::collect_errors(&record.items);
     let domain = complete_domain(&tables.domain_header, &actions, &tables.gold);
-    TmScored { record, counts: c, domain: Some(domain) }
+    TmScored {
+        record,
+        counts: c,
+        domain: Some(domain),
+    }
 }
 
 /// Adds the planner verdict to a scored reply.
@@ -183,7 +211,10 @@ pub fn with_planner(s: &mut TmScored, solved: Option<bool>, detail: Option<Strin
 
 /// The official summary over (counts, categories, planner success) of the
 /// scored replies, or the exception that aborts the official run.
-pub fn summary(items: &[(&TmCounts, &[String], Option<bool>)], responses: usize) -> Result<Value, String> {
+pub fn summary(
+    items: &[(&TmCounts, &[String], Option<bool>)],
+    responses: usize,
+) -> Result<Value, String> {
     // Without a planner the planner fields are null, never guessed.
     let planned = items.iter().all(|(_, _, s)| s.is_some());
     let mut full: HashMap<&str, [i64; 3]> = HashMap::new();
@@ -267,13 +298,17 @@ pub fn summary(items: &[(&TmCounts, &[String], Option<bool>)], responses: usize)
 }
 
 /// Reads the tables of one environment from the package.
-pub fn tables(data: &crate::data::EaiData, env: crate::data::Env) -> Result<TmTables, crate::data::DataError> {
+pub fn tables(
+    data: &crate::data::EaiData,
+    env: crate::data::Env,
+) -> Result<TmTables, crate::data::DataError> {
     let dir = match env {
         crate::data::Env::VirtualHome => "virtualhome",
         crate::data::Env::Behavior => "behavior",
     };
-    let pred2category =
-        data.package().read_json(&format!("virtualhome_eval/resources/{dir}/predicates_category.json"))?;
+    let pred2category = data.package().read_json(&format!(
+        "virtualhome_eval/resources/{dir}/predicates_category.json"
+    ))?;
     let gold = data
         .gold_actions(env)?
         .into_iter()
@@ -292,11 +327,15 @@ pub fn tables(data: &crate::data::EaiData, env: crate::data::Env) -> Result<TmTa
 }
 
 /// `success_task.json` of one environment: the identifiers the scorer knows.
-pub fn success_ids(data: &crate::data::EaiData, env: crate::data::Env) -> Result<Vec<String>, crate::data::DataError> {
+pub fn success_ids(
+    data: &crate::data::EaiData,
+    env: crate::data::Env,
+) -> Result<Vec<String>, crate::data::DataError> {
     let dir = match env {
         crate::data::Env::VirtualHome => "virtualhome",
         crate::data::Env::Behavior => "behavior",
     };
-    data.package()
-        .read_json(&format!("virtualhome_eval/resources/{dir}/success_task.json"))
+    data.package().read_json(&format!(
+        "virtualhome_eval/resources/{dir}/success_task.json"
+    ))
 }

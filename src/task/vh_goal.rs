@@ -83,7 +83,13 @@ pub fn score(
                 ..Counts::default()
             };
             return (
-                record(identifier, Verdict::FormatError, Some(msg), Vec::new(), counts),
+                record(
+                    identifier,
+                    Verdict::FormatError,
+                    Some(msg),
+                    Vec::new(),
+                    counts,
+                ),
                 counts,
             );
         }
@@ -94,7 +100,13 @@ pub fn score(
             (rec, counts)
         }
         Err(raise) => (
-            record(identifier, Verdict::Crash, Some(raise), Vec::new(), Counts::default()),
+            record(
+                identifier,
+                Verdict::Crash,
+                Some(raise),
+                Vec::new(),
+                Counts::default(),
+            ),
             Counts::default(),
         ),
     }
@@ -169,8 +181,11 @@ fn score_parsed(
             Some(v) => dynamic::iterate(v).map(dynamic::dedup),
         }
     };
-    let (pred_nodes, pred_edges, pred_actions) =
-        (list("node goals")?, list("edge goals")?, list("action goals")?);
+    let (pred_nodes, pred_edges, pred_actions) = (
+        list("node goals")?,
+        list("edge goals")?,
+        list("action goals")?,
+    );
     let mut c = Counts::default();
     let mut items = Vec::new();
 
@@ -182,29 +197,58 @@ fn score_parsed(
         if !dynamic::contains(g, "name")? || !dynamic::contains(g, "state")? {
             c.format_wrong_goals += 1;
             c.total_node += 1;
-            items.push(ItemDiff::new("node", show(g), MatchStatus::NotCounted, Some("format_error")));
+            items.push(ItemDiff::new(
+                "node",
+                show(g),
+                MatchStatus::NotCounted,
+                Some("format_error"),
+            ));
             continue;
         }
         let name = dynamic::get(g, "name")?;
         let Some(id) = lookup(names, &name)? else {
             c.hallucination_goals += 1;
-            items.push(ItemDiff::new("node", show(g), MatchStatus::NotCounted, Some("hallucination")));
+            items.push(ItemDiff::new(
+                "node",
+                show(g),
+                MatchStatus::NotCounted,
+                Some("hallucination"),
+            ));
             continue;
         };
         let indexed = json!({"id": id, "class_name": name, "state": dynamic::get(g, "state")?});
         if let Some(hit) = gold.nodes.iter().find(|x| py_eq(x, &indexed)) {
             c.tp_node += 1;
             matched_nodes.push(hit.clone());
-            items.push(ItemDiff::new("node", show(g), MatchStatus::TruePositive, None));
+            items.push(ItemDiff::new(
+                "node",
+                show(g),
+                MatchStatus::TruePositive,
+                None,
+            ));
         } else {
             c.fp_node += 1;
-            items.push(ItemDiff::new("node", show(g), MatchStatus::FalsePositive, Some("wrong_goal")));
+            items.push(ItemDiff::new(
+                "node",
+                show(g),
+                MatchStatus::FalsePositive,
+                Some("wrong_goal"),
+            ));
         }
     }
     c.fn_node = gold.nodes.len() as i64 - c.tp_node;
     c.total_node += c.tp_node + c.fp_node;
-    for g in gold.nodes.iter().filter(|g| !matched_nodes.iter().any(|m| py_eq(m, g))) {
-        items.push(ItemDiff::new("node", show(g), MatchStatus::FalseNegative, Some("missing")));
+    for g in gold
+        .nodes
+        .iter()
+        .filter(|g| !matched_nodes.iter().any(|m| py_eq(m, g)))
+    {
+        items.push(ItemDiff::new(
+            "node",
+            show(g),
+            MatchStatus::FalseNegative,
+            Some("missing"),
+        ));
     }
 
     let mut matched_edges: Vec<Value> = Vec::new();
@@ -218,7 +262,12 @@ fn score_parsed(
         {
             c.format_wrong_goals += 1;
             c.total_edge += 1;
-            items.push(ItemDiff::new("edge", show(g), MatchStatus::NotCounted, Some("format_error")));
+            items.push(ItemDiff::new(
+                "edge",
+                show(g),
+                MatchStatus::NotCounted,
+                Some("format_error"),
+            ));
             continue;
         }
         let from = lookup(names, &dynamic::get(g, "from_name")?)?;
@@ -228,7 +277,12 @@ fn score_parsed(
         };
         let (Some(from), Some(to)) = (from, to) else {
             c.hallucination_goals += 1;
-            items.push(ItemDiff::new("edge", show(g), MatchStatus::NotCounted, Some("hallucination")));
+            items.push(ItemDiff::new(
+                "edge",
+                show(g),
+                MatchStatus::NotCounted,
+                Some("hallucination"),
+            ));
             continue;
         };
         let indexed =
@@ -236,16 +290,35 @@ fn score_parsed(
         if let Some(hit) = gold.edges.iter().find(|x| py_eq(x, &indexed)) {
             c.tp_edge += 1;
             matched_edges.push(hit.clone());
-            items.push(ItemDiff::new("edge", show(g), MatchStatus::TruePositive, None));
+            items.push(ItemDiff::new(
+                "edge",
+                show(g),
+                MatchStatus::TruePositive,
+                None,
+            ));
         } else {
             c.fp_edge += 1;
-            items.push(ItemDiff::new("edge", show(g), MatchStatus::FalsePositive, Some("wrong_goal")));
+            items.push(ItemDiff::new(
+                "edge",
+                show(g),
+                MatchStatus::FalsePositive,
+                Some("wrong_goal"),
+            ));
         }
     }
     c.fn_edge = gold.edges.len() as i64 - c.tp_edge;
     c.total_edge += c.tp_edge + c.fp_edge;
-    for g in gold.edges.iter().filter(|g| !matched_edges.iter().any(|m| py_eq(m, g))) {
-        items.push(ItemDiff::new("edge", show(g), MatchStatus::FalseNegative, Some("missing")));
+    for g in gold
+        .edges
+        .iter()
+        .filter(|g| !matched_edges.iter().any(|m| py_eq(m, g)))
+    {
+        items.push(ItemDiff::new(
+            "edge",
+            show(g),
+            MatchStatus::FalseNegative,
+            Some("missing"),
+        ));
     }
 
     let mut matched_actions: Vec<&String> = Vec::new();
@@ -256,7 +329,12 @@ fn score_parsed(
         if !dynamic::contains(g, "action")? {
             c.format_wrong_goals += 1;
             c.total_action += 1;
-            items.push(ItemDiff::new("action", show(g), MatchStatus::NotCounted, Some("format_error")));
+            items.push(ItemDiff::new(
+                "action",
+                show(g),
+                MatchStatus::NotCounted,
+                Some("format_error"),
+            ));
             continue;
         }
         let Value::String(action) = dynamic::get(g, "action")? else {
@@ -271,18 +349,33 @@ fn score_parsed(
             Some(alts) => {
                 c.tp_action += 1;
                 matched_actions.push(alts);
-                items.push(ItemDiff::new("action", show(g), MatchStatus::TruePositive, None));
+                items.push(ItemDiff::new(
+                    "action",
+                    show(g),
+                    MatchStatus::TruePositive,
+                    None,
+                ));
             }
             None => {
                 c.fp_action += 1;
-                items.push(ItemDiff::new("action", show(g), MatchStatus::FalsePositive, Some("wrong_goal")));
+                items.push(ItemDiff::new(
+                    "action",
+                    show(g),
+                    MatchStatus::FalsePositive,
+                    Some("wrong_goal"),
+                ));
             }
         }
     }
     c.fn_action = gold.actions.len() as i64 - c.tp_action;
     c.total_action += c.tp_action + c.fp_action;
     for g in gold.actions.iter().filter(|g| !matched_actions.contains(g)) {
-        items.push(ItemDiff::new("action", g.clone(), MatchStatus::FalseNegative, Some("missing")));
+        items.push(ItemDiff::new(
+            "action",
+            g.clone(),
+            MatchStatus::FalseNegative,
+            Some("missing"),
+        ));
     }
     Ok((items, c))
 }
@@ -336,7 +429,13 @@ pub fn summary(c: &Counts) -> Value {
 /// The rates the official code only logs.
 pub fn diagnostics(c: &Counts) -> Value {
     let total = c.total_node + c.total_edge + c.total_action;
-    let rate = |n: i64| if total > 0 { n as f64 / total as f64 } else { 0.0 };
+    let rate = |n: i64| {
+        if total > 0 {
+            n as f64 / total as f64
+        } else {
+            0.0
+        }
+    };
     json!({
         "format_wrong_goals": c.format_wrong_goals,
         "hallucination_goals": c.hallucination_goals,
@@ -353,8 +452,16 @@ mod tests {
 
     fn gold() -> VhGoal {
         VhGoal {
-            nodes: vec![VhNodeGoal { id: 1001, class_name: "washing_machine".into(), state: "ON".into() }],
-            edges: vec![VhEdgeGoal { from_id: 1002, relation_type: "ON".into(), to_id: 1001 }],
+            nodes: vec![VhNodeGoal {
+                id: 1001,
+                class_name: "washing_machine".into(),
+                state: "ON".into(),
+            }],
+            edges: vec![VhEdgeGoal {
+                from_id: 1002,
+                relation_type: "ON".into(),
+                to_id: 1001,
+            }],
             actions: vec!["RINSE|WASH".into()],
         }
     }
@@ -374,7 +481,8 @@ mod tests {
 
     #[test]
     fn gold_actions_are_never_consumed() {
-        let reply = r#"{"action goals": [{"action": "rinse"}, {"action": "RINSE"}, {"action": "WASH"}]}"#;
+        let reply =
+            r#"{"action goals": [{"action": "rinse"}, {"action": "RINSE"}, {"action": "WASH"}]}"#;
         let (_, c) = score("x", &gold(), &names(), reply);
         assert_eq!((c.tp_action, c.fn_action), (3, -2));
     }
@@ -392,7 +500,10 @@ mod tests {
     fn hallucinated_and_incomplete_goals_are_not_false_positives() {
         let reply = r#"{"node goals": [{"name": "unicorn", "state": "ON"}, {"name": "soap"}]}"#;
         let (_, c) = score("x", &gold(), &names(), reply);
-        assert_eq!((c.fp_node, c.hallucination_goals, c.format_wrong_goals), (0, 1, 1));
+        assert_eq!(
+            (c.fp_node, c.hallucination_goals, c.format_wrong_goals),
+            (0, 1, 1)
+        );
         assert_eq!(c.fn_node, 1);
     }
 }

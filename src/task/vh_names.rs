@@ -57,13 +57,19 @@ pub fn name_to_id(scene: &Value) -> Result<Vec<(String, i64)>, SceneError> {
     let mut set_a = PySet::new();
     for n in &init_nodes {
         let s = init_node_repr(n)?;
-        node_info.insert(s.clone(), (text(n, "class_name")?.to_string(), int(n, "id")?));
+        node_info.insert(
+            s.clone(),
+            (text(n, "class_name")?.to_string(), int(n, "id")?),
+        );
         set_a.add(str_hash(&s), s);
     }
     let mut set_b = PySet::new();
     for n in final_nodes {
         let s = final_node_repr(n)?;
-        node_info.insert(s.clone(), (text(n, "class_name")?.to_string(), int(n, "id")?));
+        node_info.insert(
+            s.clone(),
+            (text(n, "class_name")?.to_string(), int(n, "id")?),
+        );
         set_b.add(str_hash(&s), s);
     }
     let nodes_a = set_a.difference(&set_b);
@@ -126,10 +132,10 @@ pub fn name_to_id(scene: &Value) -> Result<Vec<(String, i64)>, SceneError> {
 }
 
 /// Python-dict dedup of a list by a key: first position, last value.
-fn dedup_by<'a>(
-    items: &'a [Value],
+fn dedup_by(
+    items: &[Value],
     key: impl Fn(&Value) -> Result<String, SceneError>,
-) -> Result<Vec<&'a Value>, SceneError> {
+) -> Result<Vec<&Value>, SceneError> {
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut out: Vec<&Value> = Vec::new();
     for item in items {
@@ -211,8 +217,12 @@ fn init_node_repr(n: &Value) -> Result<String, SceneError> {
         None | Some(Value::Null) => "None".to_string(),
         Some(b) => format!(
             "{{'center': {}, 'size': {}}}",
-            b.get("center").map(repr_json).unwrap_or_else(|| "None".into()),
-            b.get("size").map(repr_json).unwrap_or_else(|| "None".into())
+            b.get("center")
+                .map(repr_json)
+                .unwrap_or_else(|| "None".into()),
+            b.get("size")
+                .map(repr_json)
+                .unwrap_or_else(|| "None".into())
         ),
     };
     Ok(format!(

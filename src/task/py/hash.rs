@@ -78,9 +78,7 @@ pub fn str_hash(s: &str) -> i64 {
     let bytes: Vec<u8> = if max < 0x100 {
         s.chars().map(|c| c as u8).collect()
     } else if max < 0x10000 {
-        s.chars()
-            .flat_map(|c| (c as u16).to_le_bytes())
-            .collect()
+        s.chars().flat_map(|c| (c as u16).to_le_bytes()).collect()
     } else {
         s.chars().flat_map(|c| (c as u32).to_le_bytes()).collect()
     };
@@ -207,7 +205,11 @@ impl<T: Clone + Eq> PySet<T> {
                 }
             }
             perturb >>= PERTURB_SHIFT;
-            i = (i.wrapping_mul(5).wrapping_add(1).wrapping_add(perturb as usize)) & mask;
+            i = (i
+                .wrapping_mul(5)
+                .wrapping_add(1)
+                .wrapping_add(perturb as usize))
+                & mask;
         }
     }
 
@@ -241,7 +243,11 @@ impl<T: Clone + Eq> PySet<T> {
                 }
             }
             perturb >>= PERTURB_SHIFT;
-            i = (i.wrapping_mul(5).wrapping_add(1).wrapping_add(perturb as usize)) & mask;
+            i = (i
+                .wrapping_mul(5)
+                .wrapping_add(1)
+                .wrapping_add(perturb as usize))
+                & mask;
         }
     }
 
@@ -331,16 +337,20 @@ fn insert_clean<T>(table: &mut [Slot<T>], hash: i64, key: T) {
             table[i] = Slot::Active(hash, key);
             return;
         }
-        if i + LINEAR_PROBES <= mask {
-            for j in i + 1..=i + LINEAR_PROBES {
-                if matches!(table[j], Slot::Empty) {
-                    table[j] = Slot::Active(hash, key);
-                    return;
-                }
-            }
+        if i + LINEAR_PROBES <= mask
+            && let Some(slot) = table[i + 1..=i + LINEAR_PROBES]
+                .iter_mut()
+                .find(|s| matches!(s, Slot::Empty))
+        {
+            *slot = Slot::Active(hash, key);
+            return;
         }
         perturb >>= PERTURB_SHIFT;
-        i = (i.wrapping_mul(5).wrapping_add(1).wrapping_add(perturb as usize)) & mask;
+        i = (i
+            .wrapping_mul(5)
+            .wrapping_add(1)
+            .wrapping_add(perturb as usize))
+            & mask;
     }
 }
 
