@@ -92,6 +92,14 @@ impl FastDownward {
         }
     }
 
+    /// The same planner without its verdict cache (for timing).
+    pub fn new_uncached(other: &FastDownward) -> Self {
+        FastDownward {
+            cache: None,
+            ..other.clone()
+        }
+    }
+
     fn key(&self, domain: &str, problem: &str, timeout: Duration) -> String {
         let mut h = Sha256::new();
         for part in [

@@ -157,6 +157,24 @@ pub fn note_vh_goal(
     })
 }
 
+/// The note for a transition-modeling record that was a format error.
+pub fn note_transition(reply: &str, rec: &InstanceRecord) -> Option<LenientNote> {
+    if rec.verdict != Verdict::FormatError {
+        return None;
+    }
+    let (v, repairs) = repair_json(reply)?;
+    let text = v.get("output")?.as_str()?;
+    let actions = crate::pddl::actions::extract_actions(text).ok()?;
+    Some(LenientNote {
+        repairs,
+        message: format!(
+            "would be scored with {} action definition(s) ({}) if well-formed",
+            actions.len(),
+            actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+    })
+}
+
 /// The note for a BEHAVIOR goal-interpretation record.
 pub fn note_bh_goal(
     reply: &str,

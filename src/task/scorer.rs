@@ -82,12 +82,21 @@ impl<'a> Scorer<'a> {
         let set = self.data.pair(pair)?;
         let mut skipped = Vec::new();
         let mut jobs = Vec::new();
+        let mut crash = None;
         for e in entries {
             match set.get(&e.identifier) {
                 Some(inst) if inst.id.to_string() == canonical_vh(&e.identifier) => {
                     jobs.push((e, inst))
                 }
-                _ => skipped.push(e.identifier.clone()),
+                _ => {
+                    if canonical_vh(&e.identifier).starts_with("scene_1_") {
+                        crash.get_or_insert(format!(
+                            "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
+                            e.identifier
+                        ));
+                    }
+                    skipped.push(e.identifier.clone())
+                }
             }
         }
         // Name maps are the expensive part (a 1 MB scene per instance): fill
@@ -104,7 +113,6 @@ impl<'a> Scorer<'a> {
         self.prefetch_names(&need)?;
         let mut total = vh_goal::Counts::default();
         let mut records = Vec::new();
-        let mut crash = None;
         for (e, inst) in jobs {
             let script = inst.data.vh_script().expect("VirtualHome instance");
             let Some(reply) = e.llm_output.as_deref() else {
@@ -288,7 +296,8 @@ impl<'a> Scorer<'a> {
                 skipped.push(e.identifier.clone());
                 continue;
             };
-            let s = transition::score(&e.identifier, gold_names, &tables, reply);
+            let mut s = transition::score(&e.identifier, gold_names, &tables, reply);
+            s.record.lenient = lenient::note_transition(reply, &s.record);
             if s.record.verdict == Verdict::Crash {
                 crash.get_or_insert(format!(
                     "{}: {}",
