@@ -52,13 +52,37 @@ fn cases() -> Option<Vec<Case>> {
         let variant = root.join(rel);
         let response_root = variant.join(inputs);
         let entries = read_outputs(&outputs_in(&response_root)).unwrap();
-        Case { pair: Pair::new(env, task), response_root, entries }
+        Case {
+            pair: Pair::new(env, task),
+            response_root,
+            entries,
+        }
     };
     Some(vec![
-        mk(Env::VirtualHome, Task::GoalInterpretation, "virtualhome/goal_interpretation/gt", "input"),
-        mk(Env::Behavior, Task::GoalInterpretation, "behavior/goal_interpretation/perfect", "responses"),
-        mk(Env::VirtualHome, Task::TransitionModeling, "virtualhome/transition_modeling/gt", "input"),
-        mk(Env::Behavior, Task::TransitionModeling, "behavior/transition_modeling/perfect", "responses"),
+        mk(
+            Env::VirtualHome,
+            Task::GoalInterpretation,
+            "virtualhome/goal_interpretation/gt",
+            "input",
+        ),
+        mk(
+            Env::Behavior,
+            Task::GoalInterpretation,
+            "behavior/goal_interpretation/perfect",
+            "responses",
+        ),
+        mk(
+            Env::VirtualHome,
+            Task::TransitionModeling,
+            "virtualhome/transition_modeling/gt",
+            "input",
+        ),
+        mk(
+            Env::Behavior,
+            Task::TransitionModeling,
+            "behavior/transition_modeling/perfect",
+            "responses",
+        ),
     ])
 }
 
@@ -68,7 +92,8 @@ fn official_seconds(case: &Case) -> Result<f64, String> {
     let venv = PathBuf::from(venv);
     let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
     let mut cmd = if case.pair == Pair::new(Env::Behavior, Task::GoalInterpretation) {
-        let tools = std::env::var_os("EAIW_IGIBSON_STUB_DIR").ok_or("EAIW_IGIBSON_STUB_DIR not set")?;
+        let tools =
+            std::env::var_os("EAIW_IGIBSON_STUB_DIR").ok_or("EAIW_IGIBSON_STUB_DIR not set")?;
         let mut c = Command::new(venv.join("bin/python"));
         c.arg(PathBuf::from(tools).join("run_official_gi.py"))
             .arg(case.response_root.join("behavior/goal_interpretation"))
@@ -76,11 +101,16 @@ fn official_seconds(case: &Case) -> Result<f64, String> {
         c
     } else {
         let mut c = Command::new(venv.join("bin/eai-eval"));
-        c.args(["--dataset", case.pair.env.name(), "--eval-type", case.pair.task.name()])
-            .args(["--mode", "evaluate_results", "--llm-response-path"])
-            .arg(&case.response_root)
-            .arg("--output-dir")
-            .arg(tmp.path().join("out"));
+        c.args([
+            "--dataset",
+            case.pair.env.name(),
+            "--eval-type",
+            case.pair.task.name(),
+        ])
+        .args(["--mode", "evaluate_results", "--llm-response-path"])
+        .arg(&case.response_root)
+        .arg("--output-dir")
+        .arg(tmp.path().join("out"));
         c
     };
     let start = Instant::now();
@@ -90,7 +120,13 @@ fn official_seconds(case: &Case) -> Result<f64, String> {
         .output()
         .map_err(|e| e.to_string())?;
     if !status.status.success() {
-        return Err(format!("official run failed: {}", String::from_utf8_lossy(&status.stderr).lines().last().unwrap_or("")));
+        return Err(format!(
+            "official run failed: {}",
+            String::from_utf8_lossy(&status.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        ));
     }
     Ok(start.elapsed().as_secs_f64())
 }
@@ -104,10 +140,17 @@ fn scoring(c: &mut Criterion) {
     for case in &cases {
         let label = format!("{} ({} replies)", case.pair, case.entries.len());
         group.bench_function(&label, |b| {
-            b.iter(|| Scorer::new(&data, None).score(case.pair, &case.entries).unwrap().scored)
+            b.iter(|| {
+                Scorer::new(&data, None)
+                    .score(case.pair, &case.entries)
+                    .unwrap()
+                    .scored
+            })
         });
         let start = Instant::now();
-        Scorer::new(&data, None).score(case.pair, &case.entries).unwrap();
+        Scorer::new(&data, None)
+            .score(case.pair, &case.entries)
+            .unwrap();
         let ours = start.elapsed().as_secs_f64();
         let official = match official_seconds(case) {
             Ok(s) => format!("official {s:.2} s, ratio {:.0}x", s / ours),
@@ -119,7 +162,9 @@ fn scoring(c: &mut Criterion) {
         {
             let fd = FastDownward::new_uncached(&fd);
             let start = Instant::now();
-            Scorer::new(&data, Some(fd)).score(case.pair, &case.entries).unwrap();
+            Scorer::new(&data, Some(fd))
+                .score(case.pair, &case.entries)
+                .unwrap();
             lines.push(format!(
                 "  with the planner, cold (timeout {} s): {:.1} s",
                 planner_timeout(case.pair.env).as_secs(),

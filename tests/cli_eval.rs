@@ -12,7 +12,9 @@ fn eaiw() -> Command {
 fn eval_json_has_the_documented_shape_and_skips_other_scenes() {
     eaiw::data::EaiData::fetch_and_open().expect("EAI data");
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("virtualhome_goal_interpretation_outputs.json");
+    let file = dir
+        .path()
+        .join("virtualhome_goal_interpretation_outputs.json");
     let reply = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#;
     let entries = serde_json::json!([
         {"identifier": "scene_1_27_2", "llm_output": reply},
@@ -21,11 +23,23 @@ fn eval_json_has_the_documented_shape_and_skips_other_scenes() {
     ]);
     std::fs::write(&file, entries.to_string()).unwrap();
     let out = eaiw()
-        .args(["eval", "--env", "virtualhome", "--task", "goal_interpretation", "--json", "--outputs"])
+        .args([
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--json",
+            "--outputs",
+        ])
         .arg(&file)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["env"], "virtualhome");
     assert_eq!(v["task"], "goal_interpretation");
@@ -46,7 +60,14 @@ fn eval_rejects_sessions_and_bad_files_with_exit_2() {
     std::fs::write(&file, "[{\"identifier\": 1}").unwrap();
     let run = |extra: &[&str]| {
         eaiw()
-            .args(["eval", "--env", "behavior", "--task", "goal_interpretation", "--outputs"])
+            .args([
+                "eval",
+                "--env",
+                "behavior",
+                "--task",
+                "goal_interpretation",
+                "--outputs",
+            ])
             .arg(&file)
             .args(extra)
             .output()

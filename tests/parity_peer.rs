@@ -11,13 +11,19 @@ use parity_common::{compare, shared};
 use serde_json::Value;
 
 fn expected() -> Value {
-    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/expected/peer_outputs_v2.json");
+    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/expected/peer_outputs_v2.json");
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
 fn check(env: Env, task: Task, planner_fields: bool) {
     let pair = Pair::new(env, task);
-    let Some(file) = shared(&format!("peer-outputs/v2/{}_outputs.json", pair.file_stem())) else { return };
+    let Some(file) = shared(&format!(
+        "peer-outputs/v2/{}_outputs.json",
+        pair.file_stem()
+    )) else {
+        return;
+    };
     let want = &expected()["summaries"][pair.file_stem()];
     if want.is_null() {
         panic!("no official summary recorded for {pair}");
@@ -25,14 +31,22 @@ fn check(env: Env, task: Task, planner_fields: bool) {
     let data = EaiData::fetch_and_open().unwrap();
     let planner = planner_fields.then(|| {
         let fd = |v: &str| {
-            let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join(format!("target/fd/{v}/up_fast_downward/downward/fast-downward.py"));
+            let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!(
+                "target/fd/{v}/up_fast_downward/downward/fast-downward.py"
+            ));
             p.exists().then_some(p)
         };
-        let cache = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
-        eaiw::pddl::fast_downward::FastDownward::new(fd("0.5.2").expect("target/fd/0.5.2"), fd("0.4.2"), Some(cache))
+        let cache =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
+        eaiw::pddl::fast_downward::FastDownward::new(
+            fd("0.5.2").expect("target/fd/0.5.2"),
+            fd("0.4.2"),
+            Some(cache),
+        )
     });
-    let report = Scorer::new(&data, planner).score(pair, &read_outputs(&file).unwrap()).unwrap();
+    let report = Scorer::new(&data, planner)
+        .score(pair, &read_outputs(&file).unwrap())
+        .unwrap();
     let mut diffs = Vec::new();
     compare(want, &report.metrics, &pair.to_string(), &mut diffs);
     if !planner_fields {
@@ -52,4 +66,16 @@ fn virtualhome_goal_interpretation_peer_outputs() {
 #[test]
 fn behavior_goal_interpretation_peer_outputs() {
     check(Env::Behavior, Task::GoalInterpretation, false);
+}
+
+#[test]
+fn virtualhome_transition_modeling_peer_outputs_predicates() {
+    check(Env::VirtualHome, Task::TransitionModeling, false);
+}
+
+/// With the planner (296 Fast Downward calls on a cold cache). Run with `--ignored`.
+#[test]
+#[ignore]
+fn virtualhome_transition_modeling_peer_outputs_with_planner() {
+    check(Env::VirtualHome, Task::TransitionModeling, true);
 }

@@ -165,23 +165,45 @@ fn full_summaries_match_with_the_planner() {
     let mut failures = Vec::new();
     let mut counts = Vec::new();
     for (env, rel, input_dir, output_dir) in [
-        (Env::Behavior, "parity/behavior/transition_modeling", "responses", "official_output"),
-        (Env::VirtualHome, "parity/virtualhome/transition_modeling", "input", "output"),
+        (
+            Env::Behavior,
+            "parity/behavior/transition_modeling",
+            "responses",
+            "official_output",
+        ),
+        (
+            Env::VirtualHome,
+            "parity/virtualhome/transition_modeling",
+            "input",
+            "output",
+        ),
     ] {
         let Some(root) = shared(rel) else { return };
-        let mut dirs: Vec<_> = std::fs::read_dir(&root).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+        let mut dirs: Vec<_> = std::fs::read_dir(&root)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_dir())
+            .collect();
         dirs.sort();
         let (mut matched, mut total) = (0, 0);
         for v in dirs {
             let name = v.file_name().unwrap().to_string_lossy().to_string();
-            let Some(summary) = find_file(&v.join(output_dir), "summary.json") else { continue };
+            let Some(summary) = find_file(&v.join(output_dir), "summary.json") else {
+                continue;
+            };
             if name == "raw_pddl_no_json_racy" {
                 // The official run without the race-free wrapper: its planner
                 // failures are FileNotFoundError races, not verdicts.
                 continue;
             }
             let input = find_file(&v.join(input_dir), "_outputs.json").unwrap();
-            let report = scorer.score(Pair::new(env, Task::TransitionModeling), &read_outputs(&input).unwrap()).unwrap();
+            let report = scorer
+                .score(
+                    Pair::new(env, Task::TransitionModeling),
+                    &read_outputs(&input).unwrap(),
+                )
+                .unwrap();
             total += 1;
             let mut diffs = Vec::new();
             parity_common::compare(&read_json(&summary), &report.metrics, &name, &mut diffs);
@@ -193,6 +215,9 @@ fn full_summaries_match_with_the_planner() {
         }
         counts.push(format!("{env}: {matched}/{total}"));
     }
-    println!("transition_modeling full parity with planner: {}", counts.join(", "));
+    println!(
+        "transition_modeling full parity with planner: {}",
+        counts.join(", ")
+    );
     assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -170,7 +170,11 @@ pub fn note_transition(reply: &str, rec: &InstanceRecord) -> Option<LenientNote>
         message: format!(
             "would be scored with {} action definition(s) ({}) if well-formed",
             actions.len(),
-            actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")
+            actions
+                .iter()
+                .map(|a| a.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     })
 }

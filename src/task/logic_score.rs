@@ -442,7 +442,10 @@ mod tests {
             "(forall (?o - object) (not (inside ?o ?obj)))",
         );
         assert_eq!(m.matched, set(&[]));
-        assert_eq!((m.unmatched_pred, m.unmatched_gold), (set(&["inside"]), set(&["inside"])));
+        assert_eq!(
+            (m.unmatched_pred, m.unmatched_gold),
+            (set(&["inside"]), set(&["inside"]))
+        );
         let m = logic_match(
             "(forall (?x - object) (not (inside ?x ?obj)))",
             "(forall (?x - object) (not (inside ?x ?obj)))",
