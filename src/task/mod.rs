@@ -1,6 +1,26 @@
 //! Scoring: per env × task, the official evaluator's exact parsing of a reply,
 //! a lenient diagnostic parse shown beside it, the scorer producing the
 //! official summary metrics, and a predicate-level diff with error categories.
+//!
+//! Built: goal interpretation ([`vh_goal`], [`bh_goal`]) and transition
+//! modeling ([`transition`], both environments), driven by [`scorer::Scorer`].
+//! Scoring is synchronous and pure given the data (and, for transition
+//! modeling, Fast Downward's verdicts).
+//!
+//! Faithfulness decisions (checked by the parity tests):
+//! - Hash-seed dependence: the official VirtualHome GI name → id map depends on
+//!   CPython's set order; [`vh_names`] replays it for `PYTHONHASHSEED=0` (the
+//!   corpus's seed) with an emulation of CPython 3.11's str/tuple hashing and
+//!   set layout ([`py::hash`]); other seeds are not reproduced.
+//! - Replies on which the official run raises (and writes no summary) are
+//!   `Verdict::Crash` records kept out of the metrics, and the report's
+//!   `official_crash` says why.
+//! - Known deviations: Python's `json.loads` accepts `NaN`/`Infinity` and lone
+//!   surrogate escapes, serde_json does not (such replies become format errors
+//!   here); completed domains list the unpredicted gold actions in file order
+//!   (the official code uses set order, which does not change verdicts); planner
+//!   verdicts are wall-clock bounded (100 s / 200 s as officially), so a
+//!   problem near the limit can differ between machines.
 
 pub mod bh_goal;
 pub mod lenient;

@@ -339,3 +339,80 @@ pub fn success_ids(
         "virtualhome_eval/resources/{dir}/success_task.json"
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tables() -> TmTables {
+        TmTables {
+            pred2category: [
+                ("open", "object_states"),
+                ("closed", "object_states"),
+                ("next_to", "spatial_relations"),
+            ]
+            .into_iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect(),
+            gold: vec![ActionText {
+                name: "open".into(),
+                parameters: "(?c - character ?o - object)".into(),
+                preconditions: "(and (closed ?o) (next_to ?c ?o))".into(),
+                effects: "(and (open ?o) (not (closed ?o)))".into(),
+            }],
+            domain_header: "(define (domain d)".into(),
+        }
+    }
+
+    #[test]
+    fn parse_accepts_json_raw_pddl_and_rejects_non_text() {
+        let pddl = "(:action open :parameters (?c - character ?o - object) :precondition (and (closed ?o)) :effect (open ?o))";
+        let json = serde_json::json!({ "output": pddl }).to_string();
+        assert_eq!(
+            official_parse(&format!("```json\n{json}\n```"))
+                .unwrap()
+                .len(),
+            1
+        );
+        assert_eq!(official_parse(pddl).unwrap().len(), 1);
+        assert!(official_parse(r#"{"answer": "x"}"#).is_err());
+        assert!(official_parse("null").is_err());
+        assert_eq!(official_parse("I cannot help").unwrap(), vec![]);
+    }
+
+    #[test]
+    fn counts_per_category_and_hallucinations() {
+        let reply = "(:action open :parameters (?c - character ?o - object) :precondition (and (closed ?o) (is_happy ?o)) :effect (and (open ?o) (not (closed ?o)))) (:action fly :parameters () :precondition () :effect ())";
+        let s = score("x", &["open".to_string()], &tables(), reply);
+        assert_eq!(s.counts.hallucination_num, 1);
+        assert_eq!(s.counts.total_predict_action_num, 2);
+        assert_eq!(s.counts.precond["object_states"], [1, 0, 0]);
+        assert_eq!(s.counts.precond["spatial_relations"], [0, 0, 1]);
+        assert_eq!(s.counts.effect["object_states"], [2, 0, 0]);
+        assert!(
+            s.record
+                .items
+                .iter()
+                .any(|i| i.category.as_deref() == Some("unknown_predicate"))
+        );
+        let domain = s.domain.unwrap();
+        assert!(domain.contains("(:action fly") && domain.ends_with(')'));
+    }
+
+    #[test]
+    fn summary_crashes_where_the_official_code_does() {
+        let empty = TmCounts::default();
+        let cats = vec!["object_states".to_string()];
+        let err = summary(&[(&empty, &cats, Some(true))], 1).unwrap_err();
+        assert!(err.starts_with("ZeroDivisionError"));
+        let s = score(
+            "x",
+            &["open".to_string()],
+            &tables(),
+            "(:action open :parameters (?c - character ?o - object) :precondition (and (closed ?o) (next_to ?c ?o)) :effect (and (open ?o) (not (closed ?o))))",
+        );
+        let m = summary(&[(&s.counts, &cats, Some(true))], 1).unwrap();
+        assert_eq!(m["object_states"]["planner_success_rate"], 100.0);
+        assert_eq!(m["overall"]["f1"], 100.0);
+    }
+}
