@@ -79,3 +79,15 @@ fn virtualhome_transition_modeling_peer_outputs_predicates() {
 fn virtualhome_transition_modeling_peer_outputs_with_planner() {
     check(Env::VirtualHome, Task::TransitionModeling, true);
 }
+
+#[test]
+fn behavior_transition_modeling_peer_outputs_predicates() {
+    check(Env::Behavior, Task::TransitionModeling, false);
+}
+
+/// With the planner (100 Fast Downward calls, some slow). Run with `--ignored`.
+#[test]
+#[ignore]
+fn behavior_transition_modeling_peer_outputs_with_planner() {
+    check(Env::Behavior, Task::TransitionModeling, true);
+}
