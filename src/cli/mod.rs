@@ -3,6 +3,7 @@
 
 mod cache_cmd;
 mod data_cmd;
+mod eval;
 mod instances;
 mod prompts;
 mod show;
@@ -290,7 +291,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Show(args)) => show::run(&args, &mut out),
         Some(Command::Templates(cmd)) => templates_cmd::run(&cmd, &mut out),
         Some(Command::Prompts(args)) => prompts::run(&args, &mut out),
-        Some(Command::Eval(_)) => not_built("eval", "issues #5-#7, scoring"),
+        Some(Command::Eval(args)) => eval::run(&args, &mut out),
         Some(Command::Run(_)) => not_built("run", "issue #4, providers, and #9, sessions"),
         Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
         Some(Command::Sessions(_)) => not_built("sessions", "issue #9, sessions and batch runs"),
