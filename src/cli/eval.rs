@@ -64,6 +64,7 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             Verdict::Scored => "scored",
             Verdict::FormatError => "format error",
             Verdict::Crash => "crash",
+            Verdict::Excluded => "excluded",
         };
         let lenient = r
             .lenient

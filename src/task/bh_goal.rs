@@ -291,6 +291,7 @@ pub fn score(
                     "object_hallucination_num": r.object_hallucinations,
                 }),
                 lenient: None,
+                trace: None,
             };
             (rec, Some(r))
         }
@@ -304,6 +305,7 @@ pub fn score(
                 items: Vec::new(),
                 counts: Value::Null,
                 lenient: None,
+                trace: None,
             },
             None,
         ),

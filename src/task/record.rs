@@ -18,6 +18,9 @@ pub enum Verdict {
     /// The official evaluator raises on this reply and the whole run dies
     /// without a summary; the record is kept out of our metrics.
     Crash,
+    /// The official evaluator drops the instance from every denominator
+    /// (VirtualHome action sequencing: its own gold program fails the check).
+    Excluded,
 }
 
 /// Where one predicted or gold item ended up.
@@ -84,6 +87,9 @@ pub struct InstanceRecord {
     pub counts: Value,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lenient: Option<LenientNote>,
+    /// The simulated tasks' executed steps, each with the state change it caused.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trace: Option<Value>,
 }
 
 impl InstanceRecord {

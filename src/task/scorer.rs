@@ -19,7 +19,7 @@ pub enum ScoreError {
     Data(#[from] DataError),
     #[error(transparent)]
     Planner(#[from] PlannerError),
-    #[error("scoring {0} is not built yet (issues #6 and #7)")]
+    #[error("scoring {0} is not built yet (issue #7, the symbolic BEHAVIOR simulator)")]
     NotBuilt(String),
     #[error("scene graph of {0}: {1}")]
     Scene(String, String),
@@ -74,6 +74,12 @@ impl<'a> Scorer<'a> {
             (Env::VirtualHome, Task::GoalInterpretation) => self.vh_goal(pair, entries),
             (Env::Behavior, Task::GoalInterpretation) => self.bh_goal(pair, entries),
             (_, Task::TransitionModeling) => self.transition(pair, entries),
+            (Env::VirtualHome, Task::ActionSequencing) => {
+                super::vh_simulated::action_sequencing(self.data, pair, entries)
+            }
+            (Env::VirtualHome, Task::SubgoalDecomposition) => {
+                super::vh_simulated::subgoal_decomposition(self.data, pair, entries)
+            }
             _ => Err(ScoreError::NotBuilt(pair.to_string())),
         }
     }
@@ -391,5 +397,6 @@ fn crash_record(identifier: &str, why: &str) -> InstanceRecord {
         items: Vec::new(),
         counts: Value::Null,
         lenient: None,
+        trace: None,
     }
 }

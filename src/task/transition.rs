@@ -93,6 +93,7 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
         items: Vec::new(),
         counts: Value::Null,
         lenient: None,
+        trace: None,
     };
     let actions = match official_parse(reply) {
         Ok(a) => a,

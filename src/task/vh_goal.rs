@@ -404,6 +404,7 @@ fn record(
         items,
         counts: serde_json::to_value(c).unwrap_or(Value::Null),
         lenient: None,
+        trace: None,
     }
 }
 

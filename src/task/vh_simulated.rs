@@ -1,0 +1,265 @@
+//! VirtualHome action sequencing and subgoal decomposition as whole-file
+//! reports: each reply goes through the simulator-based scorers
+//! ([`vh_action_sequencing`], [`vh_subgoal`]) and comes back as the shared
+//! [`InstanceRecord`] (goal checks as items, the step trace attached) and
+//! [`Report`] with the official summary keys.
+
+use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
+use super::scorer::ScoreError;
+use super::{outputs::OutputEntry, vh_action_sequencing as vas, vh_subgoal as vsg};
+use crate::data::{EaiData, Pair, Task};
+use serde_json::{Value, json};
+
+fn scene_err(id: &str, e: impl std::fmt::Display) -> ScoreError {
+    ScoreError::Scene(id.to_string(), e.to_string())
+}
+
+/// A goal check as a diff item: met goals are true positives, unmet ones false negatives.
+fn goal_item(kind: &str, item: String, met: bool) -> ItemDiff {
+    if met {
+        ItemDiff::new(kind, item, MatchStatus::TruePositive, None)
+    } else {
+        ItemDiff::new(kind, item, MatchStatus::FalseNegative, Some("goal_unmet"))
+    }
+}
+
+/// Scores an action-sequencing outputs file (every entry, duplicates too, as officially).
+pub fn action_sequencing(
+    data: &EaiData,
+    pair: Pair,
+    entries: &[OutputEntry],
+) -> Result<Report, ScoreError> {
+    debug_assert_eq!(pair.task, Task::ActionSequencing);
+    let set = data.pair(pair)?;
+    let mut prepared = std::collections::HashMap::new();
+    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crash = None;
+    for e in entries {
+        let Some(inst) = set
+            .get(&e.identifier)
+            .filter(|i| same_scene(&i.id.to_string(), &e.identifier))
+        else {
+            if e.identifier.starts_with("scene_1_") || !e.identifier.starts_with("scene_") {
+                crash.get_or_insert(format!(
+                    "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
+                    e.identifier
+                ));
+            }
+            skipped.push(e.identifier.clone());
+            continue;
+        };
+        let Some(reply) = e.llm_output.as_deref() else {
+            crash.get_or_insert(format!("{}: llm_output is not a string", e.identifier));
+            skipped.push(e.identifier.clone());
+            continue;
+        };
+        let key = inst.id.to_string();
+        if !prepared.contains_key(&key) {
+            let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
+            let scene = data.vh_scene(file_id)?;
+            prepared.insert(
+                key.clone(),
+                vas::AsInstance::new(inst, &scene).map_err(|err| scene_err(&key, err))?,
+            );
+        }
+        let r = vas::score(&prepared[&key], reply);
+        if let Some(c) = &r.official_crash {
+            crash.get_or_insert(format!("{}: {c}", e.identifier));
+        }
+        records.push(as_record(&e.identifier, &r));
+        results.push(r);
+    }
+    let metrics = vas::summarize(&results);
+    Ok(Report {
+        env: pair.env,
+        task: pair.task,
+        scored: results.iter().filter(|r| r.scored()).count(),
+        skipped,
+        metrics: metrics.to_official_json(),
+        instances: records,
+        official_crash: crash,
+        diagnostics: json!({"zero_denominators": metrics.zero_denominators}),
+    })
+}
+
+fn as_record(identifier: &str, r: &vas::InstanceResult) -> InstanceRecord {
+    let mut items = Vec::new();
+    for g in &r.goals.nodes {
+        items.push(goal_item(
+            "node goal",
+            format!("{}.{} is {}", g.goal.class_name, g.goal.id, g.goal.state),
+            g.met,
+        ));
+    }
+    for g in &r.goals.edges {
+        items.push(goal_item(
+            "edge goal",
+            format!(
+                "{} {} {}",
+                g.goal.from_id, g.goal.relation_type, g.goal.to_id
+            ),
+            g.met,
+        ));
+    }
+    for g in &r.goals.actions {
+        items.push(goal_item("action goal", g.goal.clone(), g.met));
+    }
+    let verdict = match r.verdict {
+        vas::Verdict::Excluded => Verdict::Excluded,
+        vas::Verdict::ParsingError => Verdict::FormatError,
+        _ => Verdict::Scored,
+    };
+    InstanceRecord {
+        identifier: identifier.to_string(),
+        success: r.goals.all_success,
+        verdict,
+        errors: r.error_type.iter().cloned().collect(),
+        detail: r.error_action.clone().or_else(|| r.official_crash.clone()),
+        items,
+        counts: json!({
+            "executable": r.executable,
+            "node_matched": r.goals.node_matched,
+            "edge_matched": r.goals.edge_matched,
+            "action_matched": r.goals.action_matched,
+            "first_failure": r.first_failure,
+        }),
+        lenient: None,
+        trace: serde_json::to_value(&r.steps).ok(),
+    }
+}
+
+/// `scene_1_27_2` names the same instance as `27_2`; `scene_2_27_2` does not.
+fn same_scene(canonical: &str, given: &str) -> bool {
+    !given.starts_with("scene_") || given == canonical
+}
+
+/// Scores a subgoal-decomposition outputs file (a later duplicate replaces an
+/// earlier one, as officially).
+pub fn subgoal_decomposition(
+    data: &EaiData,
+    pair: Pair,
+    entries: &[OutputEntry],
+) -> Result<Report, ScoreError> {
+    debug_assert_eq!(pair.task, Task::SubgoalDecomposition);
+    let set = data.pair(pair)?;
+    let member = "virtualhome_eval/resources/vocabulary.json";
+    let vocab_json: Value = data.package().read_json(member)?;
+    let vocab = vsg::SgVocab::from_json(&vocab_json).ok_or_else(|| {
+        ScoreError::Data(
+            data.package()
+                .format_error(member, "not the vocabulary shape the scorer expects"),
+        )
+    })?;
+    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crash = None;
+    for e in entries {
+        let Some(inst) = set
+            .get(&e.identifier)
+            .filter(|i| same_scene(&i.id.to_string(), &e.identifier))
+        else {
+            skipped.push(e.identifier.clone());
+            continue;
+        };
+        let Some(reply) = e.llm_output.as_deref() else {
+            crash.get_or_insert(format!(
+                "{}: llm_output is not a string (the official code scores it NotParseable)",
+                e.identifier
+            ));
+            skipped.push(e.identifier.clone());
+            continue;
+        };
+        let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
+        let scene = data.vh_scene(file_id)?;
+        let sg = vsg::SgInstance::new(inst, &scene).map_err(|err| scene_err(&e.identifier, err))?;
+        let r = vsg::score(&sg, &vocab, reply);
+        records.push(sg_record(&e.identifier, &r));
+        results.push(r);
+    }
+    let metrics = nest(vsg::summarize(&results));
+    let scored = results
+        .iter()
+        .map(|r| r.id.as_str())
+        .collect::<std::collections::HashSet<_>>()
+        .len();
+    Ok(Report {
+        env: pair.env,
+        task: pair.task,
+        scored,
+        skipped,
+        metrics,
+        instances: records,
+        official_crash: crash,
+        diagnostics: json!({"nondeterministic": results.iter().filter(|r| r.nondeterministic).map(|r| r.id.clone()).collect::<Vec<_>>()}),
+    })
+}
+
+fn sg_record(identifier: &str, r: &vsg::SgResult) -> InstanceRecord {
+    let g = r.goals;
+    let mut items = Vec::new();
+    let mut push = |kind: &str, tot: usize, ok: usize| {
+        for i in 0..tot {
+            items.push(goal_item(
+                kind,
+                format!("{kind} {} of {tot}", i + 1),
+                i < ok,
+            ));
+        }
+    };
+    push("node goal", g.node_tot, g.node_success);
+    push("edge goal", g.edge_tot, g.edge_success);
+    push("action goal", g.action_tot, g.action_success);
+    let mut errors: Vec<String> = vec![format!("{:?}", r.category)];
+    for e in &r.errors {
+        if !errors.contains(&e.error_type) {
+            errors.push(e.error_type.clone());
+        }
+    }
+    InstanceRecord {
+        identifier: identifier.to_string(),
+        success: r.category == vsg::SgCategory::Correct,
+        verdict: if r.category == vsg::SgCategory::NotParseable {
+            Verdict::FormatError
+        } else {
+            Verdict::Scored
+        },
+        errors,
+        detail: (!r.message.is_empty()).then(|| r.message.clone()),
+        items,
+        counts: json!(g),
+        lenient: None,
+        trace: serde_json::to_value(&r.steps).ok(),
+    }
+}
+
+/// `[("a.b", 1.0), ("a.c", 2.0)]` → `{"a": {"b": 1.0, "c": 2.0}}`: the dotted
+/// keys of the subgoal summary back into the official summary's nesting.
+fn nest(pairs: Vec<(String, f64)>) -> Value {
+    let mut root = serde_json::Map::new();
+    for (key, v) in pairs {
+        let mut parts: Vec<&str> = key.split('.').collect();
+        let leaf = parts.pop().unwrap_or_default();
+        let mut node = &mut root;
+        for p in parts {
+            node = node
+                .entry(p)
+                .or_insert_with(|| Value::Object(serde_json::Map::new()))
+                .as_object_mut()
+                .expect("a dotted prefix is never also a leaf");
+        }
+        node.insert(leaf.to_string(), json!(v));
+    }
+    Value::Object(root)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dotted_keys_nest_in_order() {
+        let v = super::nest(vec![
+            ("a.b".into(), 1.0),
+            ("c".into(), 3.0),
+            ("a.d.e".into(), 2.0),
+        ]);
+        assert_eq!(v.to_string(), r#"{"a":{"b":1.0,"d":{"e":2.0}},"c":3.0}"#);
+    }
+}

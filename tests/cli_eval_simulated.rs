@@ -1,0 +1,170 @@
+//! `eaiw eval` on VirtualHome action sequencing and subgoal decomposition:
+//! the binary's JSON metrics equal the official summary of each corpus
+//! variant (1e-9), nested as the official file nests them.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn corpus(task: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/parity/virtualhome")
+        .join(task);
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("skipped: ../shared/parity/virtualhome/{task} absent");
+        None
+    }
+}
+
+fn only_file(dir: &Path) -> Option<PathBuf> {
+    std::fs::read_dir(dir)
+        .ok()?
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.is_file() || p.is_dir())
+}
+
+/// Every numeric leaf of `official` equals ours; the key sets are equal.
+fn assert_same(official: &Value, ours: &Value, at: &str) {
+    match (official, ours) {
+        (Value::Object(a), Value::Object(b)) => {
+            let ka: Vec<&String> = a.keys().collect();
+            let kb: Vec<&String> = b.keys().collect();
+            assert_eq!(ka, kb, "{at}: keys");
+            for (k, v) in a {
+                assert_same(v, &b[k], &format!("{at}.{k}"));
+            }
+        }
+        (a, b) => {
+            let (x, y) = (a.as_f64().unwrap(), b.as_f64().unwrap_or(f64::NAN));
+            assert!((x - y).abs() <= 1e-9, "{at}: official {x}, ours {y}");
+        }
+    }
+}
+
+fn check(task: &str, variants: Option<&[&str]>) -> usize {
+    let Some(dir) = corpus(task) else { return 0 };
+    eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
+    let mut checked = 0;
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    for v in names {
+        if variants.is_some_and(|list| !list.contains(&v.as_str())) {
+            continue;
+        }
+        let base = dir.join(&v);
+        let input = base.join(format!("input/virtualhome/{task}/{v}_outputs.json"));
+        let Some(summary) =
+            only_file(&base.join(format!("output/virtualhome/evaluate_results/{task}")))
+                .map(|d| d.join("summary.json"))
+                .filter(|p| p.exists())
+        else {
+            continue; // a variant that crashes the official evaluator has no summary
+        };
+        let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+            .args([
+                "eval",
+                "--env",
+                "virtualhome",
+                "--task",
+                task,
+                "--json",
+                "--outputs",
+            ])
+            .arg(&input)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{v}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ours: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let official: Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        assert_same(&official, &ours["metrics"], &format!("{task}/{v}"));
+        assert_eq!(ours["env"], "virtualhome");
+        assert!(
+            ours["instances"].as_array().is_some_and(|a| !a.is_empty()),
+            "{v}"
+        );
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn action_sequencing_matches_every_official_summary() {
+    let n = check("action_sequencing", None);
+    if corpus("action_sequencing").is_some() {
+        assert_eq!(n, 11, "every variant with an official summary");
+    }
+}
+
+#[test]
+fn subgoal_decomposition_matches_the_official_summaries() {
+    // The small variants here; all 11 are in tests/vh_subgoal.rs (library level).
+    let small = [
+        "connectives",
+        "extra_steps",
+        "gt_goals",
+        "missing_last",
+        "wrong_order",
+    ];
+    let n = check("subgoal_decomposition", Some(&small));
+    if corpus("subgoal_decomposition").is_some() {
+        assert_eq!(n, small.len());
+    }
+}
+
+#[test]
+fn the_action_sequencing_record_carries_goals_and_the_step_trace() {
+    let Some(dir) = corpus("action_sequencing") else {
+        return;
+    };
+    let input =
+        dir.join("missing_step/input/virtualhome/action_sequencing/missing_step_outputs.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            "action_sequencing",
+            "--json",
+            "--outputs",
+        ])
+        .arg(&input)
+        .output()
+        .unwrap();
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let failed = report["instances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| {
+            r["errors"]
+                .as_array()
+                .is_some_and(|e| e.iter().any(|x| x == "missing_step"))
+                && r["items"].as_array().is_some_and(|i| !i.is_empty())
+        })
+        .expect("a missing-step instance with goals");
+    assert!(
+        failed["trace"].as_array().is_some_and(|t| !t.is_empty()),
+        "{failed}"
+    );
+    assert!(
+        failed["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|i| i["status"] == "false_negative" && i["category"] == "goal_unmet"),
+        "{failed}"
+    );
+}
