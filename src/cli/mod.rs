@@ -131,10 +131,13 @@ pub enum TemplatesCommand {
 pub struct PromptsArgs {
     #[command(flatten)]
     pub pair: PairArgs,
+    /// `official`, or a template of templates/<env>/<task>/
     #[arg(long)]
     pub template: String,
+    /// Only these instances (comma-separated; `scene_1_429_1` or `429_1`)
     #[arg(long, value_delimiter = ',')]
     pub ids: Vec<String>,
+    /// Write the prompt file here (atomically) instead of stdout
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -143,10 +146,13 @@ pub struct PromptsArgs {
 pub struct EvalArgs {
     #[command(flatten)]
     pub pair: PairArgs,
+    /// An outputs file in the official submission shape `[{"identifier", "llm_output"}]`
     #[arg(long)]
     pub outputs: PathBuf,
+    /// Print the report as JSON (docs/CLI.md)
     #[arg(long)]
     pub json: bool,
+    /// Save the scored file as a session (not built yet: issue #9)
     #[arg(long)]
     pub session: Option<String>,
 }
