@@ -39,7 +39,6 @@ pub mod vh_action_sequencing;
 mod vh_as_reply;
 pub mod vh_goal;
 pub mod vh_names;
-pub mod vh_pyset;
 pub mod vh_simulated;
 pub mod vh_subgoal;
 pub mod vh_tl;

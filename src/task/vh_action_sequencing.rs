@@ -22,8 +22,8 @@
 //! * a metric whose denominator is zero (`ZeroDivisionError`) — reported as
 //!   0.0 and listed in [`Metrics::zero_denominators`].
 
+use super::py::hash::{PySet, str_hash};
 use super::vh_as_reply::{Parsed, ReplyAction, parse_reply, py_str, to_json};
-use super::vh_pyset::python_set_order;
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
     ErrorCode, History, Scene, SceneError, St, StepChange, VhState, execute, parse_script_line,
@@ -105,8 +105,7 @@ impl AsInstance {
             .collect();
         let node_goals = dedup(&script.goal.nodes);
         let edge_goals = dedup(&script.goal.edges);
-        let action_goals =
-            python_set_order(&script.goal.actions).unwrap_or_else(|| dedup(&script.goal.actions));
+        let action_goals = python_set_order(&script.goal.actions);
         let fin = &vh.final_state;
         let nodes_ok = node_goals.iter().all(|g| {
             fin.nodes
@@ -130,6 +129,16 @@ impl AsInstance {
             action_goals,
         })
     }
+}
+
+/// `list(set(items))` under `PYTHONHASHSEED=0`: the order in which the
+/// official code sees the de-duplicated action goals.
+fn python_set_order(items: &[String]) -> Vec<String> {
+    let mut set = PySet::new();
+    for s in items {
+        set.add(str_hash(s), s.clone());
+    }
+    set.iter().map(|(_, s)| s.clone()).collect()
 }
 
 /// How an instance ended.
@@ -594,5 +603,26 @@ pub fn summarize(results: &[InstanceResult]) -> Metrics {
     Metrics {
         values,
         zero_denominators: zero,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::python_set_order;
+
+    fn v(items: &[&str]) -> Vec<String> {
+        items.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn action_goals_iterate_in_cpython_set_order() {
+        // PYTHONHASHSEED=0: TOUCH lands in slot 3, LOOKAT|WATCH in slot 7,
+        // whatever the insertion order; duplicates collapse.
+        let want = v(&["TOUCH", "LOOKAT|WATCH"]);
+        assert_eq!(python_set_order(&v(&["LOOKAT|WATCH", "TOUCH"])), want);
+        assert_eq!(
+            python_set_order(&v(&["TOUCH", "LOOKAT|WATCH", "TOUCH"])),
+            want
+        );
     }
 }
