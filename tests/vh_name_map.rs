@@ -2,7 +2,7 @@
 //! evaluator's own log (`name_to_id=` lines of the `gt` parity run, seed 0).
 
 use eaiw::data::{EaiData, Env, Pair, Task};
-use eaiw::task::py::repr_str;
+use eaiw::py::repr_str;
 use eaiw::task::vh_names::name_to_id;
 use std::io::Read;
 use std::path::PathBuf;

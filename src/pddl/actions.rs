@@ -1,7 +1,7 @@
 //! `(:action …)` blocks read as `eval_utils.extract_action_details` reads them,
 //! and the completed domain `complete_pddl_domain` writes.
 
-use crate::task::py::{is_space, split};
+use crate::py::{is_space, split};
 
 /// One action of a reply or of the gold table, as text.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]

@@ -9,7 +9,7 @@
 //! counts as unmatched when its index is not among the matched *column*
 //! indices.
 
-use super::py::{is_space, strip};
+use crate::py::{is_space, strip};
 use std::collections::BTreeSet;
 
 /// A parsed PDDL piece: an atom text (`next_to ?char ?obj`, `()`) or a tuple

@@ -1,7 +1,7 @@
 //! Precision / recall / F1 exactly as the official code computes them (two
 //! variants: VirtualHome's float zeros and BEHAVIOR's and TM's int zeros).
 
-use super::py::PyNum;
+use crate::py::PyNum;
 
 /// `eval_utils.precision_recall_f1` (VirtualHome GI): 0.0 on empty denominators.
 pub fn prf_float(tp: i64, fp: i64, fn_: i64) -> (f64, f64, f64) {

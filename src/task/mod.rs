@@ -15,7 +15,7 @@
 //! - Hash-seed dependence: the official VirtualHome GI name → id map depends on
 //!   CPython's set order; [`vh_names`] replays it for `PYTHONHASHSEED=0` (the
 //!   corpus's seed) with an emulation of CPython 3.11's str/tuple hashing and
-//!   set layout ([`py::hash`]); other seeds are not reproduced.
+//!   set layout ([`crate::py::hash`]); other seeds are not reproduced.
 //! - Replies on which the official run raises (and writes no summary) are
 //!   `Verdict::Crash` records kept out of the metrics, and the report's
 //!   `official_crash` says why.
@@ -31,7 +31,6 @@ pub mod lenient;
 pub mod logic_score;
 pub mod metrics;
 pub mod outputs;
-pub mod py;
 pub mod record;
 pub mod scorer;
 pub mod transition;

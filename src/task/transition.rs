@@ -10,8 +10,8 @@
 //! actions the reply did not define; format errors get no planner attempt.
 
 use super::logic_score::logic_match;
-use super::py::hash::{PySet, str_hash};
-use super::py::{PyNum, strip, strip_chars};
+use crate::py::hash::{PySet, str_hash};
+use crate::py::{PyNum, strip, strip_chars};
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
 use crate::pddl::actions::{ActionText, complete_domain, extract_actions};
 use serde_json::{Map, Value, json};

@@ -11,8 +11,8 @@
 //! exceed the gold count and FN go negative, as officially).
 
 use super::metrics::prf_float;
-use super::py::dynamic::{self, Raise};
-use super::py::{py_eq, round, strip, strip_chars};
+use crate::py::dynamic::{self, Raise};
+use crate::py::{py_eq, round, strip, strip_chars};
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
 use crate::data::VhGoal;
 use serde::Serialize;

@@ -9,8 +9,8 @@
 //! the survivor depends on CPython's set layout; this module replays every one
 //! of those set operations with [`PySet`] so the survivor is the same.
 
-use super::py::hash::{PyKey, PySet, str_hash};
-use super::py::{repr_json, repr_str};
+use crate::py::hash::{PyKey, PySet, str_hash};
+use crate::py::{repr_json, repr_str};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
 
@@ -170,8 +170,8 @@ fn state_edges(edges: &[&Value]) -> Result<Vec<(i64, String, i64)>, SceneError> 
     }
     let mut pairs = PySet::new();
     for (i, ((from, rel), _)) in edge_map.iter().enumerate() {
-        let h = super::py::hash::tuple_hash(
-            [super::py::hash::int_hash(*from), str_hash(rel)].into_iter(),
+        let h = crate::py::hash::tuple_hash(
+            [crate::py::hash::int_hash(*from), str_hash(rel)].into_iter(),
         );
         pairs.add(h, i);
     }
@@ -180,7 +180,7 @@ fn state_edges(edges: &[&Value]) -> Result<Vec<(i64, String, i64)>, SceneError> 
         let ((from, rel), tos) = &edge_map[i];
         let mut ids = PySet::new();
         for &to in tos {
-            ids.add(super::py::hash::int_hash(to), to);
+            ids.add(crate::py::hash::int_hash(to), to);
         }
         for (_, &to) in ids.iter() {
             out.push((*from, rel.clone(), to));
