@@ -8,11 +8,11 @@
 //! (first maximum); P/R/F1 are micro over demos, overall and split into state
 //! (node) and relation (edge) goals, with grammar-error rates.
 
+use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
+use crate::data::{BhGoals, Literal};
 use crate::py::PyNum;
 use crate::py::dynamic::{self, Raise};
 use crate::py::py_eq;
-use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
-use crate::data::{BhGoals, Literal};
 use serde_json::{Value, json};
 
 const NODE_STATES: [&str; 8] = [

@@ -10,10 +10,10 @@
 //! actions the reply did not define; format errors get no planner attempt.
 
 use super::logic_score::logic_match;
-use crate::py::hash::{PySet, str_hash};
-use crate::py::{PyNum, strip, strip_chars};
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
 use crate::pddl::actions::{ActionText, complete_domain, extract_actions};
+use crate::py::hash::{PySet, str_hash};
+use crate::py::{PyNum, strip, strip_chars};
 use serde_json::{Map, Value, json};
 use std::collections::HashMap;
 

@@ -22,9 +22,9 @@
 //! * a metric whose denominator is zero (`ZeroDivisionError`) — reported as
 //!   0.0 and listed in [`Metrics::zero_denominators`].
 
-use crate::py::hash::{PySet, str_hash};
 use super::vh_as_reply::{Parsed, ReplyAction, parse_reply, py_str, to_json};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
+use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
     ErrorCode, History, Scene, SceneError, St, StepChange, VhState, execute, parse_script_line,
     relabel_temporal_order,

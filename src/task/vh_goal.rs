@@ -11,10 +11,10 @@
 //! exceed the gold count and FN go negative, as officially).
 
 use super::metrics::prf_float;
-use crate::py::dynamic::{self, Raise};
-use crate::py::{py_eq, round, strip, strip_chars};
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
 use crate::data::VhGoal;
+use crate::py::dynamic::{self, Raise};
+use crate::py::{py_eq, round, strip, strip_chars};
 use serde::Serialize;
 use serde_json::{Value, json};
 

@@ -35,10 +35,7 @@ pub fn action_sequencing(
     let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
     let mut crash = None;
     for e in entries {
-        let Some(inst) = set
-            .get(&e.identifier)
-            .filter(|i| same_scene(&i.id.to_string(), &e.identifier))
-        else {
+        let Some(inst) = set.get(&e.identifier) else {
             if e.identifier.starts_with("scene_1_") || !e.identifier.starts_with("scene_") {
                 crash.get_or_insert(format!(
                     "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
@@ -128,11 +125,6 @@ fn as_record(identifier: &str, r: &vas::InstanceResult) -> InstanceRecord {
     }
 }
 
-/// `scene_1_27_2` names the same instance as `27_2`; `scene_2_27_2` does not.
-fn same_scene(canonical: &str, given: &str) -> bool {
-    !given.starts_with("scene_") || given == canonical
-}
-
 /// Scores a subgoal-decomposition outputs file (a later duplicate replaces an
 /// earlier one, as officially).
 pub fn subgoal_decomposition(
@@ -153,10 +145,7 @@ pub fn subgoal_decomposition(
     let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
     let mut crash = None;
     for e in entries {
-        let Some(inst) = set
-            .get(&e.identifier)
-            .filter(|i| same_scene(&i.id.to_string(), &e.identifier))
-        else {
+        let Some(inst) = set.get(&e.identifier) else {
             skipped.push(e.identifier.clone());
             continue;
         };
