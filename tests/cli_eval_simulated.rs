@@ -168,3 +168,56 @@ fn the_action_sequencing_record_carries_goals_and_the_step_trace() {
         "{failed}"
     );
 }
+
+#[test]
+fn subgoal_records_list_each_goal_consistently_with_the_official_counts() {
+    let Some(dir) = corpus("subgoal_decomposition") else {
+        return;
+    };
+    let input =
+        dir.join("extra_steps/input/virtualhome/subgoal_decomposition/extra_steps_outputs.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            "subgoal_decomposition",
+            "--json",
+            "--outputs",
+        ])
+        .arg(&input)
+        .output()
+        .unwrap();
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut listed = 0;
+    for r in report["instances"].as_array().unwrap() {
+        let items = r["items"].as_array().unwrap();
+        if items.is_empty() {
+            continue; // never reached the goal check
+        }
+        listed += 1;
+        for (kind, key) in [
+            ("node goal", "node"),
+            ("edge goal", "edge"),
+            ("action goal", "action"),
+        ] {
+            let of_kind: Vec<&Value> = items.iter().filter(|i| i["kind"] == kind).collect();
+            let met = of_kind
+                .iter()
+                .filter(|i| i["status"] == "true_positive")
+                .count();
+            assert_eq!(
+                met as u64,
+                r["counts"][format!("{key}_success")].as_u64().unwrap(),
+                "{r}"
+            );
+            assert_eq!(
+                of_kind.len() as u64,
+                r["counts"][format!("{key}_tot")].as_u64().unwrap(),
+                "{r}"
+            );
+        }
+    }
+    assert!(listed > 0);
+}

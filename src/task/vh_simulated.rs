@@ -7,7 +7,7 @@
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
 use super::scorer::ScoreError;
 use super::{outputs::OutputEntry, vh_action_sequencing as vas, vh_subgoal as vsg};
-use crate::data::{EaiData, Pair, Task};
+use crate::data::{EaiData, Pair, Task, VhEdgeGoal, VhNodeGoal};
 use serde_json::{Value, json};
 
 fn scene_err(id: &str, e: impl std::fmt::Display) -> ScoreError {
@@ -79,28 +79,28 @@ pub fn action_sequencing(
     })
 }
 
+/// The goal checks of a simulated instance as diff items.
+fn goal_items(
+    nodes: &[vas::GoalCheck<VhNodeGoal>],
+    edges: &[vas::GoalCheck<VhEdgeGoal>],
+    actions: &[vas::GoalCheck<String>],
+) -> Vec<ItemDiff> {
+    let nodes = nodes.iter().map(|g| {
+        let item = format!("{}.{} is {}", g.goal.class_name, g.goal.id, g.goal.state);
+        goal_item("node goal", item, g.met)
+    });
+    let edges = edges.iter().map(|g| {
+        let e = &g.goal;
+        let item = format!("{} {} {}", e.from_id, e.relation_type, e.to_id);
+        goal_item("edge goal", item, g.met)
+    });
+    let actions = actions
+        .iter()
+        .map(|g| goal_item("action goal", g.goal.clone(), g.met));
+    nodes.chain(edges).chain(actions).collect()
+}
+
 fn as_record(identifier: &str, r: &vas::InstanceResult) -> InstanceRecord {
-    let mut items = Vec::new();
-    for g in &r.goals.nodes {
-        items.push(goal_item(
-            "node goal",
-            format!("{}.{} is {}", g.goal.class_name, g.goal.id, g.goal.state),
-            g.met,
-        ));
-    }
-    for g in &r.goals.edges {
-        items.push(goal_item(
-            "edge goal",
-            format!(
-                "{} {} {}",
-                g.goal.from_id, g.goal.relation_type, g.goal.to_id
-            ),
-            g.met,
-        ));
-    }
-    for g in &r.goals.actions {
-        items.push(goal_item("action goal", g.goal.clone(), g.met));
-    }
     let verdict = match r.verdict {
         vas::Verdict::Excluded => Verdict::Excluded,
         vas::Verdict::ParsingError => Verdict::FormatError,
@@ -112,7 +112,7 @@ fn as_record(identifier: &str, r: &vas::InstanceResult) -> InstanceRecord {
         verdict,
         errors: r.error_type.iter().cloned().collect(),
         detail: r.error_action.clone().or_else(|| r.official_crash.clone()),
-        items,
+        items: goal_items(&r.goals.nodes, &r.goals.edges, &r.goals.actions),
         counts: json!({
             "executable": r.executable,
             "node_matched": r.goals.node_matched,
@@ -183,20 +183,7 @@ pub fn subgoal_decomposition(
 }
 
 fn sg_record(identifier: &str, r: &vsg::SgResult) -> InstanceRecord {
-    let g = r.goals;
-    let mut items = Vec::new();
-    let mut push = |kind: &str, tot: usize, ok: usize| {
-        for i in 0..tot {
-            items.push(goal_item(
-                kind,
-                format!("{kind} {} of {tot}", i + 1),
-                i < ok,
-            ));
-        }
-    };
-    push("node goal", g.node_tot, g.node_success);
-    push("edge goal", g.edge_tot, g.edge_success);
-    push("action goal", g.action_tot, g.action_success);
+    let c = &r.goal_checks;
     let mut errors: Vec<String> = vec![format!("{:?}", r.category)];
     for e in &r.errors {
         if !errors.contains(&e.error_type) {
@@ -213,8 +200,8 @@ fn sg_record(identifier: &str, r: &vsg::SgResult) -> InstanceRecord {
         },
         errors,
         detail: (!r.message.is_empty()).then(|| r.message.clone()),
-        items,
-        counts: json!(g),
+        items: goal_items(&c.nodes, &c.edges, &c.actions),
+        counts: json!(r.goals),
         lenient: None,
         trace: serde_json::to_value(&r.steps).ok(),
     }

@@ -12,6 +12,7 @@
 //! the first and sets `nondeterministic` when the alternatives differ.
 //! Every Python exception the official code catches is `NotParseable` here too.
 
+use super::vh_action_sequencing::GoalCheck;
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
@@ -222,8 +223,20 @@ pub struct SgResult {
     /// Counts for Runtime / GoalUnreachable / Correct; raw goal totals with 0
     /// successes otherwise.
     pub goals: SgGoalCounts,
+    /// Each goal and whether the official count includes it (empty where the
+    /// reply never reached the goal check).
+    pub goal_checks: SgGoalChecks,
     /// An `or` with differing alternatives (the official pick is random).
     pub nondeterministic: bool,
+}
+
+/// Per goal: met on the state the reported actions reach, as the official
+/// count sees it (action goals are counted up to the first unmet one).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SgGoalChecks {
+    pub nodes: Vec<GoalCheck<VhNodeGoal>>,
+    pub edges: Vec<GoalCheck<VhEdgeGoal>>,
+    pub actions: Vec<GoalCheck<String>>,
 }
 
 impl SgResult {
@@ -246,6 +259,7 @@ impl SgResult {
                 action_tot: inst.action_goals.len(),
                 ..SgGoalCounts::default()
             },
+            goal_checks: SgGoalChecks::default(),
             nondeterministic: false,
         }
     }
@@ -652,7 +666,10 @@ fn sub_str(t: &Tl) -> String {
 }
 
 /// `get_action_seq_rst`: replay the actions from the initial state and count goals.
-fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<(SgGoalCounts, Vec<SgStep>), String> {
+fn goal_counts(
+    inst: &SgInstance,
+    actions: &[Act],
+) -> Result<(SgGoalCounts, SgGoalChecks, Vec<SgStep>), String> {
     let scene = &inst.scene;
     let mut state = scene.initial_state();
     let mut steps = Vec::new();
@@ -670,34 +687,46 @@ fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<(SgGoalCounts, Vec<
             change: outcome.unwrap_or_default(),
         });
     }
-    let node_success = inst
+    let nodes: Vec<GoalCheck<VhNodeGoal>> = inst
         .node_goals
         .iter()
-        .filter(|g| {
-            scene.class_name(g.id) == Some(g.class_name.as_str())
+        .map(|g| GoalCheck {
+            goal: g.clone(),
+            met: scene.class_name(g.id) == Some(g.class_name.as_str())
                 && St::parse(&g.state)
-                    .is_some_and(|s| s.name() == g.state && state.has_state(scene, g.id, s))
+                    .is_some_and(|s| s.name() == g.state && state.has_state(scene, g.id, s)),
         })
-        .count();
-    let edge_success = inst
+        .collect();
+    let edges: Vec<GoalCheck<VhEdgeGoal>> = inst
         .edge_goals
         .iter()
-        .filter(|g| {
-            Rel::parse(&g.relation_type)
-                .is_some_and(|r| r.name() == g.relation_type && state.has(g.from_id, r, g.to_id))
+        .map(|g| GoalCheck {
+            goal: g.clone(),
+            met: Rel::parse(&g.relation_type)
+                .is_some_and(|r| r.name() == g.relation_type && state.has(g.from_id, r, g.to_id)),
         })
-        .count();
-    let mut action_success = 0;
-    for goal in &inst.action_goals {
-        if goal
-            .split('|')
-            .any(|opt| actions.iter().any(|a| a.line.contains(opt)))
-        {
-            action_success += 1;
-        } else {
-            break;
-        }
+        .collect();
+    // The official loop stops counting at the first unmet action goal.
+    let mut counting = true;
+    let goal_actions: Vec<GoalCheck<String>> = inst
+        .action_goals
+        .iter()
+        .map(|goal| {
+            counting = counting
+                && goal
+                    .split('|')
+                    .any(|opt| actions.iter().any(|a| a.line.contains(opt)));
+            GoalCheck {
+                goal: goal.clone(),
+                met: counting,
+            }
+        })
+        .collect();
+    fn met<G>(checks: &[GoalCheck<G>]) -> usize {
+        checks.iter().filter(|c| c.met).count()
     }
+    let (node_success, edge_success, action_success) =
+        (met(&nodes), met(&edges), met(&goal_actions));
     let counts = SgGoalCounts {
         node_tot: inst.node_goals.len(),
         node_success,
@@ -706,7 +735,12 @@ fn goal_counts(inst: &SgInstance, actions: &[Act]) -> Result<(SgGoalCounts, Vec<
         action_tot: inst.action_goals.len(),
         action_success,
     };
-    Ok((counts, steps))
+    let checks = SgGoalChecks {
+        nodes,
+        edges,
+        actions: goal_actions,
+    };
+    Ok((counts, checks, steps))
 }
 
 /// Scores one reply.
@@ -834,7 +868,7 @@ fn run(
     };
     r.actions = chosen.0.iter().map(|a| a.line.clone()).collect();
     r.errors = chosen.1.clone();
-    (r.goals, r.steps) = goal_counts(inst, &chosen.0)?;
+    (r.goals, r.goal_checks, r.steps) = goal_counts(inst, &chosen.0)?;
     Ok(())
 }
 
