@@ -26,6 +26,30 @@ fn only_file(dir: &Path) -> Option<PathBuf> {
         .find(|p| p.is_file() || p.is_dir())
 }
 
+/// `eaiw eval --json` of one VirtualHome outputs file.
+fn eval_json(task: &str, input: &Path) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            task,
+            "--json",
+            "--outputs",
+        ])
+        .arg(input)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}: {}",
+        input.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// Every numeric leaf of `official` equals ours; the key sets are equal.
 fn assert_same(official: &Value, ours: &Value, at: &str) {
     match (official, ours) {
@@ -67,25 +91,7 @@ fn check(task: &str, variants: Option<&[&str]>) -> usize {
         else {
             continue; // a variant that crashes the official evaluator has no summary
         };
-        let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-            .args([
-                "eval",
-                "--env",
-                "virtualhome",
-                "--task",
-                task,
-                "--json",
-                "--outputs",
-            ])
-            .arg(&input)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{v}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let ours: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let ours = eval_json(task, &input);
         let official: Value =
             serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
         assert_same(&official, &ours["metrics"], &format!("{task}/{v}"));
@@ -130,20 +136,7 @@ fn the_action_sequencing_record_carries_goals_and_the_step_trace() {
     };
     let input =
         dir.join("missing_step/input/virtualhome/action_sequencing/missing_step_outputs.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            "action_sequencing",
-            "--json",
-            "--outputs",
-        ])
-        .arg(&input)
-        .output()
-        .unwrap();
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let report = eval_json("action_sequencing", &input);
     let failed = report["instances"]
         .as_array()
         .unwrap()
@@ -176,20 +169,7 @@ fn subgoal_records_list_each_goal_consistently_with_the_official_counts() {
     };
     let input =
         dir.join("extra_steps/input/virtualhome/subgoal_decomposition/extra_steps_outputs.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            "subgoal_decomposition",
-            "--json",
-            "--outputs",
-        ])
-        .arg(&input)
-        .output()
-        .unwrap();
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let report = eval_json("subgoal_decomposition", &input);
     let mut listed = 0;
     for r in report["instances"].as_array().unwrap() {
         let items = r["items"].as_array().unwrap();
