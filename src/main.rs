@@ -5,7 +5,9 @@ use clap::Parser;
 fn main() {
     let cli = eaiw::cli::Cli::parse();
     if let Err(failure) = eaiw::cli::run(cli) {
-        eprintln!("error: {}", failure.message);
+        if !failure.message.is_empty() {
+            eprintln!("error: {}", failure.message);
+        }
         std::process::exit(failure.code);
     }
 }

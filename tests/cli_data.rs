@@ -285,3 +285,28 @@ fn commands_not_built_yet_say_so() {
         "{err}"
     );
 }
+
+#[test]
+fn a_reader_that_stops_early_is_not_an_error() {
+    use std::io::Read;
+    ensure_data();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "instances",
+            "--env",
+            "virtualhome",
+            "--task",
+            "action_sequencing",
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    // stdout is closed here, as `| head -c 16` would.
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(stderr(&out).is_empty(), "{}", stderr(&out));
+}

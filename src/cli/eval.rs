@@ -31,7 +31,7 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             other => Failure::other(other.to_string()),
         })?;
     if args.json {
-        serde_json::to_writer_pretty(&mut *out, &report).map_err(std::io::Error::other)?;
+        serde_json::to_writer_pretty(&mut *out, &report)?;
         writeln!(out)?;
         return Ok(());
     }

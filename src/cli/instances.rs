@@ -25,7 +25,7 @@ pub fn run(args: &InstancesArgs, out: &mut impl Write) -> Result<(), Failure> {
             .collect();
         let doc =
             json!({"env": pair.env, "task": pair.task, "count": set.len(), "instances": list});
-        serde_json::to_writer_pretty(&mut *out, &doc).map_err(|e| Failure::other(e.to_string()))?;
+        serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
         return Ok(());
     }

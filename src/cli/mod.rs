@@ -244,6 +244,14 @@ impl Failure {
         }
     }
 
+    /// Stop without a message or an error status (stdout was closed by its reader).
+    pub fn quiet() -> Self {
+        Failure {
+            message: String::new(),
+            code: 0,
+        }
+    }
+
     /// Anything else (exit 1).
     pub fn other(message: impl Into<String>) -> Self {
         Failure {
@@ -264,7 +272,20 @@ impl From<DataError> for Failure {
 
 impl From<std::io::Error> for Failure {
     fn from(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            // The reader went away (`eaiw instances ... | head`): not an error.
+            return Failure::quiet();
+        }
         Failure::other(format!("writing output: {e}"))
+    }
+}
+
+impl From<serde_json::Error> for Failure {
+    fn from(e: serde_json::Error) -> Self {
+        match e.io_error_kind() {
+            Some(kind) => std::io::Error::from(kind).into(),
+            None => Failure::other(e.to_string()),
+        }
     }
 }
 

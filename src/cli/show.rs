@@ -17,7 +17,7 @@ pub fn run(args: &ShowArgs, out: &mut impl Write) -> Result<(), Failure> {
     };
     if args.json {
         let doc = to_json(pair, inst, scene.as_ref());
-        serde_json::to_writer_pretty(&mut *out, &doc).map_err(|e| Failure::other(e.to_string()))?;
+        serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
         return Ok(());
     }
