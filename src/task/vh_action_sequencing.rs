@@ -175,13 +175,22 @@ pub struct GoalCheck<G> {
     pub met: bool,
 }
 
+/// Each goal of an instance and whether the official check counts it as met.
+/// Shared by action sequencing and subgoal decomposition.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct GoalChecks {
+    pub nodes: Vec<GoalCheck<VhNodeGoal>>,
+    /// Action sequencing: `met` = counted by the official check, which stops
+    /// at the first met edge goal.
+    pub edges: Vec<GoalCheck<VhEdgeGoal>>,
+    pub actions: Vec<GoalCheck<String>>,
+}
+
 /// Which goals were met on the state reached, with the official counts.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct GoalReport {
-    pub nodes: Vec<GoalCheck<VhNodeGoal>>,
-    /// `met` = counted by the official check, which stops at the first met edge goal.
-    pub edges: Vec<GoalCheck<VhEdgeGoal>>,
-    pub actions: Vec<GoalCheck<String>>,
+    #[serde(flatten)]
+    pub checks: GoalChecks,
     pub node_matched: usize,
     pub edge_matched: usize,
     pub action_matched: usize,
@@ -430,7 +439,7 @@ fn check_goals(inst: &AsInstance, state: &VhState, done: &str) -> GoalReport {
         let met = St::parse(&goal.state)
             .is_some_and(|s| s.name() == goal.state && state.has_state(scene, goal.id, s));
         g.node_matched += met as usize;
-        g.nodes.push(GoalCheck {
+        g.checks.nodes.push(GoalCheck {
             goal: goal.clone(),
             met,
         });
@@ -445,7 +454,7 @@ fn check_goals(inst: &AsInstance, state: &VhState, done: &str) -> GoalReport {
             counted = true;
             g.edge_matched = 1;
         }
-        g.edges.push(GoalCheck {
+        g.checks.edges.push(GoalCheck {
             goal: goal.clone(),
             met: present,
         });
@@ -466,7 +475,7 @@ fn check_goals(inst: &AsInstance, state: &VhState, done: &str) -> GoalReport {
             failed = !met;
         }
         g.action_matched += met as usize;
-        g.actions.push(GoalCheck {
+        g.checks.actions.push(GoalCheck {
             goal: goal.clone(),
             met,
         });

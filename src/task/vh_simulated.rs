@@ -7,7 +7,7 @@
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
 use super::scorer::ScoreError;
 use super::{outputs::OutputEntry, vh_action_sequencing as vas, vh_subgoal as vsg};
-use crate::data::{EaiData, Pair, Task, VhEdgeGoal, VhNodeGoal};
+use crate::data::{EaiData, Pair, Task};
 use serde_json::{Value, json};
 
 fn scene_err(id: &str, e: impl std::fmt::Display) -> ScoreError {
@@ -80,21 +80,18 @@ pub fn action_sequencing(
 }
 
 /// The goal checks of a simulated instance as diff items.
-fn goal_items(
-    nodes: &[vas::GoalCheck<VhNodeGoal>],
-    edges: &[vas::GoalCheck<VhEdgeGoal>],
-    actions: &[vas::GoalCheck<String>],
-) -> Vec<ItemDiff> {
-    let nodes = nodes.iter().map(|g| {
+fn goal_items(checks: &vas::GoalChecks) -> Vec<ItemDiff> {
+    let nodes = checks.nodes.iter().map(|g| {
         let item = format!("{}.{} is {}", g.goal.class_name, g.goal.id, g.goal.state);
         goal_item("node goal", item, g.met)
     });
-    let edges = edges.iter().map(|g| {
+    let edges = checks.edges.iter().map(|g| {
         let e = &g.goal;
         let item = format!("{} {} {}", e.from_id, e.relation_type, e.to_id);
         goal_item("edge goal", item, g.met)
     });
-    let actions = actions
+    let actions = checks
+        .actions
         .iter()
         .map(|g| goal_item("action goal", g.goal.clone(), g.met));
     nodes.chain(edges).chain(actions).collect()
@@ -112,7 +109,7 @@ fn as_record(identifier: &str, r: &vas::InstanceResult) -> InstanceRecord {
         verdict,
         errors: r.error_type.iter().cloned().collect(),
         detail: r.error_action.clone().or_else(|| r.official_crash.clone()),
-        items: goal_items(&r.goals.nodes, &r.goals.edges, &r.goals.actions),
+        items: goal_items(&r.goals.checks),
         counts: json!({
             "executable": r.executable,
             "node_matched": r.goals.node_matched,
@@ -183,7 +180,6 @@ pub fn subgoal_decomposition(
 }
 
 fn sg_record(identifier: &str, r: &vsg::SgResult) -> InstanceRecord {
-    let c = &r.goal_checks;
     let mut errors: Vec<String> = vec![format!("{:?}", r.category)];
     for e in &r.errors {
         if !errors.contains(&e.error_type) {
@@ -200,7 +196,7 @@ fn sg_record(identifier: &str, r: &vsg::SgResult) -> InstanceRecord {
         },
         errors,
         detail: (!r.message.is_empty()).then(|| r.message.clone()),
-        items: goal_items(&c.nodes, &c.edges, &c.actions),
+        items: goal_items(&r.goal_checks),
         counts: json!(r.goals),
         lenient: None,
         trace: serde_json::to_value(&r.steps).ok(),

@@ -12,7 +12,7 @@
 //! the first and sets `nondeterministic` when the alternatives differ.
 //! Every Python exception the official code catches is `NotParseable` here too.
 
-use super::vh_action_sequencing::GoalCheck;
+use super::vh_action_sequencing::{GoalCheck, GoalChecks};
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
@@ -223,20 +223,11 @@ pub struct SgResult {
     /// Counts for Runtime / GoalUnreachable / Correct; raw goal totals with 0
     /// successes otherwise.
     pub goals: SgGoalCounts,
-    /// Each goal and whether the official count includes it (empty where the
-    /// reply never reached the goal check).
-    pub goal_checks: SgGoalChecks,
+    /// Each goal and whether the official count includes it (action goals up
+    /// to the first unmet one); empty where the reply never reached the check.
+    pub goal_checks: GoalChecks,
     /// An `or` with differing alternatives (the official pick is random).
     pub nondeterministic: bool,
-}
-
-/// Per goal: met on the state the reported actions reach, as the official
-/// count sees it (action goals are counted up to the first unmet one).
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct SgGoalChecks {
-    pub nodes: Vec<GoalCheck<VhNodeGoal>>,
-    pub edges: Vec<GoalCheck<VhEdgeGoal>>,
-    pub actions: Vec<GoalCheck<String>>,
 }
 
 impl SgResult {
@@ -259,7 +250,7 @@ impl SgResult {
                 action_tot: inst.action_goals.len(),
                 ..SgGoalCounts::default()
             },
-            goal_checks: SgGoalChecks::default(),
+            goal_checks: GoalChecks::default(),
             nondeterministic: false,
         }
     }
@@ -669,7 +660,7 @@ fn sub_str(t: &Tl) -> String {
 fn goal_counts(
     inst: &SgInstance,
     actions: &[Act],
-) -> Result<(SgGoalCounts, SgGoalChecks, Vec<SgStep>), String> {
+) -> Result<(SgGoalCounts, GoalChecks, Vec<SgStep>), String> {
     let scene = &inst.scene;
     let mut state = scene.initial_state();
     let mut steps = Vec::new();
@@ -735,7 +726,7 @@ fn goal_counts(
         action_tot: inst.action_goals.len(),
         action_success,
     };
-    let checks = SgGoalChecks {
+    let checks = GoalChecks {
         nodes,
         edges,
         actions: goal_actions,
