@@ -10,6 +10,8 @@
 //! driver in `$EAIW_FAST_DOWNWARD_FALLBACK` (up-fast-downward 0.4.2, FD 23.06)
 //! is then asked, as the parity corpus did. Verdicts are cached on disk by a
 //! hash of (planner, domain, problem); calls run in parallel up to the cores.
+//! [`FastDownward::search`] returns the plan itself under a chosen search
+//! ([`Search`]), with every exit code mapped to a typed [`FdError`].
 
 use sha2::{Digest, Sha256};
 use std::io::Read;
@@ -171,31 +173,49 @@ impl FastDownward {
     }
 
     fn run(&self, driver: &Path, domain: &str, problem: &str, timeout: Duration) -> Verdict {
-        let Ok(dir) = tempfile::tempdir() else {
-            return Verdict::Failed("cannot create a temporary directory".into());
+        let args = ["--alias", "lama-first", "--sas-file", "output.sas"];
+        let out = match self.exec(driver, &args, domain, problem, timeout) {
+            Ok(o) => o,
+            Err(e) => return Verdict::Failed(e),
         };
+        match out.code {
+            None => Verdict::TimedOut,
+            Some(_) if out.elapsed > timeout => Verdict::TimedOut,
+            Some(_) if out.text.contains("Solution found!") => Verdict::Solved,
+            Some(code) => Verdict::Failed(format!("exit {code:?}: {}", tail(&out.text, 6))),
+        }
+    }
+
+    /// Runs the driver on (domain, problem) in a fresh directory; `code` is
+    /// `None` when it was killed at the time limit.
+    fn exec(
+        &self,
+        driver: &Path,
+        args: &[&str],
+        domain: &str,
+        problem: &str,
+        timeout: Duration,
+    ) -> Result<Exec, String> {
+        let dir = tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
         let (dom, prob) = (
             dir.path().join("domain.pddl"),
             dir.path().join("problem.pddl"),
         );
-        if std::fs::write(&dom, domain).is_err() || std::fs::write(&prob, problem).is_err() {
-            return Verdict::Failed("cannot write the PDDL files".into());
-        }
+        std::fs::write(&dom, domain)
+            .and_then(|_| std::fs::write(&prob, problem))
+            .map_err(|e| format!("cannot write the PDDL files to {}: {e}", dir.path().display()))?;
         let start = Instant::now();
-        let child = Command::new(&self.python)
+        let mut child = Command::new(&self.python)
             .arg(driver)
-            .args(["--alias", "lama-first", "--sas-file", "output.sas"])
+            .args(args)
             .arg(&dom)
             .arg(&prob)
             .current_dir(dir.path())
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
-            .spawn();
-        let mut child = match child {
-            Ok(c) => c,
-            Err(e) => return Verdict::Failed(format!("cannot run {}: {e}", self.python.display())),
-        };
+            .spawn()
+            .map_err(|e| format!("cannot run {}: {e}", self.python.display()))?;
         let (mut out, mut err) = (child.stdout.take(), child.stderr.take());
         let reader = std::thread::spawn(move || {
             let mut text = String::new();
@@ -207,9 +227,9 @@ impl FastDownward {
             }
             text
         });
-        let status = loop {
+        let code = loop {
             match child.try_wait() {
-                Ok(Some(s)) => break Some(s),
+                Ok(Some(s)) => break Some(s.code().unwrap_or(-1)),
                 Ok(None) if start.elapsed() > timeout => {
                     let _ = child.kill();
                     let _ = child.wait();
@@ -220,17 +240,181 @@ impl FastDownward {
             }
         };
         let text = reader.join().unwrap_or_default();
-        match status {
-            None => Verdict::TimedOut,
-            Some(_) if start.elapsed() > timeout => Verdict::TimedOut,
-            Some(_) if text.contains("Solution found!") => Verdict::Solved,
-            Some(s) => {
-                let tail: Vec<&str> = text.lines().rev().take(6).collect();
-                let tail: Vec<&str> = tail.into_iter().rev().collect();
-                Verdict::Failed(format!("exit {:?}: {}", s.code(), tail.join("\n")))
+        Ok(Exec {
+            code,
+            text,
+            plan: std::fs::read_to_string(dir.path().join("sas_plan")).ok(),
+            elapsed: start.elapsed(),
+        })
+    }
+
+    /// Searches for a plan with `search`; the outcome is cached like verdicts
+    /// (a time-out is not).
+    pub fn search(
+        &self,
+        domain: &str,
+        problem: &str,
+        search: Search,
+        timeout: Duration,
+    ) -> Result<FdPlan, FdError> {
+        let key = self.key(domain, problem, timeout);
+        let cached = self
+            .cache
+            .as_ref()
+            .map(|d| d.join(format!("search-{}-{key}.json", search.name())));
+        if let Some(v) = cached
+            .as_ref()
+            .and_then(|p| std::fs::read_to_string(p).ok())
+            .and_then(|t| serde_json::from_str::<Result<FdPlan, FdError>>(&t).ok())
+        {
+            return v;
+        }
+        let limit = format!("{}s", timeout.as_secs().max(1));
+        let mut args = vec!["--overall-time-limit", limit.as_str(), "--plan-file", "sas_plan"];
+        args.extend(search.args());
+        // A little grace beyond FD's own limit, so FD reports its time-out itself.
+        let out = self
+            .exec(&self.driver, &args, domain, problem, timeout + Duration::from_secs(5))
+            .map_err(FdError::Run)?;
+        let result = outcome(&out, timeout);
+        if let Some(path) = cached
+            && !matches!(result, Err(FdError::OutOfTime { .. }) | Err(FdError::Run(_)))
+        {
+            write_atomic(&path, &serde_json::to_string(&result).unwrap_or_default());
+        }
+        result
+    }
+}
+
+struct Exec {
+    code: Option<i32>,
+    text: String,
+    plan: Option<String>,
+    elapsed: Duration,
+}
+
+fn tail(text: &str, n: usize) -> String {
+    let lines: Vec<&str> = text.lines().rev().take(n).collect();
+    lines.into_iter().rev().collect::<Vec<_>>().join("\n")
+}
+
+/// The lines of FD's output that explain an input error (its `Error:` /
+/// `Undefined` / `Traceback` lines), else its last lines.
+fn explanation(text: &str) -> String {
+    let keys = ["error", "undefined", "unsupported", "could not", "not supported", "mismatch"];
+    let picked: Vec<&str> = text
+        .lines()
+        .filter(|l| {
+            let l = l.to_lowercase();
+            keys.iter().any(|k| l.contains(k)) && !l.starts_with("translator") && !l.contains("exitcode")
+        })
+        .take(8)
+        .collect();
+    if picked.is_empty() {
+        tail(text, 8)
+    } else {
+        picked.join("\n")
+    }
+}
+
+fn outcome(out: &Exec, timeout: Duration) -> Result<FdPlan, FdError> {
+    let seconds = out.elapsed.as_secs_f64();
+    let Some(code) = out.code else {
+        return Err(FdError::OutOfTime {
+            seconds: timeout.as_secs_f64(),
+        });
+    };
+    if let (0 | 1 | 2, Some(plan)) = (code, &out.plan) {
+        let steps: Vec<String> = plan
+            .lines()
+            .map(str::trim)
+            .filter(|l| l.starts_with('('))
+            .map(str::to_string)
+            .collect();
+        return Ok(FdPlan { steps, seconds });
+    }
+    let message = explanation(&out.text);
+    Err(match code {
+        10..=12 => FdError::Unsolvable { code, message },
+        20..=24 => {
+            if code == 22 || code == 20 {
+                FdError::OutOfMemory { code, message }
+            } else {
+                FdError::OutOfTime { seconds }
             }
         }
+        34 | 37 => FdError::Unsupported { code, message },
+        30..=37 => FdError::InputError { code, message },
+        _ => FdError::Crashed { code, message },
+    })
+}
+
+/// A search configuration of Fast Downward. Unit costs: the EAI domains
+/// declare no action costs. `astar(lmcut())` is not offered: it refuses
+/// domains that compile to axioms (exit 34), which every EAI domain does
+/// (negative preconditions under quantifiers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Search {
+    /// Optimal A* with the admissible h^max heuristic.
+    #[default]
+    AstarHmax,
+    /// Optimal A* without a heuristic (uniform cost): slow on large problems.
+    AstarBlind,
+    /// The LAMA first-iteration alias: fast, not optimal.
+    LamaFirst,
+}
+
+impl Search {
+    pub const ALL: [Search; 3] = [Search::AstarHmax, Search::AstarBlind, Search::LamaFirst];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Search::AstarHmax => "astar-hmax",
+            Search::AstarBlind => "astar-blind",
+            Search::LamaFirst => "lama-first",
+        }
     }
+
+    pub fn parse(name: &str) -> Option<Search> {
+        Search::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    fn args(self) -> Vec<&'static str> {
+        match self {
+            Search::AstarHmax => vec!["--search", "astar(hmax())"],
+            Search::AstarBlind => vec!["--search", "astar(blind())"],
+            Search::LamaFirst => vec!["--alias", "lama-first"],
+        }
+    }
+}
+
+/// A plan Fast Downward found: one `(action args…)` line per step.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FdPlan {
+    pub steps: Vec<String>,
+    /// Wall-clock time of the run that found it.
+    pub seconds: f64,
+}
+
+/// Why Fast Downward gave no plan, by its exit code (`driver/returncodes.py`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "error")]
+pub enum FdError {
+    #[error("Fast Downward proved the problem unsolvable (exit {code}): {message}")]
+    Unsolvable { code: i32, message: String },
+    #[error("Fast Downward ran out of time ({seconds:.0} s); try lama-first or a longer limit")]
+    OutOfTime { seconds: f64 },
+    #[error("Fast Downward ran out of memory (exit {code}): {message}")]
+    OutOfMemory { code: i32, message: String },
+    #[error("Fast Downward rejected the input (exit {code}): {message}")]
+    InputError { code: i32, message: String },
+    #[error("this search does not support the domain (exit {code}): {message}")]
+    Unsupported { code: i32, message: String },
+    #[error("Fast Downward failed (exit {code}): {message}")]
+    Crashed { code: i32, message: String },
+    #[error("{0}")]
+    Run(String),
 }
 
 fn write_atomic(path: &Path, text: &str) {

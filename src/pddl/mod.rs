@@ -1,5 +1,12 @@
-//! PDDL pieces transition modeling needs: the action-block extractor the
-//! official scorer uses, domain completion, and the Fast Downward adapter.
+//! PDDL: the action-block extractor the official transition-modeling scorer
+//! uses and domain completion; a tolerant reader (`sexp`, `ast`), a printer,
+//! checks of a problem against its domain, plan validation by simulation, and
+//! the Fast Downward adapter.
 
 pub mod actions;
+pub mod ast;
+pub mod check;
 pub mod fast_downward;
+pub mod print;
+pub mod sexp;
+pub mod validate;
