@@ -8,6 +8,7 @@ pub mod data;
 pub mod llm;
 pub mod pddl;
 pub mod py;
+pub mod scaffold;
 pub mod sim;
 pub mod task;
 pub mod template;

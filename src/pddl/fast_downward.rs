@@ -174,7 +174,7 @@ impl FastDownward {
 
     fn run(&self, driver: &Path, domain: &str, problem: &str, timeout: Duration) -> Verdict {
         let args = ["--alias", "lama-first", "--sas-file", "output.sas"];
-        let out = match self.exec(driver, &args, domain, problem, timeout) {
+        let out = match self.exec(driver, &args, &[], domain, problem, timeout) {
             Ok(o) => o,
             Err(e) => return Verdict::Failed(e),
         };
@@ -192,6 +192,7 @@ impl FastDownward {
         &self,
         driver: &Path,
         args: &[&str],
+        after: &[&str],
         domain: &str,
         problem: &str,
         timeout: Duration,
@@ -210,6 +211,7 @@ impl FastDownward {
             .args(args)
             .arg(&dom)
             .arg(&prob)
+            .args(after)
             .current_dir(dir.path())
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -271,10 +273,11 @@ impl FastDownward {
         }
         let limit = format!("{}s", timeout.as_secs().max(1));
         let mut args = vec!["--overall-time-limit", limit.as_str(), "--plan-file", "sas_plan"];
-        args.extend(search.args());
+        let (before, after) = search.args();
+        args.extend(before);
         // A little grace beyond FD's own limit, so FD reports its time-out itself.
         let out = self
-            .exec(&self.driver, &args, domain, problem, timeout + Duration::from_secs(5))
+            .exec(&self.driver, &args, &after, domain, problem, timeout + Duration::from_secs(5))
             .map_err(FdError::Run)?;
         let result = outcome(&out, timeout);
         if let Some(path) = cached
@@ -380,11 +383,12 @@ impl Search {
         Search::ALL.into_iter().find(|s| s.name() == name)
     }
 
-    fn args(self) -> Vec<&'static str> {
+    /// Driver options (before the input files) and search options (after them).
+    fn args(self) -> (Vec<&'static str>, Vec<&'static str>) {
         match self {
-            Search::AstarHmax => vec!["--search", "astar(hmax())"],
-            Search::AstarBlind => vec!["--search", "astar(blind())"],
-            Search::LamaFirst => vec!["--alias", "lama-first"],
+            Search::AstarHmax => (vec![], vec!["--search", "astar(hmax())"]),
+            Search::AstarBlind => (vec![], vec!["--search", "astar(blind())"]),
+            Search::LamaFirst => (vec!["--alias", "lama-first"], vec![]),
         }
     }
 }

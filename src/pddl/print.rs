@@ -31,7 +31,7 @@ pub fn typed(items: &[Typed]) -> String {
 
 fn flat(e: &Expr) -> String {
     match e {
-        Expr::Empty => "()".into(),
+        Expr::Empty => "(and)".into(),
         Expr::Atom(a, _) => a.to_string(),
         Expr::Eq(a, b, _) => format!("(= {a} {b})"),
         Expr::Not(x) => format!("(not {})", flat(x)),

@@ -1,0 +1,294 @@
+//! The PDDL scaffold for action sequencing (the study's T16 / T19): a draft
+//! domain per environment (ours, in `assets/pddl/`) and a draft problem per
+//! instance go to the model, which returns corrected files and a plan; one
+//! of two finishing paths turns that into the EAI output:
+//! * [`Finish::LlmPddl`]: the model's own `action_plan`;
+//! * [`Finish::FastDownward`]: Fast Downward on the corrected files.
+//!
+//! The plan is validated against the corrected files, converted to EAI
+//! actions, then passed through the named post-filters ([`Filter`]), each of
+//! which records what it removed. [`finish`] returns the EAI `llm_output` text
+//! and a serializable [`ScaffoldResult`] with every intermediate.
+
+mod bh;
+pub mod convert;
+pub mod reply;
+mod vh;
+
+use crate::data::{EaiData, Env, Instance, Pair, Task};
+use crate::pddl::ast::{Domain, Problem};
+use crate::pddl::check::{Diagnostic, check_domain, check_problem};
+use crate::pddl::fast_downward::{FastDownward, FdError, FdPlan, Search};
+use crate::pddl::validate::{Validation, validate};
+use convert::{ConvertedStep, EaiAction, convert_step, output_text};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScaffoldError {
+    #[error("{0} is not an action-sequencing instance; the scaffold drafts action sequencing only")]
+    WrongPair(String),
+    #[error("the scaffold's {file} does not parse: {message} (fix the asset)")]
+    Asset { file: &'static str, message: String },
+    #[error("{0}")]
+    Data(String),
+    #[error(transparent)]
+    Package(#[from] crate::data::DataError),
+}
+
+/// How PDDL object names map to EAI objects.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EaiNames {
+    /// `soap_1002` → (`soap`, 1002).
+    VirtualHome(BTreeMap<String, (String, u32)>),
+    /// `fridge_n_01_1` → `fridge_97` (iGibson name).
+    Behavior(BTreeMap<String, String>),
+}
+
+/// The draft files of one instance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Draft {
+    pub domain: String,
+    pub problem: String,
+    pub names: EaiNames,
+    /// What the draft could not express (shown with it, never hidden).
+    pub notes: Vec<String>,
+}
+
+/// Drafts instances of one environment; the package files it needs are read once.
+pub struct Drafter<'a> {
+    data: &'a EaiData,
+    env: Env,
+    vars: Option<crate::template::vars::Variables<'a>>,
+}
+
+impl<'a> Drafter<'a> {
+    pub fn new(data: &'a EaiData, env: Env) -> Result<Self, ScaffoldError> {
+        let vars = match env {
+            Env::Behavior => Some(crate::template::vars::Variables::new(
+                data,
+                Pair::new(env, Task::ActionSequencing),
+            )?),
+            Env::VirtualHome => None,
+        };
+        Ok(Drafter { data, env, vars })
+    }
+
+    /// The draft of an action-sequencing instance of this environment.
+    pub fn draft(&self, inst: &Instance) -> Result<Draft, ScaffoldError> {
+        if inst.data.pair() != Pair::new(self.env, Task::ActionSequencing) {
+            return Err(ScaffoldError::WrongPair(inst.id.to_string()));
+        }
+        match self.env {
+            Env::VirtualHome => {
+                let file_id = &inst.data.vh_script().expect("a VirtualHome instance").file_id;
+                vh::draft(inst, &self.data.vh_scene(file_id)?)
+            }
+            Env::Behavior => {
+                let mut d = bh::draft(inst)?;
+                let vars = self.vars.as_ref().expect("BEHAVIOR drafter has variables").compute(inst)?;
+                d.names = EaiNames::Behavior(bh::igibson_names(inst, vars.get("obj_list").unwrap_or(""))?);
+                Ok(d)
+            }
+        }
+    }
+}
+
+/// The draft of a VirtualHome instance from its scene, for callers that have it
+/// (template variables).
+pub fn draft_virtualhome(inst: &Instance, scene: &crate::data::VhScene) -> Result<Draft, ScaffoldError> {
+    vh::draft(inst, scene)
+}
+
+/// The draft of a BEHAVIOR instance without its iGibson names (template variables).
+pub fn draft_behavior_files(inst: &Instance) -> Result<Draft, ScaffoldError> {
+    bh::draft(inst)
+}
+
+/// The finishing path of a scaffold run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "path", content = "search")]
+pub enum Finish {
+    LlmPddl,
+    FastDownward(Search),
+}
+
+impl Finish {
+    /// `llm-pddl`, `fd` (A* with h^max), `fd:astar-hmax`, `fd:astar-blind`, `fd:lama-first`.
+    pub fn parse(s: &str) -> Option<Finish> {
+        match s {
+            "llm-pddl" => Some(Finish::LlmPddl),
+            "fd" => Some(Finish::FastDownward(Search::default())),
+            _ => s.strip_prefix("fd:").and_then(Search::parse).map(Finish::FastDownward),
+        }
+    }
+
+    pub fn name(&self) -> String {
+        match self {
+            Finish::LlmPddl => "llm-pddl".into(),
+            Finish::FastDownward(s) => format!("fd:{}", s.name()),
+        }
+    }
+}
+
+/// A named post-filter on the converted EAI actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Filter {
+    /// Remove every PLUGIN action (VirtualHome: the official grammar check
+    /// rejects PLUGIN, and models add it for unplugged defaults they invent).
+    DropPlugin,
+    /// Remove NAVIGATE_TO (BEHAVIOR: PDDL needs it, the EAI simulator has no handler).
+    DropNavigation,
+}
+
+impl Filter {
+    pub const ALL: [Filter; 2] = [Filter::DropPlugin, Filter::DropNavigation];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::DropPlugin => "drop-plugin",
+            Filter::DropNavigation => "drop-navigation",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Filter> {
+        Filter::ALL.into_iter().find(|f| f.name() == s)
+    }
+
+    /// The filters a run gets unless it says otherwise: BEHAVIOR drops navigation.
+    pub fn defaults(env: Env) -> Vec<Filter> {
+        match env {
+            Env::Behavior => vec![Filter::DropNavigation],
+            Env::VirtualHome => Vec::new(),
+        }
+    }
+
+    fn removes(self, a: &EaiAction) -> bool {
+        match self {
+            Filter::DropPlugin => a.name() == "PLUGIN",
+            Filter::DropNavigation => a.name() == "NAVIGATE_TO",
+        }
+    }
+}
+
+/// What one filter removed.
+#[derive(Debug, Clone, Serialize)]
+pub struct FilterRecord {
+    pub filter: Filter,
+    pub removed: Vec<String>,
+}
+
+/// The planner's part of a Fast Downward run.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlannerRun {
+    pub search: Search,
+    pub result: Result<FdPlan, FdError>,
+}
+
+/// Everything about one scaffold run, for the session and the TUI.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaffoldResult {
+    pub finish: Finish,
+    pub filters: Vec<Filter>,
+    pub draft_domain: String,
+    pub draft_problem: String,
+    pub draft_notes: Vec<String>,
+    /// The files used: the model's corrections where given, else the drafts.
+    pub corrected_domain: String,
+    pub corrected_problem: String,
+    pub reply_error: Option<String>,
+    pub reply_notes: Vec<String>,
+    /// Parse errors and name checks of the corrected files.
+    pub diagnostics: Vec<String>,
+    pub model_plan: Vec<String>,
+    pub planner: Option<PlannerRun>,
+    /// The plan converted: the model's (LLM-PDDL) or Fast Downward's.
+    pub plan: Vec<String>,
+    /// The plan simulated on the corrected files (absent when they do not parse).
+    pub validation: Option<Validation>,
+    pub converted: Vec<ConvertedStep>,
+    pub filtered: Vec<FilterRecord>,
+    /// The EAI actions after the filters, as text.
+    pub actions: Vec<String>,
+    /// The `llm_output` for the official evaluator.
+    pub output: String,
+}
+
+fn diagnostics_of(domain: &str, problem: &str, out: &mut Vec<String>) -> Option<(Domain, Problem)> {
+    let d = Domain::parse(domain)
+        .map_err(|e| out.push(format!("domain {e}")))
+        .ok();
+    let p = Problem::parse(problem)
+        .map_err(|e| out.push(format!("problem {e}")))
+        .ok();
+    if let Some(d) = &d {
+        out.extend(check_domain(d).iter().map(Diagnostic::to_string));
+        if let Some(p) = &p {
+            out.extend(check_problem(d, p).iter().map(Diagnostic::to_string));
+        }
+    }
+    Some((d?, p?))
+}
+
+/// Finishes a scaffold reply: the files, the plan, its conversion and filters.
+/// `planner` is needed for [`Finish::FastDownward`]; without it the result says so.
+pub fn finish(
+    draft: &Draft,
+    reply_text: &str,
+    how: Finish,
+    filters: &[Filter],
+    planner: Option<&FastDownward>,
+    timeout: Duration,
+) -> ScaffoldResult {
+    let (reply, reply_error) = match reply::parse_reply(reply_text) {
+        Ok(r) => (r, None),
+        Err(e) => (reply::Reply::default(), Some(e.to_string())),
+    };
+    let domain = reply.corrected_domain.clone().unwrap_or_else(|| draft.domain.clone());
+    let problem = reply.corrected_problem.clone().unwrap_or_else(|| draft.problem.clone());
+    let mut diagnostics = Vec::new();
+    let parsed = diagnostics_of(&domain, &problem, &mut diagnostics);
+    let (plan, planner_run) = match how {
+        Finish::LlmPddl => (reply.action_plan.clone(), None),
+        Finish::FastDownward(search) => {
+            let result = match planner {
+                Some(fd) => fd.search(&domain, &problem, search, timeout),
+                None => Err(FdError::Run(crate::pddl::fast_downward::PlannerError::Missing.to_string())),
+            };
+            let steps = result.as_ref().map(|p| p.steps.clone()).unwrap_or_default();
+            (steps, Some(PlannerRun { search, result }))
+        }
+    };
+    let validation = parsed.as_ref().map(|(d, p)| validate(d, p, &plan));
+    let converted: Vec<ConvertedStep> = plan.iter().map(|s| convert_step(&draft.names, s)).collect();
+    let mut actions: Vec<EaiAction> = converted.iter().filter_map(|c| c.eai.clone()).collect();
+    let mut filtered = Vec::new();
+    for f in filters {
+        let removed: Vec<String> = actions.iter().filter(|a| f.removes(a)).map(|a| a.to_string()).collect();
+        actions.retain(|a| !f.removes(a));
+        filtered.push(FilterRecord { filter: *f, removed });
+    }
+    ScaffoldResult {
+        finish: how,
+        filters: filters.to_vec(),
+        draft_domain: draft.domain.clone(),
+        draft_problem: draft.problem.clone(),
+        draft_notes: draft.notes.clone(),
+        corrected_domain: domain,
+        corrected_problem: problem,
+        reply_error,
+        reply_notes: reply.notes,
+        diagnostics,
+        model_plan: reply.action_plan,
+        planner: planner_run,
+        plan,
+        validation,
+        converted,
+        filtered,
+        output: output_text(&draft.names, &actions),
+        actions: actions.iter().map(|a| a.to_string()).collect(),
+    }
+}
