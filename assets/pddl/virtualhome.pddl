@@ -60,8 +60,37 @@
 
   (:action find
     :parameters (?o - object)
-    :precondition (close ?o)
-    :effect (close ?o))
+    :precondition (or (close ?o) (and (not (sitting)) (not (lying))))
+    :effect (and
+      (close ?o)
+      (forall (?x - object)
+        (when (and (not (= ?x ?o)) (not (near ?x ?o)) (not (ontop ?x ?o))
+                   (not (holds_rh ?x)) (not (holds_lh ?x)))
+              (not (close ?x))))
+      (forall (?x - object) (when (or (near ?x ?o) (ontop ?x ?o)) (close ?x)))
+      (forall (?x - object) (when (and (inside ?x ?o) (can_open ?o)) (close ?x)))
+      (forall (?x - object) (not (facing ?x)))
+      (forall (?r - object)
+        (when (and (is_room ?r) (or (= ?r ?o) (inside ?o ?r))) (in_room ?r)))
+      (forall (?r - object)
+        (when (and (is_room ?r) (not (= ?r ?o)) (not (inside ?o ?r))) (not (in_room ?r))))))
+
+  (:action run
+    :parameters (?o - object)
+    :precondition (and (not (sitting)) (not (lying)))
+    :effect (and
+      (close ?o)
+      (forall (?x - object)
+        (when (and (not (= ?x ?o)) (not (near ?x ?o)) (not (ontop ?x ?o))
+                   (not (holds_rh ?x)) (not (holds_lh ?x)))
+              (not (close ?x))))
+      (forall (?x - object) (when (or (near ?x ?o) (ontop ?x ?o)) (close ?x)))
+      (forall (?x - object) (when (and (inside ?x ?o) (can_open ?o)) (close ?x)))
+      (forall (?x - object) (not (facing ?x)))
+      (forall (?r - object)
+        (when (and (is_room ?r) (or (= ?r ?o) (inside ?o ?r))) (in_room ?r)))
+      (forall (?r - object)
+        (when (and (is_room ?r) (not (= ?r ?o)) (not (inside ?o ?r))) (not (in_room ?r))))))
 
   (:action turnto
     :parameters (?o - object)
@@ -73,6 +102,11 @@
     :parameters (?o - object)
     :precondition (facing ?o)
     :effect (did_lookat))
+
+  (:action pointat
+    :parameters (?o - object)
+    :precondition (facing ?o)
+    :effect (and))
 
   (:action watch
     :parameters (?o - object)
@@ -185,12 +219,16 @@
 
   (:action push
     :parameters (?o - object)
-    :precondition (and (close ?o) (not (exists (?h - object) (holds_rh ?h))))
+    :precondition (and (close ?o)
+      (or (not (exists (?h - object) (holds_rh ?h)))
+          (not (exists (?h - object) (holds_lh ?h)))))
     :effect (did_push))
 
   (:action pull
     :parameters (?o - object)
-    :precondition (and (movable ?o) (close ?o) (not (exists (?h - object) (holds_rh ?h))))
+    :precondition (and (movable ?o) (close ?o)
+      (or (not (exists (?h - object) (holds_rh ?h)))
+          (not (exists (?h - object) (holds_lh ?h)))))
     :effect (did_pull))
 
   (:action read
@@ -200,7 +238,7 @@
 
   (:action type
     :parameters (?o - object)
-    :precondition (and (has_switch ?o) (close ?o))
+    :precondition (close ?o)
     :effect (did_type))
 
   (:action drink

@@ -206,8 +206,8 @@ impl FastDownward {
             .and_then(|_| std::fs::write(&prob, problem))
             .map_err(|e| format!("cannot write the PDDL files to {}: {e}", dir.path().display()))?;
         let start = Instant::now();
-        let mut child = Command::new(&self.python)
-            .arg(driver)
+        let mut cmd = Command::new(&self.python);
+        cmd.arg(driver)
             .args(args)
             .arg(&dom)
             .arg(&prob)
@@ -215,7 +215,12 @@ impl FastDownward {
             .current_dir(dir.path())
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+            .stderr(Stdio::piped());
+        // Its own process group, so a time-out ends the translator and the
+        // search process too, not only the Python driver.
+        #[cfg(unix)]
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        let mut child = cmd
             .spawn()
             .map_err(|e| format!("cannot run {}: {e}", self.python.display()))?;
         let (mut out, mut err) = (child.stdout.take(), child.stderr.take());
@@ -233,7 +238,7 @@ impl FastDownward {
             match child.try_wait() {
                 Ok(Some(s)) => break Some(s.code().unwrap_or(-1)),
                 Ok(None) if start.elapsed() > timeout => {
-                    let _ = child.kill();
+                    kill_group(&mut child);
                     let _ = child.wait();
                     break None;
                 }
@@ -287,6 +292,18 @@ impl FastDownward {
         }
         result
     }
+}
+
+/// Kills the child's whole process group (the child leads it).
+fn kill_group(child: &mut std::process::Child) {
+    #[cfg(unix)]
+    if let Ok(pid) = i32::try_from(child.id()) {
+        // SAFETY: kill(2) on the process group this adapter created for the child.
+        unsafe {
+            libc::kill(-pid, libc::SIGKILL);
+        }
+    }
+    let _ = child.kill();
 }
 
 struct Exec {
