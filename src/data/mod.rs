@@ -24,7 +24,7 @@ pub use package::{
 };
 pub use pair::{Env, Pair, Task, UnknownName};
 pub use scene::{GraphEdge, GraphNode, SceneDiff, SceneGraph, VhScene};
-pub use virtualhome::parse_program;
+pub use virtualhome::{graphs_member, parse_program};
 
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};

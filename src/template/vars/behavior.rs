@@ -82,7 +82,16 @@ impl Shared {
         match &inst.data {
             InstanceData::BehaviorGoalInterpretation(g) => fill_goals(inst, g, vars),
             InstanceData::BehaviorSubgoalDecomposition(s) => fill_bddl(&s.bddl, vars),
-            InstanceData::BehaviorActionSequencing(a) => fill_bddl(&a.bddl, vars),
+            InstanceData::BehaviorActionSequencing(a) => {
+                fill_bddl(&a.bddl, vars);
+                let draft = crate::scaffold::draft_behavior_files(inst).map_err(|e| {
+                    data.package().format_error(
+                        "behavior_eval/evaluation/transition_modeling/resources/pddl_behavior",
+                        format!("the scaffold's draft problem of {}: {e}", inst.id),
+                    )
+                })?;
+                super::fill_scaffold(&draft, vars);
+            }
             InstanceData::BehaviorTransitionModeling(t) => self.fill_transition(t, vars),
             _ => unreachable!("a BEHAVIOR pair has BEHAVIOR data"),
         }

@@ -155,6 +155,20 @@ const VH_AS: &[VarSpec] = &[
         "relevant_objects_json",
         false,
         "JSON list of {id, name, properties, initial_states} of the relevant objects",
+    ),    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
     ),
 ];
 
@@ -236,7 +250,21 @@ const BH_SD: &[VarSpec] = &[
         false,
         "the BDDL :init literals, one per line",
     ),
-    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
+    ),
 ];
 
 const BH_AS: &[VarSpec] = &[
@@ -265,7 +293,21 @@ const BH_AS: &[VarSpec] = &[
         false,
         "the BDDL :init literals, one per line",
     ),
-    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
+    ),
 ];
 
 const BH_TM: &[VarSpec] = &[
@@ -357,6 +399,20 @@ impl<'a> Variables<'a> {
         }
         Ok(vars)
     }
+}
+
+/// The scaffold variables of an action-sequencing instance.
+fn fill_scaffold(draft: &crate::scaffold::Draft, vars: &mut Vars) {
+    vars.set("scaffold_domain", draft.domain.clone());
+    vars.set("scaffold_problem", draft.problem.clone());
+    vars.set(
+        "scaffold_notes",
+        if draft.notes.is_empty() {
+            "None".into()
+        } else {
+            draft.notes.join("\n")
+        },
+    );
 }
 
 /// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.

@@ -96,7 +96,16 @@ impl Shared {
         match self.task {
             Task::GoalInterpretation => self.fill_goal_interpretation(inst, &scene, &diff, vars),
             Task::SubgoalDecomposition => fill_subgoal(&scene, &diff, &script.goal, vars),
-            Task::ActionSequencing => fill_action_sequencing(&scene, &diff, &script.goal, vars),
+            Task::ActionSequencing => {
+                fill_action_sequencing(&scene, &diff, &script.goal, vars);
+                let draft = crate::scaffold::draft_virtualhome(inst, &scene).map_err(|e| {
+                    data.package().format_error(
+                        &crate::data::graphs_member(&script.file_id),
+                        format!("the scaffold's draft problem: {e}"),
+                    )
+                })?;
+                super::fill_scaffold(&draft, vars);
+            }
             Task::TransitionModeling => unreachable!("handled above"),
         }
         Ok(())
