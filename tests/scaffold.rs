@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 fn fd(cache: bool) -> Option<FastDownward> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("target/fd/0.5.2/up_fast_downward/downward/fast-downward.py");
-    let cache = cache.then(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache"));
+    let cache =
+        cache.then(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache"));
     p.exists().then(|| FastDownward::new(p, None, cache))
 }
 
@@ -27,9 +28,12 @@ fn every_draft_parses_and_passes_the_checks() {
         let drafter = Drafter::new(&data, env).unwrap();
         let mut problems = Vec::new();
         for inst in set.iter() {
-            let d = drafter.draft(inst).unwrap_or_else(|e| panic!("{}: {e}", inst.id));
+            let d = drafter
+                .draft(inst)
+                .unwrap_or_else(|e| panic!("{}: {e}", inst.id));
             let dom = Domain::parse(&d.domain).unwrap();
-            let prob = Problem::parse(&d.problem).unwrap_or_else(|e| panic!("{}: {e}\n{}", inst.id, d.problem));
+            let prob = Problem::parse(&d.problem)
+                .unwrap_or_else(|e| panic!("{}: {e}\n{}", inst.id, d.problem));
             let diags: Vec<String> = check_domain(&dom)
                 .into_iter()
                 .chain(check_problem(&dom, &prob))
@@ -51,9 +55,12 @@ fn every_draft_parses_and_passes_the_checks() {
 #[test]
 fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
     let data = EaiData::fetch_and_open().unwrap();
-    let set = data.pair(Pair::new(Env::VirtualHome, Task::ActionSequencing)).unwrap();
+    let set = data
+        .pair(Pair::new(Env::VirtualHome, Task::ActionSequencing))
+        .unwrap();
     let drafter = Drafter::new(&data, Env::VirtualHome).unwrap();
-    let (mut via, mut direct, mut spaced, mut valid, mut unconverted) = (Vec::new(), Vec::new(), Vec::new(), 0, 0);
+    let (mut via, mut direct, mut spaced, mut valid, mut unconverted) =
+        (Vec::new(), Vec::new(), Vec::new(), 0, 0);
     let mut rejected = std::collections::HashMap::new();
     for inst in set.iter() {
         let script = inst.data.vh_script().unwrap();
@@ -62,12 +69,23 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
             .program
             .iter()
             .map(|s| {
-                let args: Vec<String> = s.args.iter().map(|a| format!(" {}_{}", a.name, a.id)).collect();
+                let args: Vec<String> = s
+                    .args
+                    .iter()
+                    .map(|a| format!(" {}_{}", a.name, a.id))
+                    .collect();
                 format!("({}{})", s.action.to_lowercase(), args.concat())
             })
             .collect();
         let reply = serde_json::json!({"action_plan": plan}).to_string();
-        let r = finish(&draft, &reply, Finish::LlmPddl, &[], None, Duration::from_secs(1));
+        let r = finish(
+            &draft,
+            &reply,
+            Finish::LlmPddl,
+            &[],
+            None,
+            Duration::from_secs(1),
+        );
         valid += r.validation.as_ref().is_some_and(|v| v.valid()) as usize;
         let lost = r.converted.iter().filter(|c| c.eai.is_none()).count();
         unconverted += (lost > 0) as usize;
@@ -86,8 +104,16 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
                 .program
                 .iter()
                 .map(|s| {
-                    let args: Vec<String> = s.args.iter().map(|a| format!("\"{}\", {}", a.name, a.id)).collect();
-                    let args = if args.is_empty() { empty.to_string() } else { format!("[{}]", args.join(", ")) };
+                    let args: Vec<String> = s
+                        .args
+                        .iter()
+                        .map(|a| format!("\"{}\", {}", a.name, a.id))
+                        .collect();
+                    let args = if args.is_empty() {
+                        empty.to_string()
+                    } else {
+                        format!("[{}]", args.join(", "))
+                    };
                     format!("\"{}\": {args}", s.action)
                 })
                 .collect();
@@ -99,7 +125,13 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
         if let Some(v) = &r.validation
             && let Some(i) = v.failed_at
         {
-            let name = v.steps[i].step.split_whitespace().next().unwrap_or("").trim_start_matches('(').to_string();
+            let name = v.steps[i]
+                .step
+                .split_whitespace()
+                .next()
+                .unwrap_or("")
+                .trim_start_matches('(')
+                .to_string();
             *rejected.entry(name).or_insert(0usize) += 1;
         }
         via.push((lost, score(&prepared, &dup(&r.output))));
@@ -107,10 +139,16 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
         spaced.push(score(&prepared, &dup(&gold_text("[ ]"))));
     }
     let mut rejected: Vec<_> = rejected.into_iter().collect();
-    rejected.sort_by(|a, b| b.1.cmp(&a.1));
+    rejected.sort_by_key(|r| std::cmp::Reverse(r.1));
     let via_results: Vec<_> = via.iter().map(|(_, r)| r.clone()).collect();
-    let (a, b, c) = (summarize(&via_results), summarize(&direct), summarize(&spaced));
-    let sr = |m: &eaiw::task::vh_action_sequencing::Metrics| m.get("goal_evaluation.task_success_rate").unwrap();
+    let (a, b, c) = (
+        summarize(&via_results),
+        summarize(&direct),
+        summarize(&spaced),
+    );
+    let sr = |m: &eaiw::task::vh_action_sequencing::Metrics| {
+        m.get("goal_evaluation.task_success_rate").unwrap()
+    };
     println!(
         "gold programs: {} instances, {valid} valid in the draft domain (first rejected step by action: {:?}), {unconverted} with a step outside the relevant objects; task SR via the scaffold {:.2} %, gold as the official corpus writes it {:.2} %, gold with `[ ]` {:.2} %",
         set.len(),
@@ -123,7 +161,9 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
     let differ: Vec<&str> = via
         .iter()
         .zip(&spaced)
-        .filter(|((lost, x), y)| *lost == 0 && (x.goals.all_success != y.goals.all_success || x.verdict != y.verdict))
+        .filter(|((lost, x), y)| {
+            *lost == 0 && (x.goals.all_success != y.goals.all_success || x.verdict != y.verdict)
+        })
         .map(|((_, x), _)| x.id.as_str())
         .collect();
     assert!(differ.is_empty(), "{differ:?}");
@@ -136,28 +176,53 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
-    let set = data.pair(Pair::new(Env::VirtualHome, Task::ActionSequencing)).unwrap();
+    let set = data
+        .pair(Pair::new(Env::VirtualHome, Task::ActionSequencing))
+        .unwrap();
     let drafter = Drafter::new(&data, Env::VirtualHome).unwrap();
     // The first scored instance with state, relation and action goals.
     let (inst, scene) = set
         .iter()
-        .map(|i| (i, data.vh_scene(&i.data.vh_script().unwrap().file_id).unwrap()))
+        .map(|i| {
+            (
+                i,
+                data.vh_scene(&i.data.vh_script().unwrap().file_id).unwrap(),
+            )
+        })
         .find(|(i, sc)| {
             let g = &i.data.vh_script().unwrap().goal;
-            !g.nodes.is_empty() && g.edges.len() == 1 && !g.actions.is_empty()
+            !g.nodes.is_empty()
+                && g.edges.len() == 1
+                && !g.actions.is_empty()
                 && AsInstance::new(i, sc).unwrap().gold_test_passed
         })
         .unwrap();
     let draft = drafter.draft(inst).unwrap();
-    let r = finish(&draft, "{}", Finish::FastDownward(Search::AstarHmax), &[], Some(&planner), Duration::from_secs(60));
+    let r = finish(
+        &draft,
+        "{}",
+        Finish::FastDownward(Search::AstarHmax),
+        &[],
+        Some(&planner),
+        Duration::from_secs(60),
+    );
     let plan = r.planner.as_ref().unwrap().result.as_ref().expect("a plan");
     assert!(!plan.steps.is_empty());
-    assert!(r.validation.as_ref().unwrap().valid(), "{:#?}", r.validation);
+    assert!(
+        r.validation.as_ref().unwrap().valid(),
+        "{:#?}",
+        r.validation
+    );
     let scored = score(&AsInstance::new(inst, &scene).unwrap(), &r.output);
-    println!("{} plan: {:?}\noutput: {}\nverdict {:?}", inst.id, plan.steps, r.output, scored.verdict);
+    println!(
+        "{} plan: {:?}\noutput: {}\nverdict {:?}",
+        inst.id, plan.steps, r.output, scored.verdict
+    );
     assert!(scored.goals.all_success, "{:#?}", scored);
 
-    let set = data.pair(Pair::new(Env::Behavior, Task::ActionSequencing)).unwrap();
+    let set = data
+        .pair(Pair::new(Env::Behavior, Task::ActionSequencing))
+        .unwrap();
     let drafter = Drafter::new(&data, Env::Behavior).unwrap();
     let inst = set.iter().next().unwrap();
     let draft = drafter.draft(inst).unwrap();
@@ -169,13 +234,27 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
         Some(&planner),
         Duration::from_secs(60),
     );
-    assert!(r.validation.as_ref().unwrap().valid(), "{}: {:#?}", inst.id, r.planner);
+    assert!(
+        r.validation.as_ref().unwrap().valid(),
+        "{}: {:#?}",
+        inst.id,
+        r.planner
+    );
     let out: serde_json::Value = serde_json::from_str(&r.output).unwrap();
     let actions = out.as_array().unwrap();
     assert!(!actions.is_empty());
-    assert!(actions.iter().all(|a| a["action"].is_string() && a["object"].is_string()));
+    assert!(
+        actions
+            .iter()
+            .all(|a| a["action"].is_string() && a["object"].is_string())
+    );
     assert!(actions.iter().all(|a| a["action"] != "NAVIGATE_TO"));
-    assert!(r.filtered[0].removed.iter().all(|s| s.starts_with("NAVIGATE_TO")));
+    assert!(
+        r.filtered[0]
+            .removed
+            .iter()
+            .all(|s| s.starts_with("NAVIGATE_TO"))
+    );
     println!("{}: {}", inst.id, r.output);
 }
 
@@ -194,10 +273,22 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
             s.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some((inst, draft)) = drafts.get(i) else { break };
+                    let Some((inst, draft)) = drafts.get(i) else {
+                        break;
+                    };
                     let t = Instant::now();
-                    let r = finish(draft, "{}", Finish::FastDownward(search), &Filter::defaults(env), Some(&planner), timeout);
-                    results.lock().unwrap().push((i, *inst, r, t.elapsed().as_secs_f64()));
+                    let r = finish(
+                        draft,
+                        "{}",
+                        Finish::FastDownward(search),
+                        &Filter::defaults(env),
+                        Some(&planner),
+                        timeout,
+                    );
+                    results
+                        .lock()
+                        .unwrap()
+                        .push((i, *inst, r, t.elapsed().as_secs_f64()));
                 }
             });
         }
@@ -236,7 +327,9 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
         for filters in [vec![], vec![Filter::DropPlugin]] {
             let mut scored = Vec::new();
             for (_, inst, r, _) in &results {
-                let scene = data.vh_scene(&inst.data.vh_script().unwrap().file_id).unwrap();
+                let scene = data
+                    .vh_scene(&inst.data.vh_script().unwrap().file_id)
+                    .unwrap();
                 let out = if filters.is_empty() {
                     r.output.clone()
                 } else {
@@ -251,12 +344,18 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
                 "  simulator, filters {:?}: {} scored, task SR {:.1} %, exec SR {:.1} %, hallucination {:.1} %, missing step {:.1} %, affordance {:.1} %, wrong order {:.1} %",
                 filters.iter().map(|f| f.name()).collect::<Vec<_>>(),
                 scored.iter().filter(|r| r.scored()).count(),
-                m.get("goal_evaluation.task_success_rate").unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.execution_success_rate").unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.grammar_error.hallucination").unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.missing_step").unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.affordance_error").unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.wrong_order").unwrap_or(f64::NAN),
+                m.get("goal_evaluation.task_success_rate")
+                    .unwrap_or(f64::NAN),
+                m.get("trajectory_evaluation.execution_success_rate")
+                    .unwrap_or(f64::NAN),
+                m.get("trajectory_evaluation.grammar_error.hallucination")
+                    .unwrap_or(f64::NAN),
+                m.get("trajectory_evaluation.runtime_error.missing_step")
+                    .unwrap_or(f64::NAN),
+                m.get("trajectory_evaluation.runtime_error.affordance_error")
+                    .unwrap_or(f64::NAN),
+                m.get("trajectory_evaluation.runtime_error.wrong_order")
+                    .unwrap_or(f64::NAN),
             );
         }
     }

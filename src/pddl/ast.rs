@@ -103,9 +103,12 @@ fn shape<T>(pos: Pos, message: impl Into<String>) -> Result<T, ParseError> {
 }
 
 fn atom_at<'a>(s: &'a Sexp, what: &str) -> Result<&'a str, ParseError> {
-    s.atom()
-        .ok_or(())
-        .or_else(|_| shape(s.pos(), format!("expected {what}, found a parenthesised list")))
+    s.atom().ok_or(()).or_else(|_| {
+        shape(
+            s.pos(),
+            format!("expected {what}, found a parenthesised list"),
+        )
+    })
 }
 
 /// `a b - t c` → typed names; untyped names get `object`.
@@ -154,7 +157,10 @@ pub fn typed_list(items: &[Sexp]) -> Result<Vec<Typed>, ParseError> {
 fn vars(s: &Sexp) -> Result<Vec<Typed>, ParseError> {
     match s.list() {
         Some(l) => typed_list(l),
-        None => shape(s.pos(), "expected a parenthesised variable list `(?x - type)`"),
+        None => shape(
+            s.pos(),
+            "expected a parenthesised variable list `(?x - type)`",
+        ),
     }
 }
 
@@ -236,7 +242,10 @@ pub fn expr(s: &Sexp) -> Result<Expr, ParseError> {
 fn sections(define: &Sexp) -> Result<(&str, &[Sexp]), ParseError> {
     let l = define.list().unwrap_or(&[]);
     let Some(kind) = l.get(1) else {
-        return shape(define.pos(), "`(define` without `(domain NAME)` or `(problem NAME)`");
+        return shape(
+            define.pos(),
+            "`(define` without `(domain NAME)` or `(problem NAME)`",
+        );
     };
     let Some([k, name]) = kind.list() else {
         return shape(kind.pos(), "expected `(domain NAME)` or `(problem NAME)`");
@@ -254,7 +263,10 @@ impl Domain {
     pub fn parse(text: &str) -> Result<Domain, ParseError> {
         let define = parse_define(text)?;
         if define.list().and_then(|l| l.get(1)).and_then(Sexp::head) != Some("domain") {
-            return shape(define.pos(), "this is not a domain: expected `(define (domain NAME) …)`");
+            return shape(
+                define.pos(),
+                "this is not a domain: expected `(define (domain NAME) …)`",
+            );
         }
         let (name, secs) = sections(&define)?;
         let mut d = Domain {
@@ -335,7 +347,10 @@ impl Problem {
     pub fn parse(text: &str) -> Result<Problem, ParseError> {
         let define = parse_define(text)?;
         if define.list().and_then(|l| l.get(1)).and_then(Sexp::head) != Some("problem") {
-            return shape(define.pos(), "this is not a problem: expected `(define (problem NAME) …)`");
+            return shape(
+                define.pos(),
+                "this is not a problem: expected `(define (problem NAME) …)`",
+            );
         }
         let (name, secs) = sections(&define)?;
         let mut p = Problem {

@@ -345,7 +345,10 @@ mod tests {
             "problem 2:56: `(in a)`: `in` takes 2 argument(s)",
         ];
         for w in want {
-            assert!(msgs.iter().any(|m| m.starts_with(w)), "missing {w:?} in {msgs:#?}");
+            assert!(
+                msgs.iter().any(|m| m.starts_with(w)),
+                "missing {w:?} in {msgs:#?}"
+            );
         }
         assert_eq!(msgs.len(), want.len(), "{msgs:#?}");
     }

@@ -197,14 +197,20 @@ impl FastDownward {
         problem: &str,
         timeout: Duration,
     ) -> Result<Exec, String> {
-        let dir = tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
+        let dir =
+            tempfile::tempdir().map_err(|e| format!("cannot create a temporary directory: {e}"))?;
         let (dom, prob) = (
             dir.path().join("domain.pddl"),
             dir.path().join("problem.pddl"),
         );
         std::fs::write(&dom, domain)
             .and_then(|_| std::fs::write(&prob, problem))
-            .map_err(|e| format!("cannot write the PDDL files to {}: {e}", dir.path().display()))?;
+            .map_err(|e| {
+                format!(
+                    "cannot write the PDDL files to {}: {e}",
+                    dir.path().display()
+                )
+            })?;
         let start = Instant::now();
         let mut cmd = Command::new(&self.python);
         cmd.arg(driver)
@@ -277,16 +283,31 @@ impl FastDownward {
             return v;
         }
         let limit = format!("{}s", timeout.as_secs().max(1));
-        let mut args = vec!["--overall-time-limit", limit.as_str(), "--plan-file", "sas_plan"];
+        let mut args = vec![
+            "--overall-time-limit",
+            limit.as_str(),
+            "--plan-file",
+            "sas_plan",
+        ];
         let (before, after) = search.args();
         args.extend(before);
         // A little grace beyond FD's own limit, so FD reports its time-out itself.
         let out = self
-            .exec(&self.driver, &args, &after, domain, problem, timeout + Duration::from_secs(5))
+            .exec(
+                &self.driver,
+                &args,
+                &after,
+                domain,
+                problem,
+                timeout + Duration::from_secs(5),
+            )
             .map_err(FdError::Run)?;
         let result = outcome(&out, timeout);
         if let Some(path) = cached
-            && !matches!(result, Err(FdError::OutOfTime { .. }) | Err(FdError::Run(_)))
+            && !matches!(
+                result,
+                Err(FdError::OutOfTime { .. }) | Err(FdError::Run(_))
+            )
         {
             write_atomic(&path, &serde_json::to_string(&result).unwrap_or_default());
         }
@@ -321,12 +342,21 @@ fn tail(text: &str, n: usize) -> String {
 /// The lines of FD's output that explain an input error (its `Error:` /
 /// `Undefined` / `Traceback` lines), else its last lines.
 fn explanation(text: &str) -> String {
-    let keys = ["error", "undefined", "unsupported", "could not", "not supported", "mismatch"];
+    let keys = [
+        "error",
+        "undefined",
+        "unsupported",
+        "could not",
+        "not supported",
+        "mismatch",
+    ];
     let picked: Vec<&str> = text
         .lines()
         .filter(|l| {
             let l = l.to_lowercase();
-            keys.iter().any(|k| l.contains(k)) && !l.starts_with("translator") && !l.contains("exitcode")
+            keys.iter().any(|k| l.contains(k))
+                && !l.starts_with("translator")
+                && !l.contains("exitcode")
         })
         .take(8)
         .collect();
@@ -344,7 +374,7 @@ fn outcome(out: &Exec, timeout: Duration) -> Result<FdPlan, FdError> {
             seconds: timeout.as_secs_f64(),
         });
     };
-    if let (0 | 1 | 2, Some(plan)) = (code, &out.plan) {
+    if let (0..=2, Some(plan)) = (code, &out.plan) {
         let steps: Vec<String> = plan
             .lines()
             .map(str::trim)

@@ -45,11 +45,20 @@ fn flat(e: &Expr) -> String {
 
 fn write_expr(out: &mut String, e: &Expr, indent: usize) -> fmt::Result {
     let pad = "  ".repeat(indent);
-    let simple = |e: &Expr| matches!(e, Expr::Empty | Expr::Atom(..) | Expr::Eq(..) | Expr::Not(_));
+    let simple = |e: &Expr| {
+        matches!(
+            e,
+            Expr::Empty | Expr::Atom(..) | Expr::Eq(..) | Expr::Not(_)
+        )
+    };
     match e {
         e if simple(e) => write!(out, "{}", flat(e)),
         Expr::And(v) | Expr::Or(v) => {
-            let name = if matches!(e, Expr::And(_)) { "and" } else { "or" };
+            let name = if matches!(e, Expr::And(_)) {
+                "and"
+            } else {
+                "or"
+            };
             if v.iter().all(simple) && v.len() <= 2 {
                 let parts: Vec<String> = v.iter().map(flat).collect();
                 return write!(out, "({name} {})", parts.join(" "));
@@ -62,13 +71,21 @@ fn write_expr(out: &mut String, e: &Expr, indent: usize) -> fmt::Result {
             write!(out, ")")
         }
         Expr::Imply(a, b) | Expr::When(a, b) => {
-            let name = if matches!(e, Expr::Imply(..)) { "imply" } else { "when" };
+            let name = if matches!(e, Expr::Imply(..)) {
+                "imply"
+            } else {
+                "when"
+            };
             write!(out, "({name} {} ", flat(a))?;
             write_expr(out, b, indent + 1)?;
             write!(out, ")")
         }
         Expr::Forall(v, b) | Expr::Exists(v, b) => {
-            let name = if matches!(e, Expr::Forall(..)) { "forall" } else { "exists" };
+            let name = if matches!(e, Expr::Forall(..)) {
+                "forall"
+            } else {
+                "exists"
+            };
             write!(out, "({name} ({}) ", typed(v))?;
             write_expr(out, b, indent + 1)?;
             write!(out, ")")

@@ -176,11 +176,7 @@ impl<'a> World<'a> {
                     self.effects(x, &nb, s, add, del);
                 }
             }
-            Expr::When(c, x) => {
-                if self.holds(c, b, s) {
-                    self.effects(x, b, s, add, del);
-                }
-            }
+            Expr::When(c, x) if self.holds(c, b, s) => self.effects(x, b, s, add, del),
             _ => {}
         }
     }
@@ -308,7 +304,12 @@ mod tests {
 
     #[test]
     fn a_good_plan_reaches_the_goal() {
-        let v = check(&["(open fridge)", "(grab cup)", "(open shelf)", "(put cup shelf)"]);
+        let v = check(&[
+            "(open fridge)",
+            "(grab cup)",
+            "(open shelf)",
+            "(put cup shelf)",
+        ]);
         assert!(v.valid(), "{v:#?}");
     }
 
@@ -318,7 +319,9 @@ mod tests {
         assert_eq!(v.failed_at, Some(0));
         assert_eq!(
             v.steps[0].message.as_deref(),
-            Some("precondition not met: (not (exists (?b - box) (and (in ?i ?b) (not (open ?b))))) is false")
+            Some(
+                "precondition not met: (not (exists (?b - box) (and (in ?i ?b) (not (open ?b))))) is false"
+            )
         );
         let v = check(&["(open fridge)", "(grab cup)", "(put cup shelf)"]);
         assert_eq!(
@@ -337,7 +340,13 @@ mod tests {
     #[test]
     fn unknown_actions_and_objects_are_named() {
         let v = check(&["(fly cup)"]);
-        assert!(v.steps[0].message.as_ref().unwrap().starts_with("`fly` is not an action"));
+        assert!(
+            v.steps[0]
+                .message
+                .as_ref()
+                .unwrap()
+                .starts_with("`fly` is not an action")
+        );
         let v = check(&["grab mug"]);
         assert_eq!(
             v.steps[0].message.as_deref(),

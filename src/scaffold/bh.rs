@@ -25,14 +25,42 @@ fn under(s: &str) -> String {
 /// Categories whose objects open and close (besides any object an `open`
 /// literal mentions).
 const OPENABLE: &[&str] = &[
-    "cabinet", "electric_refrigerator", "dishwasher", "oven", "microwave", "washer",
-    "dryer", "car", "door", "window", "drawer", "box_n", "carton", "jar", "bottle",
-    "backpack", "briefcase", "folder", "package", "bin_n", "ashcan",
+    "cabinet",
+    "electric_refrigerator",
+    "dishwasher",
+    "oven",
+    "microwave",
+    "washer",
+    "dryer",
+    "car",
+    "door",
+    "window",
+    "drawer",
+    "box_n",
+    "carton",
+    "jar",
+    "bottle",
+    "backpack",
+    "briefcase",
+    "folder",
+    "package",
+    "bin_n",
+    "ashcan",
 ];
 const SLICER: &[&str] = &["knife", "saw_n"];
 const CLEANING_TOOL: &[&str] = &[
-    "rag", "dishtowel", "towel", "scrub_brush", "brush", "piece_of_cloth", "sponge",
-    "broom", "vacuum", "scraper", "cleansing_agent", "detergent",
+    "rag",
+    "dishtowel",
+    "towel",
+    "scrub_brush",
+    "brush",
+    "piece_of_cloth",
+    "sponge",
+    "broom",
+    "vacuum",
+    "scraper",
+    "cleansing_agent",
+    "detergent",
 ];
 const SINK: &[&str] = &["sink", "teapot"];
 const COOKER: &[&str] = &["saucepan", "pan_n", "pot_n", "stove", "oven", "microwave"];
@@ -62,7 +90,9 @@ impl Goal {
         match s {
             Sexp::Atom(a, p) if a == from => Sexp::Atom(to.into(), *p),
             Sexp::Atom(..) => s.clone(),
-            Sexp::List(l, p) => Sexp::List(l.iter().map(|x| Self::rename(x, from, to)).collect(), *p),
+            Sexp::List(l, p) => {
+                Sexp::List(l.iter().map(|x| Self::rename(x, from, to)).collect(), *p)
+            }
         }
     }
 
@@ -74,7 +104,8 @@ impl Goal {
                 _ => a,
             };
         };
-        let parts = |g: &mut Goal, xs: &[Sexp]| xs.iter().map(|x| g.text(x)).collect::<Vec<_>>().join(" ");
+        let parts =
+            |g: &mut Goal, xs: &[Sexp]| xs.iter().map(|x| g.text(x)).collect::<Vec<_>>().join(" ");
         match s.head() {
             Some("forn") if l.len() == 4 => {
                 let n: usize = l[1]
@@ -89,7 +120,9 @@ impl Goal {
                     decl.get(2).and_then(Sexp::atom).unwrap_or("object"),
                 );
                 self.fresh += 1;
-                let vars: Vec<String> = (1..=n).map(|i| format!("{}_{}_{i}", under(var), self.fresh)).collect();
+                let vars: Vec<String> = (1..=n)
+                    .map(|i| format!("{}_{}_{i}", under(var), self.fresh))
+                    .collect();
                 let bodies: Vec<String> = vars
                     .iter()
                     .map(|v| self.text(&Self::rename(&l[3], var, v)))
@@ -100,8 +133,16 @@ impl Goal {
                         distinct.push(format!("(not (= {} {}))", vars[i], vars[j]));
                     }
                 }
-                let decls: Vec<String> = vars.iter().map(|v| format!("{v} - {}", under(ty))).collect();
-                format!("(exists ({}) (and {} {}))", decls.join(" "), distinct.join(" "), bodies.join(" "))
+                let decls: Vec<String> = vars
+                    .iter()
+                    .map(|v| format!("{v} - {}", under(ty)))
+                    .collect();
+                format!(
+                    "(exists ({}) (and {} {}))",
+                    decls.join(" "),
+                    distinct.join(" "),
+                    bodies.join(" ")
+                )
             }
             Some(q @ ("forpairs" | "fornpairs")) => {
                 let off = if q == "fornpairs" { 2 } else { 1 };
@@ -133,11 +174,19 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         .iter()
         .map(|(n, c)| Typed {
             name: under(n),
-            ty: if c.starts_with("agent.") { "agent".into() } else { under(c) },
+            ty: if c.starts_with("agent.") {
+                "agent".into()
+            } else {
+                under(c)
+            },
             pos: Pos::default(),
         })
         .collect();
-    let mut types: Vec<&str> = objects.iter().map(|o| o.ty.as_str()).filter(|t| *t != "agent").collect();
+    let mut types: Vec<&str> = objects
+        .iter()
+        .map(|o| o.ty.as_str())
+        .filter(|t| *t != "agent")
+        .collect();
     types.sort_unstable();
     types.dedup();
     let domain_text = DOMAIN.replace(TYPES_MARK, &types.join(" "));
@@ -164,7 +213,8 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         }
         init.push(format!("({})", t.join(" ")));
     }
-    let define = parse_define(&b.problem).map_err(|e| ScaffoldError::Data(format!("{}: BDDL problem: {e}", inst.id)))?;
+    let define = parse_define(&b.problem)
+        .map_err(|e| ScaffoldError::Data(format!("{}: BDDL problem: {e}", inst.id)))?;
     let goal_sexp = define
         .list()
         .unwrap_or(&[])
@@ -173,7 +223,9 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         .and_then(|s| s.list())
         .and_then(|l| l.get(1))
         .cloned()
-        .ok_or_else(|| ScaffoldError::Data(format!("{}: the BDDL problem has no (:goal …)", inst.id)))?;
+        .ok_or_else(|| {
+            ScaffoldError::Data(format!("{}: the BDDL problem has no (:goal …)", inst.id))
+        })?;
     let mut g = Goal {
         notes: Vec::new(),
         fresh: 0,
@@ -193,7 +245,12 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         let c = o.ty.as_str();
         let helper: [(&str, bool); 6] = [
             ("floor", c.starts_with("floor_n")),
-            ("openable", has_any(c, OPENABLE) || opened.contains(&o.name) || goal_text.contains(&format!("(open {})", o.name))),
+            (
+                "openable",
+                has_any(c, OPENABLE)
+                    || opened.contains(&o.name)
+                    || goal_text.contains(&format!("(open {})", o.name)),
+            ),
             ("slicer", has_any(c, SLICER)),
             ("cleaning_tool", has_any(c, CLEANING_TOOL)),
             ("sink", has_any(c, SINK)),
@@ -234,10 +291,17 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
 /// PDDL name → iGibson name, from the interactable-object lines of the
 /// package's prompt (`{'name': 'fridge_97', 'category': …}`), which list the
 /// BDDL objects in `:objects` order without the agent.
-pub(super) fn igibson_names(inst: &Instance, obj_list: &str) -> Result<BTreeMap<String, String>, ScaffoldError> {
+pub(super) fn igibson_names(
+    inst: &Instance,
+    obj_list: &str,
+) -> Result<BTreeMap<String, String>, ScaffoldError> {
     let b = bddl(inst)?;
     let re = regex::Regex::new(r"'name':\s*'([^']*)'").expect("static regex");
-    let igibson: Vec<&str> = re.captures_iter(obj_list).filter_map(|c| c.get(1)).map(|m| m.as_str()).collect();
+    let igibson: Vec<&str> = re
+        .captures_iter(obj_list)
+        .filter_map(|c| c.get(1))
+        .map(|m| m.as_str())
+        .collect();
     let bddl: Vec<&String> = b
         .name_category
         .iter()
@@ -252,5 +316,9 @@ pub(super) fn igibson_names(inst: &Instance, obj_list: &str) -> Result<BTreeMap<
             igibson.len()
         )));
     }
-    Ok(bddl.into_iter().map(|n| under(n)).zip(igibson.into_iter().map(str::to_string)).collect())
+    Ok(bddl
+        .into_iter()
+        .map(|n| under(n))
+        .zip(igibson.into_iter().map(str::to_string))
+        .collect())
 }

@@ -15,8 +15,14 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 #[serde(untagged)]
 pub enum EaiAction {
-    VirtualHome { name: String, args: Vec<(String, u32)> },
-    Behavior { action: String, object: String },
+    VirtualHome {
+        name: String,
+        args: Vec<(String, u32)>,
+    },
+    Behavior {
+        action: String,
+        object: String,
+    },
 }
 
 impl EaiAction {
@@ -52,14 +58,21 @@ pub struct ConvertedStep {
     pub error: Option<String>,
 }
 
-fn vh_object(names: &std::collections::BTreeMap<String, (String, u32)>, arg: &str) -> Result<(String, u32), String> {
+fn vh_object(
+    names: &std::collections::BTreeMap<String, (String, u32)>,
+    arg: &str,
+) -> Result<(String, u32), String> {
     if let Some(v) = names.get(arg) {
         return Ok(v.clone());
     }
     // A name the model wrote itself: `<anything>_<id>` with a known id.
     let id = arg.rsplit('_').next().and_then(|s| s.parse::<u32>().ok());
     id.and_then(|id| names.values().find(|(_, i)| *i == id).cloned())
-        .ok_or_else(|| format!("`{arg}` is not a relevant object of the instance (objects are named <class>_<id>)"))
+        .ok_or_else(|| {
+            format!(
+                "`{arg}` is not a relevant object of the instance (objects are named <class>_<id>)"
+            )
+        })
 }
 
 /// Converts one step.
@@ -69,15 +82,19 @@ pub fn convert_step(names: &EaiNames, step: &str) -> ConvertedStep {
         match names {
             EaiNames::VirtualHome(map) => Ok(EaiAction::VirtualHome {
                 name: name.to_uppercase(),
-                args: args.iter().map(|a| vh_object(map, a)).collect::<Result<_, _>>()?,
+                args: args
+                    .iter()
+                    .map(|a| vh_object(map, a))
+                    .collect::<Result<_, _>>()?,
             }),
             EaiNames::Behavior(map) => {
                 let args: Vec<&String> = args.iter().filter(|a| !a.starts_with("agent")).collect();
-                let targets: Vec<&String> = if (name.contains("place") || name.contains("transfer")) && args.len() > 1 {
-                    args[1..].to_vec()
-                } else {
-                    args
-                };
+                let targets: Vec<&String> =
+                    if (name.contains("place") || name.contains("transfer")) && args.len() > 1 {
+                        args[1..].to_vec()
+                    } else {
+                        args
+                    };
                 let objects: Vec<String> = targets
                     .iter()
                     .map(|a| {
@@ -117,11 +134,15 @@ pub fn output_text(names: &EaiNames, actions: &[EaiAction]) -> String {
             let parts: Vec<String> = actions
                 .iter()
                 .filter_map(|a| match a {
-                    EaiAction::VirtualHome { name, args } if args.is_empty() => Some(format!("\"{name}\": [ ]")),
+                    EaiAction::VirtualHome { name, args } if args.is_empty() => {
+                        Some(format!("\"{name}\": [ ]"))
+                    }
                     EaiAction::VirtualHome { name, args } => {
                         let inner: Vec<String> = args
                             .iter()
-                            .map(|(c, id)| format!("{}, {id}", serde_json::Value::String(c.clone())))
+                            .map(|(c, id)| {
+                                format!("{}, {id}", serde_json::Value::String(c.clone()))
+                            })
                             .collect();
                         Some(format!("\"{name}\": [{}]", inner.join(", ")))
                     }
@@ -134,7 +155,9 @@ pub fn output_text(names: &EaiNames, actions: &[EaiAction]) -> String {
             let list: Vec<serde_json::Value> = actions
                 .iter()
                 .filter_map(|a| match a {
-                    EaiAction::Behavior { action, object } => Some(serde_json::json!({"action": action, "object": object})),
+                    EaiAction::Behavior { action, object } => {
+                        Some(serde_json::json!({"action": action, "object": object}))
+                    }
                     EaiAction::VirtualHome { .. } => None,
                 })
                 .collect();
@@ -152,11 +175,22 @@ mod tests {
     fn virtualhome_steps_become_the_official_shape() {
         let names = EaiNames::VirtualHome(BTreeMap::from([
             ("soap_1002".to_string(), ("soap".to_string(), 1002)),
-            ("washing_machine_1001".to_string(), ("washing_machine".to_string(), 1001)),
+            (
+                "washing_machine_1001".to_string(),
+                ("washing_machine".to_string(), 1001),
+            ),
         ]));
-        let steps = ["(walk washing_machine_1001)", "(PUTBACK soap_1002 washer_1001)", "(sleep)", "(grab cup_7)"];
+        let steps = [
+            "(walk washing_machine_1001)",
+            "(PUTBACK soap_1002 washer_1001)",
+            "(sleep)",
+            "(grab cup_7)",
+        ];
         let conv: Vec<ConvertedStep> = steps.iter().map(|s| convert_step(&names, s)).collect();
-        assert_eq!(conv[1].eai.as_ref().unwrap().to_string(), "[PUTBACK] <soap> (1002) <washing_machine> (1001)");
+        assert_eq!(
+            conv[1].eai.as_ref().unwrap().to_string(),
+            "[PUTBACK] <soap> (1002) <washing_machine> (1001)"
+        );
         assert!(conv[3].error.as_ref().unwrap().contains("`cup_7`"));
         let actions: Vec<EaiAction> = conv.into_iter().filter_map(|c| c.eai).collect();
         assert_eq!(
@@ -169,10 +203,19 @@ mod tests {
     fn behavior_place_actions_name_their_target() {
         let names = EaiNames::Behavior(BTreeMap::from([
             ("apple_n_01_1".to_string(), "apple_0".to_string()),
-            ("electric_refrigerator_n_01_1".to_string(), "fridge_97".to_string()),
+            (
+                "electric_refrigerator_n_01_1".to_string(),
+                "fridge_97".to_string(),
+            ),
         ]));
-        let a = convert_step(&names, "(right_place_inside apple_n_01_1 electric_refrigerator_n_01_1 agent_n_01_1)");
-        assert_eq!(a.eai.as_ref().unwrap().to_string(), "RIGHT_PLACE_INSIDE fridge_97");
+        let a = convert_step(
+            &names,
+            "(right_place_inside apple_n_01_1 electric_refrigerator_n_01_1 agent_n_01_1)",
+        );
+        assert_eq!(
+            a.eai.as_ref().unwrap().to_string(),
+            "RIGHT_PLACE_INSIDE fridge_97"
+        );
         let b = convert_step(&names, "navigate_to apple_n_01_1 agent_n_01_1");
         assert_eq!(
             output_text(&names, &[a.eai.unwrap(), b.eai.unwrap()]),

@@ -83,13 +83,24 @@ impl<'a> Drafter<'a> {
         }
         match self.env {
             Env::VirtualHome => {
-                let file_id = &inst.data.vh_script().expect("a VirtualHome instance").file_id;
+                let file_id = &inst
+                    .data
+                    .vh_script()
+                    .expect("a VirtualHome instance")
+                    .file_id;
                 vh::draft(inst, &self.data.vh_scene(file_id)?)
             }
             Env::Behavior => {
                 let mut d = bh::draft(inst)?;
-                let vars = self.vars.as_ref().expect("BEHAVIOR drafter has variables").compute(inst)?;
-                d.names = EaiNames::Behavior(bh::igibson_names(inst, vars.get("obj_list").unwrap_or(""))?);
+                let vars = self
+                    .vars
+                    .as_ref()
+                    .expect("BEHAVIOR drafter has variables")
+                    .compute(inst)?;
+                d.names = EaiNames::Behavior(bh::igibson_names(
+                    inst,
+                    vars.get("obj_list").unwrap_or(""),
+                )?);
                 Ok(d)
             }
         }
@@ -98,7 +109,10 @@ impl<'a> Drafter<'a> {
 
 /// The draft of a VirtualHome instance from its scene, for callers that have it
 /// (template variables).
-pub fn draft_virtualhome(inst: &Instance, scene: &crate::data::VhScene) -> Result<Draft, ScaffoldError> {
+pub fn draft_virtualhome(
+    inst: &Instance,
+    scene: &crate::data::VhScene,
+) -> Result<Draft, ScaffoldError> {
     vh::draft(inst, scene)
 }
 
@@ -121,7 +135,10 @@ impl Finish {
         match s {
             "llm-pddl" => Some(Finish::LlmPddl),
             "fd" => Some(Finish::FastDownward(Search::default())),
-            _ => s.strip_prefix("fd:").and_then(Search::parse).map(Finish::FastDownward),
+            _ => s
+                .strip_prefix("fd:")
+                .and_then(Search::parse)
+                .map(Finish::FastDownward),
         }
     }
 
@@ -247,8 +264,14 @@ pub fn finish(
         Ok(r) => (r, None),
         Err(e) => (reply::Reply::default(), Some(e.to_string())),
     };
-    let domain = reply.corrected_domain.clone().unwrap_or_else(|| draft.domain.clone());
-    let problem = reply.corrected_problem.clone().unwrap_or_else(|| draft.problem.clone());
+    let domain = reply
+        .corrected_domain
+        .clone()
+        .unwrap_or_else(|| draft.domain.clone());
+    let problem = reply
+        .corrected_problem
+        .clone()
+        .unwrap_or_else(|| draft.problem.clone());
     let mut diagnostics = Vec::new();
     let parsed = diagnostics_of(&domain, &problem, &mut diagnostics);
     let (plan, planner_run) = match how {
@@ -256,20 +279,30 @@ pub fn finish(
         Finish::FastDownward(search) => {
             let result = match planner {
                 Some(fd) => fd.search(&domain, &problem, search, timeout),
-                None => Err(FdError::Run(crate::pddl::fast_downward::PlannerError::Missing.to_string())),
+                None => Err(FdError::Run(
+                    crate::pddl::fast_downward::PlannerError::Missing.to_string(),
+                )),
             };
             let steps = result.as_ref().map(|p| p.steps.clone()).unwrap_or_default();
             (steps, Some(PlannerRun { search, result }))
         }
     };
     let validation = parsed.as_ref().map(|(d, p)| validate(d, p, &plan));
-    let converted: Vec<ConvertedStep> = plan.iter().map(|s| convert_step(&draft.names, s)).collect();
+    let converted: Vec<ConvertedStep> =
+        plan.iter().map(|s| convert_step(&draft.names, s)).collect();
     let mut actions: Vec<EaiAction> = converted.iter().filter_map(|c| c.eai.clone()).collect();
     let mut filtered = Vec::new();
     for f in filters {
-        let removed: Vec<String> = actions.iter().filter(|a| f.removes(a)).map(|a| a.to_string()).collect();
+        let removed: Vec<String> = actions
+            .iter()
+            .filter(|a| f.removes(a))
+            .map(|a| a.to_string())
+            .collect();
         actions.retain(|a| !f.removes(a));
-        filtered.push(FilterRecord { filter: *f, removed });
+        filtered.push(FilterRecord {
+            filter: *f,
+            removed,
+        });
     }
     ScaffoldResult {
         finish: how,

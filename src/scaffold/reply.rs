@@ -19,9 +19,13 @@ pub struct Reply {
 
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error, Serialize)]
 pub enum ReplyError {
-    #[error("the reply holds no JSON object, even after repairs (expected {{\"corrected_domain\": …, \"corrected_problem\": …, \"action_plan\": […]}})")]
+    #[error(
+        "the reply holds no JSON object, even after repairs (expected {{\"corrected_domain\": …, \"corrected_problem\": …, \"action_plan\": […]}})"
+    )]
     NotJson,
-    #[error("the reply's JSON is a {0}, not an object with corrected_domain, corrected_problem and action_plan")]
+    #[error(
+        "the reply's JSON is a {0}, not an object with corrected_domain, corrected_problem and action_plan"
+    )]
     NotObject(&'static str),
 }
 
@@ -36,7 +40,11 @@ fn step_text(v: &Value) -> Option<String> {
         Value::Array(words) => {
             let w: Vec<String> = words
                 .iter()
-                .map(|x| x.as_str().map(str::to_string).unwrap_or_else(|| x.to_string()))
+                .map(|x| {
+                    x.as_str()
+                        .map(str::to_string)
+                        .unwrap_or_else(|| x.to_string())
+                })
                 .collect();
             Some(format!("({})", w.join(" ")))
         }
@@ -49,7 +57,8 @@ pub fn parse_reply(text: &str) -> Result<Reply, ReplyError> {
     let value = match strict(text) {
         Some(v) => v,
         None => {
-            let (v, repairs) = crate::task::lenient::repair_json(text).ok_or(ReplyError::NotJson)?;
+            let (v, repairs) =
+                crate::task::lenient::repair_json(text).ok_or(ReplyError::NotJson)?;
             notes.extend(repairs);
             v
         }
@@ -64,7 +73,9 @@ pub fn parse_reply(text: &str) -> Result<Reply, ReplyError> {
     let text_field = |k: &str, notes: &mut Vec<String>| match obj.get(k) {
         Some(Value::String(s)) if !s.trim().is_empty() => Some(s.clone()),
         Some(_) => {
-            notes.push(format!("`{k}` is not a non-empty string; the draft is used"));
+            notes.push(format!(
+                "`{k}` is not a non-empty string; the draft is used"
+            ));
             None
         }
         None => {
@@ -75,7 +86,11 @@ pub fn parse_reply(text: &str) -> Result<Reply, ReplyError> {
     let corrected_domain = text_field("corrected_domain", &mut notes);
     let corrected_problem = text_field("corrected_problem", &mut notes);
     let action_plan = match obj.get("action_plan") {
-        Some(Value::Array(steps)) => steps.iter().filter_map(step_text).filter(|s| !s.is_empty()).collect(),
+        Some(Value::Array(steps)) => steps
+            .iter()
+            .filter_map(step_text)
+            .filter(|s| !s.is_empty())
+            .collect(),
         Some(Value::String(s)) => s
             .lines()
             .map(str::trim)
@@ -108,7 +123,10 @@ mod tests {
         assert_eq!(r.corrected_domain.as_deref(), Some("(define (domain d))"));
         assert_eq!(r.corrected_problem, None);
         assert_eq!(r.action_plan, vec!["(walk tv_1)", "(grab cup_2)"]);
-        assert_eq!(r.notes, vec!["`corrected_problem` is not a non-empty string; the draft is used"]);
+        assert_eq!(
+            r.notes,
+            vec!["`corrected_problem` is not a non-empty string; the draft is used"]
+        );
         let r = parse_reply("{'action_plan': '(walk tv_1)\\n(sit sofa_3)',}").unwrap();
         assert_eq!(r.action_plan, vec!["(walk tv_1)", "(sit sofa_3)"]);
         assert!(!r.notes.is_empty());

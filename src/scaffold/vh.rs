@@ -52,7 +52,9 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
         .iter()
         .find(|n| n.class_name == "character")
         .map(|n| n.id)
-        .ok_or_else(|| ScaffoldError::Data(format!("{}: the initial graph has no character", inst.id)))?;
+        .ok_or_else(|| {
+            ScaffoldError::Data(format!("{}: the initial graph has no character", inst.id))
+        })?;
     let unary = |p: &str| domain.predicate(p).is_some_and(|p| p.params.len() == 1);
     let nullary = |p: &str| domain.predicate(p).is_some_and(|p| p.params.is_empty());
     let mut names: BTreeMap<u32, String> = BTreeMap::new();
@@ -115,7 +117,9 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
     let name_of = |id: u32, notes: &mut Vec<String>| {
         let n = names.get(&id).cloned();
         if n.is_none() {
-            notes.push(format!("goal object {id} is not among the relevant objects; its goal is left out"));
+            notes.push(format!(
+                "goal object {id} is not among the relevant objects; its goal is left out"
+            ));
         }
         n
     };
@@ -125,13 +129,19 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
             if nullary(&state) {
                 goal.push(fact(atom(&state, &[])));
             } else {
-                notes.push(format!("character state {} has no predicate in the draft domain", n.state));
+                notes.push(format!(
+                    "character state {} has no predicate in the draft domain",
+                    n.state
+                ));
             }
         } else if let Some(name) = name_of(n.id, &mut notes) {
             if unary(&state) {
                 goal.push(fact(atom(&state, &[&name])));
             } else {
-                notes.push(format!("state {} of {name} has no predicate in the draft domain", n.state));
+                notes.push(format!(
+                    "state {} of {name} has no predicate in the draft domain",
+                    n.state
+                ));
             }
         }
     }
@@ -163,7 +173,9 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
             ));
             continue;
         };
-        let Some(to) = name_of(e.to_id, &mut notes) else { continue };
+        let Some(to) = name_of(e.to_id, &mut notes) else {
+            continue;
+        };
         match from {
             None => goal.push(fact(atom(pred, &[&to]))),
             Some(f) => {
@@ -181,13 +193,19 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
             .map(|p| fact(atom(&p, &[])))
             .collect();
         match options.len() {
-            0 => notes.push(format!("action goal {a} has no did_* predicate in the draft domain")),
+            0 => notes.push(format!(
+                "action goal {a} has no did_* predicate in the draft domain"
+            )),
             1 => goal.extend(options),
             _ => goal.push(Expr::Or(options)),
         }
     }
     let problem = Problem {
-        name: format!("{}_{}", sanitize(&inst.task_name), sanitize(&script.file_id)),
+        name: format!(
+            "{}_{}",
+            sanitize(&inst.task_name),
+            sanitize(&script.file_id)
+        ),
         domain: domain.name.clone(),
         objects: names
             .values()

@@ -155,7 +155,8 @@ const VH_AS: &[VarSpec] = &[
         "relevant_objects_json",
         false,
         "JSON list of {id, name, properties, initial_states} of the relevant objects",
-    ),    v(
+    ),
+    v(
         "scaffold_domain",
         false,
         "the PDDL scaffold's draft domain (ours, assets/pddl/)",
@@ -250,7 +251,8 @@ const BH_SD: &[VarSpec] = &[
         false,
         "the BDDL :init literals, one per line",
     ),
-    v("bddl_goal", false, "the BDDL :goal section, verbatim"),    v(
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v(
         "scaffold_domain",
         false,
         "the PDDL scaffold's draft domain (ours, assets/pddl/)",
@@ -293,7 +295,8 @@ const BH_AS: &[VarSpec] = &[
         false,
         "the BDDL :init literals, one per line",
     ),
-    v("bddl_goal", false, "the BDDL :goal section, verbatim"),    v(
+    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v(
         "scaffold_domain",
         false,
         "the PDDL scaffold's draft domain (ours, assets/pddl/)",
