@@ -1,7 +1,11 @@
 //! The PDDL scaffold on the real dev instances: every draft parses and
 //! passes the name checks; Fast Downward plans a few drafts and the
 //! VirtualHome plans score in our simulator. The all-problems measurement
-//! is `#[ignore]`d (minutes): `cargo test --release --test scaffold -- --ignored --nocapture`.
+//! is `#[ignore]`d (minutes): `cargo test --test scaffold -- --ignored --nocapture`
+//! (`EAIW_SCAFFOLD_SEARCH=astar-hmax,lama-first` picks the searches,
+//! `EAIW_SCAFFOLD_EVERY=N` plans every N-th instance only, `EAIW_SCAFFOLD_LIMIT`
+//! is the per-problem limit in seconds, default 30; `EAIW_SCAFFOLD_ENVS=behavior`
+//! measures one environment).
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::pddl::ast::{Domain, Problem};
@@ -225,15 +229,16 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
         .unwrap();
     let drafter = Drafter::new(&data, Env::Behavior).unwrap();
     let inst = set.iter().next().unwrap();
-    let draft = drafter.draft(inst).unwrap();
-    let r = finish(
-        &draft,
-        "{}",
-        Finish::FastDownward(Search::LamaFirst),
-        &Filter::defaults(Env::Behavior),
-        Some(&planner),
-        Duration::from_secs(60),
-    );
+    let r = drafter
+        .finish(
+            inst,
+            "{}",
+            Finish::FastDownward(Search::LamaFirst),
+            &Filter::defaults(Env::Behavior),
+            Some(&planner),
+            Duration::from_secs(60),
+        )
+        .unwrap();
     assert!(
         r.validation.as_ref().unwrap().valid(),
         "{}: {:#?}",
@@ -256,6 +261,32 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
             .all(|s| s.starts_with("NAVIGATE_TO"))
     );
     println!("{}: {}", inst.id, r.output);
+
+    // A corrected problem with a typo: Fast Downward's own message comes back typed.
+    let bad = serde_json::json!({"corrected_problem": r.corrected_problem.replacen("(ontop ", "(on_top ", 1)}).to_string();
+    let r = drafter
+        .finish(
+            inst,
+            &bad,
+            Finish::FastDownward(Search::AstarHmax),
+            &[],
+            Some(&planner),
+            Duration::from_secs(60),
+        )
+        .unwrap();
+    match &r.planner.as_ref().unwrap().result {
+        Err(e @ eaiw::pddl::fast_downward::FdError::InputError { message, .. }) => {
+            assert!(message.contains("on_top"), "{e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        r.diagnostics
+            .iter()
+            .any(|d| d.contains("predicate `on_top` is not declared")),
+        "{:?}",
+        r.diagnostics
+    );
 }
 
 /// Plans every draft of `env` with `search`; prints counts and times and, for
@@ -264,7 +295,16 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
     let planner = FastDownward::new_uncached(&fd(false).expect("target/fd/0.5.2"));
     let set = data.pair(Pair::new(env, Task::ActionSequencing)).unwrap();
     let drafter = Drafter::new(data, env).unwrap();
-    let drafts: Vec<_> = set.iter().map(|i| (i, drafter.draft(i).unwrap())).collect();
+    // EAIW_SCAFFOLD_EVERY=N plans every N-th instance only (a quicker sample).
+    let every: usize = std::env::var("EAIW_SCAFFOLD_EVERY")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let drafts: Vec<_> = set
+        .iter()
+        .step_by(every.max(1))
+        .map(|i| (i, drafter.draft(i).unwrap()))
+        .collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results = std::sync::Mutex::new(Vec::new());
     let start = Instant::now();
@@ -373,9 +413,17 @@ fn fast_downward_on_every_dev_problem() {
         .ok()
         .map(|s| s.split(',').filter_map(Search::parse).collect())
         .unwrap_or_else(|| vec![Search::AstarHmax, Search::LamaFirst]);
-    for env in [Env::VirtualHome, Env::Behavior] {
+    let limit: u64 = std::env::var("EAIW_SCAFFOLD_LIMIT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(30);
+    let envs: Vec<Env> = std::env::var("EAIW_SCAFFOLD_ENVS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|e| e.parse().ok()).collect())
+        .unwrap_or_else(|| vec![Env::VirtualHome, Env::Behavior]);
+    for env in envs {
         for s in &searches {
-            measure(&data, env, *s, Duration::from_secs(30));
+            measure(&data, env, *s, Duration::from_secs(limit));
         }
     }
 }

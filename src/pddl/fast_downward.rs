@@ -479,3 +479,70 @@ fn write_atomic(path: &Path, text: &str) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn exec(code: Option<i32>, text: &str, plan: Option<&str>) -> Exec {
+        Exec {
+            code,
+            text: text.into(),
+            plan: plan.map(str::to_string),
+            elapsed: Duration::from_millis(1500),
+        }
+    }
+
+    #[test]
+    fn exit_codes_become_typed_outcomes() {
+        let t = Duration::from_secs(30);
+        let ok = outcome(
+            &exec(
+                Some(0),
+                "Solution found!",
+                Some("(walk tv_1)\n(grab cup_2)\n; cost = 2 (unit cost)\n"),
+            ),
+            t,
+        )
+        .unwrap();
+        assert_eq!(ok.steps, vec!["(walk tv_1)", "(grab cup_2)"]);
+        assert!(matches!(
+            outcome(
+                &exec(Some(12), "Search stopped without finding a solution.", None),
+                t
+            ),
+            Err(FdError::Unsolvable { code: 12, .. })
+        ));
+        assert!(matches!(
+            outcome(&exec(None, "", None), t),
+            Err(FdError::OutOfTime { .. })
+        ));
+        assert!(matches!(
+            outcome(&exec(Some(23), "", None), t),
+            Err(FdError::OutOfTime { .. })
+        ));
+        assert!(matches!(
+            outcome(&exec(Some(22), "", None), t),
+            Err(FdError::OutOfMemory { .. })
+        ));
+        assert!(matches!(
+            outcome(&exec(Some(34), "", None), t),
+            Err(FdError::Unsupported { .. })
+        ));
+        let text = "Parsing...\nUndefined predicate: (hold cup_2)\ntranslate exit code: 31\nDriver aborting after translate";
+        match outcome(&exec(Some(31), text, None), t) {
+            Err(FdError::InputError { code: 31, message }) => {
+                assert_eq!(message, "Undefined predicate: (hold cup_2)")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn search_names_round_trip() {
+        for s in Search::ALL {
+            assert_eq!(Search::parse(s.name()), Some(s));
+        }
+        assert_eq!(Search::parse("astar-lmcut"), None);
+    }
+}

@@ -107,6 +107,29 @@ impl<'a> Drafter<'a> {
     }
 }
 
+impl Drafter<'_> {
+    /// The run/session entry point: drafts `inst`, then [`finish`]es the
+    /// model's reply. The EAI `llm_output` is the result's `output`.
+    pub fn finish(
+        &self,
+        inst: &Instance,
+        reply_text: &str,
+        how: Finish,
+        filters: &[Filter],
+        planner: Option<&FastDownward>,
+        timeout: Duration,
+    ) -> Result<ScaffoldResult, ScaffoldError> {
+        Ok(finish(
+            &self.draft(inst)?,
+            reply_text,
+            how,
+            filters,
+            planner,
+            timeout,
+        ))
+    }
+}
+
 /// The draft of a VirtualHome instance from its scene, for callers that have it
 /// (template variables).
 pub fn draft_virtualhome(
@@ -323,5 +346,123 @@ pub fn finish(
         filtered,
         output: output_text(&draft.names, &actions),
         actions: actions.iter().map(|a| a.to_string()).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOMAIN: &str = "(define (domain t) (:requirements :adl)
+      (:predicates (close ?o) (holds ?o) (plugged ?o) (on ?o))
+      (:action walk :parameters (?o) :precondition (and) :effect (close ?o))
+      (:action grab :parameters (?o) :precondition (close ?o) :effect (holds ?o))
+      (:action plugin :parameters (?o) :precondition (close ?o) :effect (plugged ?o))
+      (:action switchon :parameters (?o) :precondition (and (close ?o) (plugged ?o)) :effect (on ?o)))";
+    const PROBLEM: &str = "(define (problem p) (:domain t) (:objects tv_410 remote_1000)
+      (:init) (:goal (on tv_410)))";
+
+    fn draft() -> Draft {
+        Draft {
+            domain: DOMAIN.into(),
+            problem: PROBLEM.into(),
+            names: EaiNames::VirtualHome(BTreeMap::from([
+                ("tv_410".to_string(), ("tv".to_string(), 410)),
+                (
+                    "remote_1000".to_string(),
+                    ("remote_control".to_string(), 1000),
+                ),
+            ])),
+            notes: vec![],
+        }
+    }
+
+    #[test]
+    fn llm_pddl_validates_converts_and_filters() {
+        let reply = r#"{"action_plan": ["(walk tv_410)", "(plugin tv_410)", "(switchon tv_410)"]}"#;
+        let r = finish(
+            &draft(),
+            reply,
+            Finish::LlmPddl,
+            &[Filter::DropPlugin],
+            None,
+            Duration::from_secs(1),
+        );
+        assert!(r.validation.as_ref().unwrap().valid());
+        assert_eq!(
+            r.reply_notes,
+            vec![
+                "no `corrected_domain`; the draft is used",
+                "no `corrected_problem`; the draft is used"
+            ]
+        );
+        assert_eq!(r.filtered[0].removed, vec!["[PLUGIN] <tv> (410)"]);
+        assert_eq!(
+            r.output,
+            r#"{"WALK": ["tv", 410], "SWITCHON": ["tv", 410]}"#
+        );
+        assert!(r.diagnostics.is_empty(), "{:?}", r.diagnostics);
+    }
+
+    #[test]
+    fn corrected_files_are_checked_and_the_plan_validated_on_them() {
+        let reply = serde_json::json!({
+            "corrected_domain": DOMAIN.replace("(plugged ?o)) :effect (on ?o)", ") :effect (on ?o)"),
+            "corrected_problem": PROBLEM.replace("(:init)", "(:init (holds cup_1))"),
+            "action_plan": ["(switchon tv_410)"],
+        })
+        .to_string();
+        let r = finish(
+            &draft(),
+            &reply,
+            Finish::LlmPddl,
+            &[],
+            None,
+            Duration::from_secs(1),
+        );
+        assert_eq!(r.diagnostics.len(), 1, "{:?}", r.diagnostics);
+        assert!(
+            r.diagnostics[0].contains("`cup_1` is not an object"),
+            "{:?}",
+            r.diagnostics
+        );
+        let v = r.validation.unwrap();
+        assert_eq!(v.failed_at, Some(0));
+        assert_eq!(
+            v.steps[0].message.as_deref(),
+            Some("precondition not met: (close tv_410) is false")
+        );
+    }
+
+    #[test]
+    fn fast_downward_without_a_planner_says_how_to_get_one() {
+        let r = finish(
+            &draft(),
+            "{}",
+            Finish::FastDownward(Search::AstarHmax),
+            &[],
+            None,
+            Duration::from_secs(1),
+        );
+        let err = r.planner.unwrap().result.unwrap_err().to_string();
+        assert!(err.contains("EAIW_FAST_DOWNWARD"), "{err}");
+        assert_eq!(r.output, "{}");
+    }
+
+    #[test]
+    fn finishing_paths_and_filters_have_names() {
+        assert_eq!(
+            Finish::parse("fd"),
+            Some(Finish::FastDownward(Search::AstarHmax))
+        );
+        assert_eq!(
+            Finish::parse("fd:lama-first").map(|f| f.name()),
+            Some("fd:lama-first".into())
+        );
+        assert_eq!(Finish::parse("llm-pddl"), Some(Finish::LlmPddl));
+        assert_eq!(Finish::parse("fd:lmcut"), None);
+        for f in Filter::ALL {
+            assert_eq!(Filter::parse(f.name()), Some(f));
+        }
     }
 }
