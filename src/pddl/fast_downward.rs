@@ -340,7 +340,8 @@ fn tail(text: &str, n: usize) -> String {
 }
 
 /// The lines of FD's output that explain an input error (its `Error:` /
-/// `Undefined` / `Traceback` lines), else its last lines.
+/// `Undefined …` lines with their `->` context and `Got:` culprit), else its
+/// last lines.
 fn explanation(text: &str) -> String {
     let keys = [
         "error",
@@ -352,11 +353,16 @@ fn explanation(text: &str) -> String {
     ];
     let picked: Vec<&str> = text
         .lines()
-        .filter(|l| {
-            let l = l.to_lowercase();
-            keys.iter().any(|k| l.contains(k))
+        .map(str::trim)
+        .filter(|t| {
+            let l = t.to_lowercase();
+            // FD's parser writes the context (`->Parsing element #1 in init
+            // block`) and the culprit (`Got: on_top`) on lines of their own.
+            (keys.iter().any(|k| l.contains(k))
                 && !l.starts_with("translator")
-                && !l.contains("exitcode")
+                && !l.contains("exit code"))
+                || t.starts_with("->")
+                || t.starts_with("Got:")
         })
         .take(8)
         .collect();
@@ -529,11 +535,12 @@ mod tests {
             outcome(&exec(Some(34), "", None), t),
             Err(FdError::Unsupported { .. })
         ));
-        let text = "Parsing...\nUndefined predicate: (hold cup_2)\ntranslate exit code: 31\nDriver aborting after translate";
+        let text = "Parsing...\nParsing task\n\t->Parsing element #1 in init block\nUndefined predicate\nGot: on_top\ntranslate exit code: 31\n\nDriver aborting after translate";
         match outcome(&exec(Some(31), text, None), t) {
-            Err(FdError::InputError { code: 31, message }) => {
-                assert_eq!(message, "Undefined predicate: (hold cup_2)")
-            }
+            Err(FdError::InputError { code: 31, message }) => assert_eq!(
+                message,
+                "->Parsing element #1 in init block\nUndefined predicate\nGot: on_top"
+            ),
             other => panic!("{other:?}"),
         }
     }
