@@ -1,14 +1,14 @@
 //! What scoring produces: a per-instance record (verdict, each predicted and
 //! gold item with its match status and error category, the lenient parse's
 //! note) and the report over a whole outputs file. Serde types, so sessions
-//! store them and the TUI's diff view shows them.
+//! store and reload them and the TUI's diff view shows them.
 
 use crate::data::{Env, Task};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 /// How the official evaluator treats one reply.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// Parsed and scored.
@@ -24,7 +24,7 @@ pub enum Verdict {
 }
 
 /// Where one predicted or gold item ended up.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MatchStatus {
     TruePositive,
@@ -35,7 +35,7 @@ pub enum MatchStatus {
 }
 
 /// One predicate, goal or action of the diff view.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ItemDiff {
     /// What kind of item (`node`, `edge`, `action`, `precondition:open`, ...).
     pub kind: String,
@@ -61,7 +61,7 @@ impl ItemDiff {
 
 /// The lenient diagnostic parse, shown beside the official one; it never
 /// changes the official score.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LenientNote {
     /// What the lenient parser had to repair (`reasoning tags`, `code fence`, ...).
     pub repairs: Vec<String>,
@@ -71,7 +71,7 @@ pub struct LenientNote {
 }
 
 /// The scored record of one reply.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InstanceRecord {
     pub identifier: String,
     /// The official notion of a perfect answer for this pair (see each scorer).
