@@ -8,6 +8,8 @@ pub mod data;
 pub mod llm;
 pub mod pddl;
 pub mod py;
+pub mod run;
+pub mod session;
 pub mod sim;
 pub mod task;
 pub mod template;

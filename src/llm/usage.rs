@@ -1,13 +1,14 @@
 //! Usage and cost of a run: what the finished requests spent. Cached replies
 //! are counted but cost nothing and add no tokens (they were paid for before).
+//! Sessions store these totals, so they deserialize too.
 
 use super::error::LlmError;
 use super::reply::Reply;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
 /// Totals over the finished requests of a run.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunUsage {
     /// Requests that got a reply (live or cached).
     pub succeeded: u64,

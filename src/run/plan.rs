@@ -1,0 +1,176 @@
+//! What a run will do: the template rendered for each chosen instance into a
+//! chat request (system + user messages, the provider's parameters, a
+//! `response_format` when the template names a response schema), each with
+//! the hash of its messages, plus the instances that failed to render.
+
+use super::error::RunError;
+use crate::data::{EAI_EVAL_VERSION, EaiData, Instance, Pair};
+use crate::llm::cache::canonical_json;
+use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
+use crate::session::meta::sha256_hex;
+use crate::session::{ProviderInfo, TemplateInfo};
+use crate::template::Variables;
+use crate::template::select::Choice;
+use std::collections::HashSet;
+
+/// One instance's request.
+#[derive(Debug, Clone)]
+pub struct PlannedItem {
+    /// Challenge form (`scene_1_27_2`, BEHAVIOR demo names).
+    pub identifier: String,
+    /// The form the official outputs file carries (`27_2`, `scene_1_27_2` for
+    /// VirtualHome subgoal decomposition, demo names).
+    pub output_id: String,
+    /// SHA-256 of the messages as canonical JSON.
+    pub prompt_sha256: String,
+    pub request: ChatRequest,
+}
+
+/// An instance whose prompt could not be rendered.
+#[derive(Debug, Clone)]
+pub struct RenderFailure {
+    pub identifier: String,
+    pub output_id: String,
+    pub message: String,
+}
+
+/// A run ready to start.
+#[derive(Debug, Clone)]
+pub struct RunPlan {
+    pub pair: Pair,
+    pub template: TemplateInfo,
+    pub provider: ProviderInfo,
+    pub items: Vec<PlannedItem>,
+    pub render_failures: Vec<RenderFailure>,
+}
+
+impl RunPlan {
+    /// Renders `choice` (the template named `template_name`) for the instances
+    /// `ids` of `pair` — all of them when `ids` is empty — into requests for
+    /// `provider`. Rendering failures become [`RenderFailure`]s, not errors.
+    pub fn build(
+        data: &EaiData,
+        pair: Pair,
+        template_name: &str,
+        choice: &Choice,
+        provider: &ProviderConfig,
+        ids: &[String],
+    ) -> Result<RunPlan, RunError> {
+        let set = data.pair(pair)?;
+        let instances: Vec<&Instance> = if ids.is_empty() {
+            set.iter().collect()
+        } else {
+            ids.iter()
+                .map(|id| set.find(id))
+                .collect::<Result<_, _>>()?
+        };
+        let template = template_info(template_name, choice)?;
+        let params = request_params(choice);
+        let vars = Variables::new(data, pair)?;
+        let mut seen = HashSet::new();
+        let mut items = Vec::with_capacity(instances.len());
+        let mut render_failures = Vec::new();
+        for inst in instances {
+            let identifier = inst.id.to_string();
+            if !seen.insert(identifier.clone()) {
+                continue;
+            }
+            let output_id = inst.id.package_form(pair.task);
+            match choice.render(&vars, inst) {
+                Ok(prompt) => {
+                    let mut messages = Vec::new();
+                    if let Some(s) = prompt.system {
+                        messages.push(Message::system(s));
+                    }
+                    messages.push(Message::user(prompt.user));
+                    let prompt_sha256 = messages_hash(&messages);
+                    let request = ChatRequest::new(messages)
+                        .with_key(output_id.clone())
+                        .with_params(params.clone());
+                    items.push(PlannedItem {
+                        identifier,
+                        output_id,
+                        prompt_sha256,
+                        request,
+                    });
+                }
+                Err(message) => render_failures.push(RenderFailure {
+                    identifier,
+                    output_id,
+                    message,
+                }),
+            }
+        }
+        Ok(RunPlan {
+            pair,
+            template,
+            provider: ProviderInfo::from_config(provider),
+            items,
+            render_failures,
+        })
+    }
+
+    /// Every planned instance (rendered or not), challenge form, in order.
+    pub fn instance_ids(&self) -> Vec<String> {
+        self.items
+            .iter()
+            .map(|i| i.identifier.clone())
+            .chain(self.render_failures.iter().map(|f| f.identifier.clone()))
+            .collect()
+    }
+
+    /// Drops the instances in `done` (a resume: they already have a reply).
+    pub fn skip(&mut self, done: &HashSet<String>) {
+        self.items.retain(|i| !done.contains(&i.identifier));
+        self.render_failures
+            .retain(|f| !done.contains(&f.identifier));
+    }
+
+    /// Planned instances: requests plus render failures.
+    pub fn len(&self) -> usize {
+        self.items.len() + self.render_failures.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The session's record of the template: the file's text and hash, or `official`.
+fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> {
+    match choice {
+        Choice::Official(_) => Ok(TemplateInfo::official(EAI_EVAL_VERSION)),
+        Choice::Library(t) => {
+            let text = std::fs::read_to_string(&t.file).map_err(|e| RunError::Template {
+                message: format!("{}: cannot read the template file: {e}", t.file),
+            })?;
+            Ok(TemplateInfo::from_text(
+                name,
+                Some(t.file.clone()),
+                text,
+                t.meta.postprocess.clone(),
+            ))
+        }
+    }
+}
+
+/// What the template asks of the request: a JSON-schema `response_format`
+/// when it names a response schema.
+fn request_params(choice: &Choice) -> Params {
+    let mut p = Params::default();
+    if let Choice::Library(t) = choice
+        && let Some(schema) = &t.meta.response_schema
+    {
+        p.response_format = Some(serde_json::json!({
+            "type": "json_schema",
+            "json_schema": {"name": t.meta.name, "schema": schema},
+        }));
+    }
+    p
+}
+
+/// SHA-256 of the messages as canonical JSON.
+pub fn messages_hash(messages: &[Message]) -> String {
+    let v = serde_json::to_value(messages).expect("messages serialize");
+    sha256_hex(canonical_json(&v).as_bytes())
+}

@@ -1,0 +1,231 @@
+//! The scoring thread of a run: scores each finished reply with the pair's
+//! official parse and scorer, appends the record to the session, updates the
+//! counts, and at the end scores the session's latest replies as a whole and
+//! writes the final metadata. One thread, so records are written in one place.
+
+use super::plan::{PlannedItem, RenderFailure};
+use super::{Progress, RunEvent, RunOptions, RunSummary};
+use crate::data::{EaiData, Pair};
+use crate::llm::{LlmError, Reply, RunUsage};
+use crate::session::store::{Session, Store};
+use crate::session::summary::summarize;
+use crate::session::time::now_ms;
+use crate::session::{SessionRecord, SessionStatus};
+use crate::task::outputs::OutputEntry;
+use crate::task::scorer::Scorer;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Instant;
+use tokio::sync::mpsc::UnboundedSender;
+
+/// Work for the scoring thread.
+pub(super) enum Job {
+    Reply {
+        item: Box<PlannedItem>,
+        started_ms: Option<u64>,
+        result: Box<Result<Reply, LlmError>>,
+    },
+    RenderFailed(RenderFailure),
+    End {
+        cancelled: bool,
+    },
+}
+
+pub(super) fn spawn(
+    data: Arc<EaiData>,
+    pair: Pair,
+    options: RunOptions,
+    tx: UnboundedSender<RunEvent>,
+    progress: Arc<Mutex<Progress>>,
+    started: Instant,
+) -> (Sender<Job>, JoinHandle<RunSummary>) {
+    let (jobs, rx) = channel();
+    let handle = std::thread::spawn(move || {
+        let scorer = Scorer::new(&data, options.planner.clone());
+        Worker {
+            scorer,
+            pair,
+            options,
+            tx,
+            progress,
+            started,
+            records: Vec::new(),
+            usage: RunUsage::default(),
+        }
+        .run(rx)
+    });
+    (jobs, handle)
+}
+
+struct Worker<'a> {
+    scorer: Scorer<'a>,
+    pair: Pair,
+    options: RunOptions,
+    tx: UnboundedSender<RunEvent>,
+    progress: Arc<Mutex<Progress>>,
+    started: Instant,
+    /// This run's records (the summary's input when there is no session).
+    records: Vec<SessionRecord>,
+    usage: RunUsage,
+}
+
+impl Worker<'_> {
+    fn run(mut self, rx: Receiver<Job>) -> RunSummary {
+        if let Some(w) = &mut self.options.session {
+            let r = w.update_meta(|m| m.status = SessionStatus::Running);
+            if let Err(e) = r {
+                let _ = self.tx.send(RunEvent::Warning(e.to_string()));
+            }
+        }
+        let mut cancelled = false;
+        for job in rx {
+            match job {
+                Job::Reply {
+                    item,
+                    started_ms,
+                    result,
+                } => self.reply(&item, started_ms, *result),
+                Job::RenderFailed(f) => self.finish(SessionRecord {
+                    identifier: f.identifier,
+                    output_id: f.output_id,
+                    prompt_sha256: None,
+                    reply: None,
+                    error: Some(format!("render: {}", f.message)),
+                    score: None,
+                    score_error: None,
+                    started_ms: None,
+                    finished_ms: now_ms(),
+                }),
+                Job::End { cancelled: c } => {
+                    cancelled = c;
+                    break;
+                }
+            }
+        }
+        self.end(cancelled)
+    }
+
+    fn reply(
+        &mut self,
+        item: &PlannedItem,
+        started_ms: Option<u64>,
+        result: Result<Reply, LlmError>,
+    ) {
+        self.usage.add(&result);
+        self.progress
+            .lock()
+            .expect("progress lock")
+            .usage
+            .add(&result);
+        let mut record = SessionRecord {
+            identifier: item.identifier.clone(),
+            output_id: item.output_id.clone(),
+            prompt_sha256: Some(item.prompt_sha256.clone()),
+            reply: None,
+            error: None,
+            score: None,
+            score_error: None,
+            started_ms,
+            finished_ms: now_ms(),
+        };
+        match result {
+            Ok(reply) => {
+                let entry = OutputEntry {
+                    identifier: item.output_id.clone(),
+                    llm_output: Some(reply.text.clone()),
+                };
+                match self.scorer.score(self.pair, &[entry]) {
+                    Ok(report) => match report.instances.into_iter().next() {
+                        Some(r) => record.score = Some(r),
+                        None => {
+                            record.score_error =
+                                Some("the scorer found no ground truth for it".into())
+                        }
+                    },
+                    Err(e) => record.score_error = Some(e.to_string()),
+                }
+                record.reply = Some(reply);
+            }
+            Err(e) => record.error = Some(e.to_string()),
+        }
+        self.finish(record);
+    }
+
+    fn finish(&mut self, record: SessionRecord) {
+        if let Some(w) = &mut self.options.session
+            && let Err(e) = w.append(&record)
+        {
+            let _ = self.tx.send(RunEvent::Warning(e.to_string()));
+        }
+        let snapshot = {
+            let mut p = self.progress.lock().expect("progress lock");
+            p.done += 1;
+            if record.reply.is_none() {
+                p.failed += 1;
+            }
+            if record.reply.as_ref().is_some_and(|r| r.cached) {
+                p.cached += 1;
+            }
+            if record.success() {
+                p.succeeded += 1;
+            }
+            p.elapsed = self.started.elapsed();
+            p.clone()
+        };
+        let _ = self.tx.send(RunEvent::Record(Box::new(record.clone())));
+        let _ = self.tx.send(RunEvent::Progress(snapshot));
+        self.records.push(record);
+    }
+
+    fn end(mut self, cancelled: bool) -> RunSummary {
+        let excluded = std::mem::take(&mut self.options.excluded);
+        let session = self.options.session.as_ref().and_then(|w| {
+            let store = Store::new(w.dir().parent().unwrap_or(w.dir()));
+            match store.load(w.name()) {
+                Ok(s) => Some(s),
+                Err(e) => {
+                    let _ = self.tx.send(RunEvent::Warning(e.to_string()));
+                    None
+                }
+            }
+        });
+        let session = session.unwrap_or_else(|| Session {
+            meta: crate::session::SessionMeta::new(
+                "run",
+                self.pair,
+                crate::session::Source::Run,
+                crate::session::TemplateInfo::imported(),
+            ),
+            records: std::mem::take(&mut self.records),
+            truncated_line: None,
+        });
+        let summary =
+            (!session.records.is_empty()).then(|| summarize(&self.scorer, &session, &excluded));
+        let usage = self.usage.clone();
+        let name = self.options.session.as_ref().map(|w| w.name().to_string());
+        if let Some(w) = &mut self.options.session {
+            let r = w.update_meta(|m| {
+                m.status = if cancelled {
+                    SessionStatus::Cancelled
+                } else {
+                    SessionStatus::Finished
+                };
+                m.summary = summary.clone();
+                crate::session::meta::add_usage(&mut m.usage, &usage);
+            });
+            if let Err(e) = r {
+                let _ = self.tx.send(RunEvent::Warning(e.to_string()));
+            }
+        }
+        let mut progress = self.progress.lock().expect("progress lock").clone();
+        progress.in_flight = 0;
+        progress.elapsed = self.started.elapsed();
+        RunSummary {
+            cancelled,
+            progress,
+            summary,
+            session: name,
+        }
+    }
+}

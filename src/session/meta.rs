@@ -1,0 +1,273 @@
+//! A session's metadata (`meta.json`): what ran — pair, template (name, full
+//! text, SHA-256), provider (endpoint, model, every parameter; never the key),
+//! the instance set — its state, and the summary metrics of its records.
+
+use crate::data::{Env, Pair, Task};
+use crate::llm::{CacheMode, Params, Price, ProviderConfig, RetryPolicy, RunUsage};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+/// The `meta.json` format version this build writes.
+pub const FORMAT: u32 = 1;
+
+/// The tool version recorded in every session.
+pub const TOOL_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Where a session's replies came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Source {
+    /// A run of a template through a provider (`eaiw run`, `eaiw batch`, the TUI).
+    Run,
+    /// An outputs file scored by `eaiw eval --outputs FILE --session NAME`.
+    Import { file: String },
+}
+
+/// Whether the session is complete.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SessionStatus {
+    /// Started and not finished: still running, or killed (a batch resumes it).
+    Running,
+    Finished,
+    Cancelled,
+}
+
+/// The template a session ran.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TemplateInfo {
+    pub name: String,
+    /// SHA-256 (hex) of `text`; for `official`, of the name and the package version.
+    pub sha256: String,
+    /// The template file's full text (`None` for `official` and imports).
+    pub text: Option<String>,
+    /// The file it was read from.
+    pub file: Option<String>,
+    /// The template's declared post-processing steps (front matter `postprocess`).
+    #[serde(default)]
+    pub postprocess: Vec<String>,
+}
+
+impl TemplateInfo {
+    /// A template file's record: its text and that text's hash.
+    pub fn from_text(
+        name: &str,
+        file: Option<String>,
+        text: String,
+        postprocess: Vec<String>,
+    ) -> Self {
+        TemplateInfo {
+            name: name.to_string(),
+            sha256: sha256_hex(text.as_bytes()),
+            text: Some(text),
+            file,
+            postprocess,
+        }
+    }
+
+    /// The organizers' prompts of the pinned package.
+    pub fn official(package_version: &str) -> Self {
+        TemplateInfo {
+            name: crate::template::select::OFFICIAL.to_string(),
+            sha256: sha256_hex(format!("official eai-eval {package_version}").as_bytes()),
+            text: None,
+            file: None,
+            postprocess: Vec::new(),
+        }
+    }
+
+    /// An imported outputs file: no template is known.
+    pub fn imported() -> Self {
+        TemplateInfo {
+            name: "imported".to_string(),
+            sha256: String::new(),
+            text: None,
+            file: None,
+            postprocess: Vec::new(),
+        }
+    }
+}
+
+/// The provider a session ran on: everything that shapes a reply, never the key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProviderInfo {
+    pub name: String,
+    pub base_url: String,
+    pub model: String,
+    /// The environment variable the key is read from (the name only).
+    pub api_key_env: Option<String>,
+    pub params: Params,
+    pub concurrency: usize,
+    pub requests_per_minute: Option<u32>,
+    pub tokens_per_minute: Option<u64>,
+    pub timeout_secs: u64,
+    pub max_retries: u32,
+    pub retry_base_ms: u64,
+    pub retry_max_secs: u64,
+    pub price_input: Option<f64>,
+    pub price_output: Option<f64>,
+}
+
+impl ProviderInfo {
+    pub fn from_config(c: &ProviderConfig) -> Self {
+        ProviderInfo {
+            name: c.name.clone(),
+            base_url: c.base_url.clone(),
+            model: c.model.clone(),
+            api_key_env: c.api_key_env.clone(),
+            params: c.params.clone(),
+            concurrency: c.limits.concurrency,
+            requests_per_minute: c.limits.requests_per_minute,
+            tokens_per_minute: c.limits.tokens_per_minute,
+            timeout_secs: c.timeout.as_secs(),
+            max_retries: c.retry.max_retries,
+            retry_base_ms: c.retry.base.as_millis() as u64,
+            retry_max_secs: c.retry.max_delay.as_secs(),
+            price_input: c.price.map(|p| p.input_per_mtok),
+            price_output: c.price.map(|p| p.output_per_mtok),
+        }
+    }
+
+    /// The provider config this describes (what `export` and `batch` run again).
+    pub fn to_config(&self) -> ProviderConfig {
+        let mut c = ProviderConfig::ad_hoc(&self.base_url, &self.model, self.api_key_env.clone());
+        c.name = self.name.clone();
+        c.params = self.params.clone();
+        c.limits.concurrency = self.concurrency.max(1);
+        c.limits.requests_per_minute = self.requests_per_minute;
+        c.limits.tokens_per_minute = self.tokens_per_minute;
+        c.timeout = std::time::Duration::from_secs(self.timeout_secs.max(1));
+        c.retry = RetryPolicy {
+            max_retries: self.max_retries,
+            base: std::time::Duration::from_millis(self.retry_base_ms),
+            max_delay: std::time::Duration::from_secs(self.retry_max_secs),
+        };
+        c.price = match (self.price_input, self.price_output) {
+            (Some(i), Some(o)) => Some(Price {
+                input_per_mtok: i,
+                output_per_mtok: o,
+            }),
+            _ => None,
+        };
+        c
+    }
+}
+
+/// The summary of a session's records: the official metrics over its latest
+/// reply per instance, and again without the instances flagged for exclusion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Same keys, values and units as the official summary file.
+    pub metrics: Value,
+    /// Instances scored (crash records excluded).
+    pub scored: usize,
+    /// Instances whose latest reply counts as a success.
+    pub succeeded: usize,
+    /// Flagged instances left out of `metrics_excluding_flags`.
+    #[serde(default)]
+    pub excluded: Vec<String>,
+    /// The metrics without `excluded` (absent when nothing is excluded).
+    pub metrics_excluding_flags: Option<Value>,
+    /// Set when the official evaluator would stop on these replies.
+    pub official_crash: Option<String>,
+    /// Why the records could not be scored as a whole (e.g. no planner).
+    pub error: Option<String>,
+}
+
+impl Summary {
+    /// The metrics a comparison should use: without flagged instances when any are excluded.
+    pub fn effective_metrics(&self) -> &Value {
+        self.metrics_excluding_flags
+            .as_ref()
+            .unwrap_or(&self.metrics)
+    }
+}
+
+/// `meta.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionMeta {
+    pub format: u32,
+    pub name: String,
+    pub env: Env,
+    pub task: Task,
+    pub created_ms: u64,
+    pub updated_ms: u64,
+    pub tool_version: String,
+    pub source: Source,
+    pub template: TemplateInfo,
+    /// `None` for imports.
+    pub provider: Option<ProviderInfo>,
+    /// `read_write`, `refresh` or `off`.
+    pub cache_mode: Option<String>,
+    /// The planned instance set, challenge-form identifiers.
+    pub instances: Vec<String>,
+    pub status: SessionStatus,
+    /// Token, cost and request totals over every run that wrote to this session.
+    #[serde(default)]
+    pub usage: RunUsage,
+    pub summary: Option<Summary>,
+}
+
+impl SessionMeta {
+    /// A new session, `Running`, created now.
+    pub fn new(name: &str, pair: Pair, source: Source, template: TemplateInfo) -> Self {
+        let now = super::time::now_ms();
+        SessionMeta {
+            format: FORMAT,
+            name: name.to_string(),
+            env: pair.env,
+            task: pair.task,
+            created_ms: now,
+            updated_ms: now,
+            tool_version: TOOL_VERSION.to_string(),
+            source,
+            template,
+            provider: None,
+            cache_mode: None,
+            instances: Vec::new(),
+            status: SessionStatus::Running,
+            usage: RunUsage::default(),
+            summary: None,
+        }
+    }
+
+    pub fn pair(&self) -> Pair {
+        Pair::new(self.env, self.task)
+    }
+
+    /// The model, or `-` for imports.
+    pub fn model(&self) -> &str {
+        self.provider.as_ref().map_or("-", |p| p.model.as_str())
+    }
+}
+
+/// The name written in sessions for a cache mode.
+pub fn cache_mode_name(mode: CacheMode) -> &'static str {
+    match mode {
+        CacheMode::ReadWrite => "read_write",
+        CacheMode::Refresh => "refresh",
+        CacheMode::Off => "off",
+    }
+}
+
+/// SHA-256 of `bytes`, lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Adds the totals of `more` (another run on the same session) to `total`.
+pub fn add_usage(total: &mut RunUsage, more: &RunUsage) {
+    total.succeeded += more.succeeded;
+    total.cached += more.cached;
+    total.failed += more.failed;
+    total.prompt_tokens += more.prompt_tokens;
+    total.completion_tokens += more.completion_tokens;
+    total.reasoning_tokens += more.reasoning_tokens;
+    total.cost_usd += more.cost_usd;
+    total.unpriced += more.unpriced;
+    total.attempts += more.attempts;
+    total.latency_total += more.latency_total;
+    total.latency_max = total.latency_max.max(more.latency_max);
+}

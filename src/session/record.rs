@@ -1,0 +1,46 @@
+//! One line of `records.jsonl`: a finished instance — the prompt's hash, the
+//! raw reply with usage, cost, latency and whether it was cached, the official
+//! parse and score (`task::record::InstanceRecord`), errors, timestamps.
+
+use crate::llm::Reply;
+use crate::task::record::InstanceRecord;
+use serde::{Deserialize, Serialize};
+
+/// A finished instance of a session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionRecord {
+    /// Challenge form (`scene_1_27_2`, BEHAVIOR demo names).
+    pub identifier: String,
+    /// The identifier as the official outputs file carries it (package form).
+    pub output_id: String,
+    /// SHA-256 of the request's messages (canonical JSON), `None` for imports.
+    pub prompt_sha256: Option<String>,
+    /// The reply; `None` when the request or the rendering failed.
+    pub reply: Option<Reply>,
+    /// Why there is no reply (render or provider error; never a key).
+    pub error: Option<String>,
+    /// The official parse and score of the reply.
+    pub score: Option<InstanceRecord>,
+    /// Why the reply could not be scored (e.g. no planner for transition modeling).
+    pub score_error: Option<String>,
+    /// When the request was handed to the provider, and when it finished (ms since epoch).
+    pub started_ms: Option<u64>,
+    pub finished_ms: u64,
+}
+
+impl SessionRecord {
+    /// True when there is a reply: the instance is done and a resume skips it.
+    pub fn has_reply(&self) -> bool {
+        self.reply.is_some()
+    }
+
+    /// The official notion of success for this reply (false without a score).
+    pub fn success(&self) -> bool {
+        self.score.as_ref().is_some_and(|s| s.success)
+    }
+
+    /// The reply text, if any.
+    pub fn reply_text(&self) -> Option<&str> {
+        self.reply.as_ref().map(|r| r.text.as_str())
+    }
+}
