@@ -1,11 +1,16 @@
 //! The `eaiw` command line (clap): each command is a few lines over the library.
 //! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
 
+mod batch;
 mod cache_cmd;
 mod data_cmd;
 mod eval;
+mod export;
 mod instances;
 mod prompts;
+mod run_cmd;
+mod runner;
+mod sessions;
 mod show;
 mod templates_cmd;
 
@@ -152,9 +157,30 @@ pub struct EvalArgs {
     /// Print the report as JSON (docs/CLI.md)
     #[arg(long)]
     pub json: bool,
-    /// Save the scored file as a session (not built yet: issue #9)
+    /// Also save the scored file as a session of this name (an import)
     #[arg(long)]
     pub session: Option<String>,
+    #[command(flatten)]
+    pub store: StoreArgs,
+}
+
+/// Where sessions live.
+#[derive(Debug, Clone, Args)]
+pub struct StoreArgs {
+    /// The sessions directory (default `$EAIW_SESSIONS`, else `./sessions`)
+    #[arg(long)]
+    pub sessions_dir: Option<PathBuf>,
+}
+
+/// How a run uses the LLM response cache.
+#[derive(Debug, Clone, Args)]
+pub struct CacheArgs {
+    /// Neither read nor write the response cache
+    #[arg(long, conflicts_with = "refresh_cache")]
+    pub no_cache: bool,
+    /// Always ask the provider, and replace the cached replies
+    #[arg(long)]
+    pub refresh_cache: bool,
 }
 
 /// The provider: a named one, or an unnamed one given on the command line.
@@ -168,6 +194,9 @@ pub struct ProviderArgs {
     pub model: Option<String>,
     #[arg(long)]
     pub api_key_env: Option<String>,
+    /// Requests in flight at once (overrides the provider's `concurrency`)
+    #[arg(long)]
+    pub concurrency: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -178,12 +207,19 @@ pub struct RunArgs {
     pub template: String,
     #[command(flatten)]
     pub provider: ProviderArgs,
+    /// Only these instances (comma-separated)
     #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
     pub ids: Vec<String>,
+    /// The instances that did not succeed in this session
     #[arg(long)]
     pub failed_from: Option<String>,
+    /// The session's name (default `<env>_<task>-<template>-<UTC time>`)
     #[arg(long)]
     pub session: Option<String>,
+    #[command(flatten)]
+    pub cache: CacheArgs,
+    #[command(flatten)]
+    pub store: StoreArgs,
 }
 
 #[derive(Debug, Args)]
@@ -198,34 +234,92 @@ pub struct BatchArgs {
     pub template: Option<String>,
     #[command(flatten)]
     pub provider: ProviderArgs,
+    /// The output directory (`<env>_<task>_outputs.json`, `<env>_<task>_metrics.json`)
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Only these instances (comma-separated)
+    #[arg(long, value_delimiter = ',', conflicts_with = "config")]
+    pub ids: Vec<String>,
+    /// The session to write and resume (default derived from template, provider and instances)
+    #[arg(long, conflicts_with = "config")]
+    pub session: Option<String>,
+    #[command(flatten)]
+    pub cache: CacheArgs,
+    #[command(flatten)]
+    pub store: StoreArgs,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum SessionsCommand {
+    /// Every session; with --env and --task, the ablation table of that pair
     List {
+        #[arg(long, requires = "task")]
+        env: Option<Env>,
+        #[arg(long, requires = "env")]
+        task: Option<Task>,
+        /// Sort by this column (a metric path such as `all_f1`, or name, template, model, date, cost, scored, succeeded)
+        #[arg(long)]
+        sort: Option<String>,
+        /// Sort ascending (default: descending for --sort)
+        #[arg(long)]
+        asc: bool,
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        store: StoreArgs,
     },
+    /// One session: what ran, its metrics and each instance
     Show {
         name: String,
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        store: StoreArgs,
     },
+    /// Metric deltas, fixed and broken instances, and the exact McNemar test
     Compare {
         a: String,
         b: String,
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        store: StoreArgs,
+    },
+    /// Flag an instance as a suspected annotation error
+    Flag {
+        id: String,
+        #[command(flatten)]
+        pair: PairArgs,
+        /// Why it is suspect
+        #[arg(long)]
+        note: String,
+        /// Leave it out of metrics and comparisons
+        #[arg(long)]
+        exclude: bool,
+        #[command(flatten)]
+        store: StoreArgs,
+    },
+    /// Remove an instance's flag
+    Unflag {
+        id: String,
+        #[command(flatten)]
+        pair: PairArgs,
+        #[command(flatten)]
+        store: StoreArgs,
     },
 }
 
 #[derive(Debug, Args)]
 pub struct ExportArgs {
     pub session: String,
+    /// The batch config to write (TOML); the template copy goes beside it
     #[arg(long)]
     pub out: PathBuf,
+    /// The output directory the config's batch writes to (default `runs/<session>`)
+    #[arg(long)]
+    pub batch_out: Option<String>,
+    #[command(flatten)]
+    pub store: StoreArgs,
 }
 
 /// A failed command: the message for stderr and the exit status (`docs/CLI.md`).
@@ -261,6 +355,25 @@ impl Failure {
     }
 }
 
+impl From<crate::session::SessionError> for Failure {
+    fn from(e: crate::session::SessionError) -> Self {
+        use crate::session::SessionError as E;
+        match e {
+            E::Io { .. } => Failure::other(e.to_string()),
+            _ => Failure::input(e.to_string()),
+        }
+    }
+}
+
+impl From<crate::run::RunError> for Failure {
+    fn from(e: crate::run::RunError) -> Self {
+        match e {
+            crate::run::RunError::Data(d) => d.into(),
+            other => Failure::input(other.to_string()),
+        }
+    }
+}
+
 impl From<DataError> for Failure {
     fn from(e: DataError) -> Self {
         match e {
@@ -289,13 +402,6 @@ impl From<serde_json::Error> for Failure {
     }
 }
 
-/// A command whose issue has not landed yet: says so and which commands work.
-fn not_built(what: &str, issue: &str) -> Result<(), Failure> {
-    Err(Failure::other(format!(
-        "`eaiw {what}` is not built yet ({issue}).\n  Working now: `eaiw` (the TUI, browsing), `eaiw data fetch`, `eaiw data path`, `eaiw instances`, `eaiw show`, `eaiw templates`, `eaiw prompts`, `eaiw cache stats|clear`."
-    )))
-}
-
 fn tui(args: &TuiArgs) -> Result<(), Failure> {
     crate::tui::run(
         args.env,
@@ -319,10 +425,10 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Templates(cmd)) => templates_cmd::run(&cmd, &mut out),
         Some(Command::Prompts(args)) => prompts::run(&args, &mut out),
         Some(Command::Eval(args)) => eval::run(&args, &mut out),
-        Some(Command::Run(_)) => not_built("run", "issue #4, providers, and #9, sessions"),
-        Some(Command::Batch(_)) => not_built("batch", "issue #9, sessions and batch runs"),
-        Some(Command::Sessions(_)) => not_built("sessions", "issue #9, sessions and batch runs"),
-        Some(Command::Export(_)) => not_built("export", "issue #9, sessions and batch runs"),
+        Some(Command::Run(args)) => run_cmd::run(&args, &mut out),
+        Some(Command::Batch(args)) => batch::run(&args, &mut out),
+        Some(Command::Sessions(cmd)) => sessions::run(&cmd, &mut out),
+        Some(Command::Export(args)) => export::run(&args, &mut out),
         Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
         Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),
     }

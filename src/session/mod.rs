@@ -5,10 +5,14 @@
 //! comparisons with a paired significance test, the ablation table and the
 //! batch config that `export` writes.
 
+pub mod ablation;
+pub mod compare;
 pub mod error;
+pub mod export;
 pub mod flags;
 pub mod meta;
 pub mod record;
+pub mod stats;
 pub mod store;
 pub mod summary;
 pub mod time;

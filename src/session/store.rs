@@ -58,9 +58,24 @@ impl Session {
     }
 
     /// The latest reply of each instance as an outputs-file entry (package-form
-    /// identifiers), instances without a reply left out.
+    /// identifiers), instances without a reply left out, in the order of the
+    /// planned instance set (then arrival order), so an interrupted and an
+    /// uninterrupted run give the same file.
     pub fn outputs(&self) -> Vec<OutputEntry> {
-        self.latest()
+        let rank: HashMap<&str, usize> = self
+            .meta
+            .instances
+            .iter()
+            .enumerate()
+            .map(|(i, id)| (id.as_str(), i))
+            .collect();
+        let mut latest = self.latest();
+        latest.sort_by_key(|r| {
+            rank.get(r.identifier.as_str())
+                .copied()
+                .unwrap_or(usize::MAX)
+        });
+        latest
             .into_iter()
             .filter_map(|r| {
                 r.reply.as_ref().map(|reply| OutputEntry {
@@ -255,6 +270,13 @@ impl Store {
             records,
             truncated_line,
         })
+    }
+
+    /// Replaces the metadata of an existing session (atomically), e.g. after
+    /// its summary was recomputed for new flags.
+    pub fn save_meta(&self, meta: &SessionMeta) -> Result<(), SessionError> {
+        check_name(&meta.name)?;
+        write_meta(&self.session_dir(&meta.name), meta)
     }
 
     /// The metadata of every session, oldest first; an unreadable one is its error.

@@ -2,8 +2,9 @@
 //! outputs file (so the metrics are the official summary's), once with every
 //! instance and once without the instances flagged for exclusion.
 
+use super::error::SessionError;
 use super::meta::Summary;
-use super::store::Session;
+use super::store::{Session, Store};
 use crate::task::outputs::OutputEntry;
 use crate::task::scorer::Scorer;
 use std::collections::BTreeSet;
@@ -89,4 +90,32 @@ pub fn is_current(
     let want: BTreeSet<&String> = excluded.intersection(session_ids).collect();
     let have: BTreeSet<&String> = summary.excluded.iter().collect();
     want == have && summary.error.is_none()
+}
+
+/// Recomputes and saves `session`'s summary when it is missing or was computed
+/// with other exclusions than `excluded`. Returns true when it changed.
+pub fn refresh(
+    store: &Store,
+    scorer: &Scorer<'_>,
+    session: &mut Session,
+    excluded: &BTreeSet<String>,
+) -> Result<bool, SessionError> {
+    let ids: BTreeSet<String> = session
+        .records
+        .iter()
+        .filter(|r| r.has_reply())
+        .map(|r| r.identifier.clone())
+        .collect();
+    if session
+        .meta
+        .summary
+        .as_ref()
+        .is_some_and(|s| is_current(s, &ids, excluded))
+        || session.records.is_empty()
+    {
+        return Ok(false);
+    }
+    session.meta.summary = Some(summarize(scorer, session, excluded));
+    store.save_meta(&session.meta)?;
+    Ok(true)
 }

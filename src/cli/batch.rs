@@ -1,0 +1,279 @@
+//! `eaiw batch`: headless runs writing `DIR/<env>_<task>_outputs.json` in the
+//! official submission shape, `DIR/<env>_<task>_metrics.json` (our metrics)
+//! and a session per pair. Resumable: the session is named after what runs
+//! (or by the config), and a restart — after a crash or `kill -9` — asks only
+//! for the instances without a reply; the outputs file is written from the
+//! session's latest reply per instance, so nothing is lost or duplicated.
+
+use super::runner::{
+    Display, choose, connect, execute, parse_cache_mode, planner, provider_config, summary_lines,
+};
+use super::{BatchArgs, Failure};
+use crate::data::{EaiData, Pair};
+use crate::llm::{CacheMode, ProviderConfig};
+use crate::run::{RunOptions, RunPlan};
+use crate::session::export::{BatchConfig, PairJob};
+use crate::session::meta::sha256_hex;
+use crate::session::{SessionWriter, Store};
+use crate::template::Template;
+use crate::template::select::{Choice, OFFICIAL};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// One pair to run, resolved.
+struct Job {
+    pair: Pair,
+    template: String,
+    choice: Choice,
+    ids: Vec<String>,
+    session: Option<String>,
+}
+
+pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
+    let data = Arc::new(EaiData::fetch_and_open()?);
+    let store = args.store.store();
+    let (config, mode, dir, jobs) = match &args.config {
+        Some(path) => from_config(&data, path, args)?,
+        None => from_flags(&data, args)?,
+    };
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::other(format!("creating {}: {e}", dir.display())))?;
+    let mut unfinished = Vec::new();
+    for job in jobs {
+        let left = run_job(&data, &store, &config, mode, &dir, job, out)?;
+        unfinished.extend(left);
+    }
+    if !unfinished.is_empty() {
+        return Err(Failure::other(format!(
+            "{}: no reply for {} instance(s) after retries ({}); run the same command again to retry only those",
+            dir.display(),
+            unfinished.len(),
+            unfinished.join(", ")
+        )));
+    }
+    Ok(())
+}
+
+type Resolved = (ProviderConfig, CacheMode, PathBuf, Vec<Job>);
+
+fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
+    let (Some(env), Some(task), Some(template)) = (args.env, args.task, args.template.as_ref())
+    else {
+        return Err(Failure::input(
+            "batch needs --config FILE.toml, or --env, --task, --template, a provider and --out",
+        ));
+    };
+    let dir = args
+        .out
+        .clone()
+        .ok_or_else(|| Failure::input("batch needs --out DIR (where the outputs file goes)"))?;
+    let pair = Pair::new(env, task);
+    let choice = choose(data, pair, template)?;
+    let job = Job {
+        pair,
+        template: template.clone(),
+        choice,
+        ids: args.ids.clone(),
+        session: args.session.clone(),
+    };
+    Ok((
+        provider_config(&args.provider)?,
+        args.cache.mode(),
+        dir,
+        vec![job],
+    ))
+}
+
+fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved, Failure> {
+    let config = BatchConfig::read(path)?;
+    let dir = match (&args.out, &config.out) {
+        (Some(d), _) => d.clone(),
+        (None, Some(d)) => PathBuf::from(d),
+        (None, None) => {
+            return Err(Failure::input(format!(
+                "{}: no `out` directory; add out = \"DIR\" or pass --out",
+                path.display()
+            )));
+        }
+    };
+    let mode = if args.cache.no_cache || args.cache.refresh_cache {
+        args.cache.mode()
+    } else {
+        parse_cache_mode(config.cache.as_deref())?
+    };
+    let mut provider = config.provider.to_config();
+    if let Some(n) = args.provider.concurrency {
+        provider.limits.concurrency = n.max(1);
+    }
+    let mut jobs = Vec::new();
+    for job in &config.pairs {
+        jobs.push(resolve_job(data, path, &config, job)?);
+    }
+    Ok((provider, mode, dir, jobs))
+}
+
+fn resolve_job(
+    data: &EaiData,
+    path: &Path,
+    config: &BatchConfig,
+    job: &PairJob,
+) -> Result<Job, Failure> {
+    let pair = job.pair();
+    let choice = match config.template_text(path, job)? {
+        None => choose(data, pair, OFFICIAL)?,
+        Some((file, text)) => {
+            let t = Template::parse(&file, &text).map_err(|e| Failure::input(e.to_string()))?;
+            if t.meta.pair != pair {
+                return Err(Failure::input(format!(
+                    "{}: the template is for {}, the config's [[pair]] is {pair}",
+                    file.display(),
+                    t.meta.pair
+                )));
+            }
+            Choice::Library(Box::new(t))
+        }
+    };
+    Ok(Job {
+        pair,
+        template: job.template.clone(),
+        choice,
+        ids: job.ids.clone(),
+        session: job.session.clone(),
+    })
+}
+
+/// The session a batch writes when none is named: the same template text,
+/// endpoint, model and instance set give the same name, so a rerun resumes.
+fn default_name(plan: &RunPlan, dir: &Path) -> String {
+    let key = format!(
+        "{}\n{}\n{}\n{}\n{}",
+        plan.template.sha256,
+        plan.provider.base_url,
+        plan.provider.model,
+        plan.instance_ids().join(","),
+        dir.display()
+    );
+    let template: String = plan
+        .template
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    format!(
+        "batch-{}-{template}-{}",
+        plan.pair.file_stem(),
+        &sha256_hex(key.as_bytes())[..10]
+    )
+}
+
+/// Runs one pair (resuming its session) and writes its files; returns the
+/// instances still without a reply.
+fn run_job(
+    data: &Arc<EaiData>,
+    store: &Store,
+    config: &ProviderConfig,
+    mode: CacheMode,
+    dir: &Path,
+    job: Job,
+    out: &mut impl Write,
+) -> Result<Vec<String>, Failure> {
+    let mut plan = RunPlan::build(data, job.pair, &job.template, &job.choice, config, &job.ids)?;
+    let name = job
+        .session
+        .clone()
+        .unwrap_or_else(|| default_name(&plan, dir));
+    let writer: SessionWriter = if store.exists(&name) {
+        let (writer, session) = store.reopen(&name)?;
+        check_same(&session.meta, &plan, &name)?;
+        let done = session.done();
+        let before = plan.len();
+        plan.skip(&done);
+        writeln!(
+            out,
+            "{}: resuming session {name}: {} of {before} instances already have a reply",
+            job.pair,
+            before - plan.len()
+        )?;
+        writer
+    } else {
+        store.create(plan.session_meta(&name, Some(mode)))?
+    };
+    let options = RunOptions {
+        session: Some(writer),
+        planner: planner(job.pair)?,
+        excluded: store.flags(job.pair)?.excluded(),
+        cache_mode: Some(mode),
+    };
+    let provider = connect(config.clone(), mode)?;
+    let summary = execute(
+        Arc::clone(data),
+        plan,
+        provider,
+        options,
+        Display::Bar,
+        &job.pair.to_string(),
+    )?;
+    for line in summary_lines(&summary) {
+        writeln!(out, "{line}")?;
+    }
+    let session = store.load(&name)?;
+    let outputs: Vec<serde_json::Value> = session
+        .outputs()
+        .into_iter()
+        .map(|e| serde_json::json!({"identifier": e.identifier, "llm_output": e.llm_output}))
+        .collect();
+    let stem = job.pair.file_stem();
+    let outputs_file = dir.join(format!("{stem}_outputs.json"));
+    let text = serde_json::to_string_pretty(&outputs).map_err(|e| Failure::other(e.to_string()))?;
+    crate::atomic::write(&outputs_file, (text + "\n").as_bytes())
+        .map_err(|e| Failure::other(format!("writing {}: {e}", outputs_file.display())))?;
+    let metrics_file = dir.join(format!("{stem}_metrics.json"));
+    let metrics = serde_json::json!({
+        "session": name,
+        "summary": session.meta.summary,
+        "usage": session.meta.usage,
+    });
+    let text = serde_json::to_string_pretty(&metrics).map_err(|e| Failure::other(e.to_string()))?;
+    crate::atomic::write(&metrics_file, (text + "\n").as_bytes())
+        .map_err(|e| Failure::other(format!("writing {}: {e}", metrics_file.display())))?;
+    writeln!(
+        out,
+        "wrote {} ({} replies) and {}",
+        outputs_file.display(),
+        outputs.len(),
+        metrics_file.display()
+    )?;
+    let done = session.done();
+    Ok(session
+        .meta
+        .instances
+        .iter()
+        .filter(|id| !done.contains(*id))
+        .cloned()
+        .collect())
+}
+
+/// A resumed session must be the same run: template text, endpoint, model.
+fn check_same(
+    meta: &crate::session::SessionMeta,
+    plan: &RunPlan,
+    name: &str,
+) -> Result<(), Failure> {
+    let same_provider = meta
+        .provider
+        .as_ref()
+        .is_some_and(|p| p.base_url == plan.provider.base_url && p.model == plan.provider.model);
+    if meta.template.sha256 != plan.template.sha256 || !same_provider || meta.pair() != plan.pair {
+        return Err(Failure::input(format!(
+            "session {name} exists but ran another template, pair or provider; name a new one with --session (or `session =` in the config)"
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,69 @@
+//! `eaiw run`: a template through a provider on dev instances, one line per
+//! finished instance, saved as a session.
+
+use super::runner::{Display, choose, connect, execute, planner, provider_config, summary_lines};
+use super::{Failure, RunArgs};
+use crate::data::{EaiData, Pair};
+use crate::run::{RunOptions, RunPlan};
+use std::io::Write;
+use std::sync::Arc;
+
+pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
+    let pair = Pair::new(args.pair.env, args.pair.task);
+    let store = args.store.store();
+    let ids = match &args.failed_from {
+        Some(name) => {
+            let s = store.load(name)?;
+            if s.meta.pair() != pair {
+                return Err(Failure::input(format!(
+                    "--failed-from {name}: that session is {}, not {pair}",
+                    s.meta.pair()
+                )));
+            }
+            let failed: Vec<String> = s
+                .latest()
+                .into_iter()
+                .filter(|r| !r.success())
+                .map(|r| r.identifier.clone())
+                .collect();
+            if failed.is_empty() {
+                writeln!(
+                    out,
+                    "every instance of session {name} succeeded: nothing to run"
+                )?;
+                return Ok(());
+            }
+            failed
+        }
+        None => args.ids.clone(),
+    };
+    let config = provider_config(&args.provider)?;
+    let data = Arc::new(EaiData::fetch_and_open()?);
+    let choice = choose(&data, pair, &args.template)?;
+    let plan = RunPlan::build(&data, pair, &args.template, &choice, &config, &ids)?;
+    let mode = args.cache.mode();
+    let name = args
+        .session
+        .clone()
+        .unwrap_or_else(|| plan.default_session_name());
+    let writer = store.create(plan.session_meta(&name, Some(mode)))?;
+    let options = RunOptions {
+        session: Some(writer),
+        planner: planner(pair)?,
+        excluded: store.flags(pair)?.excluded(),
+        cache_mode: Some(mode),
+    };
+    let provider = connect(config, mode)?;
+    let summary = execute(
+        data,
+        plan,
+        provider,
+        options,
+        Display::Lines,
+        &pair.to_string(),
+    )?;
+    for line in summary_lines(&summary) {
+        writeln!(out, "{line}")?;
+    }
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! The batch config (`eaiw export` writes it, `eaiw batch --config` runs it):
+//! the provider with every parameter (never the key), the cache mode, the
+//! output directory, and one `[[pair]]` per pair — several make a full
+//! submission — each pinning its template by SHA-256 beside a copy of the
+//! file, its post-processing and its instance set.
+//!
+//! ```toml
+//! out = "runs/gpt5-t5"
+//! cache = "read_write"
+//! [provider]            # ProviderInfo: base_url, model, api_key_env, params, limits, retries, prices
+//! [[pair]]
+//! env = "virtualhome"
+//! task = "goal_interpretation"
+//! template = "t5"
+//! template_file = "run.templates/virtualhome/goal_interpretation/t5.md"  # relative to this file
+//! template_sha256 = "…"
+//! ids = []              # empty: every instance
+//! ```
+
+use super::error::SessionError;
+use super::meta::{ProviderInfo, SessionMeta, sha256_hex};
+use crate::data::{Env, Pair, Task};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One pair of a batch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairJob {
+    pub env: Env,
+    pub task: Task,
+    /// The template's name (`official` for the organizers' prompts).
+    pub template: String,
+    /// The pinned copy of the template file, relative to the config file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub template_file: Option<String>,
+    /// SHA-256 of that file's text; a batch refuses a file that differs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub template_sha256: Option<String>,
+    #[serde(default)]
+    pub postprocess: Vec<String>,
+    /// Challenge-form identifiers; empty means every instance of the pair.
+    #[serde(default)]
+    pub ids: Vec<String>,
+    /// The session to write (and resume); default derived from the config.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub session: Option<String>,
+}
+
+impl PairJob {
+    pub fn pair(&self) -> Pair {
+        Pair::new(self.env, self.task)
+    }
+}
+
+/// A batch config file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchConfig {
+    /// The output directory (relative to the current directory).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub out: Option<String>,
+    /// `read_write` (default), `refresh` or `off`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cache: Option<String>,
+    pub provider: ProviderInfo,
+    #[serde(rename = "pair")]
+    pub pairs: Vec<PairJob>,
+}
+
+impl BatchConfig {
+    /// Reads a config file; errors name the file (and line for TOML errors).
+    pub fn read(path: &Path) -> Result<BatchConfig, SessionError> {
+        let text = std::fs::read_to_string(path).map_err(SessionError::io(path))?;
+        let config: BatchConfig = toml::from_str(&text).map_err(|e| SessionError::Config {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if config.pairs.is_empty() {
+            return Err(SessionError::Config {
+                path: path.to_path_buf(),
+                message: "no [[pair]] table: nothing to run".into(),
+            });
+        }
+        Ok(config)
+    }
+
+    /// The template text of `job`, read from its pinned file and checked
+    /// against its hash; `None` for `official`. The path is returned too.
+    pub fn template_text(
+        &self,
+        config_path: &Path,
+        job: &PairJob,
+    ) -> Result<Option<(PathBuf, String)>, SessionError> {
+        let Some(file) = &job.template_file else {
+            if job.template == crate::template::select::OFFICIAL {
+                return Ok(None);
+            }
+            return Err(SessionError::Config {
+                path: config_path.to_path_buf(),
+                message: format!(
+                    "pair {}: template `{}` has no template_file; export pins one",
+                    job.pair(),
+                    job.template
+                ),
+            });
+        };
+        let base = config_path.parent().unwrap_or(Path::new("."));
+        let path = base.join(file);
+        let text = std::fs::read_to_string(&path).map_err(SessionError::io(&path))?;
+        if let Some(want) = &job.template_sha256 {
+            let got = sha256_hex(text.as_bytes());
+            if &got != want {
+                return Err(SessionError::Config {
+                    path: path.clone(),
+                    message: format!(
+                        "the template's SHA-256 is {got}, the config pins {want}: the file changed since export; export again or restore it"
+                    ),
+                });
+            }
+        }
+        Ok(Some((path, text)))
+    }
+}
+
+/// Writes the batch config of session `meta` to `out` and, for a template
+/// file, its pinned copy under `<out stem>.templates/<env>/<task>/`.
+/// Returns the files written.
+pub fn export(
+    meta: &SessionMeta,
+    out: &Path,
+    batch_out: &str,
+) -> Result<Vec<PathBuf>, SessionError> {
+    let provider = meta.provider.clone().ok_or_else(|| SessionError::Config {
+        path: out.to_path_buf(),
+        message: format!(
+            "session `{}` is an import (no provider): there is nothing to re-run; export a session made by `eaiw run` or `eaiw batch`",
+            meta.name
+        ),
+    })?;
+    let mut written = Vec::new();
+    let mut job = PairJob {
+        env: meta.env,
+        task: meta.task,
+        template: meta.template.name.clone(),
+        template_file: None,
+        template_sha256: None,
+        postprocess: meta.template.postprocess.clone(),
+        ids: if meta.instances.is_empty() {
+            Vec::new()
+        } else {
+            meta.instances.clone()
+        },
+        session: None,
+    };
+    if let Some(text) = &meta.template.text {
+        let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("batch");
+        let rel = format!(
+            "{stem}.templates/{}/{}/{}.md",
+            meta.env.name(),
+            meta.task.name(),
+            meta.template.name
+        );
+        let path = out.parent().unwrap_or(Path::new(".")).join(&rel);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(SessionError::io(dir))?;
+        }
+        crate::atomic::write(&path, text.as_bytes()).map_err(SessionError::io(&path))?;
+        written.push(path);
+        job.template_file = Some(rel);
+        job.template_sha256 = Some(meta.template.sha256.clone());
+    }
+    let config = BatchConfig {
+        out: Some(batch_out.to_string()),
+        cache: meta.cache_mode.clone(),
+        provider,
+        pairs: vec![job],
+    };
+    let text = toml::to_string(&config).map_err(|e| SessionError::Config {
+        path: out.to_path_buf(),
+        message: format!("cannot write TOML: {e}"),
+    })?;
+    let text = format!(
+        "# Batch config exported from session `{}` by eaiw {}; run with `eaiw batch --config {}`.\n# Add [[pair]] tables for more pairs. The API key is read from the environment only.\n{text}",
+        meta.name,
+        super::meta::TOOL_VERSION,
+        out.display()
+    );
+    crate::atomic::write(out, text.as_bytes()).map_err(SessionError::io(out))?;
+    written.push(out.to_path_buf());
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::llm::ProviderConfig;
+    use crate::session::meta::{Source, TemplateInfo};
+
+    #[test]
+    fn export_round_trips_and_pins_the_template_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
+        let text = "---\ndescription: d\n---\nhello {{x}}\n".to_string();
+        let mut meta = SessionMeta::new(
+            "s",
+            pair,
+            Source::Run,
+            TemplateInfo::from_text("t5", None, text.clone(), vec!["strip".into()]),
+        );
+        let mut c = ProviderConfig::ad_hoc("http://127.0.0.1:9/v1", "m", Some("MY_KEY".into()));
+        c.params.reasoning_effort = Some("medium".into());
+        c.params.extra.insert("top_k".into(), serde_json::json!(5));
+        meta.provider = Some(ProviderInfo::from_config(&c));
+        meta.instances = vec!["scene_1_27_2".into()];
+        let out = dir.path().join("run.toml");
+        let written = export(&meta, &out, "runs/x").unwrap();
+        assert_eq!(written.len(), 2);
+        let config = BatchConfig::read(&out).unwrap();
+        assert_eq!(config.provider, meta.provider.clone().unwrap());
+        assert_eq!(config.pairs[0].ids, ["scene_1_27_2"]);
+        assert_eq!(config.pairs[0].postprocess, ["strip"]);
+        let (path, got) = config
+            .template_text(&out, &config.pairs[0])
+            .unwrap()
+            .unwrap();
+        assert_eq!(got, text);
+        assert!(path.ends_with("run.templates/virtualhome/goal_interpretation/t5.md"));
+        // The key's variable is named; no key value can be there (none was ever given).
+        assert!(std::fs::read_to_string(&out).unwrap().contains("MY_KEY"));
+        std::fs::write(&path, "changed").unwrap();
+        let e = config
+            .template_text(&out, &config.pairs[0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("file changed since export"), "{e}");
+    }
+}

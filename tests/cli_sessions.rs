@@ -1,0 +1,362 @@
+//! The real `eaiw` binary against the loopback server: `batch` killed with
+//! SIGKILL mid-run and restarted finishes without redoing or losing a
+//! completed instance and gives the same outputs file as an uninterrupted
+//! run; a batch through injected faults (500s, 429 + Retry-After, truncated
+//! and malformed bodies) writes a file the official evaluator accepts; then
+//! `eval --session` import, `sessions list/show/compare`, flags and `export`
+//! → `batch --config`.
+
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A working directory with an `eaiw.toml` naming the mock server, its own
+/// sessions dir and response cache.
+struct Work {
+    dir: tempfile::TempDir,
+}
+
+impl Work {
+    fn new(server: &MockServer, concurrency: usize) -> Work {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("eaiw.toml"),
+            format!(
+                "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = 6\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
+                server.base_url()
+            ),
+        )
+        .unwrap();
+        Work { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    fn cmd(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+        c.args(args)
+            .current_dir(self.path())
+            .env("EAIW_SESSIONS", self.path().join("sessions"))
+            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
+            .stdin(Stdio::null());
+        c
+    }
+
+    fn ok(&self, args: &[&str]) -> String {
+        let out = self.cmd(args).output().unwrap();
+        assert_ok(&out, args);
+        String::from_utf8(out.stdout).unwrap()
+    }
+
+    fn json(&self, args: &[&str]) -> Value {
+        serde_json::from_str(&self.ok(args)).unwrap()
+    }
+}
+
+fn assert_ok(out: &Output, args: &[&str]) {
+    assert!(
+        out.status.success(),
+        "eaiw {args:?} failed ({:?}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+const BATCH: [&str; 12] = [
+    "batch",
+    "--env",
+    "virtualhome",
+    "--task",
+    "goal_interpretation",
+    "--template",
+    "official",
+    "--provider",
+    "mock",
+    "--no-cache",
+    "--ids",
+    "",
+];
+
+fn ids(n: usize) -> String {
+    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
+    let set = data
+        .pair(eaiw::data::Pair::new(
+            eaiw::data::Env::VirtualHome,
+            eaiw::data::Task::GoalInterpretation,
+        ))
+        .unwrap();
+    set.iter()
+        .take(n)
+        .map(|i| i.id.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn batch_args<'a>(ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> {
+    let mut a: Vec<&str> = BATCH.to_vec();
+    *a.last_mut().unwrap() = ids;
+    a.extend(["--out", out, "--session", session]);
+    a
+}
+
+fn records_with_reply(file: &Path) -> usize {
+    std::fs::read_to_string(file)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|v| !v["reply"].is_null())
+        .count()
+}
+
+fn outputs(file: &Path) -> Vec<(String, String)> {
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["identifier"].as_str().unwrap().to_string(),
+                e["llm_output"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
+    let n = 24;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_latency(Duration::from_millis(120));
+    let work = Work::new(&server, 2);
+    let records = work.path().join("sessions/cut/records.jsonl");
+
+    let mut child = work
+        .cmd(&batch_args(&ids, "out-cut", "cut"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while records_with_reply(&records) < 6 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "batch made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let done = records_with_reply(&records);
+    assert!(done < n, "killed mid-run: {done} of {n}");
+
+    let before = server.requests();
+    work.ok(&batch_args(&ids, "out-cut", "cut"));
+    assert_eq!(
+        server.requests() - before,
+        n - done,
+        "the restart asks only for the instances without a reply"
+    );
+    let cut = outputs(
+        &work
+            .path()
+            .join("out-cut/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(cut.len(), n);
+
+    work.ok(&batch_args(&ids, "out-full", "full"));
+    let full = outputs(
+        &work
+            .path()
+            .join("out-full/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(cut, full, "same file as an uninterrupted run");
+    let mut unique: Vec<_> = cut.iter().map(|(id, _)| id.clone()).collect();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), n, "no duplicates");
+    // Package-form identifiers, as the official evaluator expects.
+    assert!(!cut[0].0.starts_with("scene_1_"), "{}", cut[0].0);
+
+    let s = work.json(&["sessions", "show", "cut", "--json"]);
+    assert_eq!(s["instances"].as_array().unwrap().len(), n);
+    assert_eq!(s["meta"]["status"], "finished");
+}
+
+/// The official evaluator: `$EAIW_EAI_EVAL`, else the venv `.ci/run` makes.
+fn eai_eval() -> Option<PathBuf> {
+    let p = std::env::var_os("EAIW_EAI_EVAL")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/eai-eval/venv/bin/eai-eval")
+        });
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "skipped: the official evaluator check (no {}; .ci/run installs it, or set EAIW_EAI_EVAL)",
+            p.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessions_work() {
+    let n = 8;
+    let ids = ids(n);
+    let server = MockServer::start();
+    for b in [
+        Behavior::status(500),
+        Behavior::rate_limited("0"),
+        Behavior::Truncated,
+        Behavior::Malformed,
+        Behavior::status(503),
+    ] {
+        server.push(b);
+    }
+    let work = Work::new(&server, 3);
+    // A malformed 200 body is not retried (llm's policy): that instance ends
+    // without a reply, the batch says so and exits 1; rerunning retries it alone.
+    let out = work
+        .cmd(&batch_args(&ids, "out", "faults"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("run the same command again"), "{stderr}");
+    assert!(stderr.contains("retrying"), "{stderr}");
+    let before = server.requests();
+    work.ok(&batch_args(&ids, "out", "faults"));
+    assert_eq!(server.requests() - before, 1);
+    let file = work
+        .path()
+        .join("out/virtualhome_goal_interpretation_outputs.json");
+    let entries = outputs(&file);
+    assert_eq!(entries.len(), n);
+    assert!(entries.iter().all(|(_, o)| o.starts_with("echo: ")));
+    let metrics: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            work.path()
+                .join("out/virtualhome_goal_interpretation_metrics.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        metrics["summary"]["metrics"]["all_f1"].is_number(),
+        "{metrics}"
+    );
+
+    if let Some(eai) = eai_eval() {
+        let r = work.path().join("R/virtualhome/goal_interpretation");
+        std::fs::create_dir_all(&r).unwrap();
+        std::fs::copy(&file, r.join("mock-model_outputs.json")).unwrap();
+        let o = Command::new(&eai)
+            .args([
+                "--dataset",
+                "virtualhome",
+                "--eval-type",
+                "goal_interpretation",
+            ])
+            .args(["--mode", "evaluate_results", "--llm-response-path"])
+            .arg(work.path().join("R"))
+            .arg("--output-dir")
+            .arg(work.path().join("O"))
+            .current_dir(work.path())
+            .output()
+            .unwrap();
+        let log =
+            String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "eai-eval refused the file:\n{log}");
+        assert!(!log.contains("Traceback"), "{log}");
+    }
+
+    // Import the same file as a session and compare it with the batch's.
+    let report = work.json(&[
+        "eval",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--outputs",
+        file.to_str().unwrap(),
+        "--json",
+        "--session",
+        "imported",
+    ]);
+    assert_eq!(report["scored"], n);
+    let c = work.json(&["sessions", "compare", "faults", "imported", "--json"]);
+    assert_eq!(c["paired"], n);
+    assert_eq!(c["fixed"].as_array().unwrap().len(), 0);
+    assert_eq!(c["mcnemar"]["p_value"], 1.0);
+    let list = work.json(&["sessions", "list", "--json"]);
+    assert_eq!(list.as_array().unwrap().len(), 2);
+
+    // Flag one instance for exclusion: every summary says so.
+    let first = ids.split(',').next().unwrap();
+    work.ok(&[
+        "sessions",
+        "flag",
+        first,
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--note",
+        "gold goal names the wrong object",
+        "--exclude",
+    ]);
+    let table = work.json(&[
+        "sessions",
+        "list",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--sort",
+        "all_f1",
+        "--json",
+    ]);
+    for row in table["rows"].as_array().unwrap() {
+        assert_eq!(row["excluded"], 1, "{row}");
+    }
+    let shown = work.ok(&["sessions", "show", "faults"]);
+    assert!(shown.contains("excluding 1 flagged"), "{shown}");
+    assert!(
+        shown.contains("gold goal names the wrong object"),
+        "{shown}"
+    );
+    let c = work.json(&["sessions", "compare", "faults", "imported", "--json"]);
+    assert_eq!(c["paired"], n - 1);
+    assert_eq!(c["excluded"].as_array().unwrap().len(), 1);
+
+    // Export → batch --config reproduces the run from the pinned config.
+    work.ok(&[
+        "export",
+        "faults",
+        "--out",
+        "run.toml",
+        "--batch-out",
+        "again",
+    ]);
+    let text = std::fs::read_to_string(work.path().join("run.toml")).unwrap();
+    assert!(
+        text.contains("[[pair]]") && text.contains("mock-model"),
+        "{text}"
+    );
+    work.ok(&["batch", "--config", "run.toml", "--no-cache"]);
+    assert_eq!(
+        outputs(
+            &work
+                .path()
+                .join("again/virtualhome_goal_interpretation_outputs.json")
+        ),
+        entries
+    );
+}
