@@ -188,3 +188,34 @@ async fn a_cancelled_run_saves_what_finished() {
     );
     assert_eq!(session.records.len(), summary.progress.done);
 }
+
+#[test]
+fn a_plan_from_prompts_rendered_elsewhere_matches_a_built_plan() {
+    let data = data();
+    let server = MockServer::start();
+    let built = plan(&data, &server, 3, 1);
+    let choice = Choice::resolve(&data, &Library::default(), PAIR, "official").unwrap();
+    let vars = eaiw::template::Variables::new(&data, PAIR).unwrap();
+    let set = data.pair(PAIR).unwrap();
+    let prompts = set
+        .iter()
+        .take(3)
+        .map(|i| (i, choice.render(&vars, i)))
+        .collect();
+    let config = llm_common::config(&server);
+    let from = RunPlan::from_prompts(PAIR, "official", &choice, &config, prompts).unwrap();
+    let hashes = |p: &RunPlan| {
+        p.items
+            .iter()
+            .map(|i| {
+                (
+                    i.identifier.clone(),
+                    i.output_id.clone(),
+                    i.prompt_sha256.clone(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(hashes(&built), hashes(&from));
+    assert_eq!(built.items[0].request, from.items[0].request);
+}

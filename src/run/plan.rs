@@ -9,8 +9,8 @@ use crate::llm::cache::canonical_json;
 use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
 use crate::session::meta::sha256_hex;
 use crate::session::{ProviderInfo, TemplateInfo};
-use crate::template::Variables;
 use crate::template::select::Choice;
+use crate::template::{Prompt, Variables};
 use std::collections::HashSet;
 
 /// One instance's request.
@@ -77,23 +77,46 @@ impl RunPlan {
             }
             let output_id = inst.id.package_form(pair.task);
             match choice.render(&vars, inst) {
-                Ok(prompt) => {
-                    let mut messages = Vec::new();
-                    if let Some(s) = prompt.system {
-                        messages.push(Message::system(s));
-                    }
-                    messages.push(Message::user(prompt.user));
-                    let prompt_sha256 = messages_hash(&messages);
-                    let request = ChatRequest::new(messages)
-                        .with_key(output_id.clone())
-                        .with_params(params.clone());
-                    items.push(PlannedItem {
-                        identifier,
-                        output_id,
-                        prompt_sha256,
-                        request,
-                    });
-                }
+                Ok(prompt) => items.push(item(identifier, output_id, prompt, &params)),
+                Err(message) => render_failures.push(RenderFailure {
+                    identifier,
+                    output_id,
+                    message,
+                }),
+            }
+        }
+        Ok(RunPlan {
+            pair,
+            template,
+            provider: ProviderInfo::from_config(provider),
+            items,
+            render_failures,
+        })
+    }
+
+    /// A plan from prompts the caller rendered already (the TUI keeps
+    /// per-instance variables and re-renders on a template save): the same
+    /// requests and hashes as [`RunPlan::build`] gives for those prompts.
+    pub fn from_prompts(
+        pair: Pair,
+        template_name: &str,
+        choice: &Choice,
+        provider: &ProviderConfig,
+        prompts: Vec<(&Instance, Result<Prompt, String>)>,
+    ) -> Result<RunPlan, RunError> {
+        let template = template_info(template_name, choice)?;
+        let params = request_params(choice);
+        let mut items = Vec::with_capacity(prompts.len());
+        let mut render_failures = Vec::new();
+        let mut seen = HashSet::new();
+        for (inst, prompt) in prompts {
+            let identifier = inst.id.to_string();
+            if !seen.insert(identifier.clone()) {
+                continue;
+            }
+            let output_id = inst.id.package_form(pair.task);
+            match prompt {
+                Ok(p) => items.push(item(identifier, output_id, p, &params)),
                 Err(message) => render_failures.push(RenderFailure {
                     identifier,
                     output_id,
@@ -154,9 +177,35 @@ fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> 
     }
 }
 
+/// One instance's request: system (if any) and user messages, `params`.
+fn item(identifier: String, output_id: String, prompt: Prompt, params: &Params) -> PlannedItem {
+    let (request, prompt_sha256) = request(&prompt, &output_id, params);
+    PlannedItem {
+        identifier,
+        output_id,
+        prompt_sha256,
+        request,
+    }
+}
+
+/// The chat request for `prompt` (keyed by `output_id` for the replay
+/// provider) and the SHA-256 of its messages.
+pub fn request(prompt: &Prompt, output_id: &str, params: &Params) -> (ChatRequest, String) {
+    let mut messages = Vec::new();
+    if let Some(s) = &prompt.system {
+        messages.push(Message::system(s.clone()));
+    }
+    messages.push(Message::user(prompt.user.clone()));
+    let hash = messages_hash(&messages);
+    let request = ChatRequest::new(messages)
+        .with_key(output_id.to_string())
+        .with_params(params.clone());
+    (request, hash)
+}
+
 /// What the template asks of the request: a JSON-schema `response_format`
 /// when it names a response schema.
-fn request_params(choice: &Choice) -> Params {
+pub fn request_params(choice: &Choice) -> Params {
     let mut p = Params::default();
     if let Choice::Library(t) = choice
         && let Some(schema) = &t.meta.response_schema
