@@ -350,6 +350,16 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
         text.contains("[[pair]]") && text.contains("mock-model"),
         "{text}"
     );
+    // A second pair in the same config: one batch, two official outputs files.
+    let bh = bh_ids(2);
+    let extra = format!(
+        "\n[[pair]]\nenv = \"behavior\"\ntask = \"goal_interpretation\"\ntemplate = \"official\"\nids = [{}]\n",
+        bh.iter()
+            .map(|i| format!("\"{i}\""))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    std::fs::write(work.path().join("run.toml"), text + &extra).unwrap();
     work.ok(&["batch", "--config", "run.toml", "--no-cache"]);
     assert_eq!(
         outputs(
@@ -358,5 +368,161 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
                 .join("again/virtualhome_goal_interpretation_outputs.json")
         ),
         entries
+    );
+    let bh_out = outputs(
+        &work
+            .path()
+            .join("again/behavior_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(
+        bh_out.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
+        bh
+    );
+    // `official` is pinned by name and package version: no template copy.
+    let pinned = work.path().join("run.templates");
+    assert!(!pinned.exists(), "official needs no pinned copy");
+}
+
+fn bh_ids(n: usize) -> Vec<String> {
+    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
+    let set = data
+        .pair(eaiw::data::Pair::new(
+            eaiw::data::Env::Behavior,
+            eaiw::data::Task::GoalInterpretation,
+        ))
+        .unwrap();
+    set.iter().take(n).map(|i| i.id.to_string()).collect()
+}
+
+#[test]
+fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
+    let secret = "sk-test-SECRET-4242";
+    let ids = ids(3);
+    let server = MockServer::start();
+    server.push(Behavior::status(400));
+    let work = Work::new(&server, 1);
+    let toml = std::fs::read_to_string(work.path().join("eaiw.toml")).unwrap();
+    std::fs::write(
+        work.path().join("eaiw.toml"),
+        toml + "api_key_env = \"EAIW_TEST_KEY\"\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "official",
+            "--provider",
+            "mock",
+        ];
+        args.extend_from_slice(extra);
+        let out = work
+            .cmd(&args)
+            .env("EAIW_TEST_KEY", secret)
+            .output()
+            .unwrap();
+        assert_ok(&out, &args);
+        (
+            String::from_utf8(out.stdout).unwrap(),
+            String::from_utf8(out.stderr).unwrap(),
+        )
+    };
+    let (stdout, stderr) = run(&["--ids", &ids, "--session", "r1"]);
+    assert!(stdout.contains("3 done (1 failed"), "{stdout}");
+    assert!(stdout.contains("session: r1"), "{stdout}");
+    assert!(
+        stderr.contains("error") && stderr.contains("400"),
+        "{stderr}"
+    );
+    assert_eq!(
+        server.recorded()[0].header("authorization"),
+        Some(format!("Bearer {secret}").as_str()),
+        "the key was sent"
+    );
+    // Echo replies never succeed: all three are rerun, the cache answers the two that had replies.
+    let (stdout, _) = run(&["--failed-from", "r1", "--session", "r2"]);
+    assert!(stdout.contains("3 done (0 failed, 2 cached)"), "{stdout}");
+    let s = work.json(&["sessions", "show", "r2", "--json"]);
+    assert_eq!(s["instances"].as_array().unwrap().len(), 3);
+    assert_eq!(s["meta"]["provider"]["api_key_env"], "EAIW_TEST_KEY");
+    // Nothing written anywhere holds the key.
+    let mut stack = vec![work.path().to_path_buf()];
+    let mut files = 0;
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files += 1;
+                let bytes = std::fs::read(&p).unwrap();
+                assert!(
+                    !bytes.windows(secret.len()).any(|w| w == secret.as_bytes()),
+                    "{} holds the key",
+                    p.display()
+                );
+            }
+        }
+    }
+    assert!(
+        files >= 5,
+        "sessions, cache and config were checked ({files} files)"
+    );
+
+    // A library template: the session keeps its text and hash, export pins a
+    // copy, and a batch refuses the copy once it changed.
+    let tdir = work
+        .path()
+        .join("templates/virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&tdir).unwrap();
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("templates/virtualhome/goal_interpretation/relevance_rules.md");
+    let text = std::fs::read_to_string(&src).unwrap();
+    std::fs::write(tdir.join("relevance_rules.md"), &text).unwrap();
+    let two = ids.split(',').take(2).collect::<Vec<_>>().join(",");
+    let mut args = vec![
+        "run",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--template",
+        "relevance_rules",
+        "--provider",
+        "mock",
+        "--ids",
+        &two,
+        "--session",
+        "lib",
+    ];
+    let out = work
+        .cmd(&args)
+        .env("EAIW_TEST_KEY", secret)
+        .output()
+        .unwrap();
+    assert_ok(&out, &args);
+    let s = work.json(&["sessions", "show", "lib", "--json"]);
+    assert_eq!(s["meta"]["template"]["text"], text.as_str());
+    work.ok(&["export", "lib", "--out", "lib.toml"]);
+    let pinned = work
+        .path()
+        .join("lib.templates/virtualhome/goal_interpretation/relevance_rules.md");
+    assert_eq!(std::fs::read_to_string(&pinned).unwrap(), text);
+    std::fs::write(&pinned, text.replace("symbolic AI", "cooking")).unwrap();
+    args = vec!["batch", "--config", "lib.toml"];
+    let out = work
+        .cmd(&args)
+        .env("EAIW_TEST_KEY", secret)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("relevance_rules.md") && stderr.contains("changed since export"),
+        "{stderr}"
     );
 }
