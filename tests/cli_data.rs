@@ -276,17 +276,6 @@ fn a_second_fetch_costs_nothing() {
 }
 
 #[test]
-fn commands_not_built_yet_say_so() {
-    let o = eaiw(&["sessions", "list"]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
-    assert!(
-        err.contains("not built yet") && err.contains("issue #9"),
-        "{err}"
-    );
-}
-
-#[test]
 fn a_reader_that_stops_early_is_not_an_error() {
     use std::io::Read;
     ensure_data();

@@ -22,6 +22,17 @@ use std::time::Duration;
 
 pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
+    if let Some(name) = &args.session {
+        crate::session::store::check_name(name)?;
+        let store = args.store.store();
+        if store.exists(name) {
+            return Err(crate::session::SessionError::Exists {
+                name: name.clone(),
+                dir: store.dir().to_path_buf(),
+            }
+            .into());
+        }
+    }
     let entries = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
     let data = EaiData::open_cached()?;
     let planner = match pair.task {
