@@ -275,6 +275,21 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
             String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "eai-eval refused the file:\n{log}");
         assert!(!log.contains("Traceback"), "{log}");
+        let official: Value = serde_json::from_str(
+            &std::fs::read_to_string(work.path().join(
+                "O/virtualhome/evaluate_results/goal_interpretation/mock-model/summary.json",
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        let ours = &metrics["summary"]["metrics"];
+        for (k, v) in official.as_object().unwrap() {
+            assert!(
+                (v.as_f64().unwrap() - ours[k].as_f64().unwrap()).abs() < 1e-9,
+                "{k}: official {v}, ours {}",
+                ours[k]
+            );
+        }
     }
 
     // Import the same file as a session and compare it with the batch's.

@@ -8,7 +8,7 @@ use crate::data::InstanceId;
 use crate::data::{EaiData, Pair, Task};
 use crate::llm::{Reply, Usage};
 use crate::pddl::fast_downward::FastDownward;
-use crate::session::summary::summarize;
+use crate::session::summary::{apply_exclusions, of_report};
 use crate::session::time::now_ms;
 use crate::session::{
     Session, SessionMeta, SessionRecord, SessionStatus, Source, Store, TemplateInfo,
@@ -182,7 +182,9 @@ fn import(
     }
     let mut session = store.load(name)?;
     let excluded = store.flags(pair)?.excluded();
-    let summary = summarize(scorer, &session, &excluded);
+    let mut summary = of_report(report);
+    let latest = crate::session::summary::entries(&session);
+    apply_exclusions(scorer, pair, &latest, &excluded, &mut summary);
     writer.update_meta(|m| {
         m.status = SessionStatus::Finished;
         m.summary = Some(summary.clone());

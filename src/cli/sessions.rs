@@ -284,16 +284,18 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
             serde_json::to_string(&p.params).unwrap_or_default()
         )?;
     }
-    writeln!(
-        out,
-        "usage: {} replies ({} cached), {} failed, tokens {} in / {} out, cost ${:.4}",
-        m.usage.succeeded,
-        m.usage.cached,
-        m.usage.failed,
-        m.usage.prompt_tokens,
-        m.usage.completion_tokens,
-        m.usage.cost_usd
-    )?;
+    if m.provider.is_some() {
+        writeln!(
+            out,
+            "usage: {} replies ({} cached), {} failed, tokens {} in / {} out, cost ${:.4}",
+            m.usage.succeeded,
+            m.usage.cached,
+            m.usage.failed,
+            m.usage.prompt_tokens,
+            m.usage.completion_tokens,
+            m.usage.cost_usd
+        )?;
+    }
     if let Some(s) = &m.summary {
         for line in summary_text(s) {
             writeln!(out, "{line}")?;

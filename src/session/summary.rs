@@ -3,9 +3,10 @@
 //! instance and once without the instances flagged for exclusion.
 
 use super::error::SessionError;
-use super::meta::Summary;
+use super::meta::{SessionStatus, Summary};
 use super::store::{Session, Store};
 use crate::task::outputs::OutputEntry;
+use crate::task::record::Report;
 use crate::task::scorer::Scorer;
 use std::collections::BTreeSet;
 
@@ -18,8 +19,8 @@ pub fn summarize_entries(
     excluded: &BTreeSet<String>,
 ) -> Summary {
     let all: Vec<OutputEntry> = entries.iter().map(|(_, e)| e.clone()).collect();
-    let report = match scorer.score(pair, &all) {
-        Ok(r) => r,
+    let mut summary = match scorer.score(pair, &all) {
+        Ok(report) => of_report(&report),
         Err(e) => {
             return Summary {
                 metrics: serde_json::Value::Null,
@@ -32,12 +33,38 @@ pub fn summarize_entries(
             };
         }
     };
-    let hit: Vec<String> = entries
+    apply_exclusions(scorer, pair, entries, excluded, &mut summary);
+    summary
+}
+
+/// The summary of a scored file, before any exclusion.
+pub fn of_report(report: &Report) -> Summary {
+    Summary {
+        metrics: report.metrics.clone(),
+        scored: report.scored,
+        succeeded: report.instances.iter().filter(|r| r.success).count(),
+        excluded: Vec::new(),
+        metrics_excluding_flags: None,
+        official_crash: report.official_crash.clone(),
+        error: None,
+    }
+}
+
+/// Sets `summary`'s exclusions: the flagged instances among `entries` and
+/// the metrics without them (scored again only when any are flagged).
+pub fn apply_exclusions(
+    scorer: &Scorer<'_>,
+    pair: crate::data::Pair,
+    entries: &[(String, OutputEntry)],
+    excluded: &BTreeSet<String>,
+    summary: &mut Summary,
+) {
+    summary.excluded = entries
         .iter()
         .filter(|(id, _)| excluded.contains(id))
         .map(|(id, _)| id.clone())
         .collect();
-    let metrics_excluding_flags = (!hit.is_empty()).then(|| {
+    summary.metrics_excluding_flags = (!summary.excluded.is_empty()).then(|| {
         let kept: Vec<OutputEntry> = entries
             .iter()
             .filter(|(id, _)| !excluded.contains(id))
@@ -48,21 +75,12 @@ pub fn summarize_entries(
             .map(|r| r.metrics)
             .unwrap_or(serde_json::Value::Null)
     });
-    Summary {
-        metrics: report.metrics,
-        scored: report.scored,
-        succeeded: report.instances.iter().filter(|r| r.success).count(),
-        excluded: hit,
-        metrics_excluding_flags,
-        official_crash: report.official_crash,
-        error: None,
-    }
 }
 
-/// The summary of `session`'s latest replies, without `excluded` instances in
-/// the second set of metrics.
-pub fn summarize(scorer: &Scorer<'_>, session: &Session, excluded: &BTreeSet<String>) -> Summary {
-    let entries: Vec<(String, OutputEntry)> = session
+/// The latest reply of each instance of `session` as an outputs entry beside
+/// its challenge-form identifier.
+pub fn entries(session: &Session) -> Vec<(String, OutputEntry)> {
+    session
         .latest()
         .into_iter()
         .filter_map(|r| {
@@ -76,8 +94,13 @@ pub fn summarize(scorer: &Scorer<'_>, session: &Session, excluded: &BTreeSet<Str
                 )
             })
         })
-        .collect();
-    summarize_entries(scorer, session.meta.pair(), &entries, excluded)
+        .collect()
+}
+
+/// The summary of `session`'s latest replies, without `excluded` instances in
+/// the second set of metrics.
+pub fn summarize(scorer: &Scorer<'_>, session: &Session, excluded: &BTreeSet<String>) -> Summary {
+    summarize_entries(scorer, session.meta.pair(), &entries(session), excluded)
 }
 
 /// True when `summary` was computed with exactly the exclusions `excluded`
@@ -115,7 +138,23 @@ pub fn refresh(
     {
         return Ok(false);
     }
-    session.meta.summary = Some(summarize(scorer, session, excluded));
+    // A finished session's base metrics are those of its records: only the
+    // exclusions need scoring again.
+    let reusable = session.meta.status != SessionStatus::Running;
+    let summary = match session.meta.summary.take() {
+        Some(mut s) if reusable && s.error.is_none() => {
+            apply_exclusions(
+                scorer,
+                session.meta.pair(),
+                &entries(session),
+                excluded,
+                &mut s,
+            );
+            s
+        }
+        _ => summarize(scorer, session, excluded),
+    };
+    session.meta.summary = Some(summary);
     store.save_meta(&session.meta)?;
     Ok(true)
 }
