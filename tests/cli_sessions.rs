@@ -541,3 +541,43 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
         "{stderr}"
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_batch_and_saves_what_finished() {
+    let n = 24;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_latency(Duration::from_millis(120));
+    let work = Work::new(&server, 2);
+    let records = work.path().join("sessions/int/records.jsonl");
+    let child = work
+        .cmd(&batch_args(&ids, "out-int", "int"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while records_with_reply(&records) < 4 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "batch made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: signalling our own child process by its id.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let s = work.json(&["sessions", "show", "int", "--json"]);
+    assert_eq!(s["meta"]["status"], "cancelled");
+    let saved = outputs(
+        &work
+            .path()
+            .join("out-int/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(saved.len(), records_with_reply(&records));
+    assert!(saved.len() < n);
+}

@@ -99,6 +99,7 @@ pub enum Display {
 }
 
 /// Runs `plan` to its end on a new runtime, showing progress on stderr.
+/// Ctrl-C cancels it: requests in flight are dropped, finished ones saved.
 pub fn execute(
     data: Arc<EaiData>,
     plan: RunPlan,
@@ -129,6 +130,13 @@ pub fn execute(
             Display::Lines => None,
         };
         let mut summary = None;
+        let cancel = handle.cancel_token();
+        tokio::spawn(async move {
+            if tokio::signal::ctrl_c().await.is_ok() {
+                eprintln!("\ninterrupted: stopping; finished instances are saved");
+                cancel.cancel();
+            }
+        });
         while let Some(ev) = handle.events.recv().await {
             match ev {
                 RunEvent::Planned { total, .. } => {
