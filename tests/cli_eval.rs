@@ -54,7 +54,7 @@ fn eval_json_has_the_documented_shape_and_skips_other_scenes() {
 }
 
 #[test]
-fn eval_rejects_sessions_and_bad_files_with_exit_2() {
+fn eval_rejects_bad_files_with_exit_2_with_or_without_session() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("x.json");
     std::fs::write(&file, "[{\"identifier\": 1}").unwrap();
@@ -73,9 +73,10 @@ fn eval_rejects_sessions_and_bad_files_with_exit_2() {
             .output()
             .unwrap()
     };
+    // With --session the bad file is refused the same way, before any session exists.
     let out = run(&["--session", "s"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not built yet"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("x.json: not JSON"));
     let out = run(&[]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("x.json: not JSON"));
