@@ -79,10 +79,18 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         )?;
     }
     if !report.skipped.is_empty() {
+        const SHOWN: usize = 8;
+        let more = report.skipped.len().saturating_sub(SHOWN);
         writeln!(
             out,
-            "skipped (no ground truth or superseded): {}",
-            report.skipped.join(", ")
+            "skipped {} (no ground truth or superseded): {}{}",
+            report.skipped.len(),
+            report.skipped[..report.skipped.len().min(SHOWN)].join(", "),
+            if more > 0 {
+                format!(", … and {more} more (all of them: --json)")
+            } else {
+                String::new()
+            }
         )?;
     }
     Ok(())

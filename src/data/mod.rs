@@ -6,6 +6,7 @@
 //! loaded pair is shared (`Arc`) and never reloaded.
 
 mod behavior;
+mod derived;
 pub mod describe;
 mod error;
 mod ids;
@@ -15,6 +16,7 @@ mod pair;
 mod scene;
 mod virtualhome;
 
+pub use derived::Derived;
 pub use error::DataError;
 pub use ids::InstanceId;
 pub use instance::*;
@@ -160,6 +162,11 @@ impl EaiData {
     /// The package, for modules that read further files from it.
     pub fn package(&self) -> &Package {
         &self.package
+    }
+
+    /// The disk cache of values derived from this wheel.
+    pub fn derived(&self) -> Derived {
+        Derived::beside(Some(self.package.path()))
     }
 
     /// The instances of one pair, loaded on first use.

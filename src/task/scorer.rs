@@ -56,11 +56,15 @@ impl<'a> Scorer<'a> {
         if let Some(m) = self.names.lock().expect("name cache").get(file_id) {
             return Ok(m.clone());
         }
-        let scene = self.data.vh_scene_json(file_id)?;
-        let map = Arc::new(
-            super::vh_names::name_to_id(&scene)
-                .map_err(|e| ScoreError::Scene(file_id.to_string(), e.to_string()))?,
-        );
+        let map = Arc::new(self.data.derived().get_or(
+            super::vh_names::CACHE_KIND,
+            file_id,
+            || {
+                let scene = self.data.vh_scene_json(file_id)?;
+                super::vh_names::name_to_id(&scene)
+                    .map_err(|e| ScoreError::Scene(file_id.to_string(), e.to_string()))
+            },
+        )?);
         self.names
             .lock()
             .expect("name cache")

@@ -21,6 +21,9 @@ pub enum SceneError {
     Malformed(&'static str),
 }
 
+/// The derived-cache kind of these maps; bump the version when their content changes.
+pub const CACHE_KIND: &str = "vh_name_to_id-v1";
+
 /// `name_to_id` in Python dict order (first insertion), with the surviving id.
 pub fn name_to_id(scene: &Value) -> Result<Vec<(String, i64)>, SceneError> {
     let init = scene
