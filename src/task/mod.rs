@@ -27,6 +27,7 @@
 //!   problem near the limit can differ between machines.
 
 pub mod bh_goal;
+pub mod bh_scene;
 pub mod lenient;
 pub mod logic_score;
 pub mod metrics;
