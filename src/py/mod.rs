@@ -5,6 +5,7 @@
 
 pub mod dynamic;
 pub mod hash;
+pub mod literal;
 
 use serde::{Serialize, Serializer};
 use serde_json::Value;

@@ -26,8 +26,10 @@
 //!   verdicts are wall-clock bounded (100 s / 200 s as officially), so a
 //!   problem near the limit can differ between machines.
 
+pub mod bh_action_sequencing;
 pub mod bh_goal;
 pub mod bh_scene;
+pub mod bh_simulated;
 pub mod lenient;
 pub mod logic_score;
 pub mod metrics;

@@ -8,6 +8,7 @@ use super::record::{InstanceRecord, Report, Verdict};
 use super::{bh_goal, lenient, transition, vh_goal};
 use crate::data::{DataError, EaiData, Env, InstanceData, Pair, Task};
 use crate::pddl::fast_downward::{FastDownward, PlannerError};
+use crate::sim::behavior::InitRules;
 use serde_json::{Value, json};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -41,6 +42,7 @@ pub struct Scorer<'a> {
     data: &'a EaiData,
     planner: Option<FastDownward>,
     names: Mutex<HashMap<String, NameMap>>,
+    bh_rules: InitRules,
 }
 
 impl<'a> Scorer<'a> {
@@ -49,7 +51,14 @@ impl<'a> Scorer<'a> {
             data,
             planner,
             names: Mutex::new(HashMap::new()),
+            bh_rules: InitRules::default(),
         }
+    }
+
+    /// The initial-state rules of the symbolic BEHAVIOR scenes (all on by default).
+    pub fn with_init_rules(mut self, rules: InitRules) -> Self {
+        self.bh_rules = rules;
+        self
     }
 
     fn name_map(&self, file_id: &str) -> Result<Arc<Vec<(String, i64)>>, ScoreError> {
@@ -76,6 +85,9 @@ impl<'a> Scorer<'a> {
             (_, Task::TransitionModeling) => self.transition(pair, entries),
             (Env::VirtualHome, Task::ActionSequencing) => {
                 super::vh_simulated::action_sequencing(self.data, pair, entries)
+            }
+            (Env::Behavior, Task::ActionSequencing) => {
+                super::bh_simulated::action_sequencing(self.data, pair, entries, self.bh_rules)
             }
             (Env::VirtualHome, Task::SubgoalDecomposition) => {
                 super::vh_simulated::subgoal_decomposition(self.data, pair, entries)

@@ -671,8 +671,9 @@ mod tests {
                 vec![1, 2]
             ]
         );
-        // sum 2 tries (0,2), (1,1), (2,0): the miss (2,0) uses a slot.
-        assert_eq!(truncated_product(&seqs, 5).len(), 4);
+        // Sum 2 tries (0,2), (1,1), (2,0): the miss (2,0) takes the sixth
+        // slot, so the final (1,2) is never reached.
+        assert_eq!(truncated_product(&seqs, 6).len(), 5);
     }
 
     #[test]

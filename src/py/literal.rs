@@ -1,0 +1,394 @@
+//! Python literal displays as `eval()` reads them, for replies the official
+//! code evaluates as Python (BEHAVIOR action sequencing): lists, tuples,
+//! dicts, sets, strings (adjacent ones concatenated, `r`/`u`/`b` prefixes),
+//! numbers, `True`/`False`/`None`, `#` comments and line continuations.
+//! Anything else (names such as JSON's `true`, calls, operators) is refused,
+//! as `eval` refuses it with a `NameError` or `SyntaxError`; arithmetic that
+//! `eval` would compute is refused too (a documented deviation).
+
+/// A Python value of a literal display.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PyVal {
+    None,
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Str(String),
+    Bytes(Vec<u8>),
+    List(Vec<PyVal>),
+    Tuple(Vec<PyVal>),
+    Set(Vec<PyVal>),
+    Dict(Vec<(PyVal, PyVal)>),
+}
+
+impl PyVal {
+    /// `d[key]` for a string key of a dict (the last duplicate wins).
+    pub fn get(&self, key: &str) -> Option<&PyVal> {
+        match self {
+            PyVal::Dict(items) => items
+                .iter()
+                .rev()
+                .find(|(k, _)| matches!(k, PyVal::Str(s) if s == key))
+                .map(|(_, v)| v),
+            _ => None,
+        }
+    }
+
+    /// Whether the value can be a set member (`x in some_set` raises otherwise).
+    pub fn hashable(&self) -> bool {
+        match self {
+            PyVal::List(_) | PyVal::Set(_) | PyVal::Dict(_) => false,
+            PyVal::Tuple(items) => items.iter().all(PyVal::hashable),
+            _ => true,
+        }
+    }
+
+    /// `str(x)` for the values an f-string prints.
+    pub fn to_py_str(&self) -> String {
+        match self {
+            PyVal::Str(s) => s.clone(),
+            other => other.repr(),
+        }
+    }
+
+    /// `repr(x)`.
+    pub fn repr(&self) -> String {
+        let join = |items: &[PyVal]| items.iter().map(PyVal::repr).collect::<Vec<_>>().join(", ");
+        match self {
+            PyVal::None => "None".into(),
+            PyVal::Bool(b) => if *b { "True" } else { "False" }.into(),
+            PyVal::Int(i) => i.to_string(),
+            PyVal::Float(f) => super::repr_float(*f),
+            PyVal::Str(s) => super::repr_str(s),
+            PyVal::Bytes(b) => format!("b{}", super::repr_str(&String::from_utf8_lossy(b))),
+            PyVal::List(v) => format!("[{}]", join(v)),
+            PyVal::Tuple(v) if v.len() == 1 => format!("({},)", v[0].repr()),
+            PyVal::Tuple(v) => format!("({})", join(v)),
+            PyVal::Set(v) if v.is_empty() => "set()".into(),
+            PyVal::Set(v) => format!("{{{}}}", join(v)),
+            PyVal::Dict(v) => format!(
+                "{{{}}}",
+                v.iter()
+                    .map(|(k, x)| format!("{}: {}", k.repr(), x.repr()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+}
+
+/// Evaluates `src` as one Python literal expression.
+pub fn eval_literal(src: &str) -> Option<PyVal> {
+    let mut p = Parser {
+        s: src.chars().collect(),
+        i: 0,
+        depth: 0,
+    };
+    let v = p.expr()?;
+    p.skip();
+    (p.i == p.s.len()).then_some(v)
+}
+
+struct Parser {
+    s: Vec<char>,
+    i: usize,
+    /// Bracket nesting: newlines are whitespace only inside brackets.
+    depth: usize,
+}
+
+impl Parser {
+    fn peek(&self) -> Option<char> {
+        self.s.get(self.i).copied()
+    }
+
+    fn skip(&mut self) {
+        while let Some(c) = self.peek() {
+            match c {
+                ' ' | '\t' | '\x0c' | '\r' => self.i += 1,
+                '\n' if self.depth > 0 => self.i += 1,
+                '\\' if self.s.get(self.i + 1) == Some(&'\n') => self.i += 2,
+                '#' => {
+                    while self.peek().is_some_and(|c| c != '\n') {
+                        self.i += 1;
+                    }
+                }
+                _ => return,
+            }
+        }
+    }
+
+    fn eat(&mut self, c: char) -> bool {
+        self.skip();
+        if self.peek() == Some(c) {
+            self.i += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Comma-separated items up to `close`; `true` when a trailing or separating comma was seen.
+    fn items(&mut self, close: char) -> Option<(Vec<PyVal>, bool)> {
+        self.depth += 1;
+        let mut out = Vec::new();
+        let mut comma = false;
+        loop {
+            if self.eat(close) {
+                break;
+            }
+            out.push(self.expr()?);
+            if self.eat(',') {
+                comma = true;
+                continue;
+            }
+            if !self.eat(close) {
+                return None;
+            }
+            break;
+        }
+        self.depth -= 1;
+        Some((out, comma))
+    }
+
+    fn expr(&mut self) -> Option<PyVal> {
+        self.skip();
+        let c = self.peek()?;
+        match c {
+            '[' => {
+                self.i += 1;
+                Some(PyVal::List(self.items(']')?.0))
+            }
+            '(' => {
+                self.i += 1;
+                let (v, comma) = self.items(')')?;
+                Some(if v.len() == 1 && !comma {
+                    v.into_iter().next().expect("one")
+                } else {
+                    PyVal::Tuple(v)
+                })
+            }
+            '{' => {
+                self.i += 1;
+                self.dict_or_set()
+            }
+            '-' | '+' => {
+                self.i += 1;
+                match self.expr()? {
+                    PyVal::Int(n) => Some(PyVal::Int(if c == '-' { -n } else { n })),
+                    PyVal::Float(f) => Some(PyVal::Float(if c == '-' { -f } else { f })),
+                    PyVal::Bool(b) => Some(PyVal::Int(if c == '-' { -(b as i64) } else { b as i64 })),
+                    _ => None,
+                }
+            }
+            '0'..='9' | '.' => self.number(),
+            _ => self.word_or_string(),
+        }
+    }
+
+    fn dict_or_set(&mut self) -> Option<PyVal> {
+        self.depth += 1;
+        if self.eat('}') {
+            self.depth -= 1;
+            return Some(PyVal::Dict(Vec::new()));
+        }
+        let first = self.expr()?;
+        if self.eat(':') {
+            let mut items = vec![(first, self.expr()?)];
+            loop {
+                if self.eat('}') {
+                    break;
+                }
+                if !self.eat(',') {
+                    return None;
+                }
+                if self.eat('}') {
+                    break;
+                }
+                let k = self.expr()?;
+                if !self.eat(':') {
+                    return None;
+                }
+                items.push((k, self.expr()?));
+            }
+            self.depth -= 1;
+            if items.iter().any(|(k, _)| !k.hashable()) {
+                return None;
+            }
+            return Some(PyVal::Dict(items));
+        }
+        let mut items = vec![first];
+        loop {
+            if self.eat('}') {
+                break;
+            }
+            if !self.eat(',') {
+                return None;
+            }
+            if self.eat('}') {
+                break;
+            }
+            items.push(self.expr()?);
+        }
+        self.depth -= 1;
+        let mut set: Vec<PyVal> = Vec::new();
+        for x in items {
+            if !x.hashable() {
+                return None;
+            }
+            if !set.contains(&x) {
+                set.push(x);
+            }
+        }
+        Some(PyVal::Set(set))
+    }
+
+    fn number(&mut self) -> Option<PyVal> {
+        let start = self.i;
+        while let Some(c) = self.peek() {
+            let exponent_sign = matches!(c, '+' | '-')
+                && matches!(self.s[self.i - 1], 'e' | 'E')
+                && !self.s[start..self.i].iter().any(|c| matches!(c, 'x' | 'X'));
+            if c.is_ascii_alphanumeric() || c == '.' || c == '_' || exponent_sign {
+                self.i += 1;
+            } else {
+                break;
+            }
+        }
+        let text: String = self.s[start..self.i].iter().filter(|&&c| c != '_').collect();
+        if let Ok(n) = text.parse::<i64>() {
+            if text.len() > 1 && text.starts_with('0') && n != 0 {
+                return None; // leading zeros are a SyntaxError
+            }
+            return Some(PyVal::Int(n));
+        }
+        text.parse::<f64>().ok().map(PyVal::Float)
+    }
+
+    fn word_or_string(&mut self) -> Option<PyVal> {
+        let start = self.i;
+        while self.peek().is_some_and(|c| c.is_alphanumeric() || c == '_') {
+            self.i += 1;
+        }
+        let word: String = self.s[start..self.i].iter().collect();
+        if matches!(self.peek(), Some('\'' | '"')) {
+            let lower = word.to_lowercase();
+            if !["", "r", "u", "b", "br", "rb"].contains(&lower.as_str()) {
+                return None;
+            }
+            self.i = start;
+            return self.strings();
+        }
+        match word.as_str() {
+            "True" => Some(PyVal::Bool(true)),
+            "False" => Some(PyVal::Bool(false)),
+            "None" => Some(PyVal::None),
+            _ => None,
+        }
+    }
+
+    /// One or more adjacent string literals.
+    fn strings(&mut self) -> Option<PyVal> {
+        let mut text = String::new();
+        let mut bytes: Option<bool> = None;
+        loop {
+            self.skip();
+            let start = self.i;
+            while self.peek().is_some_and(|c| c.is_ascii_alphabetic()) {
+                self.i += 1;
+            }
+            let prefix: String = self.s[start..self.i].iter().collect::<String>().to_lowercase();
+            let Some(q) = self.peek().filter(|c| *c == '\'' || *c == '"') else {
+                self.i = start;
+                break;
+            };
+            let is_bytes = prefix.contains('b');
+            if bytes.is_some_and(|b| b != is_bytes) {
+                return None;
+            }
+            bytes = Some(is_bytes);
+            let raw = prefix.contains('r');
+            let triple = self.s.get(self.i + 1) == Some(&q) && self.s.get(self.i + 2) == Some(&q);
+            self.i += if triple { 3 } else { 1 };
+            loop {
+                let c = self.peek()?;
+                if c == q
+                    && (!triple || (self.s.get(self.i + 1) == Some(&q) && self.s.get(self.i + 2) == Some(&q)))
+                {
+                    self.i += if triple { 3 } else { 1 };
+                    break;
+                }
+                if c == '\n' && !triple {
+                    return None;
+                }
+                self.i += 1;
+                if c != '\\' {
+                    text.push(c);
+                    continue;
+                }
+                let e = self.peek()?;
+                self.i += 1;
+                if raw {
+                    text.push('\\');
+                    text.push(e);
+                    continue;
+                }
+                match e {
+                    '\n' => {}
+                    'n' => text.push('\n'),
+                    't' => text.push('\t'),
+                    'r' => text.push('\r'),
+                    '0' => text.push('\0'),
+                    'a' => text.push('\x07'),
+                    'b' => text.push('\x08'),
+                    'f' => text.push('\x0c'),
+                    'v' => text.push('\x0b'),
+                    '\\' | '\'' | '"' => text.push(e),
+                    'x' | 'u' | 'U' => {
+                        let n = match e {
+                            'x' => 2,
+                            'u' => 4,
+                            _ => 8,
+                        };
+                        let hex: String = self.s.get(self.i..self.i + n)?.iter().collect();
+                        self.i += n;
+                        text.push(char::from_u32(u32::from_str_radix(&hex, 16).ok()?)?);
+                    }
+                    other => {
+                        text.push('\\');
+                        text.push(other);
+                    }
+                }
+            }
+        }
+        match bytes {
+            Some(true) => Some(PyVal::Bytes(text.into_bytes())),
+            Some(false) => Some(PyVal::Str(text)),
+            None => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn action_lists_with_comments_and_quotes() {
+        let v = eval_literal(
+            "[\n  {'action': 'OPEN', \"object\": 'fridge_97'}, # open it\n  {'action': 'X' 'Y', 'object': None},\n]",
+        )
+        .unwrap();
+        let PyVal::List(items) = v else { panic!() };
+        assert_eq!(items[0].get("object"), Some(&PyVal::Str("fridge_97".into())));
+        assert_eq!(items[1].get("action"), Some(&PyVal::Str("XY".into())));
+        assert_eq!(items[1].get("object"), Some(&PyVal::None));
+    }
+
+    #[test]
+    fn json_literals_and_garbage_are_refused() {
+        for s in ["[true]", "[{'a': null}]", "[1 2]", "[", "[f'x']", "[{[1]: 2}]", "[1]x"] {
+            assert_eq!(eval_literal(s), None, "{s}");
+        }
+        assert_eq!(eval_literal("[(1,), (2), -3.5, {1, 1}]").unwrap().repr(), "[(1,), 2, -3.5, {1}]");
+    }
+}

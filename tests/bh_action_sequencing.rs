@@ -1,0 +1,136 @@
+//! BEHAVIOR action sequencing against the corpus of the official evolving-graph
+//! code run on the symbolic shim (`../shared/parity/behavior/action_sequencing`):
+//! every variant's summary, and per demo the error types, goal results and steps.
+
+mod parity_common;
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::sim::behavior::{InitRules, Scene};
+use eaiw::task::outputs::read_outputs;
+use eaiw::task::scorer::Scorer;
+use eaiw::task::{bh_action_sequencing as bas, bh_scene};
+use serde_json::{Value, json};
+use std::collections::HashMap;
+
+const VARIANTS: [&str; 11] = [
+    "human_annotations",
+    "missing_step",
+    "additional_step",
+    "wrong_order",
+    "hallucinated_object",
+    "hallucinated_action",
+    "wrong_arguments",
+    "malformed",
+    "empty_response",
+    "first_half_only",
+    "edge_cases",
+];
+
+fn pair() -> Pair {
+    Pair::new(Env::Behavior, Task::ActionSequencing)
+}
+
+/// Our per-demo result in the official log's shape (the compared fields only).
+fn as_log(r: &bas::AsResult) -> Value {
+    let g = &r.goal;
+    let round = |x: f64| (x * 1e9).round() / 1e9;
+    json!({
+        "error_type": r.error_type,
+        "goal_rst": {
+            "all_goal_satisfied_ig": g.all_goal_satisfied_ig,
+            "all_goal_satisfied_graph": g.all_goal_satisfied_graph,
+            "tot_edge_predicates": round(g.tot_edge_predicates),
+            "tot_node_predicates": round(g.tot_node_predicates),
+            "satisfied_edge_predicates": round(g.satisfied_edge_predicates),
+            "satisfied_node_predicates": round(g.satisfied_node_predicates),
+        },
+        "steps": r.steps.iter().map(|s| json!({
+            "action": s.action, "object": s.object, "execution_success": s.execution_success,
+            "errors": s.errors.iter().map(|(t, why)| json!([t, if t == "unknown_execution_error" { "" } else { why }])).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn official_log(e: &Value) -> Value {
+    let r = &e["llm_rst"];
+    let g = &r["goal_rst"];
+    let num = |v: &Value| (v.as_f64().unwrap_or(0.0) * 1e9).round() / 1e9;
+    let steps: Vec<Value> = r["execution_info"]
+        .as_array()
+        .map(|a| a.as_slice())
+        .unwrap_or(&[])
+        .iter()
+        .map(|s| {
+            let errors: Vec<Value> = s["errors"]
+                .as_array()
+                .map(|a| a.as_slice())
+                .unwrap_or(&[])
+                .iter()
+                .map(|x| {
+                    let t = x["error_type"].as_str().unwrap();
+                    json!([t, if t == "unknown_execution_error" { "" } else { x["error_reason"].as_str().unwrap() }])
+                })
+                .collect();
+            let success = if errors.iter().any(|x| x[0] == "unknown_execution_error") {
+                Value::Null
+            } else {
+                s["execution_success"].clone()
+            };
+            json!({"action": s["action"], "object": s["object"], "execution_success": success, "errors": errors})
+        })
+        .collect();
+    json!({
+        "error_type": r["error_type"],
+        "goal_rst": {
+            "all_goal_satisfied_ig": g["all_goal_satisfied_ig"],
+            "all_goal_satisfied_graph": g["all_goal_satisfied_graph"],
+            "tot_edge_predicates": num(&g["tot_edge_predicates"]),
+            "tot_node_predicates": num(&g["tot_node_predicates"]),
+            "satisfied_edge_predicates": num(&g["satisfied_edge_predicates"]),
+            "satisfied_node_predicates": num(&g["satisfied_node_predicates"]),
+        },
+        "steps": steps,
+    })
+}
+
+#[test]
+fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
+    let Some(root) = parity_common::shared("parity/behavior/action_sequencing") else {
+        return;
+    };
+    let data = EaiData::fetch_and_open().unwrap();
+    let scorer = Scorer::new(&data, None);
+    let mut scenes: HashMap<String, Scene> = HashMap::new();
+    let mut diffs = Vec::new();
+    for v in VARIANTS {
+        let dir = root.join(v);
+        let entries = read_outputs(&dir.join(format!("responses/{v}.json"))).unwrap();
+        let log: Vec<Value> =
+            serde_json::from_value(parity_common::read_json(&dir.join(format!("official_code_symbolic_output/log/{v}.json"))))
+                .unwrap();
+        let by_id: HashMap<&str, &Value> =
+            log.iter().map(|e| (e["identifier"].as_str().unwrap(), e)).collect();
+        for e in &entries {
+            if !scenes.contains_key(&e.identifier) {
+                let s = bh_scene::scene(&data, &e.identifier, InitRules::default()).unwrap();
+                scenes.insert(e.identifier.clone(), s);
+            }
+            let r = bas::score(&scenes[&e.identifier], &e.identifier, e.llm_output.as_deref());
+            let (got, want) = (as_log(&r), official_log(by_id[e.identifier.as_str()]));
+            if got != want {
+                diffs.push(format!("{v} {}:\n  got  {got}\n  want {want}", e.identifier));
+            }
+        }
+        let report = scorer.score(pair(), &entries).unwrap();
+        assert_eq!(report.scored, entries.len(), "{v}: every reply scored");
+        if v == "human_annotations" {
+            // The regression set: 88/100 annotations reach the goal in the graph.
+            assert_eq!(report.metrics["goal_evaluation"]["task_success_rate"], json!(0.88));
+            let reached = report.instances.iter().filter(|r| r.success).count();
+            assert_eq!(reached, 88);
+        }
+        let summary = parity_common::read_json(&dir.join(format!("official_code_symbolic_output/summary/{v}.json")));
+        parity_common::compare(&summary, &report.metrics, v, &mut diffs);
+    }
+    assert!(diffs.is_empty(), "{} differences:\n{}", diffs.len(), diffs.join("\n"));
+}
