@@ -105,32 +105,140 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
     for v in VARIANTS {
         let dir = root.join(v);
         let entries = read_outputs(&dir.join(format!("responses/{v}.json"))).unwrap();
-        let log: Vec<Value> =
-            serde_json::from_value(parity_common::read_json(&dir.join(format!("official_code_symbolic_output/log/{v}.json"))))
-                .unwrap();
-        let by_id: HashMap<&str, &Value> =
-            log.iter().map(|e| (e["identifier"].as_str().unwrap(), e)).collect();
+        let log: Vec<Value> = serde_json::from_value(parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/log/{v}.json")),
+        ))
+        .unwrap();
+        let by_id: HashMap<&str, &Value> = log
+            .iter()
+            .map(|e| (e["identifier"].as_str().unwrap(), e))
+            .collect();
         for e in &entries {
             if !scenes.contains_key(&e.identifier) {
                 let s = bh_scene::scene(&data, &e.identifier, InitRules::default()).unwrap();
                 scenes.insert(e.identifier.clone(), s);
             }
-            let r = bas::score(&scenes[&e.identifier], &e.identifier, e.llm_output.as_deref());
+            let r = bas::score(
+                &scenes[&e.identifier],
+                &e.identifier,
+                e.llm_output.as_deref(),
+            );
             let (got, want) = (as_log(&r), official_log(by_id[e.identifier.as_str()]));
             if got != want {
-                diffs.push(format!("{v} {}:\n  got  {got}\n  want {want}", e.identifier));
+                diffs.push(format!(
+                    "{v} {}:\n  got  {got}\n  want {want}",
+                    e.identifier
+                ));
             }
         }
         let report = scorer.score(pair(), &entries).unwrap();
         assert_eq!(report.scored, entries.len(), "{v}: every reply scored");
         if v == "human_annotations" {
             // The regression set: 88/100 annotations reach the goal in the graph.
-            assert_eq!(report.metrics["goal_evaluation"]["task_success_rate"], json!(0.88));
+            assert_eq!(
+                report.metrics["goal_evaluation"]["task_success_rate"],
+                json!(0.88)
+            );
             let reached = report.instances.iter().filter(|r| r.success).count();
             assert_eq!(reached, 88);
         }
-        let summary = parity_common::read_json(&dir.join(format!("official_code_symbolic_output/summary/{v}.json")));
+        let summary = parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/summary/{v}.json")),
+        );
         parity_common::compare(&summary, &report.metrics, v, &mut diffs);
     }
-    assert!(diffs.is_empty(), "{} differences:\n{}", diffs.len(), diffs.join("\n"));
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
+
+/// The human annotations from the package, each as a reply.
+fn human_replies(data: &EaiData) -> Vec<(String, String)> {
+    let set = data.pair(pair()).unwrap();
+    set.iter()
+        .map(|inst| {
+            let eaiw::data::InstanceData::BehaviorActionSequencing(a) = &inst.data else {
+                panic!("BEHAVIOR AS instance")
+            };
+            (
+                inst.id.to_string(),
+                serde_json::to_string(&a.human_actions).unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// (task success, execution success) of the human annotations under `rules`.
+fn human_rates(data: &EaiData, rules: InitRules) -> (f64, f64) {
+    let results: Vec<bas::AsResult> = human_replies(data)
+        .iter()
+        .map(|(id, reply)| bas::score(&bh_scene::scene(data, id, rules).unwrap(), id, Some(reply)))
+        .collect();
+    let m = bas::summarize(&results.iter().collect::<Vec<_>>());
+    (
+        m["goal_evaluation"]["task_success_rate"].as_f64().unwrap(),
+        m["trajectory_evaluation"]["execution_success_rate"]
+            .as_f64()
+            .unwrap(),
+    )
+}
+
+/// The effect of each initial-state rule on the human annotations, as the
+/// reference shim's switches measured it (eai-behavior.md §8.3).
+#[test]
+fn init_rules_ablation_on_the_human_annotations() {
+    let data = EaiData::fetch_and_open().unwrap();
+    let all = InitRules::default();
+    assert_eq!(human_rates(&data, all), (0.88, 0.95));
+    assert_eq!(human_rates(&data, InitRules::NONE), (0.77, 0.85));
+    let no_floor = InitRules {
+        furniture_on_floor: false,
+        ..all
+    };
+    assert_eq!(human_rates(&data, no_floor), (0.87, 0.95));
+    let no_carton = InitRules {
+        cartons_open: false,
+        ..all
+    };
+    assert_eq!(human_rates(&data, no_carton), (0.79, 0.85));
+}
+
+/// `eaiw eval --json` on real model outputs equals the official code on the symbolic shim.
+#[test]
+fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
+    let Some(input) =
+        parity_common::shared("peer-outputs/v2/behavior_action_sequencing_outputs.json")
+    else {
+        return;
+    };
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "behavior",
+            "--task",
+            "action_sequencing",
+            "--json",
+            "--outputs",
+        ])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let want = parity_common::read_json(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected/bh_action_sequencing_peer_v2_summary.json"),
+    );
+    let mut diffs = Vec::new();
+    parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
+    assert!(diffs.is_empty(), "{diffs:?}");
+    assert_eq!(report["scored"], json!(100));
 }

@@ -58,7 +58,9 @@ fn scenes_match_the_reference_export() {
             })
             .collect();
         if objects != want_objects {
-            diffs.push(format!("{demo}: objects\n  got  {objects:?}\n  want {want_objects:?}"));
+            diffs.push(format!(
+                "{demo}: objects\n  got  {objects:?}\n  want {want_objects:?}"
+            ));
         }
         let sd = scene.initial.state_dict();
         let mut unary: Vec<Value> = sd
@@ -75,18 +77,31 @@ fn scenes_match_the_reference_export() {
             v
         };
         if unary != sorted(&w["initial_state"]["unary_true"]) {
-            diffs.push(format!("{demo}: unary {unary:?} vs {}", w["initial_state"]["unary_true"]));
+            diffs.push(format!(
+                "{demo}: unary {unary:?} vs {}",
+                w["initial_state"]["unary_true"]
+            ));
         }
         if rel != sorted(&w["initial_state"]["relations"]) {
-            diffs.push(format!("{demo}: relations {rel:?} vs {}", w["initial_state"]["relations"]));
+            diffs.push(format!(
+                "{demo}: relations {rel:?} vs {}",
+                w["initial_state"]["relations"]
+            ));
         }
         let goals = w["goal_conditions"].as_array().unwrap();
         if goals.len() != scene.goals.len() {
-            diffs.push(format!("{demo}: {} goals vs {}", scene.goals.len(), goals.len()));
+            diffs.push(format!(
+                "{demo}: {} goals vs {}",
+                scene.goals.len(),
+                goals.len()
+            ));
         }
         for (i, (g, wg)) in scene.goals.iter().zip(goals).enumerate() {
             if json!(g.terms) != wg["terms"] {
-                diffs.push(format!("{demo} goal {i}: terms {:?} vs {}", g.terms, wg["terms"]));
+                diffs.push(format!(
+                    "{demo} goal {i}: terms {:?} vs {}",
+                    g.terms, wg["terms"]
+                ));
             }
             let opts: Vec<Value> = g
                 .options
@@ -97,7 +112,9 @@ fn scenes_match_the_reference_export() {
                 diffs.push(format!(
                     "{demo} goal {i}: {} options vs {}",
                     opts.len(),
-                    wg["official_flattened_options"].as_array().map_or(0, Vec::len)
+                    wg["official_flattened_options"]
+                        .as_array()
+                        .map_or(0, Vec::len)
                 ));
             }
         }
@@ -108,5 +125,10 @@ fn scenes_match_the_reference_export() {
             other => diffs.push(format!("{demo}: initial check {other:?} vs {want_check}")),
         }
     }
-    assert!(diffs.is_empty(), "{} differences:\n{}", diffs.len(), diffs.join("\n"));
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
 }

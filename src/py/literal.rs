@@ -176,7 +176,9 @@ impl Parser {
                 match self.expr()? {
                     PyVal::Int(n) => Some(PyVal::Int(if c == '-' { -n } else { n })),
                     PyVal::Float(f) => Some(PyVal::Float(if c == '-' { -f } else { f })),
-                    PyVal::Bool(b) => Some(PyVal::Int(if c == '-' { -(b as i64) } else { b as i64 })),
+                    PyVal::Bool(b) => {
+                        Some(PyVal::Int(if c == '-' { -(b as i64) } else { b as i64 }))
+                    }
                     _ => None,
                 }
             }
@@ -254,7 +256,10 @@ impl Parser {
                 break;
             }
         }
-        let text: String = self.s[start..self.i].iter().filter(|&&c| c != '_').collect();
+        let text: String = self.s[start..self.i]
+            .iter()
+            .filter(|&&c| c != '_')
+            .collect();
         if let Ok(n) = text.parse::<i64>() {
             if text.len() > 1 && text.starts_with('0') && n != 0 {
                 return None; // leading zeros are a SyntaxError
@@ -296,7 +301,10 @@ impl Parser {
             while self.peek().is_some_and(|c| c.is_ascii_alphabetic()) {
                 self.i += 1;
             }
-            let prefix: String = self.s[start..self.i].iter().collect::<String>().to_lowercase();
+            let prefix: String = self.s[start..self.i]
+                .iter()
+                .collect::<String>()
+                .to_lowercase();
             let Some(q) = self.peek().filter(|c| *c == '\'' || *c == '"') else {
                 self.i = start;
                 break;
@@ -312,7 +320,9 @@ impl Parser {
             loop {
                 let c = self.peek()?;
                 if c == q
-                    && (!triple || (self.s.get(self.i + 1) == Some(&q) && self.s.get(self.i + 2) == Some(&q)))
+                    && (!triple
+                        || (self.s.get(self.i + 1) == Some(&q)
+                            && self.s.get(self.i + 2) == Some(&q)))
                 {
                     self.i += if triple { 3 } else { 1 };
                     break;
@@ -379,16 +389,30 @@ mod tests {
         )
         .unwrap();
         let PyVal::List(items) = v else { panic!() };
-        assert_eq!(items[0].get("object"), Some(&PyVal::Str("fridge_97".into())));
+        assert_eq!(
+            items[0].get("object"),
+            Some(&PyVal::Str("fridge_97".into()))
+        );
         assert_eq!(items[1].get("action"), Some(&PyVal::Str("XY".into())));
         assert_eq!(items[1].get("object"), Some(&PyVal::None));
     }
 
     #[test]
     fn json_literals_and_garbage_are_refused() {
-        for s in ["[true]", "[{'a': null}]", "[1 2]", "[", "[f'x']", "[{[1]: 2}]", "[1]x"] {
+        for s in [
+            "[true]",
+            "[{'a': null}]",
+            "[1 2]",
+            "[",
+            "[f'x']",
+            "[{[1]: 2}]",
+            "[1]x",
+        ] {
             assert_eq!(eval_literal(s), None, "{s}");
         }
-        assert_eq!(eval_literal("[(1,), (2), -3.5, {1, 1}]").unwrap().repr(), "[(1,), 2, -3.5, {1}]");
+        assert_eq!(
+            eval_literal("[(1,), (2), -3.5, {1, 1}]").unwrap().repr(),
+            "[(1,), 2, -3.5, {1}]"
+        );
     }
 }

@@ -76,7 +76,12 @@ impl AsResult {
     pub fn format_error(&self) -> Option<String> {
         ["parsing", "hullucination", "arguments"]
             .iter()
-            .find_map(|k| self.error_type.get(*k).and_then(Value::as_str).map(|s| format!("{k}: {s}")))
+            .find_map(|k| {
+                self.error_type
+                    .get(*k)
+                    .and_then(Value::as_str)
+                    .map(|s| format!("{k}: {s}"))
+            })
     }
 }
 
@@ -117,7 +122,10 @@ fn check_format(scene: &Scene, actions: &[PyVal]) -> Format {
         }
         let known = matches!(name, PyVal::Str(s) if Action::parse(s).is_some());
         if !known {
-            return Format::Error("hullucination", format!("action {} not found", name.to_py_str()));
+            return Format::Error(
+                "hullucination",
+                format!("action {} not found", name.to_py_str()),
+            );
         }
         let PyVal::Str(objects) = a.get("object").expect("parsed") else {
             return Format::Crash("AttributeError: the object is not a string (.strip())".into());
@@ -128,7 +136,9 @@ fn check_format(scene: &Scene, actions: &[PyVal]) -> Format {
                 return Format::Error("hullucination", format!("object {o} not found"));
             }
         }
-        let PyVal::Str(name) = name else { unreachable!("checked") };
+        let PyVal::Str(name) = name else {
+            unreachable!("checked")
+        };
         out.push((name.clone(), objects.clone()));
     }
     for (name, objects) in &out {
@@ -138,7 +148,10 @@ fn check_format(scene: &Scene, actions: &[PyVal]) -> Format {
             return Format::Error("arguments", format!("wrong arguments: {objects}"));
         }
         if (n == 2) != two {
-            return Format::Error("arguments", format!("wrong arguments: {objects} for action {name}"));
+            return Format::Error(
+                "arguments",
+                format!("wrong arguments: {objects} for action {name}"),
+            );
         }
     }
     Format::Ok(out)
@@ -154,8 +167,12 @@ fn goal_rst(scene: &Scene, state: &crate::sim::behavior::GraphState) -> GoalRst 
         ..GoalRst::default()
     };
     for (goal, &ok) in scene.goals.iter().zip(&satisfied) {
-        let edge = BINARY_STATES.iter().any(|r| goal.terms.iter().any(|t| t == r));
-        let node = UNARY_STATES.iter().any(|r| goal.terms.iter().any(|t| t == r));
+        let edge = BINARY_STATES
+            .iter()
+            .any(|r| goal.terms.iter().any(|t| t == r));
+        let node = UNARY_STATES
+            .iter()
+            .any(|r| goal.terms.iter().any(|t| t == r));
         let n = (edge as u8 + node as u8) as f64;
         if n == 0.0 {
             continue;
@@ -192,7 +209,8 @@ pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
         Format::Ok(a) => a,
         Format::Error(key, msg) => {
             r.error_type.insert(key.into(), json!(msg));
-            r.error_type.insert("execution_success".into(), json!(false));
+            r.error_type
+                .insert("execution_success".into(), json!(false));
             r.goal = goal_rst(scene, &scene.initial);
             return r;
         }
@@ -227,7 +245,13 @@ pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
                         .map(|e| (e.kind.official().to_string(), e.reason.clone()))
                         .collect();
                     // A dict of the printed errors: the last of a type wins.
-                    let reason = |t: &str| s.errors.iter().rev().find(|(k, _)| k == t).map(|(_, r)| r.clone());
+                    let reason = |t: &str| {
+                        s.errors
+                            .iter()
+                            .rev()
+                            .find(|(k, _)| k == t)
+                            .map(|(_, r)| r.clone())
+                    };
                     for t in [
                         "ErrorType.ADDITIONAL_STEP",
                         "ErrorType.AFFORDANCE_ERROR",
@@ -249,7 +273,8 @@ pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
         }
         r.steps.push(s);
         if !ok {
-            r.error_type.insert("execution_success".into(), json!(false));
+            r.error_type
+                .insert("execution_success".into(), json!(false));
             break;
         }
     }
@@ -271,17 +296,33 @@ pub fn summarize(results: &[&AsResult]) -> Value {
     let count = |k: &str| {
         results
             .iter()
-            .filter(|r| r.error_type.get(k).is_some_and(|v| !v.is_null() && v != &json!(false)))
+            .filter(|r| {
+                r.error_type
+                    .get(k)
+                    .is_some_and(|v| !v.is_null() && v != &json!(false))
+            })
             .count() as f64
     };
     let sum = |f: &dyn Fn(&GoalRst) -> f64| results.iter().map(|r| f(&r.goal)).sum::<f64>();
-    let rate = |x: f64, d: f64| if d != 0.0 { json!(round(x / d, 4)) } else { json!(0) };
+    let rate = |x: f64, d: f64| {
+        if d != 0.0 {
+            json!(round(x / d, 4))
+        } else {
+            json!(0)
+        }
+    };
     let graph = results
         .iter()
         .filter(|r| r.goal.all_goal_satisfied_graph == Some(true))
         .count() as f64;
-    let (sn, tn) = (sum(&|g| g.satisfied_node_predicates), sum(&|g| g.tot_node_predicates));
-    let (se, te) = (sum(&|g| g.satisfied_edge_predicates), sum(&|g| g.tot_edge_predicates));
+    let (sn, tn) = (
+        sum(&|g| g.satisfied_node_predicates),
+        sum(&|g| g.tot_node_predicates),
+    );
+    let (se, te) = (
+        sum(&|g| g.satisfied_edge_predicates),
+        sum(&|g| g.tot_edge_predicates),
+    );
     json!({
         "goal_evaluation": {
             "task_success_rate": rate(graph, n),

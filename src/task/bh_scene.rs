@@ -13,7 +13,10 @@ pub fn scene(data: &EaiData, demo: &str, rules: InitRules) -> Result<Scene, Scor
     let goals = data.pair(Pair::new(Env::Behavior, Task::GoalInterpretation))?;
     let inst = actions.find(demo)?;
     let InstanceData::BehaviorActionSequencing(a) = &inst.data else {
-        return Err(ScoreError::Scene(demo.into(), "not a BEHAVIOR action-sequencing instance".into()));
+        return Err(ScoreError::Scene(
+            demo.into(),
+            "not a BEHAVIOR action-sequencing instance".into(),
+        ));
     };
     let prompt = inst.official_prompt.as_ref().map(|p| p.user.as_str()).ok_or_else(|| {
         ScoreError::Scene(
@@ -23,10 +26,16 @@ pub fn scene(data: &EaiData, demo: &str, rules: InitRules) -> Result<Scene, Scor
     })?;
     let gi = goals.find(demo)?;
     let InstanceData::BehaviorGoalInterpretation(g) = &gi.data else {
-        return Err(ScoreError::Scene(demo.into(), "not a BEHAVIOR goal-interpretation instance".into()));
+        return Err(ScoreError::Scene(
+            demo.into(),
+            "not a BEHAVIOR goal-interpretation instance".into(),
+        ));
     };
-    let states: HashMap<String, Vec<String>> =
-        g.objects.iter().map(|o| (o.name.clone(), o.states.clone())).collect();
+    let states: HashMap<String, Vec<String>> = g
+        .objects
+        .iter()
+        .map(|o| (o.name.clone(), o.states.clone()))
+        .collect();
     let id = inst.id.to_string();
     Scene::build(&id, &a.bddl.problem, prompt, &states, rules)
         .map_err(|e| ScoreError::Scene(id.clone(), e.to_string()))

@@ -87,7 +87,12 @@ fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
             if met {
                 ItemDiff::new("goal", goal_text(scene, i), MatchStatus::TruePositive, None)
             } else {
-                ItemDiff::new("goal", goal_text(scene, i), MatchStatus::FalseNegative, Some("goal_unmet"))
+                ItemDiff::new(
+                    "goal",
+                    goal_text(scene, i),
+                    MatchStatus::FalseNegative,
+                    Some("goal_unmet"),
+                )
             }
         })
         .collect();

@@ -257,7 +257,11 @@ impl<'s> World<'s> {
         let earlier = self.history.iter().any(|h| Self::run(checks, h, errs));
         errs.hidden = was_hidden;
         if earlier {
-            errs.add(WrongTemporalOrder, "Temporal order is wrong", "Temporal order is wrong".into());
+            errs.add(
+                WrongTemporalOrder,
+                "Temporal order is wrong",
+                "Temporal order is wrong".into(),
+            );
         }
         false
     }
@@ -282,7 +286,10 @@ impl<'s> World<'s> {
                 e.add(
                     AffordanceError,
                     "Object is sliced, you need to interact with parts of it",
-                    format!("{} is sliced, you need to interact with parts of it", f.name(o)),
+                    format!(
+                        "{} is sliced, you need to interact with parts of it",
+                        f.name(o)
+                    ),
                 );
                 return false;
             }
@@ -313,7 +320,10 @@ impl<'s> World<'s> {
                 e.add(
                     MissingStep,
                     "Release target obj first before place (PLACE)",
-                    format!("Release target obj {} first before place (PLACE)", f.name(t)),
+                    format!(
+                        "Release target obj {} first before place (PLACE)",
+                        f.name(t)
+                    ),
                 );
                 return false;
             }
@@ -363,15 +373,27 @@ impl<'s> World<'s> {
         let grasp: Check = Box::new(move |s, e| {
             let name = f.name(o);
             if f.floor(o) {
-                e.add(AffordanceError, "Cannot grasp floor (GRASP)", format!("Cannot grasp floor {name}"));
+                e.add(
+                    AffordanceError,
+                    "Cannot grasp floor (GRASP)",
+                    format!("Cannot grasp floor {name}"),
+                );
                 return false;
             }
             if f.vol(o) > 1.5 {
-                e.add(AffordanceError, "Object too big to grasp (GRASP)", format!("Object {name} too big to grasp"));
+                e.add(
+                    AffordanceError,
+                    "Object too big to grasp (GRASP)",
+                    format!("Object {name} too big to grasp"),
+                );
                 return false;
             }
             if s.hand(h) == Some(o) {
-                e.add(AdditionalStep, "Object already in hand (GRASP)", format!("Object {name} already in hand"));
+                e.add(
+                    AdditionalStep,
+                    "Object already in hand (GRASP)",
+                    format!("Object {name} already in hand"),
+                );
                 return false;
             }
             if s.hand(h.other()) == Some(o) {
@@ -414,34 +436,32 @@ impl<'s> World<'s> {
 
     fn release(&mut self, errs: &mut Errs, o: usize, h: Hand) -> bool {
         let f = self.facts();
-        let release: Check = Box::new(move |s, e| {
-            match s.hand(h) {
-                None if s.has_edges(o) => {
-                    e.add(
-                        MissingStep,
-                        "Robot is not holding anything (RELEASE)",
-                        format!("Object {} not in hand", f.name(o)),
-                    );
-                    false
-                }
-                None => {
-                    e.add(
-                        AdditionalStep,
-                        "Robot is not holding anything (RELEASE)",
-                        "Robot is not holding anything".into(),
-                    );
-                    false
-                }
-                Some(held) if held != o => {
-                    e.add(
-                        MissingStep,
-                        "Robot is not holding target object (RELEASE)",
-                        "Robot is not holding target object".into(),
-                    );
-                    false
-                }
-                Some(_) => true,
+        let release: Check = Box::new(move |s, e| match s.hand(h) {
+            None if s.has_edges(o) => {
+                e.add(
+                    MissingStep,
+                    "Robot is not holding anything (RELEASE)",
+                    format!("Object {} not in hand", f.name(o)),
+                );
+                false
             }
+            None => {
+                e.add(
+                    AdditionalStep,
+                    "Robot is not holding anything (RELEASE)",
+                    "Robot is not holding anything".into(),
+                );
+                false
+            }
+            Some(held) if held != o => {
+                e.add(
+                    MissingStep,
+                    "Robot is not holding target object (RELEASE)",
+                    "Robot is not holding target object".into(),
+                );
+                false
+            }
+            Some(_) => true,
         });
         if !self.checked(&[release, self.interactivity(o)], errs) {
             return false;
@@ -458,7 +478,11 @@ impl<'s> World<'s> {
                 e.add(
                     AffordanceError,
                     "Object too big to place inside target object (PLACE_INSIDE)",
-                    format!("Object {} too big to place inside {}", f.name(held), f.name(t)),
+                    format!(
+                        "Object {} too big to place inside {}",
+                        f.name(held),
+                        f.name(t)
+                    ),
                 );
                 return false;
             }
@@ -472,7 +496,11 @@ impl<'s> World<'s> {
             }
             true
         });
-        if !Self::run(&[inside, self.place_check(t, h), self.interactivity(t)], &self.cur, errs) {
+        if !Self::run(
+            &[inside, self.place_check(t, h), self.interactivity(t)],
+            &self.cur,
+            errs,
+        ) {
             return Ok(false);
         }
         if !self.cur.in_tree(t) {
@@ -487,7 +515,11 @@ impl<'s> World<'s> {
     }
 
     fn place_ontop(&mut self, errs: &mut Errs, t: usize, h: Hand) -> bool {
-        if !Self::run(&[self.place_check(t, h), self.interactivity(t)], &self.cur, errs) {
+        if !Self::run(
+            &[self.place_check(t, h), self.interactivity(t)],
+            &self.cur,
+            errs,
+        ) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -497,7 +529,11 @@ impl<'s> World<'s> {
     }
 
     fn place_ontop_floor(&mut self, errs: &mut Errs, t: usize, h: Hand) -> bool {
-        if !Self::run(&[self.place_check(t, h), self.interactivity(t)], &self.cur, errs) {
+        if !Self::run(
+            &[self.place_check(t, h), self.interactivity(t)],
+            &self.cur,
+            errs,
+        ) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -508,7 +544,11 @@ impl<'s> World<'s> {
 
     /// `place_under` / `place_next_to`: the relation, then support inheritance.
     fn place_beside(&mut self, errs: &mut Errs, t: usize, h: Hand, rel: Rel) -> bool {
-        if !Self::run(&[self.place_check(t, h), self.interactivity(t)], &self.cur, errs) {
+        if !Self::run(
+            &[self.place_check(t, h), self.interactivity(t)],
+            &self.cur,
+            errs,
+        ) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -523,15 +563,26 @@ impl<'s> World<'s> {
         } else if let Some(p) = s.node(t).parent {
             let link = s.node(t).link;
             s.reparent(held, p, link);
-        } else if let Some((f, _)) = s.successors(t).into_iter().find(|(_, r)| *r == Rel::OnFloor) {
+        } else if let Some((f, _)) = s
+            .successors(t)
+            .into_iter()
+            .find(|(_, r)| *r == Rel::OnFloor)
+        {
             s.add_edge(held, f, Rel::OnFloor);
         }
         true
     }
 
     fn place_nextto_ontop(&mut self, errs: &mut Errs, a: usize, b: usize, h: Hand) -> bool {
-        let ok = Self::run(&[self.place_check(a, h), self.interactivity(a)], &self.cur, errs)
-            && Self::run(&[self.place_check(b, h), self.interactivity(b)], &self.cur, errs);
+        let ok = Self::run(
+            &[self.place_check(a, h), self.interactivity(a)],
+            &self.cur,
+            errs,
+        ) && Self::run(
+            &[self.place_check(b, h), self.interactivity(b)],
+            &self.cur,
+            errs,
+        );
         if !ok {
             return false;
         }
@@ -583,7 +634,11 @@ impl<'s> World<'s> {
                 true
             }),
         };
-        if !Self::run(&[first, self.place_check(t, h), self.interactivity(t)], &self.cur, errs) {
+        if !Self::run(
+            &[first, self.place_check(t, h), self.interactivity(t)],
+            &self.cur,
+            errs,
+        ) {
             return Ok(false);
         }
         let held = self.cur.hand(h).expect("checked");
@@ -597,7 +652,8 @@ impl<'s> World<'s> {
         }
         self.cur.reparent(child, t, Some(link));
         Err(Raised(
-            "RuntimeError: dictionary changed size during iteration (official transfer loop)".into(),
+            "RuntimeError: dictionary changed size during iteration (official transfer loop)"
+                .into(),
         ))
     }
 
@@ -614,7 +670,11 @@ impl<'s> World<'s> {
             }
             true
         });
-        let checks = [self.high_level(o, Prop::Open, open, true), self.interactivity(o), extra];
+        let checks = [
+            self.high_level(o, Prop::Open, open, true),
+            self.interactivity(o),
+            extra,
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -635,7 +695,11 @@ impl<'s> World<'s> {
             }
             true
         });
-        let checks = [self.high_level(o, Prop::ToggledOn, on, true), self.interactivity(o), extra];
+        let checks = [
+            self.high_level(o, Prop::ToggledOn, on, true),
+            self.interactivity(o),
+            extra,
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -660,17 +724,27 @@ impl<'s> World<'s> {
                 .flatten()
                 .any(|i| s.attr(i, Prop::Slicer).is_some());
             if !has {
-                e.add(MissingStep, "No slicer in inventory (SLICE)", "No slicer in inventory (SLICE)".into());
+                e.add(
+                    MissingStep,
+                    "No slicer in inventory (SLICE)",
+                    "No slicer in inventory (SLICE)".into(),
+                );
             }
             has
         });
-        let checks = [slicer, self.high_level(o, Prop::Sliced, true, true), self.interactivity(o)];
+        let checks = [
+            slicer,
+            self.high_level(o, Prop::Sliced, true, true),
+            self.interactivity(o),
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
         let name = f.name(o).to_string();
         let parts: Vec<usize> = (0..self.nodes.len())
-            .filter(|&i| self.nodes[i].name.contains("_part_") && self.nodes[i].name.contains(&name))
+            .filter(|&i| {
+                self.nodes[i].name.contains("_part_") && self.nodes[i].name.contains(&name)
+            })
             .collect();
         let s = &mut self.cur;
         s.set_attr(o, Prop::Sliced, true);
@@ -709,7 +783,6 @@ impl<'s> World<'s> {
         true
     }
 
-
     fn clean(&mut self, errs: &mut Errs, o: usize) -> bool {
         let f = self.facts();
         let dusty = self.cur.attr(o, Prop::Dusty);
@@ -744,7 +817,11 @@ impl<'s> World<'s> {
     fn clean_one(&mut self, errs: &mut Errs, o: usize, prop: Prop) -> bool {
         let f = self.facts();
         let extra: Check = Box::new(move |s, e| {
-            let cleaners: &[&str] = if prop == Prop::Dusty { &["dishwasher", "sink"] } else { &["sink"] };
+            let cleaners: &[&str] = if prop == Prop::Dusty {
+                &["dishwasher", "sink"]
+            } else {
+                &["sink"]
+            };
             let in_cleaner = !f.floor(o)
                 && ancestor_where(s, o, |s, p| {
                     s.attr(p, Prop::ToggledOn) == Some(true)
@@ -752,10 +829,12 @@ impl<'s> World<'s> {
                 });
             let held = [s.right, s.left].into_iter().flatten();
             let tool = if prop == Prop::Dusty {
-                held.into_iter().any(|i| s.attr(i, Prop::CleaningTool).is_some())
+                held.into_iter()
+                    .any(|i| s.attr(i, Prop::CleaningTool).is_some())
             } else {
                 held.into_iter().any(|i| {
-                    (s.attr(i, Prop::CleaningTool).is_some() && s.attr(i, Prop::Soaked) == Some(true))
+                    (s.attr(i, Prop::CleaningTool).is_some()
+                        && s.attr(i, Prop::Soaked) == Some(true))
                         || f.name(i).contains("detergent")
                 })
             };
@@ -770,7 +849,11 @@ impl<'s> World<'s> {
             }
             true
         });
-        let checks = [self.high_level(o, prop, false, false), self.interactivity(o), extra];
+        let checks = [
+            self.high_level(o, prop, false, false),
+            self.interactivity(o),
+            extra,
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -792,12 +875,19 @@ impl<'s> World<'s> {
                 e.add(
                     MissingStep,
                     "Object not in toggled on sink or in a teapot(SOAK)",
-                    format!("Object {} not in toggled on sink or in a teapot(SOAK)", f.name(o)),
+                    format!(
+                        "Object {} not in toggled on sink or in a teapot(SOAK)",
+                        f.name(o)
+                    ),
                 );
             }
             in_sink
         });
-        let checks = [self.high_level(o, Prop::Soaked, soak, true), self.interactivity(o), extra];
+        let checks = [
+            self.high_level(o, Prop::Soaked, soak, true),
+            self.interactivity(o),
+            extra,
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -806,7 +896,10 @@ impl<'s> World<'s> {
     }
 
     fn freeze(&mut self, errs: &mut Errs, o: usize, freeze: bool) -> bool {
-        let checks = [self.high_level(o, Prop::Frozen, freeze, true), self.interactivity(o)];
+        let checks = [
+            self.high_level(o, Prop::Frozen, freeze, true),
+            self.interactivity(o),
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -827,7 +920,11 @@ impl<'s> World<'s> {
             }
             ok
         });
-        let checks = [self.high_level(o, Prop::Cooked, true, true), self.interactivity(o), extra];
+        let checks = [
+            self.high_level(o, Prop::Cooked, true, true),
+            self.interactivity(o),
+            extra,
+        ];
         if !self.checked(&checks, errs) {
             return false;
         }

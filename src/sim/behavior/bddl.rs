@@ -115,7 +115,10 @@ impl Problem {
                     while let Some(t) = it.next() {
                         let t = t.atom().ok_or_else(|| malformed(group))?;
                         if t == "-" {
-                            let cat = it.next().and_then(Sexp::atom).ok_or_else(|| malformed(group))?;
+                            let cat = it
+                                .next()
+                                .and_then(Sexp::atom)
+                                .ok_or_else(|| malformed(group))?;
                             let objs = std::mem::take(&mut pending);
                             match p.objects.iter_mut().find(|(c, _)| c == cat) {
                                 Some(slot) => slot.1 = objs,
@@ -281,7 +284,10 @@ fn compile(p: &Problem, s: &Sexp, scope: &mut Bindings) -> Result<Cond, BddlErro
     let Sexp::List(items) = s else {
         return Err(malformed(s));
     };
-    let head = items.first().and_then(Sexp::atom).ok_or_else(|| malformed(s))?;
+    let head = items
+        .first()
+        .and_then(Sexp::atom)
+        .ok_or_else(|| malformed(s))?;
     let body = &items[1..];
     let sub = |i: usize, scope: &mut Bindings| -> Result<Cond, BddlError> {
         compile(p, body.get(i).ok_or_else(|| malformed(s))?, scope)
@@ -311,7 +317,10 @@ fn compile(p: &Problem, s: &Sexp, scope: &mut Bindings) -> Result<Cond, BddlErro
         "forn" => {
             let n = count(body.first(), s)?;
             let (label, cat) = iterable(body.get(1), s)?;
-            Cond::ForN(n, bind_each(p, &label, cat, None, scope, |scope| sub(2, scope))?)
+            Cond::ForN(
+                n,
+                bind_each(p, &label, cat, None, scope, |scope| sub(2, scope))?,
+            )
         }
         "forpairs" | "fornpairs" => {
             let off = usize::from(head == "fornpairs");
@@ -360,7 +369,10 @@ fn compile(p: &Problem, s: &Sexp, scope: &mut Bindings) -> Result<Cond, BddlErro
 fn iterable(s: Option<&Sexp>, whole: &Sexp) -> Result<(String, String), BddlError> {
     match s {
         Some(Sexp::List(v)) if v.len() == 3 && v[1].atom() == Some("-") => Ok((
-            v[0].atom().ok_or_else(|| malformed(whole))?.trim_matches('?').to_string(),
+            v[0].atom()
+                .ok_or_else(|| malformed(whole))?
+                .trim_matches('?')
+                .to_string(),
             v[2].atom().ok_or_else(|| malformed(whole))?.to_string(),
         )),
         _ => Err(malformed(whole)),
@@ -451,7 +463,11 @@ pub fn options(c: &Cond) -> Vec<Option_> {
                             options(&rows[r][c])
                         })
                         .collect();
-                    out.extend(truncated_product(&child, MAX_OPTIONS).into_iter().map(chain));
+                    out.extend(
+                        truncated_product(&child, MAX_OPTIONS)
+                            .into_iter()
+                            .map(chain),
+                    );
                 }
             }
             out
@@ -465,7 +481,11 @@ pub fn options(c: &Cond) -> Vec<Option_> {
                     let child: Vec<Vec<Option_>> = (0..*k)
                         .map(|i| options(&rows[pchoice[i]][qchoice[i]]))
                         .collect();
-                    out.extend(truncated_product(&child, MAX_OPTIONS).into_iter().map(chain));
+                    out.extend(
+                        truncated_product(&child, MAX_OPTIONS)
+                            .into_iter()
+                            .map(chain),
+                    );
                 }
             }
             out
@@ -695,7 +715,8 @@ mod tests {
 
     #[test]
     fn exists_goal_expands_per_object() {
-        let text = "(define (problem p) (:objects jar.n.01_1 jar.n.01_2 - jar.n.01 a.n.01_1 - a.n.01)
+        let text =
+            "(define (problem p) (:objects jar.n.01_1 jar.n.01_2 - jar.n.01 a.n.01_1 - a.n.01)
             (:init (open jar.n.01_1)) ; comment
             (:goal (and (exists (?jar.n.01 - jar.n.01) (not (inside ?a.n.01_1 ?jar.n.01))))))";
         let p = Problem::parse(text).unwrap();

@@ -112,8 +112,11 @@ impl GraphState {
         relations: &[(Rel, String, String)],
     ) -> GraphState {
         let names: Vec<String> = nodes.iter().map(|n| n.name.clone()).collect();
-        let index: HashMap<String, usize> =
-            names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
+        let index: HashMap<String, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i))
+            .collect();
         let mut attrs: Vec<Vec<(Prop, bool)>> = nodes
             .iter()
             .map(|n| n.props.iter().map(|&p| (p, false)).collect())
@@ -173,7 +176,15 @@ impl GraphState {
         let is_anc = |p: usize, c: usize| tele.get(&(c, p)).copied();
         let mut successors: Vec<(usize, Vec<usize>)> = urdf
             .iter()
-            .map(|&p| (p, urdf.iter().copied().filter(|&c| c != p && is_anc(p, c).is_some()).collect()))
+            .map(|&p| {
+                (
+                    p,
+                    urdf.iter()
+                        .copied()
+                        .filter(|&c| c != p && is_anc(p, c).is_some())
+                        .collect(),
+                )
+            })
             .collect();
         let mut levels: Vec<Vec<usize>> = Vec::new();
         while !successors.is_empty() {
@@ -350,8 +361,10 @@ impl GraphState {
     pub fn state_dict(&self) -> StateDict {
         let mut nodes: HashMap<String, NodeState> = HashMap::new();
         for (i, name) in self.names.iter().enumerate() {
-            let mut props: HashSet<String> =
-                self.attrs[i].iter().map(|(p, _)| p.name().to_string()).collect();
+            let mut props: HashSet<String> = self.attrs[i]
+                .iter()
+                .map(|(p, _)| p.name().to_string())
+                .collect();
             if self.in_tree(i) {
                 for p in ["inhandofrobot", "inlefthandofrobot", "inrighthandofrobot"] {
                     props.insert(p.to_string());
@@ -374,7 +387,13 @@ impl GraphState {
         let mut edges: Vec<(String, String, String)> = self
             .edges
             .iter()
-            .map(|&(a, b, r)| (self.names[a].clone(), r.name().to_string(), self.names[b].clone()))
+            .map(|&(a, b, r)| {
+                (
+                    self.names[a].clone(),
+                    r.name().to_string(),
+                    self.names[b].clone(),
+                )
+            })
             .collect();
         // Direct parents only: the official transitive-`inside` loop compares a
         // stale variable and never fires (with no edge at all it would raise;
@@ -387,7 +406,11 @@ impl GraphState {
                 Some(Link::Inside) => "inside",
                 None => continue,
             };
-            edges.push((self.names[i].clone(), rel.to_string(), self.names[p].clone()));
+            edges.push((
+                self.names[i].clone(),
+                rel.to_string(),
+                self.names[p].clone(),
+            ));
         }
         for name in &self.names {
             if name.contains("_part_") || !nodes[name].states.contains("sliced") {
@@ -405,7 +428,8 @@ impl GraphState {
                     .map(|(_, r, t)| (r.clone(), t.clone()))
                     .collect()
             };
-            let shared: HashSet<(String, String)> = of(&p0).intersection(&of(&p1)).cloned().collect();
+            let shared: HashSet<(String, String)> =
+                of(&p0).intersection(&of(&p1)).cloned().collect();
             edges.retain(|(f, _, _)| f != name);
             edges.extend(shared.into_iter().map(|(r, t)| (name.clone(), r, t)));
             nodes.get_mut(name).expect("node").states = states;
@@ -450,12 +474,22 @@ pub struct GoalCheck {
 }
 
 impl StateDict {
-    fn lit_holds(&self, lit: &Lit, ig: &dyn Fn(&str) -> Option<String>) -> Result<bool, CheckError> {
+    fn lit_holds(
+        &self,
+        lit: &Lit,
+        ig: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<bool, CheckError> {
         let tokens: Vec<String> = lit.tokens().iter().map(|s| s.to_string()).collect();
         let err_obj = || CheckError::UnknownObject(tokens.clone());
         let negated = tokens.iter().any(|t| t == "not");
         let body = if negated { &tokens[1..] } else { &tokens[..] };
-        let state = |s: &str| if s == "toggled_on" { "toggledon".to_string() } else { s.to_string() };
+        let state = |s: &str| {
+            if s == "toggled_on" {
+                "toggledon".to_string()
+            } else {
+                s.to_string()
+            }
+        };
         let v = match body.len() {
             2 => {
                 let node = ig(&body[1]).ok_or_else(err_obj)?;
@@ -514,7 +548,11 @@ impl StateDict {
             let Some(names) = names else { return false };
             match names.as_slice() {
                 [o] => {
-                    let st = if l.pred == "toggled_on" { "toggledon" } else { l.pred.as_str() };
+                    let st = if l.pred == "toggled_on" {
+                        "toggledon"
+                    } else {
+                        l.pred.as_str()
+                    };
                     self.nodes.get(o).is_some_and(|n| n.states.contains(st))
                 }
                 [a, b] => self.edges.contains(&(a.clone(), l.pred.clone(), b.clone())),

@@ -246,7 +246,9 @@ pub struct NodeInfo {
 
 fn ig_category(ig_name: &str) -> String {
     match ig_name.rfind('_') {
-        Some(i) if i + 1 < ig_name.len() && ig_name[i + 1..].bytes().all(|b| b.is_ascii_digit()) => {
+        Some(i)
+            if i + 1 < ig_name.len() && ig_name[i + 1..].bytes().all(|b| b.is_ascii_digit()) =>
+        {
             ig_name[..i].to_string()
         }
         _ => ig_name.to_string(),
@@ -494,7 +496,11 @@ fn initial_facts(
         }
         let objs: Option<Vec<&Object>> = args
             .iter()
-            .map(|a| ig_names.get(a).and_then(|ig| by_ig.get(ig.as_str()).copied()))
+            .map(|a| {
+                ig_names
+                    .get(a)
+                    .and_then(|ig| by_ig.get(ig.as_str()).copied())
+            })
             .collect();
         let Some(objs) = objs else { continue };
         if let Some(prop) = Prop::from_predicate(pred) {
