@@ -6,8 +6,9 @@
 //! modeling ([`transition`], both environments), driven by [`scorer::Scorer`];
 //! VirtualHome action sequencing ([`vh_action_sequencing`]) and subgoal
 //! decomposition ([`vh_subgoal`], with its TL parser [`vh_tl`]) over the
-//! simulator in `sim::virtualhome`. BEHAVIOR action sequencing and subgoal
-//! decomposition (issue #7) are not built yet.
+//! simulator in `sim::virtualhome`; BEHAVIOR action sequencing
+//! ([`bh_action_sequencing`], [`bh_simulated`]) over the symbolic simulator in
+//! `sim::behavior`. BEHAVIOR subgoal decomposition (issue #7) is not built yet.
 //! Scoring is synchronous and pure given the data (and, for transition
 //! modeling, Fast Downward's verdicts).
 //!
