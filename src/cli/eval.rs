@@ -2,7 +2,7 @@
 //! and metrics (`docs/CLI.md` gives the JSON shape).
 
 use super::{EvalArgs, Failure};
-use crate::data::{EaiData, Pair, Task};
+use crate::data::{EaiData, Env, Pair, Task};
 use crate::pddl::fast_downward::FastDownward;
 use crate::task::outputs::read_outputs;
 use crate::task::record::Verdict;
@@ -41,6 +41,13 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         report.scored,
         report.skipped.len()
     )?;
+    if pair.env == Env::Behavior && pair.task == Task::ActionSequencing {
+        writeln!(
+            out,
+            "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson); state/relation/total goal \
+             rates evaluate the BDDL goal on the final symbolic state (docs/ARCHITECTURE.md lists the deviations)"
+        )?;
+    }
     if let Some(c) = &report.official_crash {
         writeln!(
             out,
