@@ -132,3 +132,47 @@ fn scenes_match_the_reference_export() {
         diffs.join("\n")
     );
 }
+
+/// The initial graph check against the official one (`error_list_dict.json`,
+/// iGibson's physical initial state) on the 97 demos whose goal definitions
+/// agree: 352/355 goals with `:init` alone, 354/355 with the `extra_nextto` rule.
+#[test]
+fn initial_goal_check_against_the_official_error_list() {
+    use eaiw::data::{Env, InstanceData, Pair, Task};
+    let data = EaiData::fetch_and_open().unwrap();
+    let set = data
+        .pair(Pair::new(Env::Behavior, Task::SubgoalDecomposition))
+        .unwrap();
+    let count = |rules: InitRules| {
+        let (mut agree, mut total) = (0, 0);
+        for inst in set.iter() {
+            let InstanceData::BehaviorSubgoalDecomposition(sd) = &inst.data else {
+                panic!()
+            };
+            let scene = bh_scene::scene(&data, &inst.id.to_string(), rules).unwrap();
+            let terms: Vec<Vec<String>> = scene.goals.iter().map(|g| g.terms.clone()).collect();
+            if terms != sd.initial_check.subgoals {
+                continue;
+            }
+            let check = scene
+                .initial
+                .state_dict()
+                .check(&scene.goals, &|b| scene.ig(b).map(str::to_string))
+                .unwrap();
+            total += check.subgoal_success.len();
+            agree += check
+                .subgoal_success
+                .iter()
+                .zip(&sd.initial_check.subgoal_success)
+                .filter(|(a, b)| a == b)
+                .count();
+        }
+        (agree, total)
+    };
+    let only_init = InitRules {
+        extra_nextto: false,
+        ..InitRules::default()
+    };
+    assert_eq!(count(only_init), (352, 355));
+    assert_eq!(count(InitRules::default()), (354, 355));
+}
