@@ -1,14 +1,15 @@
-//! BEHAVIOR action sequencing (and, later, subgoal decomposition) as
-//! whole-file reports over the symbolic simulator: each reply is scored by
-//! [`bh_action_sequencing`] on its demo's scene and comes back as the shared
+//! BEHAVIOR action sequencing and subgoal decomposition as whole-file
+//! reports over the symbolic simulator: each reply is scored by
+//! [`bh_action_sequencing`] / [`bh_subgoal`] on its demo's scene and comes back as the shared
 //! [`InstanceRecord`] (goal checks as items, the step trace attached) and
 //! [`Report`] with the official summary keys.
 
 use super::bh_action_sequencing as bas;
+use super::bh_subgoal as bsd;
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
 use super::scorer::ScoreError;
 use super::{bh_scene, outputs::OutputEntry};
-use crate::data::{EaiData, Pair, Task};
+use crate::data::{EaiData, InstanceData, Pair, Task};
 use crate::sim::behavior::{InitRules, Scene};
 use serde_json::json;
 use std::collections::HashMap;
@@ -118,5 +119,124 @@ fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
         }),
         lenient: None,
         trace: serde_json::to_value(&r.steps).ok(),
+    }
+}
+
+/// The SD vocabulary of the package.
+pub fn sd_vocab(data: &EaiData) -> Result<bsd::SdVocab, ScoreError> {
+    Ok(data.package().read_json(
+        "behavior_eval/evaluation/subgoal_decomposition/resources/base_vocabulary.json",
+    )?)
+}
+
+/// Scores a subgoal-decomposition outputs file the official way: every one of
+/// the 100 demos, each with the first entry whose identifier contains its
+/// activity name (demos without one are `NotParseable`).
+pub fn subgoal_decomposition(
+    data: &EaiData,
+    pair: Pair,
+    entries: &[OutputEntry],
+    rules: InitRules,
+) -> Result<Report, ScoreError> {
+    debug_assert_eq!(pair.task, Task::SubgoalDecomposition);
+    let set = data.pair(pair)?;
+    let vocab = sd_vocab(data)?;
+    let mut rows = Vec::new();
+    for inst in set.iter() {
+        let InstanceData::BehaviorSubgoalDecomposition(sd) = &inst.data else {
+            continue;
+        };
+        let id = inst.id.to_string();
+        let scene = bh_scene::scene(data, &id, rules)?;
+        let reply = entries
+            .iter()
+            .find(|e| e.identifier.contains(&inst.task_name))
+            .map(|e| e.llm_output.as_deref());
+        let r = match reply {
+            Some(r) => bsd::score(&scene, &vocab, &id, r),
+            None => bsd::score(&scene, &vocab, &id, None),
+        };
+        rows.push((scene, r, sd));
+    }
+    let scored: Vec<bsd::Scored> = rows
+        .iter()
+        .map(|(scene, r, sd)| bsd::Scored {
+            result: r,
+            scene,
+            initial_subgoals: &sd.initial_check.subgoals,
+            initial_success: &sd.initial_check.subgoal_success,
+        })
+        .collect();
+    let metrics = bsd::summarize(&vocab, &scored);
+    let skipped = entries
+        .iter()
+        .filter(|e| !set.iter().any(|i| e.identifier.contains(&i.task_name)))
+        .map(|e| e.identifier.clone())
+        .collect();
+    Ok(Report {
+        env: pair.env,
+        task: pair.task,
+        scored: rows.len(),
+        skipped,
+        metrics,
+        instances: rows
+            .iter()
+            .map(|(scene, r, _)| sd_record(scene, r))
+            .collect(),
+        official_crash: None,
+        diagnostics: json!({
+            "simulator": "symbolic (no iGibson)",
+            "init_rules": rules,
+            "nondeterministic": rows.iter().filter(|(_, r, _)| r.nondeterministic).map(|(_, r, _)| r.identifier.clone()).collect::<Vec<_>>(),
+        }),
+    })
+}
+
+fn sd_record(scene: &Scene, r: &bsd::SdResult) -> InstanceRecord {
+    let verdict = match r.kind {
+        bsd::Kind::NotParseable => Verdict::FormatError,
+        _ => Verdict::Scored,
+    };
+    let items = (0..scene.goals.len())
+        .map(|i| {
+            let met = r
+                .goal_info
+                .as_ref()
+                .and_then(|g| g.subgoal_success.get(i))
+                .copied()
+                .unwrap_or(false);
+            if met {
+                ItemDiff::new("goal", goal_text(scene, i), MatchStatus::TruePositive, None)
+            } else {
+                ItemDiff::new(
+                    "goal",
+                    goal_text(scene, i),
+                    MatchStatus::FalseNegative,
+                    Some("goal_unmet"),
+                )
+            }
+        })
+        .collect();
+    let mut errors: Vec<String> = vec![format!("{:?}", r.kind)];
+    for e in &r.runtime_report {
+        for t in &e.error_type {
+            if !errors.contains(t) {
+                errors.push(t.clone());
+            }
+        }
+    }
+    InstanceRecord {
+        identifier: r.identifier.clone(),
+        success: r.success(),
+        verdict,
+        errors,
+        detail: Some(r.detail.clone()),
+        items,
+        counts: json!({"executable": r.executable, "nondeterministic": r.nondeterministic}),
+        lenient: None,
+        trace: serde_json::to_value(
+            json!({"actions": r.actions, "runtime_report": r.runtime_report}),
+        )
+        .ok(),
     }
 }

@@ -31,6 +31,7 @@ pub mod bh_action_sequencing;
 pub mod bh_goal;
 pub mod bh_scene;
 pub mod bh_simulated;
+pub mod bh_subgoal;
 pub mod lenient;
 pub mod logic_score;
 pub mod metrics;

@@ -20,8 +20,6 @@ pub enum ScoreError {
     Data(#[from] DataError),
     #[error(transparent)]
     Planner(#[from] PlannerError),
-    #[error("scoring {0} is not built yet (issue #7, the symbolic BEHAVIOR simulator)")]
-    NotBuilt(String),
     #[error("scene graph of {0}: {1}")]
     Scene(String, String),
 }
@@ -89,10 +87,12 @@ impl<'a> Scorer<'a> {
             (Env::Behavior, Task::ActionSequencing) => {
                 super::bh_simulated::action_sequencing(self.data, pair, entries, self.bh_rules)
             }
+            (Env::Behavior, Task::SubgoalDecomposition) => {
+                super::bh_simulated::subgoal_decomposition(self.data, pair, entries, self.bh_rules)
+            }
             (Env::VirtualHome, Task::SubgoalDecomposition) => {
                 super::vh_simulated::subgoal_decomposition(self.data, pair, entries)
             }
-            _ => Err(ScoreError::NotBuilt(pair.to_string())),
         }
     }
 

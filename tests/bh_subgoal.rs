@@ -1,0 +1,96 @@
+//! BEHAVIOR subgoal decomposition against the corpus of the official SD
+//! pipeline run on the symbolic shim (`../shared/parity/behavior/subgoal_decomposition`):
+//! every variant's summary, and per demo the category, success, goal check
+//! and runtime error types.
+
+mod parity_common;
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::task::outputs::read_outputs;
+use eaiw::task::scorer::Scorer;
+use serde_json::{Value, json};
+
+const VARIANTS: [&str; 8] = [
+    "human_derived",
+    "missing_subgoal",
+    "hallucinated_object",
+    "unknown_primitive",
+    "wrong_param_length",
+    "malformed",
+    "empty_response",
+    "with_quantifier",
+];
+
+/// The category and the runtime error types of an official `info` string.
+fn official_info(info: &str) -> (String, Vec<String>) {
+    let kind = info
+        .trim_start_matches("('")
+        .split('\'')
+        .next()
+        .unwrap_or("")
+        .to_string();
+    let re = regex::Regex::new(r"'error_type': \['([A-Za-z_.]+)'\]").unwrap();
+    let types = re.captures_iter(info).map(|c| c[1].to_string()).collect();
+    (kind, types)
+}
+
+#[test]
+fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
+    let Some(root) = parity_common::shared("parity/behavior/subgoal_decomposition") else {
+        return;
+    };
+    let data = EaiData::fetch_and_open().unwrap();
+    let scorer = Scorer::new(&data, None);
+    let mut diffs = Vec::new();
+    for v in VARIANTS {
+        let dir = root.join(v);
+        let entries = read_outputs(&dir.join(format!("responses/{v}_outputs.json"))).unwrap();
+        let report = scorer
+            .score(
+                Pair::new(Env::Behavior, Task::SubgoalDecomposition),
+                &entries,
+            )
+            .unwrap();
+        let log = parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/log/{v}.json")),
+        );
+        for rec in &report.instances {
+            let want = &log[&rec.identifier];
+            let (kind, types) = official_info(want["info"].as_str().unwrap_or(""));
+            let trace = rec.trace.clone().unwrap_or(Value::Null);
+            let got_types: Vec<String> = trace["runtime_report"]
+                .as_array()
+                .map(|a| a.as_slice())
+                .unwrap_or(&[])
+                .iter()
+                .flat_map(|e| e["error_type"].as_array().cloned().unwrap_or_default())
+                .map(|t| t.as_str().unwrap().to_string())
+                .collect();
+            let got_goal: Vec<bool> = rec
+                .items
+                .iter()
+                .map(|i| i.status == eaiw::task::record::MatchStatus::TruePositive)
+                .collect();
+            let want_goal: Vec<bool> = match want["goal_info"]["subgoal_success"].as_array() {
+                Some(a) => a.iter().map(|b| b.as_bool().unwrap()).collect(),
+                None => vec![false; got_goal.len()],
+            };
+            let got = json!([rec.errors[0], rec.success, got_goal, got_types]);
+            let want = json!([kind, want["success"], want_goal, types]);
+            if got != want {
+                diffs.push(format!("{v} {}: got {got} want {want}", rec.identifier));
+            }
+        }
+        let summary = parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/summary/{v}.json")),
+        );
+        let s = summary.get("summary").cloned().unwrap_or(summary);
+        parity_common::compare(&s, &report.metrics, v, &mut diffs);
+    }
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
