@@ -41,7 +41,12 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         report.scored,
         report.skipped.len()
     )?;
-    if pair.env == Env::Behavior && pair.task == Task::ActionSequencing {
+    if pair.env == Env::Behavior
+        && matches!(
+            pair.task,
+            Task::ActionSequencing | Task::SubgoalDecomposition
+        )
+    {
         writeln!(
             out,
             "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson); state/relation/total goal \

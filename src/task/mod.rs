@@ -7,8 +7,8 @@
 //! VirtualHome action sequencing ([`vh_action_sequencing`]) and subgoal
 //! decomposition ([`vh_subgoal`], with its TL parser [`vh_tl`]) over the
 //! simulator in `sim::virtualhome`; BEHAVIOR action sequencing
-//! ([`bh_action_sequencing`], [`bh_simulated`]) over the symbolic simulator in
-//! `sim::behavior`. BEHAVIOR subgoal decomposition (issue #7) is not built yet.
+//! ([`bh_action_sequencing`]) and subgoal decomposition ([`bh_subgoal`]),
+//! reported by [`bh_simulated`], over the symbolic simulator in `sim::behavior`.
 //! Scoring is synchronous and pure given the data (and, for transition
 //! modeling, Fast Downward's verdicts).
 //!
