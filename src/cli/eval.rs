@@ -47,10 +47,15 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             Task::ActionSequencing | Task::SubgoalDecomposition
         )
     {
+        let goals = if pair.task == Task::ActionSequencing {
+            "; state/relation/total goal rates evaluate the BDDL goal on the final symbolic state"
+        } else {
+            ""
+        };
         writeln!(
             out,
-            "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson); state/relation/total goal \
-             rates evaluate the BDDL goal on the final symbolic state (docs/ARCHITECTURE.md lists the deviations)"
+            "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson){goals} \
+             (docs/ARCHITECTURE.md lists the deviations)"
         )?;
     }
     if let Some(c) = &report.official_crash {
