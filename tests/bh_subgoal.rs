@@ -94,3 +94,40 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
         diffs.join("\n")
     );
 }
+
+/// `eaiw eval --json` on real model outputs equals the official SD pipeline on the symbolic shim.
+#[test]
+fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
+    let Some(input) =
+        parity_common::shared("peer-outputs/v2/behavior_subgoal_decomposition_outputs.json")
+    else {
+        return;
+    };
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "behavior",
+            "--task",
+            "subgoal_decomposition",
+            "--json",
+            "--outputs",
+        ])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let want = parity_common::read_json(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected/bh_subgoal_decomposition_peer_v2_summary.json"),
+    );
+    let mut diffs = Vec::new();
+    parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
+    assert!(diffs.is_empty(), "{diffs:?}");
+    assert_eq!(report["diagnostics"]["nondeterministic"], json!([]));
+}
