@@ -131,3 +131,75 @@ fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     assert!(diffs.is_empty(), "{diffs:?}");
     assert_eq!(report["diagnostics"]["nondeterministic"], json!([]));
 }
+
+/// One plan per official behaviour, on package data only.
+#[test]
+fn plans_hit_each_official_category() {
+    use eaiw::sim::behavior::InitRules;
+    use eaiw::task::bh_subgoal::{Kind, score};
+    use eaiw::task::{bh_scene, bh_simulated};
+    let data = EaiData::fetch_and_open().unwrap();
+    let vocab = bh_simulated::sd_vocab(&data).unwrap();
+    let run = |demo: &str, plan: &str| {
+        let scene = bh_scene::scene(&data, demo, InitRules::default()).unwrap();
+        score(&scene, &vocab, demo, Some(plan))
+    };
+    let cars = "waxing_cars_or_other_vehicles_0_Ihlen_0_int_0_2021-10-25_23-03-46";
+    let ok = run(
+        cars,
+        r#"{"output": ["holds_rh(rag.52)", "not dusty(car.50)"]}"#,
+    );
+    assert_eq!(ok.kind, Kind::Correct);
+    assert_eq!(
+        ok.actions,
+        vec![
+            ("RIGHT_GRASP".to_string(), "rag_52".to_string()),
+            ("CLEAN".to_string(), "car_50".to_string())
+        ]
+    );
+    // Quantified lines and lines naming the agent are dropped before parsing.
+    let q = run(
+        cars,
+        r#"{"output": ["holds_rh(rag.52)", "forall(x, not open(x))", "not dusty(car.50)", "nextto(agent.0, car.50)"]}"#,
+    );
+    assert_eq!(q.kind, Kind::Correct);
+    let half = run(cars, r#"{"output": ["holds_rh(rag.52)"]}"#);
+    assert_eq!(half.kind, Kind::GoalUnreachable);
+    assert_eq!(
+        half.runtime_report.last().unwrap().error_type,
+        ["ErrorType.GOAL_FAILED"]
+    );
+    for (plan, kind) in [
+        ("", Kind::NotParseable),
+        (r#"{"output": "holds_rh(rag.52)"}"#, Kind::NotParseable),
+        (r#"{"output": ["teleported(car.50)"]}"#, Kind::Hallucination),
+        (
+            r#"{"output": ["holds_rh(unicorn.0)"]}"#,
+            Kind::Hallucination,
+        ),
+    ] {
+        assert_eq!(run(cars, plan).kind, kind, "{plan}");
+    }
+    let arity = run(cars, r#"{"output": ["inside(car.50)"]}"#);
+    assert!(arity.hallucination.unwrap().param_length);
+    // Both hands full: "not dusty" releases the right hand (the cleaning tool) first.
+    let chair = run(
+        "cleaning_high_chair_0_Wainscott_0_int_0_2021-06-05_18-03-15",
+        r#"{"output": ["open(bottom_cabinet_no_top.80)", "holds_rh(paper_towel.0)", "holds_lh(highchair.0)", "not dusty(highchair.0)"]}"#,
+    );
+    assert_eq!(chair.kind, Kind::Runtime);
+    assert!(!chair.executable);
+    assert_eq!(
+        chair.actions.last().unwrap(),
+        &("RIGHT_RELEASE".to_string(), "paper_towel_0".to_string())
+    );
+}
+
+#[test]
+fn tl_names_replace_the_last_underscore() {
+    use eaiw::task::bh_subgoal::tl_name;
+    assert_eq!(tl_name("fridge_97"), "fridge.97");
+    assert_eq!(tl_name("peach_0_part_1"), "peach_0_part.1");
+    assert_eq!(tl_name("room_floor_kitchen_0"), "room_floor_kitchen.0");
+    assert_eq!(tl_name("toggled_thing_0"), "toggledon");
+}
