@@ -230,8 +230,6 @@ pub struct Scene {
     pub nodes: Vec<NodeInfo>,
     pub initial: GraphState,
     pub goals: Vec<Goal>,
-    /// `:init` literals rendered as the official prompt's lines (iGibson names).
-    pub init_terms: Vec<Vec<String>>,
     pub rules: InitRules,
 }
 
@@ -409,17 +407,6 @@ impl Scene {
             .map(|g| Goal::compile(&problem, g))
             .collect::<Result<Vec<_>, _>>()
             .map_err(bddl_err)?;
-        let init_terms = problem
-            .init
-            .iter()
-            .map(|l| {
-                let mut t = Vec::new();
-                l.flatten(&mut t);
-                t.into_iter()
-                    .map(|w| ig_names.get(&w).cloned().unwrap_or(w))
-                    .collect()
-            })
-            .collect();
         Ok(Scene {
             demo: demo.to_string(),
             objects,
@@ -427,7 +414,6 @@ impl Scene {
             nodes,
             initial,
             goals,
-            init_terms,
             rules,
         })
     }
