@@ -11,7 +11,7 @@
 //! library for every instance of its pair (the variables are the expensive part).
 
 use eaiw::data::{EaiData, Env, Pair, Task};
-use eaiw::template::official::{organizers_template, variables_are_extracted};
+use eaiw::template::official::organizers_template;
 use eaiw::template::{Library, Variables};
 
 fn normalized(text: &str) -> Vec<String> {
@@ -62,6 +62,8 @@ struct Counts {
     variables_match: usize,
     total: usize,
     first_diff: Option<(String, String, String)>,
+    /// Every instance whose prompt differs beyond set order.
+    differing: Vec<String>,
 }
 
 fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>) -> Counts {
@@ -77,6 +79,7 @@ fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>
         per_variable: Vec::new(),
         total: 0,
         first_diff: None,
+        differing: Vec::new(),
     };
     let mut fixed_texts: Vec<(Vec<String>, usize)> = Vec::new();
     for inst in set.iter() {
@@ -86,10 +89,7 @@ fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>
                 .unwrap_or_else(|e| panic!("{}: {e}", t.file));
             ok[k] += 1;
         }
-        let Some(organizers) = organizers
-            .as_ref()
-            .filter(|_| !variables_are_extracted(pair))
-        else {
+        let Some(organizers) = organizers.as_ref() else {
             continue;
         };
         let ours = organizers
@@ -146,7 +146,8 @@ fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>
             c.up_to_order += 1;
         } else if normalized(&ours) == normalized(&official.user) {
             c.up_to_order += 1;
-        } else if c.first_diff.is_none() {
+        } else {
+            c.differing.push(inst.id.to_string());
             if let Ok(dir) = std::env::var("EAIW_PARITY_DUMP") {
                 let stem = format!("{dir}/{}_{}", pair.file_stem(), inst.id);
                 std::fs::write(format!("{stem}.ours"), &ours).expect("dump");
@@ -164,7 +165,8 @@ fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>
                 .find(|l| !a.contains(l))
                 .cloned()
                 .unwrap_or_default();
-            c.first_diff = Some((inst.id.to_string(), only_ours, only_theirs));
+            c.first_diff
+                .get_or_insert((inst.id.to_string(), only_ours, only_theirs));
         }
     }
     c.variables_match = fixed_texts.iter().map(|(_, n)| *n).max().unwrap_or(0);
@@ -185,10 +187,8 @@ fn organizers_templates_filled_with_our_variables_reproduce_the_package_prompts(
     let only = std::env::var("EAIW_PARITY_PAIR").ok();
     for pair in Pair::all().filter(|p| only.as_ref().is_none_or(|o| *o == p.file_stem())) {
         let c = compare(&data, pair, &lib, &mut rendered);
-        if variables_are_extracted(pair) || c.total == 0 {
-            println!(
-                "{pair}: nothing to compare (no package prompts, or variables read back from them)"
-            );
+        if c.total == 0 {
+            println!("{pair}: nothing to compare (no package prompts)");
             continue;
         }
         println!(
@@ -198,10 +198,20 @@ fn organizers_templates_filled_with_our_variables_reproduce_the_package_prompts(
         for (name, exact, up_to_order, n) in &c.per_variable {
             println!("  {name}: byte-exact {exact}/{n}, up to set order {up_to_order}/{n}");
         }
+        if !c.differing.is_empty() {
+            println!("  differing: {}", c.differing.join(", "));
+        }
         if let Some((id, ours, theirs)) = &c.first_diff {
             println!("  first difference at {id}:\n    ours:   {ours}\n    theirs: {theirs}");
         }
-        if c.variables_match.max(c.up_to_order) != c.total {
+        // Measured with eai-eval 1.0.5: three BEHAVIOR subgoal prompts were
+        // generated from an older BDDL goal (templates/README.md, exception 5).
+        let known_stale = if pair == Pair::new(Env::Behavior, Task::SubgoalDecomposition) {
+            3
+        } else {
+            0
+        };
+        if c.variables_match.max(c.up_to_order) + known_stale < c.total {
             failures.push(pair.to_string());
         }
         if pair == Pair::new(Env::Behavior, Task::TransitionModeling) {

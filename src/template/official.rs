@@ -21,16 +21,6 @@ pub struct OrganizersTemplate {
     body: Body,
 }
 
-/// Whether the pair's organizers' variables are read back from the package's
-/// prompts rather than computed (so comparing them with those prompts proves nothing).
-pub fn variables_are_extracted(pair: Pair) -> bool {
-    pair.env == Env::Behavior
-        && matches!(
-            pair.task,
-            Task::SubgoalDecomposition | Task::ActionSequencing
-        )
-}
-
 /// Where a pair's organizers' template lives and how it is filled.
 struct Source {
     member: &'static str,
@@ -104,8 +94,6 @@ fn source(pair: Pair) -> Option<Source> {
             constant: Some("prompt1"),
             markers: None,
         },
-        // Their variables need iGibson's BDDL→iGibson name mapping; they are read
-        // back out of the package's prompts instead (see vars::behavior).
         (Behavior, SubgoalDecomposition) => Source {
             member: "behavior_eval/evaluation/subgoal_decomposition/resources/prompt_template/meta_prompt.py",
             constant: Some("target_task_info"),

@@ -1,42 +1,35 @@
 //! BEHAVIOR variables: goal interpretation's objects, initial literals and
-//! instruction JSON; transition modeling's action skeletons; the BDDL views
-//! our templates use for subgoal decomposition and action sequencing.
-//!
-//! Not computed: the organizers' action-sequencing and subgoal variables
-//! (`init_state`, `target_state`, `obj_list`, TL names) need the BDDL→iGibson
-//! name mapping that iGibson computes at load time. They are read back out of
-//! the package's pre-generated prompt of the instance with the organizers'
-//! template ([`Body::extract`](crate::template::Body::extract)).
+//! instruction JSON; transition modeling's action skeletons; the organizers'
+//! action-sequencing and subgoal variables ([`super::bh_organizers`]) and the
+//! BDDL views our templates use for those two tasks.
 
+use super::bh_organizers::OrganizersVars;
 use super::{Vars, definition_text, predicates_block};
 use crate::data::*;
 use crate::template::pyrepr::{Py, json_dumps_indent4};
 use serde_json::json;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 pub(super) struct Shared {
-    task: Task,
-    /// The organizers' template, for reading their variables back out of their prompts.
-    organizers: Option<crate::template::official::OrganizersTemplate>,
+    /// Action sequencing's instances, whose prompts carry the BDDL → iGibson
+    /// name mapping (both action sequencing and subgoal decomposition need it).
+    mapping_source: Option<Arc<InstanceSet>>,
     gold: HashMap<String, ActionDefinition>,
     predicates: String,
 }
 
 impl Shared {
     pub(super) fn load(data: &EaiData, task: Task) -> Result<Self, DataError> {
-        let pair = Pair::new(Env::Behavior, task);
-        let organizers = if crate::template::official::variables_are_extracted(pair) {
-            crate::template::official::organizers_template(data, pair).map_err(|e| {
-                data.package()
-                    .format_error(&e.at.file, format!("the organizers' template: {e}"))
-            })?
-        } else {
-            None
+        let mapping_source = match task {
+            Task::ActionSequencing | Task::SubgoalDecomposition => {
+                Some(data.pair(Pair::new(Env::Behavior, Task::ActionSequencing))?)
+            }
+            _ => None,
         };
         Ok(if task == Task::TransitionModeling {
             Shared {
-                task,
-                organizers,
+                mapping_source,
                 gold: data
                     .gold_actions(Env::Behavior)?
                     .into_iter()
@@ -46,8 +39,7 @@ impl Shared {
             }
         } else {
             Shared {
-                task,
-                organizers,
+                mapping_source,
                 gold: HashMap::new(),
                 predicates: String::new(),
             }
@@ -60,33 +52,53 @@ impl Shared {
         inst: &Instance,
         vars: &mut Vars,
     ) -> Result<(), DataError> {
-        if let Some(t) = &self.organizers {
-            let prompt = inst.official_prompt.as_ref().map(|p| p.user.as_str());
-            let values = prompt
-                .and_then(|p| t.extract_after_preamble(p))
-                .ok_or_else(|| {
-                    data.package().format_error(
-                        &t.member,
-                        format!(
-                            "the package's {} prompt of {} does not have this template's shape",
-                            self.task, inst.id
-                        ),
-                    )
-                })?;
-            for (name, value) in values {
-                if name != "task_name" {
-                    vars.set(&name, value);
-                }
-            }
-        }
         match &inst.data {
             InstanceData::BehaviorGoalInterpretation(g) => fill_goals(inst, g, vars),
-            InstanceData::BehaviorSubgoalDecomposition(s) => fill_bddl(&s.bddl, vars),
-            InstanceData::BehaviorActionSequencing(a) => fill_bddl(&a.bddl, vars),
+            InstanceData::BehaviorSubgoalDecomposition(s) => {
+                let o = self.organizers(data, inst, &s.bddl)?;
+                vars.set("relevant_objects", o.relevant_objects());
+                vars.set("initial_states", o.initial_states());
+                vars.set("goal_states", o.goal_states());
+                fill_bddl(&s.bddl, vars)
+            }
+            InstanceData::BehaviorActionSequencing(a) => {
+                let o = self.organizers(data, inst, &a.bddl)?;
+                vars.set("init_state", o.init_state());
+                vars.set("target_state", o.target_state());
+                vars.set("obj_list", o.obj_list());
+                fill_bddl(&a.bddl, vars)
+            }
             InstanceData::BehaviorTransitionModeling(t) => self.fill_transition(t, vars),
             _ => unreachable!("a BEHAVIOR pair has BEHAVIOR data"),
         }
         Ok(())
+    }
+
+    /// The organizers' variables of `inst`, with the name mapping of its demo's
+    /// action-sequencing prompt.
+    fn organizers(
+        &self,
+        data: &EaiData,
+        inst: &Instance,
+        bddl: &Bddl,
+    ) -> Result<OrganizersVars, DataError> {
+        const AS_PROMPTS: &str =
+            "behavior_eval/evaluation/action_sequencing/resources/prompts/helm_prompts.json";
+        let demo = inst.id.to_string();
+        let prompt = self
+            .mapping_source
+            .as_ref()
+            .and_then(|set| set.get(&demo))
+            .and_then(|i| i.official_prompt.as_ref())
+            .map(|p| p.user.as_str())
+            .ok_or_else(|| {
+                data.package()
+                    .format_error(AS_PROMPTS, format!("{demo}: no action-sequencing prompt"))
+            })?;
+        OrganizersVars::new(&bddl.problem, prompt).map_err(|e| {
+            data.package()
+                .format_error(AS_PROMPTS, format!("{demo}: {e}"))
+        })
     }
 
     fn fill_transition(&self, t: &BhTransition, vars: &mut Vars) {

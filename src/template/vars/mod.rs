@@ -4,6 +4,7 @@
 //! [`Variables`] computes them per instance from the typed data.
 
 mod behavior;
+mod bh_organizers;
 mod virtualhome;
 
 use crate::data::{DataError, EaiData, Env, Instance, Pair, Task};
@@ -329,14 +330,17 @@ pub struct Variables<'a> {
 }
 
 enum Shared {
-    VirtualHome(virtualhome::Shared),
+    /// Boxed: its tables are much larger than BEHAVIOR's.
+    VirtualHome(Box<virtualhome::Shared>),
     Behavior(behavior::Shared),
 }
 
 impl<'a> Variables<'a> {
     pub fn new(data: &'a EaiData, pair: Pair) -> Result<Self, DataError> {
         let shared = match pair.env {
-            Env::VirtualHome => Shared::VirtualHome(virtualhome::Shared::load(data, pair.task)?),
+            Env::VirtualHome => {
+                Shared::VirtualHome(Box::new(virtualhome::Shared::load(data, pair.task)?))
+            }
             Env::Behavior => Shared::Behavior(behavior::Shared::load(data, pair.task)?),
         };
         Ok(Variables { data, pair, shared })
