@@ -1,0 +1,205 @@
+//! BEHAVIOR subgoal decomposition against the corpus of the official SD
+//! pipeline run on the symbolic shim (`../shared/parity/behavior/subgoal_decomposition`):
+//! every variant's summary, and per demo the category, success, goal check
+//! and runtime error types.
+
+mod parity_common;
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::task::outputs::read_outputs;
+use eaiw::task::scorer::Scorer;
+use serde_json::{Value, json};
+
+const VARIANTS: [&str; 8] = [
+    "human_derived",
+    "missing_subgoal",
+    "hallucinated_object",
+    "unknown_primitive",
+    "wrong_param_length",
+    "malformed",
+    "empty_response",
+    "with_quantifier",
+];
+
+/// The category and the runtime error types of an official `info` string.
+fn official_info(info: &str) -> (String, Vec<String>) {
+    let kind = info
+        .trim_start_matches("('")
+        .split('\'')
+        .next()
+        .unwrap_or("")
+        .to_string();
+    let re = regex::Regex::new(r"'error_type': \['([A-Za-z_.]+)'\]").unwrap();
+    let types = re.captures_iter(info).map(|c| c[1].to_string()).collect();
+    (kind, types)
+}
+
+#[test]
+fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
+    let Some(root) = parity_common::shared("parity/behavior/subgoal_decomposition") else {
+        return;
+    };
+    let data = EaiData::fetch_and_open().unwrap();
+    let scorer = Scorer::new(&data, None);
+    let mut diffs = Vec::new();
+    for v in VARIANTS {
+        let dir = root.join(v);
+        let entries = read_outputs(&dir.join(format!("responses/{v}_outputs.json"))).unwrap();
+        let report = scorer
+            .score(
+                Pair::new(Env::Behavior, Task::SubgoalDecomposition),
+                &entries,
+            )
+            .unwrap();
+        let log = parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/log/{v}.json")),
+        );
+        for rec in &report.instances {
+            let want = &log[&rec.identifier];
+            let (kind, types) = official_info(want["info"].as_str().unwrap_or(""));
+            let trace = rec.trace.clone().unwrap_or(Value::Null);
+            let got_types: Vec<String> = trace["runtime_report"]
+                .as_array()
+                .map(|a| a.as_slice())
+                .unwrap_or(&[])
+                .iter()
+                .flat_map(|e| e["error_type"].as_array().cloned().unwrap_or_default())
+                .map(|t| t.as_str().unwrap().to_string())
+                .collect();
+            let got_goal: Vec<bool> = rec
+                .items
+                .iter()
+                .map(|i| i.status == eaiw::task::record::MatchStatus::TruePositive)
+                .collect();
+            let want_goal: Vec<bool> = match want["goal_info"]["subgoal_success"].as_array() {
+                Some(a) => a.iter().map(|b| b.as_bool().unwrap()).collect(),
+                None => vec![false; got_goal.len()],
+            };
+            let got = json!([rec.errors[0], rec.success, got_goal, got_types]);
+            let want = json!([kind, want["success"], want_goal, types]);
+            if got != want {
+                diffs.push(format!("{v} {}: got {got} want {want}", rec.identifier));
+            }
+        }
+        let summary = parity_common::read_json(
+            &dir.join(format!("official_code_symbolic_output/summary/{v}.json")),
+        );
+        let s = summary.get("summary").cloned().unwrap_or(summary);
+        parity_common::compare(&s, &report.metrics, v, &mut diffs);
+    }
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
+
+/// `eaiw eval --json` on real model outputs equals the official SD pipeline on the symbolic shim.
+#[test]
+fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
+    let Some(input) =
+        parity_common::shared("peer-outputs/v2/behavior_subgoal_decomposition_outputs.json")
+    else {
+        return;
+    };
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "eval",
+            "--env",
+            "behavior",
+            "--task",
+            "subgoal_decomposition",
+            "--json",
+            "--outputs",
+        ])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let want = parity_common::read_json(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected/bh_subgoal_decomposition_peer_v2_summary.json"),
+    );
+    let mut diffs = Vec::new();
+    parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
+    assert!(diffs.is_empty(), "{diffs:?}");
+    assert_eq!(report["diagnostics"]["nondeterministic"], json!([]));
+}
+
+/// One plan per official behaviour, on package data only.
+#[test]
+fn plans_hit_each_official_category() {
+    use eaiw::sim::behavior::InitRules;
+    use eaiw::task::bh_subgoal::{Kind, score};
+    use eaiw::task::{bh_scene, bh_simulated};
+    let data = EaiData::fetch_and_open().unwrap();
+    let vocab = bh_simulated::sd_vocab(&data).unwrap();
+    let run = |demo: &str, plan: &str| {
+        let scene = bh_scene::scene(&data, demo, InitRules::default()).unwrap();
+        score(&scene, &vocab, demo, Some(plan))
+    };
+    let cars = "waxing_cars_or_other_vehicles_0_Ihlen_0_int_0_2021-10-25_23-03-46";
+    let ok = run(
+        cars,
+        r#"{"output": ["holds_rh(rag.52)", "not dusty(car.50)"]}"#,
+    );
+    assert_eq!(ok.kind, Kind::Correct);
+    assert_eq!(
+        ok.actions,
+        vec![
+            ("RIGHT_GRASP".to_string(), "rag_52".to_string()),
+            ("CLEAN".to_string(), "car_50".to_string())
+        ]
+    );
+    // Quantified lines and lines naming the agent are dropped before parsing.
+    let q = run(
+        cars,
+        r#"{"output": ["holds_rh(rag.52)", "forall(x, not open(x))", "not dusty(car.50)", "nextto(agent.0, car.50)"]}"#,
+    );
+    assert_eq!(q.kind, Kind::Correct);
+    let half = run(cars, r#"{"output": ["holds_rh(rag.52)"]}"#);
+    assert_eq!(half.kind, Kind::GoalUnreachable);
+    assert_eq!(
+        half.runtime_report.last().unwrap().error_type,
+        ["ErrorType.GOAL_FAILED"]
+    );
+    for (plan, kind) in [
+        ("", Kind::NotParseable),
+        (r#"{"output": "holds_rh(rag.52)"}"#, Kind::NotParseable),
+        (r#"{"output": ["teleported(car.50)"]}"#, Kind::Hallucination),
+        (
+            r#"{"output": ["holds_rh(unicorn.0)"]}"#,
+            Kind::Hallucination,
+        ),
+    ] {
+        assert_eq!(run(cars, plan).kind, kind, "{plan}");
+    }
+    let arity = run(cars, r#"{"output": ["inside(car.50)"]}"#);
+    assert!(arity.hallucination.unwrap().param_length);
+    // Both hands full: "not dusty" releases the right hand (the cleaning tool) first.
+    let chair = run(
+        "cleaning_high_chair_0_Wainscott_0_int_0_2021-06-05_18-03-15",
+        r#"{"output": ["open(bottom_cabinet_no_top.80)", "holds_rh(paper_towel.0)", "holds_lh(highchair.0)", "not dusty(highchair.0)"]}"#,
+    );
+    assert_eq!(chair.kind, Kind::Runtime);
+    assert!(!chair.executable);
+    assert_eq!(
+        chair.actions.last().unwrap(),
+        &("RIGHT_RELEASE".to_string(), "paper_towel_0".to_string())
+    );
+}
+
+#[test]
+fn tl_names_replace_the_last_underscore() {
+    use eaiw::task::bh_subgoal::tl_name;
+    assert_eq!(tl_name("fridge_97"), "fridge.97");
+    assert_eq!(tl_name("peach_0_part_1"), "peach_0_part.1");
+    assert_eq!(tl_name("room_floor_kitchen_0"), "room_floor_kitchen.0");
+    assert_eq!(tl_name("toggled_thing_0"), "toggledon");
+}
