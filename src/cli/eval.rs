@@ -5,7 +5,7 @@
 
 use super::{EvalArgs, Failure};
 use crate::data::InstanceId;
-use crate::data::{EaiData, Pair, Task};
+use crate::data::{EaiData, Env, Pair, Task};
 use crate::llm::{Reply, Usage};
 use crate::pddl::fast_downward::FastDownward;
 use crate::session::summary::{apply_exclusions, of_report};
@@ -74,6 +74,23 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         report.scored,
         report.skipped.len()
     )?;
+    if pair.env == Env::Behavior
+        && matches!(
+            pair.task,
+            Task::ActionSequencing | Task::SubgoalDecomposition
+        )
+    {
+        let goals = if pair.task == Task::ActionSequencing {
+            "; state/relation/total goal rates evaluate the BDDL goal on the final symbolic state"
+        } else {
+            ""
+        };
+        writeln!(
+            out,
+            "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson){goals} \
+             (docs/ARCHITECTURE.md lists the deviations)"
+        )?;
+    }
     if let Some(c) = &report.official_crash {
         writeln!(
             out,
@@ -112,10 +129,18 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         )?;
     }
     if !report.skipped.is_empty() {
+        const SHOWN: usize = 8;
+        let more = report.skipped.len().saturating_sub(SHOWN);
         writeln!(
             out,
-            "skipped (no ground truth or superseded): {}",
-            report.skipped.join(", ")
+            "skipped {} (no ground truth or superseded): {}{}",
+            report.skipped.len(),
+            report.skipped[..report.skipped.len().min(SHOWN)].join(", "),
+            if more > 0 {
+                format!(", … and {more} more (all of them: --json)")
+            } else {
+                String::new()
+            }
         )?;
     }
     Ok(())

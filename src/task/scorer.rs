@@ -8,6 +8,7 @@ use super::record::{InstanceRecord, Report, Verdict};
 use super::{bh_goal, lenient, transition, vh_goal};
 use crate::data::{DataError, EaiData, Env, InstanceData, Pair, Task};
 use crate::pddl::fast_downward::{FastDownward, PlannerError};
+use crate::sim::behavior::InitRules;
 use serde_json::{Value, json};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
@@ -19,8 +20,6 @@ pub enum ScoreError {
     Data(#[from] DataError),
     #[error(transparent)]
     Planner(#[from] PlannerError),
-    #[error("scoring {0} is not built yet (issue #7, the symbolic BEHAVIOR simulator)")]
-    NotBuilt(String),
     #[error("scene graph of {0}: {1}")]
     Scene(String, String),
 }
@@ -41,6 +40,7 @@ pub struct Scorer<'a> {
     data: &'a EaiData,
     planner: Option<FastDownward>,
     names: Mutex<HashMap<String, NameMap>>,
+    bh_rules: InitRules,
 }
 
 impl<'a> Scorer<'a> {
@@ -49,18 +49,29 @@ impl<'a> Scorer<'a> {
             data,
             planner,
             names: Mutex::new(HashMap::new()),
+            bh_rules: InitRules::default(),
         }
+    }
+
+    /// The initial-state rules of the symbolic BEHAVIOR scenes (all on by default).
+    pub fn with_init_rules(mut self, rules: InitRules) -> Self {
+        self.bh_rules = rules;
+        self
     }
 
     fn name_map(&self, file_id: &str) -> Result<Arc<Vec<(String, i64)>>, ScoreError> {
         if let Some(m) = self.names.lock().expect("name cache").get(file_id) {
             return Ok(m.clone());
         }
-        let scene = self.data.vh_scene_json(file_id)?;
-        let map = Arc::new(
-            super::vh_names::name_to_id(&scene)
-                .map_err(|e| ScoreError::Scene(file_id.to_string(), e.to_string()))?,
-        );
+        let map = Arc::new(self.data.derived().get_or(
+            super::vh_names::CACHE_KIND,
+            file_id,
+            || {
+                let scene = self.data.vh_scene_json(file_id)?;
+                super::vh_names::name_to_id(&scene)
+                    .map_err(|e| ScoreError::Scene(file_id.to_string(), e.to_string()))
+            },
+        )?);
         self.names
             .lock()
             .expect("name cache")
@@ -77,10 +88,15 @@ impl<'a> Scorer<'a> {
             (Env::VirtualHome, Task::ActionSequencing) => {
                 super::vh_simulated::action_sequencing(self.data, pair, entries)
             }
+            (Env::Behavior, Task::ActionSequencing) => {
+                super::bh_simulated::action_sequencing(self.data, pair, entries, self.bh_rules)
+            }
+            (Env::Behavior, Task::SubgoalDecomposition) => {
+                super::bh_simulated::subgoal_decomposition(self.data, pair, entries, self.bh_rules)
+            }
             (Env::VirtualHome, Task::SubgoalDecomposition) => {
                 super::vh_simulated::subgoal_decomposition(self.data, pair, entries)
             }
-            _ => Err(ScoreError::NotBuilt(pair.to_string())),
         }
     }
 
