@@ -186,12 +186,16 @@ pub struct CacheArgs {
 /// The provider: a named one, or an unnamed one given on the command line.
 #[derive(Debug, Args)]
 pub struct ProviderArgs {
+    /// A provider named in ./eaiw.toml or the user config
     #[arg(long, conflicts_with_all = ["base_url", "model"])]
     pub provider: Option<String>,
+    /// An unnamed OpenAI-compatible endpoint, up to and including /v1
     #[arg(long, requires = "model")]
     pub base_url: Option<String>,
+    /// The model of --base-url
     #[arg(long, requires = "base_url")]
     pub model: Option<String>,
+    /// The environment variable holding the API key (never the key itself)
     #[arg(long)]
     pub api_key_env: Option<String>,
     /// Requests in flight at once (overrides the provider's `concurrency`)
@@ -203,6 +207,7 @@ pub struct ProviderArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub pair: PairArgs,
+    /// `official`, or a template of templates/<env>/<task>/
     #[arg(long)]
     pub template: String,
     #[command(flatten)]
@@ -224,12 +229,16 @@ pub struct RunArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
+    /// A batch config (what `eaiw export` writes); resumes an interrupted batch
     #[arg(long, conflicts_with_all = ["env", "task", "template"])]
     pub config: Option<PathBuf>,
+    /// virtualhome or behavior (without --config)
     #[arg(long)]
     pub env: Option<Env>,
+    /// The task (without --config)
     #[arg(long)]
     pub task: Option<Task>,
+    /// `official`, or a template of templates/<env>/<task>/ (without --config)
     #[arg(long)]
     pub template: Option<String>,
     #[command(flatten)]
@@ -311,6 +320,7 @@ pub enum SessionsCommand {
 
 #[derive(Debug, Args)]
 pub struct ExportArgs {
+    /// The session to export
     pub session: String,
     /// The batch config to write (TOML); the template copy goes beside it
     #[arg(long)]
