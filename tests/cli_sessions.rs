@@ -132,7 +132,7 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     let n = 24;
     let ids = ids(n);
     let server = MockServer::start();
-    server.set_latency(Duration::from_millis(120));
+    server.set_latency(Duration::from_millis(200));
     let work = Work::new(&server, 2);
     let records = work.path().join("sessions/cut/records.jsonl");
 
@@ -154,6 +154,12 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     child.wait().unwrap();
     let done = records_with_reply(&records);
     assert!(done < n, "killed mid-run: {done} of {n}");
+    // Let the server take in whatever the killed process had already sent.
+    let settle = Instant::now();
+    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
 
     let before = server.requests();
     work.ok(&batch_args(&ids, "out-cut", "cut"));
