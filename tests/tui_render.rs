@@ -239,12 +239,18 @@ fn help_lists_every_key_and_what_is_not_built() {
 }
 
 #[test]
-fn keys_of_unbuilt_parts_say_so() {
+fn keys_of_unbuilt_parts_say_so_and_running_offline_says_how_to_add_a_provider() {
     let mut app = app(DEFAULT_PAIR);
-    keys(&mut app, "r");
+    keys(&mut app, "S");
     let s = text(&screen(&app, 140, 20));
     assert!(
-        s.contains("running a template") && s.contains("not built yet"),
+        s.contains("saved sessions") && s.contains("not built yet"),
+        "{s}"
+    );
+    keys(&mut app, "r");
+    let s = text(&screen(&app, 160, 20));
+    assert!(
+        s.contains("offline: no provider (add [providers.NAME] to ./eaiw.toml"),
         "{s}"
     );
 }

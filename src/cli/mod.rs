@@ -86,6 +86,9 @@ pub struct TuiArgs {
     pub template: Option<String>,
     #[arg(long)]
     pub provider: Option<String>,
+    /// An outputs file (`[{"identifier", "llm_output"}]`) to score at start.
+    #[arg(long)]
+    pub replay: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -302,6 +305,7 @@ fn tui(args: &TuiArgs) -> Result<(), Failure> {
         args.task,
         args.template.as_deref(),
         args.provider.as_deref(),
+        args.replay.as_deref(),
     )
     .map_err(|e| Failure::other(e.to_string()))
 }

@@ -1,14 +1,26 @@
 //! The TUI's state and how each action changes it. Drawing reads this state
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
+use super::AppEvent;
+use super::editor::{self, Editor};
 use super::keys::Action;
+use super::{inspect, metrics};
+use ratatui::style::{Color, Style};
+use ratatui::text::Line;
+use super::runner::{self, Progress, RunMsg};
+use super::scores::{self, Run, Source};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
+use crate::llm::{Cache, Provider};
+use crate::task::scorer::Scorer;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
-use crate::template::{Library, Prompt, Variables};
+use crate::template::{Library, Prompt, Template, Variables};
 use std::cell::Cell;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::mpsc::Sender;
 
 /// Which pane receives movement keys.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +34,52 @@ pub enum Focus {
 pub enum DetailTab {
     Truth,
     Prompt,
+    /// The predicate-level diff of the current run's record.
+    Diff,
+    /// The raw reply, and what changed against the baseline run.
+    Reply,
+    /// The official summary metrics of the current run against the baseline.
+    Metrics,
+}
+
+/// Which instances the verdict filter keeps (cycled with `v`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VerdictFilter {
+    All,
+    Failed,
+    Passed,
+    /// Pass/fail differs between the current run and the baseline.
+    Changed,
+    /// No reply in the current run.
+    Unscored,
+}
+
+impl VerdictFilter {
+    fn next(self) -> Self {
+        match self {
+            VerdictFilter::All => VerdictFilter::Failed,
+            VerdictFilter::Failed => VerdictFilter::Passed,
+            VerdictFilter::Passed => VerdictFilter::Changed,
+            VerdictFilter::Changed => VerdictFilter::Unscored,
+            VerdictFilter::Unscored => VerdictFilter::All,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            VerdictFilter::All => "all",
+            VerdictFilter::Failed => "failed",
+            VerdictFilter::Passed => "passed",
+            VerdictFilter::Changed => "changed since baseline",
+            VerdictFilter::Unscored => "not scored",
+        }
+    }
+}
+
+/// The provider runs go through, with the response cache in front.
+pub struct Connection {
+    pub provider: Arc<dyn Provider>,
+    pub cache: Option<Arc<Cache>>,
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -29,6 +87,8 @@ pub enum DetailTab {
 pub enum InputKind {
     Filter,
     Jump,
+    /// The path of an outputs file to import and score.
+    Import,
 }
 
 /// A message in the status line.
@@ -46,6 +106,9 @@ pub struct Detail {
     /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
 }
+
+/// What the status line says when no provider is configured.
+pub const NO_PROVIDER: &str = "offline: no provider (add [providers.NAME] to ./eaiw.toml, start with --provider NAME) · o imports an outputs file · ? help";
 
 /// The whole state of the workbench screen.
 pub struct App {
@@ -67,6 +130,22 @@ pub struct App {
     pub detail: Option<Detail>,
     pub detail_scroll: usize,
     pub input: Option<(InputKind, String)>,
+    pub verdict_filter: VerdictFilter,
+    pub category_filter: Option<String>,
+    /// Indices into `set` of the instances marked for a run.
+    pub marked: BTreeSet<usize>,
+    /// Every scored run of this sitting, oldest first.
+    pub runs: Vec<Run>,
+    /// Index into `runs` of the run compared against (the one before the
+    /// current run of the pair unless chosen with `b`).
+    pub baseline: Option<usize>,
+    pub connection: Option<Connection>,
+    pub progress: Option<Progress>,
+    /// Where background work sends its events (set by the event loop's owner).
+    pub events: Option<Sender<AppEvent>>,
+    pub editor: Option<Editor>,
+    /// A template file to open in `$EDITOR` (the event loop suspends the screen).
+    pub external_edit: Option<PathBuf>,
     pub help: bool,
     pub status: Status,
     pub quit: bool,
@@ -80,25 +159,22 @@ pub struct App {
 
 impl App {
     /// Opens the workbench on `pair` with `template` (default `official`) of
-    /// `library`. Running through a provider is not built in the TUI yet: the
-    /// status line says so.
+    /// `library`, running through `connection` when there is one.
     pub fn new(
         data: Arc<EaiData>,
         pair: Pair,
         template: Option<&str>,
-        provider: Option<&str>,
+        connection: Option<Connection>,
         library: Library,
     ) -> Result<App, DataError> {
         let set = data.pair(pair)?;
-        let mut status = Status::Info(
-            "running templates from the TUI is not built yet (issue #8) · t: next template · ? for help"
-                .to_string(),
-        );
-        if let Some(p) = provider {
-            status = Status::Error(format!(
-                "provider `{p}`: running from the TUI is not built yet (issue #8); browsing only"
-            ));
-        }
+        let mut status = Status::Info(match &connection {
+            Some(c) => format!(
+                "provider {} · r runs the selection · ? for help",
+                c.provider.name()
+            ),
+            None => NO_PROVIDER.to_string(),
+        });
         let template = template.unwrap_or(OFFICIAL).to_string();
         let choice = Choice::resolve(&data, &library, pair, &template);
         if let Err(e) = &choice {
@@ -119,6 +195,16 @@ impl App {
             detail: None,
             detail_scroll: 0,
             input: None,
+            verdict_filter: VerdictFilter::All,
+            category_filter: None,
+            marked: BTreeSet::new(),
+            runs: Vec::new(),
+            baseline: None,
+            connection,
+            progress: None,
+            events: None,
+            editor: None,
+            external_edit: None,
             help: false,
             status,
             quit: false,
@@ -128,6 +214,7 @@ impl App {
             detail_rows: Cell::new(20),
         };
         app.refresh_detail();
+        app.rescore_from_cache();
         Ok(app)
     }
 
@@ -171,6 +258,50 @@ impl App {
             }
             Action::ShowTruth => self.set_tab(DetailTab::Truth),
             Action::ShowPrompt => self.set_tab(DetailTab::Prompt),
+            Action::ShowDiff => self.set_tab(DetailTab::Diff),
+            Action::ShowReply => self.set_tab(DetailTab::Reply),
+            Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
+            Action::CycleVerdictFilter => {
+                self.verdict_filter = self.verdict_filter.next();
+                self.apply_filters();
+                self.status = Status::Info(format!(
+                    "verdict filter: {} ({} shown)",
+                    self.verdict_filter.name(),
+                    self.visible.len()
+                ));
+            }
+            Action::CycleCategoryFilter => self.cycle_category(),
+            Action::ToggleMark => {
+                if let Some(&i) = self.visible.get(self.cursor) {
+                    if !self.marked.remove(&i) {
+                        self.marked.insert(i);
+                    }
+                    self.move_by(1);
+                }
+            }
+            Action::MarkAllVisible => {
+                if self.visible.iter().all(|i| self.marked.contains(i)) {
+                    self.marked.clear();
+                } else {
+                    self.marked.extend(self.visible.iter().copied());
+                }
+                self.status = Status::Info(format!("{} marked", self.marked.len()));
+            }
+            Action::Run => self.start_run(),
+            Action::Cancel => match &self.progress {
+                Some(p) => {
+                    p.cancel.cancel();
+                    self.status = Status::Info("cancelling the run…".into());
+                }
+                None => self.status = Status::Info("no run in progress".into()),
+            },
+            Action::CycleBaseline => self.cycle_baseline(),
+            Action::StartImport => self.input = Some((InputKind::Import, String::new())),
+            Action::EditTemplate => self.open_editor(),
+            Action::EditExternal => match self.template_file() {
+                Ok(f) => self.external_edit = Some(f),
+                Err(e) => self.status = Status::Error(e),
+            },
             Action::NextTask => self.step_task(1),
             Action::PrevTask => self.step_task(Task::ALL.len() - 1),
             Action::NextTemplate => self.next_template(),
@@ -187,6 +318,308 @@ impl App {
                 self.status = Status::Error(format!("{what}: not built yet"));
             }
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
+        }
+    }
+
+    /// The file of the chosen template, or why it cannot be edited.
+    pub fn template_file(&self) -> Result<PathBuf, String> {
+        match self.library.find(self.pair, &self.template) {
+            Some(t) => Ok(PathBuf::from(&t.file)),
+            None => Err(format!(
+                "`{}` is the organizers' prompt and read-only: t picks a library template (templates/{}/{}/*.md), or copy one there",
+                self.template,
+                self.pair.env.name(),
+                self.pair.task.name()
+            )),
+        }
+    }
+
+    fn open_editor(&mut self) {
+        match self.template_file().and_then(|f| Editor::open(&f)) {
+            Ok(ed) => self.editor = Some(ed),
+            Err(e) => self.status = Status::Error(e),
+        }
+    }
+
+    /// A key for the open editor.
+    pub fn editor_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
+        let Some(ed) = self.editor.as_mut() else {
+            return;
+        };
+        match ed.key(key) {
+            editor::Outcome::Stay => {}
+            editor::Outcome::Close => self.editor = None,
+            editor::Outcome::SaveFailed(e) => self.status = Status::Error(e),
+            editor::Outcome::Saved => {
+                let path = ed.path.clone();
+                self.reload_file(&path);
+            }
+        }
+    }
+
+    /// Reads a template file again after a save from the TUI (the watcher,
+    /// where there is one, reports the same change once more; harmless).
+    pub fn reload_file(&mut self, path: &std::path::Path) {
+        let reload = match Template::load(path) {
+            Ok(t) => Reload::Updated(t),
+            Err(error) => Reload::Broken {
+                path: path.to_path_buf(),
+                error,
+                last_good: None,
+            },
+        };
+        self.apply_reload(reload);
+    }
+
+    fn cycle_category(&mut self) {
+        let cats = self.current_run().map(Run::categories).unwrap_or_default();
+        self.category_filter = match &self.category_filter {
+            None => cats.first().cloned(),
+            Some(c) => cats
+                .iter()
+                .position(|x| x == c)
+                .and_then(|i| cats.get(i + 1))
+                .cloned(),
+        };
+        self.apply_filters();
+        self.status = Status::Info(match &self.category_filter {
+            Some(c) => format!("error category: {c} ({} shown)", self.visible.len()),
+            None if cats.is_empty() => "no error categories: nothing scored yet".into(),
+            None => "error category filter off".into(),
+        });
+    }
+
+    fn cycle_baseline(&mut self) {
+        let current = self.current_index();
+        let earlier: Vec<usize> = (0..self.runs.len())
+            .filter(|&i| Some(i) != current && self.runs[i].pair == self.pair)
+            .collect();
+        if earlier.is_empty() {
+            self.status = Status::Info("no earlier run of this pair to compare with".into());
+            return;
+        }
+        let next = match self.baseline.and_then(|b| earlier.iter().position(|&i| i == b)) {
+            Some(p) => earlier[(p + 1) % earlier.len()],
+            None => *earlier.last().expect("not empty"),
+        };
+        self.baseline = Some(next);
+        self.status = Status::Info(format!("baseline: run {} ({})", next + 1, self.runs[next].label()));
+        self.apply_filters();
+    }
+
+    /// Index into `runs` of the latest run of the current pair.
+    pub fn current_index(&self) -> Option<usize> {
+        self.runs.iter().rposition(|r| r.pair == self.pair)
+    }
+
+    pub fn current_run(&self) -> Option<&Run> {
+        self.current_index().map(|i| &self.runs[i])
+    }
+
+    /// The run compared against: the chosen baseline, else the run of the
+    /// pair before the current one.
+    pub fn baseline_run(&self) -> Option<(usize, &Run)> {
+        let current = self.current_index()?;
+        let chosen = self
+            .baseline
+            .filter(|&b| b != current && self.runs.get(b).is_some_and(|r| r.pair == self.pair));
+        let i = chosen.or_else(|| self.runs[..current].iter().rposition(|r| r.pair == self.pair))?;
+        Some((i, &self.runs[i]))
+    }
+
+    /// Scores `replies` and makes them the current run; errors go to the status line.
+    pub fn add_run(&mut self, source: Source, replies: Vec<(String, String)>) -> bool {
+        let scorer = Scorer::new(&self.data, None);
+        let template = match &source {
+            Source::Replay(_) => "imported".to_string(),
+            _ => self.template.clone(),
+        };
+        match Run::score(&self.data, &scorer, self.pair, &template, source, replies) {
+            Ok(run) => {
+                self.status = Status::Info(format!("scored {}", run.label()));
+                self.runs.push(run);
+                self.apply_filters();
+                true
+            }
+            Err(e) => {
+                self.status = Status::Error(format!("scoring {}: {e}", self.pair));
+                false
+            }
+        }
+    }
+
+    /// Imports an outputs file (the official submission shape) as a run.
+    pub fn import(&mut self, path: &str) {
+        let path = path.trim();
+        match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+            Err(e) => self.status = Status::Error(e.to_string()),
+            Ok(entries) => {
+                let replies = entries
+                    .into_iter()
+                    .filter_map(|e| {
+                        let id = self.set.get(&e.identifier).map(|i| i.id.to_string())?;
+                        Some((id, e.llm_output?))
+                    })
+                    .collect();
+                self.add_run(Source::Replay(path.to_string()), replies);
+            }
+        }
+    }
+
+    /// Renders the chosen template for the instance at `index` of `set`.
+    fn render_at(&self, vars: &Variables, index: usize) -> Result<Prompt, String> {
+        let inst = self.set.at(index).expect("index in range");
+        match &self.choice {
+            Err(e) => Err(e.clone()),
+            Ok(choice) => choice.render(vars, inst),
+        }
+    }
+
+    /// With a provider and a cache: renders every instance's prompt and
+    /// scores the replies the cache holds for them, as a run. Returns the
+    /// number of cached replies found.
+    pub fn rescore_from_cache(&mut self) -> usize {
+        let Some(Connection {
+            provider,
+            cache: Some(cache),
+        }) = &self.connection
+        else {
+            return 0;
+        };
+        let Ok(vars) = Variables::new(&self.data, self.pair) else {
+            return 0;
+        };
+        let replies: Vec<(String, String)> = (0..self.set.len())
+            .filter_map(|i| {
+                let prompt = self.render_at(&vars, i).ok()?;
+                let id = self.set.at(i)?.id.to_string();
+                let reply = runner::cached_reply(provider.as_ref(), cache, &runner::request(&id, &prompt))?;
+                Some((id, reply))
+            })
+            .collect();
+        let n = replies.len();
+        if n > 0 && self.add_run(Source::Cache, replies) {
+            self.status = Status::Info(format!(
+                "{n} cached replies for template {} scored",
+                self.template
+            ));
+        }
+        n
+    }
+
+    /// Runs the marked instances (or the selected one) through the provider.
+    fn start_run(&mut self) {
+        if self.progress.is_some() {
+            self.status = Status::Info("a run is in progress (x cancels it)".into());
+            return;
+        }
+        let Some(conn) = &self.connection else {
+            self.status = Status::Error(NO_PROVIDER.to_string());
+            return;
+        };
+        let Some(tx) = self.events.clone() else {
+            self.status = Status::Error("runs need the event loop (internal)".into());
+            return;
+        };
+        let targets: Vec<usize> = if self.marked.is_empty() {
+            self.visible.get(self.cursor).copied().into_iter().collect()
+        } else {
+            self.marked.iter().copied().collect()
+        };
+        let vars = match Variables::new(&self.data, self.pair) {
+            Ok(v) => v,
+            Err(e) => {
+                self.status = Status::Error(e.to_string());
+                return;
+            }
+        };
+        let mut ids = Vec::new();
+        let mut requests = Vec::new();
+        for i in targets {
+            let id = self.set.at(i).expect("index in range").id.to_string();
+            match self.render_at(&vars, i) {
+                Ok(p) => {
+                    requests.push(runner::request(&id, &p));
+                    ids.push(id);
+                }
+                Err(e) => {
+                    self.status = Status::Error(format!("{id}: the template does not render: {e}"));
+                    return;
+                }
+            }
+        }
+        let provider = conn.provider.clone();
+        match runner::start(provider, ids, requests, tx, AppEvent::Run) {
+            Ok(p) => {
+                self.status = Status::Info(p.line());
+                self.progress = Some(p);
+            }
+            Err(e) => self.status = Status::Error(e),
+        }
+    }
+
+    /// A message from a background run.
+    pub fn apply_run(&mut self, msg: RunMsg) {
+        match msg {
+            RunMsg::Batch(e) => {
+                if let Some(p) = self.progress.as_mut() {
+                    p.apply(&e);
+                    self.status = Status::Info(p.line());
+                }
+            }
+            RunMsg::Done {
+                results,
+                usage,
+                cancelled,
+            } => {
+                let Some(progress) = self.progress.take() else {
+                    return;
+                };
+                let failures: Vec<String> = results
+                    .iter()
+                    .filter_map(|(id, r)| r.as_ref().err().map(|e| format!("{id}: {e}")))
+                    .collect();
+                // The new run carries the replies of the template's earlier run
+                // of this pair, so its metrics cover everything answered so far.
+                let mut replies: std::collections::HashMap<String, String> = self
+                    .runs
+                    .iter()
+                    .rev()
+                    .find(|r| r.pair == self.pair && r.template == self.template)
+                    .map(|r| r.replies.clone())
+                    .unwrap_or_default();
+                let fresh = results.iter().filter(|(_, r)| r.is_ok()).count();
+                for (id, r) in results {
+                    if let Ok(text) = r {
+                        replies.insert(id, text);
+                    }
+                }
+                let name = self
+                    .connection
+                    .as_ref()
+                    .map(|c| c.provider.name().to_string())
+                    .unwrap_or_default();
+                let mut replies: Vec<(String, String)> = replies.into_iter().collect();
+                replies.sort();
+                if fresh > 0 && !self.add_run(Source::Live(name), replies) {
+                    return;
+                }
+                let summary = format!(
+                    "run {}: {fresh} replies ({} cached), {} failed of {} · {} tokens · ${:.4} · {:.1} s",
+                    if cancelled { "cancelled" } else { "done" },
+                    usage.cached,
+                    usage.failed,
+                    progress.ids.len(),
+                    usage.prompt_tokens + usage.completion_tokens,
+                    usage.cost_usd,
+                    progress.started.elapsed().as_secs_f64()
+                );
+                self.status = match failures.first() {
+                    Some(f) => Status::Error(format!("{summary} · first failure {f}")),
+                    None => Status::Info(summary),
+                };
+                self.rerender();
+            }
         }
     }
 
@@ -218,6 +651,7 @@ impl App {
             Action::InputSubmit => match kind {
                 InputKind::Filter => self.set_filter(text),
                 InputKind::Jump => self.jump(&text),
+                InputKind::Import => self.import(&text),
             },
             _ => self.input = Some((kind, text)),
         }
@@ -244,7 +678,7 @@ impl App {
                 }
             }
             Focus::Detail => {
-                let lines = self.detail_text().lines().count();
+                let lines = self.detail_lines().len();
                 let max = lines.saturating_sub(self.detail_rows.get().max(1));
                 self.detail_scroll = (self.detail_scroll as isize)
                     .saturating_add(delta)
@@ -284,7 +718,7 @@ impl App {
             Ok(_) => Status::Info(format!("template {name}")),
             Err(e) => Status::Error(e.clone()),
         };
-        self.rerender();
+        self.retemplate();
     }
 
     /// A template file changed on disk: update the library, keep the last good
@@ -323,7 +757,18 @@ impl App {
             }
             Reload::WatchError(e) => self.status = Status::Error(format!("template watcher: {e}")),
         }
+        let status = self.status.clone();
+        if self.retemplate() == 0 {
+            self.status = status;
+        }
+    }
+
+    /// Re-renders the selection and rescores the cached replies of the
+    /// template as it is now (a template save or switch).
+    fn retemplate(&mut self) -> usize {
+        let n = self.rescore_from_cache();
         self.rerender();
+        n
     }
 
     fn rerender(&mut self) {
@@ -347,6 +792,8 @@ impl App {
                 self.choice = Choice::resolve(&self.data, &self.library, pair, &self.template);
                 self.cursor = 0;
                 self.list_offset.set(0);
+                self.marked.clear();
+                self.category_filter = None;
                 self.set_filter(self.filter.clone());
                 if let Some(id) = keep.filter(|_| pair.env == self.pair.env) {
                     self.select_id(&id);
@@ -358,11 +805,21 @@ impl App {
     }
 
     /// Keeps only the instances whose identifier, task name or instruction
-    /// contains `filter` (case-insensitive).
+    /// contains `filter` (case-insensitive) and that pass the verdict and
+    /// error category filters.
     fn set_filter(&mut self, filter: String) {
+        self.filter = filter;
+        self.apply_filters();
+    }
+
+    /// Recomputes the visible instances from the three filters, keeping the
+    /// selection where it stays visible.
+    pub fn apply_filters(&mut self) {
         let keep = self.selected().map(|i| i.id.clone());
-        let needle = filter.to_lowercase();
-        self.visible = self
+        let needle = self.filter.to_lowercase();
+        let current = self.current_run();
+        let baseline = self.baseline_run().map(|(_, r)| r);
+        let visible: Vec<usize> = self
             .set
             .iter()
             .enumerate()
@@ -372,16 +829,41 @@ impl App {
                     || i.task_name.to_lowercase().contains(&needle)
                     || i.instruction.to_lowercase().contains(&needle)
             })
+            .filter(|(_, i)| {
+                let id = i.id.to_string();
+                let now = current.and_then(|r| scores::passed(r, &id));
+                match self.verdict_filter {
+                    VerdictFilter::All => true,
+                    VerdictFilter::Failed => now == Some(false),
+                    VerdictFilter::Passed => now == Some(true),
+                    VerdictFilter::Unscored => now.is_none(),
+                    VerdictFilter::Changed => {
+                        now.is_some() && now != baseline.and_then(|b| scores::passed(b, &id))
+                    }
+                }
+            })
+            .filter(|(_, i)| {
+                let Some(cat) = &self.category_filter else {
+                    return true;
+                };
+                current
+                    .and_then(|r| r.record(&i.id.to_string()))
+                    .is_some_and(|r| {
+                        r.errors.contains(cat)
+                            || r.items.iter().any(|d| d.category.as_ref() == Some(cat))
+                    })
+            })
             .map(|(n, _)| n)
             .collect();
-        self.filter = filter;
+        self.visible = visible;
         self.cursor = keep
             .and_then(|id| {
                 self.visible
                     .iter()
                     .position(|&n| self.set.at(n).is_some_and(|i| i.id == id))
             })
-            .unwrap_or(0);
+            .unwrap_or(0)
+            .min(self.visible.len().saturating_sub(1));
         self.refresh_detail();
     }
 
@@ -459,18 +941,78 @@ impl App {
         });
     }
 
-    /// The text the detail pane shows for the current tab.
-    pub fn detail_text(&self) -> &str {
-        match &self.detail {
-            None => "No instance matches the filter. Esc clears it.",
-            Some(d) => match self.tab {
-                DetailTab::Truth => match &d.truth {
-                    Ok(t) => t,
-                    Err(e) => e,
+    /// The lines the detail pane shows for the current tab.
+    pub fn detail_lines(&self) -> Vec<Line<'static>> {
+        let Some(d) = &self.detail else {
+            return vec![Line::raw(
+                "No instance matches the filters. Esc clears the text filter, v / c cycle the others.",
+            )];
+        };
+        let text_lines = |t: &str, bold_heads: bool| -> Vec<Line<'static>> {
+            t.lines()
+                .map(|l| {
+                    if bold_heads && !l.is_empty() && !l.starts_with(' ') {
+                        Line::styled(l.to_string(), Style::new().bold())
+                    } else {
+                        Line::raw(l.to_string())
+                    }
+                })
+                .collect()
+        };
+        let id = self
+            .set
+            .at(d.index)
+            .map(|i| i.id.to_string())
+            .unwrap_or_default();
+        let not_run = || {
+            vec![Line::styled(
+                match self.current_run() {
+                    Some(r) => format!("{id} has no reply in the current run ({})", r.label()),
+                    None => format!(
+                        "Nothing scored yet for {}. {}",
+                        self.pair,
+                        if self.connection.is_some() {
+                            "r runs the selection; o imports an outputs file."
+                        } else {
+                            "o imports an outputs file; a provider (--provider NAME) runs templates."
+                        }
+                    ),
                 },
-                DetailTab::Prompt => &d.prompt,
+                Style::new().fg(Color::DarkGray),
+            )]
+        };
+        match self.tab {
+            DetailTab::Truth => match &d.truth {
+                Ok(t) => text_lines(t, true),
+                Err(e) => text_lines(e, false),
             },
+            DetailTab::Prompt => text_lines(&d.prompt, false),
+            DetailTab::Diff => match self.current_run().and_then(|r| r.record(&id)) {
+                Some(rec) => inspect::diff_lines(rec),
+                None => not_run(),
+            },
+            DetailTab::Reply => match self.current_run().and_then(|r| r.replies.get(&id)) {
+                Some(reply) => {
+                    let earlier = self.baseline_run().and_then(|(n, b)| {
+                        b.replies
+                            .get(&id)
+                            .map(|r| (format!("run {}", n + 1), r.as_str()))
+                    });
+                    inspect::reply_lines(reply, earlier.as_ref().map(|(l, r)| (l.as_str(), *r)))
+                }
+                None => not_run(),
+            },
+            DetailTab::Metrics => metrics::lines(self),
         }
+    }
+
+    /// The detail pane's text without styles (what tests read).
+    pub fn detail_text(&self) -> String {
+        self.detail_lines()
+            .iter()
+            .map(|l| l.spans.iter().map(|s| s.content.as_ref()).collect::<String>())
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 

@@ -1,7 +1,8 @@
 //! Drawing: a pure function of the [`App`] state onto a ratatui frame.
 
-use super::app::{App, DetailTab, Focus, InputKind, Status};
+use super::app::{App, DetailTab, Focus, InputKind, Status, VerdictFilter};
 use super::keys::HELP;
+use super::scores::{self, Outcome};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -34,6 +35,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
     draw_list(frame, app, list);
     draw_detail(frame, app, detail);
     draw_status(frame, app, status);
+    if app.editor.is_some() {
+        draw_editor(frame, app, body);
+    }
     if app.help {
         draw_help(frame, area);
     }
@@ -49,7 +53,12 @@ fn draw_top(frame: &mut Frame, app: &App, area: Rect) {
         Span::raw("  ·  template: "),
         Span::styled(app.template.as_str(), Style::new().fg(Color::Cyan)),
         Span::raw("  ·  provider: "),
-        Span::styled("none", Style::new().fg(Color::DarkGray)),
+        match &app.connection {
+            Some(c) => Span::styled(c.provider.name().to_string(), Style::new().fg(Color::Green)),
+            None => Span::styled("none (offline)", Style::new().fg(Color::DarkGray)),
+        },
+        Span::raw("  ·  runs: "),
+        Span::raw(app.runs.iter().filter(|r| r.pair == app.pair).count().to_string()),
     ]);
     frame.render_widget(Paragraph::new(line), area);
 }
@@ -67,16 +76,22 @@ fn pane(title: String, focused: bool) -> Block<'static> {
 }
 
 fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
-    let title = if app.filter.is_empty() {
-        format!(" instances {} ", app.set.len())
-    } else {
-        format!(
-            " instances {}/{} · /{} ",
-            app.visible.len(),
-            app.set.len(),
-            app.filter
-        )
-    };
+    let mut title = format!(" instances {}/{} ", app.visible.len(), app.set.len());
+    if app.visible.len() == app.set.len() {
+        title = format!(" instances {} ", app.set.len());
+    }
+    if !app.filter.is_empty() {
+        title.push_str(&format!("· /{} ", app.filter));
+    }
+    if app.verdict_filter != VerdictFilter::All {
+        title.push_str(&format!("· {} ", app.verdict_filter.name()));
+    }
+    if let Some(c) = &app.category_filter {
+        title.push_str(&format!("· {c} "));
+    }
+    if !app.marked.is_empty() {
+        title.push_str(&format!("· {} marked ", app.marked.len()));
+    }
     let block = pane(title, app.focus == Focus::List);
     let inner = block.inner(area);
     let rows = inner.height as usize;
@@ -89,13 +104,35 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
         offset = app.cursor + 1 - rows;
     }
     app.list_offset.set(offset);
+    let run = app.current_run();
+    // Only the rows in view are built: the list stays cheap for any length.
     let items: Vec<ListItem> = app
         .visible
         .iter()
-        .filter_map(|&i| app.set.at(i))
-        .map(|inst| {
+        .skip(offset)
+        .take(rows.max(1))
+        .filter_map(|&i| app.set.at(i).map(|inst| (i, inst)))
+        .map(|(i, inst)| {
+            let id = inst.id.to_string();
+            let record = run.and_then(|r| r.record(&id));
+            let (mark, outcome) = scores::mark(record);
+            let colour = match outcome {
+                Outcome::Pass => Color::Green,
+                Outcome::Fail => Color::Red,
+                Outcome::None => Color::DarkGray,
+            };
+            let score = record
+                .and_then(scores::item_score)
+                .map_or("    ".to_string(), |s| format!("{:>3}%", (s * 100.0).round()));
             ListItem::new(Line::from(vec![
-                Span::raw(inst.id.to_string()),
+                Span::styled(
+                    if app.marked.contains(&i) { "● " } else { "  " },
+                    Style::new().fg(Color::Yellow),
+                ),
+                Span::styled(format!("{mark} "), Style::new().fg(colour)),
+                Span::styled(score, Style::new().fg(colour)),
+                Span::raw(" "),
+                Span::raw(id),
                 Span::raw("  "),
                 Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
             ]))
@@ -105,8 +142,7 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
         .block(block)
         .highlight_style(Style::new().add_modifier(Modifier::REVERSED));
     let mut state = ListState::default()
-        .with_offset(offset)
-        .with_selected((!app.visible.is_empty()).then_some(app.cursor));
+        .with_selected((!app.visible.is_empty()).then_some(app.cursor - offset));
     frame.render_stateful_widget(list, area, &mut state);
 }
 
@@ -118,35 +154,74 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
             Span::styled(name, Style::new().fg(Color::DarkGray))
         }
     };
-    let title = Line::from(vec![
-        Span::raw(" "),
-        tab("1 ground truth", app.tab == DetailTab::Truth),
-        Span::raw(" │ "),
-        tab("2 prompt", app.tab == DetailTab::Prompt),
-        Span::raw(" "),
-    ]);
-    let block = pane(String::new(), app.focus == Focus::Detail).title(title);
+    let mut spans = vec![Span::raw(" ")];
+    for (n, (name, t)) in [
+        ("1 ground truth", DetailTab::Truth),
+        ("2 prompt", DetailTab::Prompt),
+        ("3 diff", DetailTab::Diff),
+        ("4 reply", DetailTab::Reply),
+        ("5 metrics", DetailTab::Metrics),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if n > 0 {
+            spans.push(Span::raw(" │ "));
+        }
+        spans.push(tab(name, app.tab == t));
+    }
+    spans.push(Span::raw(" "));
+    let block = pane(String::new(), app.focus == Focus::Detail).title(Line::from(spans));
     let inner = block.inner(area);
-    app.detail_rows.set(inner.height as usize);
+    let rows = inner.height as usize;
+    app.detail_rows.set(rows);
+    // Scrolling is by logical line and only the lines in view are drawn, so
+    // a 10k-line reply scrolls as fast as a short one.
     let lines: Vec<Line> = app
-        .detail_text()
-        .lines()
-        .map(|l| {
-            if !l.is_empty() && !l.starts_with(' ') && app.tab == DetailTab::Truth {
-                Line::styled(l.to_string(), Style::new().bold())
-            } else {
-                Line::raw(l.to_string())
-            }
-        })
+        .detail_lines()
+        .into_iter()
+        .skip(app.detail_scroll)
+        .take(rows)
         .collect();
-    let scroll = u16::try_from(app.detail_scroll).unwrap_or(u16::MAX);
     frame.render_widget(
-        Paragraph::new(lines)
-            .block(block)
-            .wrap(Wrap { trim: false })
-            .scroll((scroll, 0)),
+        Paragraph::new(lines).block(block).wrap(Wrap { trim: false }),
         area,
     );
+}
+
+fn draw_editor(frame: &mut Frame, app: &App, area: Rect) {
+    let Some(ed) = &app.editor else {
+        return;
+    };
+    let [main, line] = Layout::vertical([Constraint::Min(3), Constraint::Length(1)]).areas(area);
+    let title = format!(
+        " {}{} · {} ",
+        ed.path.display(),
+        if ed.dirty() { " [modified]" } else { "" },
+        super::editor::KEYS
+    );
+    let block = Block::new()
+        .borders(Borders::ALL)
+        .border_style(Style::new().fg(Color::Yellow))
+        .title(title);
+    frame.render_widget(Clear, main);
+    let inner = block.inner(main);
+    frame.render_widget(block, main);
+    frame.render_widget(&ed.area, inner);
+    let status = match (&ed.search, &ed.note) {
+        (Some(p), _) => Line::from(vec![
+            Span::styled("search (regex): ", Style::new().fg(Color::Yellow)),
+            Span::raw(p.clone()),
+            Span::styled("█", Style::new().fg(Color::Yellow)),
+        ]),
+        (None, Some(n)) => Line::styled(n.clone(), Style::new().fg(Color::Yellow)),
+        (None, None) => Line::styled(
+            "saving reloads the template: prompts re-render and cached replies rescore",
+            Style::new().fg(Color::DarkGray),
+        ),
+    };
+    frame.render_widget(Clear, line);
+    frame.render_widget(Paragraph::new(status), line);
 }
 
 fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
@@ -155,6 +230,7 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
             let prompt = match kind {
                 InputKind::Filter => "filter: ",
                 InputKind::Jump => "jump to: ",
+                InputKind::Import => "outputs file to score: ",
             };
             Line::from(vec![
                 Span::styled(prompt, Style::new().fg(Color::Yellow)),
@@ -172,7 +248,7 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
 
 fn draw_help(frame: &mut Frame, area: Rect) {
     let width = 80.min(area.width.saturating_sub(4));
-    let height = (HELP.len() as u16 + 4).min(area.height.saturating_sub(2));
+    let height = (HELP.len() as u16 + 5).min(area.height.saturating_sub(2));
     let popup = Rect {
         x: area.x + (area.width - width) / 2,
         y: area.y + (area.height - height) / 2,
@@ -188,9 +264,13 @@ fn draw_help(frame: &mut Frame, area: Rect) {
             ])
         })
         .collect();
+    lines.push(Line::from(vec![
+        Span::styled(format!("{:>16}  ", "editor (i)"), Style::new().fg(Color::Yellow)),
+        Span::raw(super::editor::KEYS),
+    ]));
     lines.push(Line::raw(""));
     lines.push(Line::styled(
-        "Built: browsing, templates with live reload. Not built yet: runs, scores, sessions.",
+        "Not built yet: saved sessions and export (issue #9); runs live only in this sitting.",
         Style::new().fg(Color::DarkGray),
     ));
     frame.render_widget(Clear, popup);

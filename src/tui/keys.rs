@@ -19,6 +19,19 @@ pub enum Action {
     SwitchFocus,
     ShowTruth,
     ShowPrompt,
+    ShowDiff,
+    ShowReply,
+    ShowMetrics,
+    CycleVerdictFilter,
+    CycleCategoryFilter,
+    ToggleMark,
+    MarkAllVisible,
+    Run,
+    Cancel,
+    CycleBaseline,
+    StartImport,
+    EditTemplate,
+    EditExternal,
     NextTask,
     PrevTask,
     SwitchEnv,
@@ -53,8 +66,8 @@ pub const HELP: &[KeyHelp] = &[
         what: "switch focus: instance list ↔ detail",
     },
     KeyHelp {
-        keys: "1  2",
-        what: "detail: ground truth / official prompt",
+        keys: "1 2 3 4 5",
+        what: "detail: ground truth / prompt / diff / reply / metrics",
     },
     KeyHelp {
         keys: "]  [",
@@ -73,8 +86,28 @@ pub const HELP: &[KeyHelp] = &[
         what: "jump to an identifier (scene_1_429_1 or 429_1)",
     },
     KeyHelp {
-        keys: "r  E  s",
-        what: "run, edit template, sessions: not built yet",
+        keys: "v  c",
+        what: "filter by verdict (failed, passed, changed, …) / error category",
+    },
+    KeyHelp {
+        keys: "m  M",
+        what: "mark the instance for a run / mark all shown (again: none)",
+    },
+    KeyHelp {
+        keys: "r  x",
+        what: "run the marked instances (else the selected) / cancel the run",
+    },
+    KeyHelp {
+        keys: "o  b",
+        what: "import an outputs file and score it / pick the baseline run",
+    },
+    KeyHelp {
+        keys: "i  E",
+        what: "edit the template here / in $EDITOR (both reload on save)",
+    },
+    KeyHelp {
+        keys: "S  W",
+        what: "sessions, export the winner: not built yet (issue #9)",
     },
     KeyHelp {
         keys: "?",
@@ -114,11 +147,21 @@ pub fn normal(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('t') => Action::NextTemplate,
         KeyCode::Char('/') => Action::StartFilter,
         KeyCode::Char(':') => Action::StartJump,
-        KeyCode::Char('r') => Action::NotBuilt("running a template from the TUI (issue #8)"),
-        KeyCode::Char('E') => Action::NotBuilt(
-            "the in-TUI editor (issue #8); edit the template file in your editor, it reloads on save",
-        ),
-        KeyCode::Char('s') => Action::NotBuilt("sessions (issue #9)"),
+        KeyCode::Char('3') => Action::ShowDiff,
+        KeyCode::Char('4') => Action::ShowReply,
+        KeyCode::Char('5') => Action::ShowMetrics,
+        KeyCode::Char('v') => Action::CycleVerdictFilter,
+        KeyCode::Char('c') => Action::CycleCategoryFilter,
+        KeyCode::Char('m') => Action::ToggleMark,
+        KeyCode::Char('M') => Action::MarkAllVisible,
+        KeyCode::Char('r') => Action::Run,
+        KeyCode::Char('x') => Action::Cancel,
+        KeyCode::Char('b') => Action::CycleBaseline,
+        KeyCode::Char('o') => Action::StartImport,
+        KeyCode::Char('i') => Action::EditTemplate,
+        KeyCode::Char('E') => Action::EditExternal,
+        KeyCode::Char('S') => Action::NotBuilt("saved sessions (issue #9)"),
+        KeyCode::Char('W') => Action::NotBuilt("exporting the winner to a batch config (issue #9)"),
         _ => return None,
     })
 }
@@ -160,7 +203,10 @@ mod tests {
             HELP.iter()
                 .all(|h| !h.keys.is_empty() && !h.what.is_empty())
         );
-        for c in ['1', '2', ']', '[', 'e', '/', ':', '?', 'q', 'r'] {
+        for c in [
+            '1', '2', '3', '4', '5', ']', '[', 'e', '/', ':', '?', 'q', 'v', 'c', 'm', 'M', 'r',
+            'x', 'o', 'b', 'i', 'E', 'S', 'W',
+        ] {
             assert!(
                 normal(key(KeyCode::Char(c))).is_some(),
                 "{c} is listed but unbound"

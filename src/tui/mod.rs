@@ -1,23 +1,34 @@
 //! The ratatui front end: state and updates (`app`), keys (`keys`), drawing
-//! (`draw`), and here the terminal lifecycle and the event loop. The loop is
-//! generic over the ratatui `Backend`, so tests draw the real app into
-//! `TestBackend`; input arrives on one channel, and only the last frame of a
-//! burst of events is drawn.
+//! (`draw`), the template editor (`editor`), scored runs (`scores`) and their
+//! views (`inspect`, `metrics`), background runs (`runner`), and here the
+//! terminal lifecycle and the event loop. The loop is generic over the ratatui
+//! `Backend`, so tests draw the real app into `TestBackend`; input and
+//! background work arrive on one channel, and only the last frame of a burst
+//! of events is drawn.
 
 pub mod app;
 pub mod draw;
+pub mod editor;
+pub mod inspect;
 pub mod keys;
+pub mod metrics;
+pub mod runner;
+pub mod scores;
 
 use crate::data::{self, DataError, EaiData, Env, Pair, Task};
+use crate::llm::{Cache, CacheMode, Config, LlmError, connect};
 use crate::template::Library;
 use crate::template::library::DEFAULT_DIR;
 use crate::template::watch::{Reload, TemplateWatcher};
-use app::App;
+use app::{App, Connection};
 use ratatui::Terminal;
 use ratatui::backend::Backend;
 use ratatui::crossterm::event::{self, Event, KeyEvent, KeyEventKind};
-use std::sync::Arc;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::Arc;
+use std::time::Duration;
 
 /// What reaches the event loop.
 #[derive(Debug)]
@@ -26,6 +37,16 @@ pub enum AppEvent {
     Resize,
     /// A template file changed on disk.
     Template(Box<Reload>),
+    /// Progress or the end of a background run.
+    Run(runner::RunMsg),
+}
+
+/// What the event loop hands the real terminal's owner to do outside the screen.
+pub enum Outside<'a> {
+    /// Ctrl-Z: stop the process until the shell resumes it.
+    Suspend,
+    /// Edit this file in `$EDITOR`.
+    Edit(&'a Path),
 }
 
 /// Why the TUI could not start or stopped.
@@ -35,6 +56,10 @@ pub enum TuiError {
     Data(#[from] DataError),
     #[error("terminal: {0}")]
     Terminal(#[from] std::io::Error),
+    #[error(transparent)]
+    Provider(#[from] LlmError),
+    #[error(transparent)]
+    Config(#[from] crate::llm::ConfigError),
 }
 
 /// Where `eaiw` opens when nothing else is asked for.
@@ -46,29 +71,53 @@ pub const DEFAULT_PAIR: Pair = Pair {
 /// Starts the workbench in the terminal. A missing dataset is fetched first,
 /// with pip's progress on the plain terminal. Templates come from
 /// `templates/` under the working directory, watched for live reload.
+/// `provider` names a provider of the config files (runs go through it and
+/// the response cache); `replay` is an outputs file to score at start.
 pub fn run(
     env: Option<Env>,
     task: Option<Task>,
     template: Option<&str>,
     provider: Option<&str>,
+    replay: Option<&Path>,
 ) -> Result<(), TuiError> {
     let data = Arc::new(open_or_fetch()?);
     let pair = Pair::new(
         env.unwrap_or(DEFAULT_PAIR.env),
         task.unwrap_or(DEFAULT_PAIR.task),
     );
-    let dir = std::path::Path::new(DEFAULT_DIR);
-    let mut app = App::new(data, pair, template, provider, Library::scan(dir))?;
+    let connection = match provider {
+        Some(name) => Some(connection(name)?),
+        None => None,
+    };
+    let dir = Path::new(DEFAULT_DIR);
+    let mut app = App::new(data, pair, template, connection, Library::scan(dir))?;
+    if let Some(file) = replay {
+        app.import(&file.display().to_string());
+    }
     let (tx, rx) = channel();
+    app.events = Some(tx.clone());
     let _watcher = dir
         .is_dir()
         .then(|| watch_templates(dir, tx.clone()))
         .flatten();
     spawn_input(tx);
+    // ratatui::init restores the terminal on panic (any thread) before the report.
     let mut terminal = ratatui::init();
-    let result = event_loop(&mut terminal, &mut app, &rx, suspend);
+    let result = event_loop(&mut terminal, &mut app, &rx, outside);
     ratatui::restore();
+    if let Some(p) = &app.progress {
+        p.cancel.cancel();
+    }
     result.map_err(TuiError::from)
+}
+
+/// The provider `name` of the config files, behind the default response cache
+/// (runs without a cache when it cannot be opened).
+fn connection(name: &str) -> Result<Connection, TuiError> {
+    let config = Config::load_default()?.resolve(Some(name), None, None, None)?;
+    let cache = Cache::open_default().ok().map(Arc::new);
+    let provider = connect(config, cache.clone(), CacheMode::ReadWrite)?;
+    Ok(Connection { provider, cache })
 }
 
 fn open_or_fetch() -> Result<EaiData, DataError> {
@@ -99,10 +148,23 @@ fn watch_templates(dir: &std::path::Path, tx: Sender<AppEvent>) -> Option<Templa
     Some(watcher)
 }
 
-/// Reads terminal events on a thread of its own and forwards them.
+/// While set, the input thread leaves the terminal alone (an outside editor owns it).
+static INPUT_PAUSED: AtomicBool = AtomicBool::new(false);
+
+/// Reads terminal events on a thread of its own and forwards them; it polls,
+/// so it can stand aside while `$EDITOR` runs.
 fn spawn_input(tx: Sender<AppEvent>) {
     std::thread::spawn(move || {
         loop {
+            if INPUT_PAUSED.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+            match event::poll(Duration::from_millis(50)) {
+                Ok(true) => {}
+                Ok(false) => continue,
+                Err(_) => break,
+            }
             let ev = match event::read() {
                 Ok(Event::Key(k)) if k.kind != KeyEventKind::Release => AppEvent::Key(k),
                 Ok(Event::Resize(..)) => AppEvent::Resize,
@@ -116,13 +178,13 @@ fn spawn_input(tx: Sender<AppEvent>) {
     });
 }
 
-/// Draws, waits for events, applies them, until the app quits. `on_suspend`
-/// hands the terminal back to the shell (Ctrl-Z) and takes it again.
+/// Draws, waits for events, applies them, until the app quits. `on_outside`
+/// hands the terminal to the shell (Ctrl-Z) or to `$EDITOR` and takes it back.
 pub fn event_loop<B: Backend>(
     terminal: &mut Terminal<B>,
     app: &mut App,
     events: &Receiver<AppEvent>,
-    mut on_suspend: impl FnMut(&mut Terminal<B>) -> std::io::Result<()>,
+    mut on_outside: impl FnMut(&mut Terminal<B>, Outside) -> std::io::Result<()>,
 ) -> std::io::Result<()>
 where
     std::io::Error: From<B::Error>,
@@ -140,7 +202,18 @@ where
         }
         if app.suspend_requested {
             app.suspend_requested = false;
-            on_suspend(terminal)?;
+            on_outside(terminal, Outside::Suspend)?;
+        }
+        if let Some(file) = app.external_edit.take() {
+            match on_outside(terminal, Outside::Edit(&file)) {
+                Ok(()) => app.reload_file(&file),
+                Err(e) => {
+                    app.status = app::Status::Error(format!(
+                        "$EDITOR on {}: {e} (set EDITOR, or use i to edit here)",
+                        file.display()
+                    ))
+                }
+            }
         }
     }
 }
@@ -150,8 +223,12 @@ pub fn handle(app: &mut App, ev: AppEvent) {
     let key = match ev {
         AppEvent::Key(key) => key,
         AppEvent::Template(reload) => return app.apply_reload(*reload),
+        AppEvent::Run(msg) => return app.apply_run(msg),
         AppEvent::Resize => return,
     };
+    if app.editor.is_some() {
+        return app.editor_key(key);
+    }
     let action = if app.input.is_some() {
         keys::input(key)
     } else {
@@ -162,22 +239,54 @@ pub fn handle(app: &mut App, ev: AppEvent) {
     }
 }
 
-#[cfg(unix)]
-fn suspend<B: Backend>(terminal: &mut Terminal<B>) -> std::io::Result<()>
+/// The real terminal's side of [`Outside`].
+fn outside<B: Backend>(terminal: &mut Terminal<B>, what: Outside) -> std::io::Result<()>
 where
     std::io::Error: From<B::Error>,
 {
+    INPUT_PAUSED.store(true, Ordering::SeqCst);
+    // Let the input thread finish its current poll before the terminal changes hands.
+    std::thread::sleep(Duration::from_millis(80));
     ratatui::restore();
+    let result = match what {
+        Outside::Suspend => {
+            stop_self();
+            Ok(())
+        }
+        Outside::Edit(file) => edit_outside(file),
+    };
+    let _ = ratatui::init();
+    terminal.clear()?;
+    INPUT_PAUSED.store(false, Ordering::SeqCst);
+    result
+}
+
+/// Runs `$VISUAL` / `$EDITOR` (default `vi`) on `file` and waits for it.
+fn edit_outside(file: &Path) -> std::io::Result<()> {
+    let editor = std::env::var("VISUAL")
+        .or_else(|_| std::env::var("EDITOR"))
+        .unwrap_or_else(|_| "vi".to_string());
+    // The variable may carry arguments (`code --wait`).
+    let mut parts = editor.split_whitespace();
+    let program = parts.next().unwrap_or("vi");
+    let status = std::process::Command::new(program)
+        .args(parts)
+        .arg(PathBuf::from(file))
+        .status()?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(std::io::Error::other(format!("`{editor}` exited with {status}")))
+    }
+}
+
+#[cfg(unix)]
+fn stop_self() {
     // SAFETY: raising SIGTSTP on our own process is how a job stops itself.
     unsafe {
         libc::raise(libc::SIGTSTP);
     }
-    let _ = ratatui::init();
-    terminal.clear()?;
-    Ok(())
 }
 
 #[cfg(not(unix))]
-fn suspend<B: Backend>(_terminal: &mut Terminal<B>) -> std::io::Result<()> {
-    Ok(())
-}
+fn stop_self() {}

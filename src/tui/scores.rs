@@ -1,0 +1,227 @@
+//! Scored runs as the TUI keeps them: the replies of one run (imported from an
+//! outputs file, read from the response cache, or fetched live), the official
+//! scorer's report over them, and per-instance lookups for the list columns,
+//! filters, the inspect view and the metrics panel.
+
+use crate::data::{EaiData, InstanceSet, Pair};
+use crate::task::outputs::OutputEntry;
+use crate::task::record::{InstanceRecord, MatchStatus, Report, Verdict};
+use crate::task::scorer::{ScoreError, Scorer};
+use serde_json::Value;
+use std::collections::HashMap;
+
+/// Where the replies of a run came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// An outputs file (the replay provider's format).
+    Replay(String),
+    /// The response cache, for the prompts the template renders now.
+    Cache,
+    /// A run through a provider.
+    Live(String),
+}
+
+impl std::fmt::Display for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::Replay(file) => write!(f, "replay {file}"),
+            Source::Cache => write!(f, "cache"),
+            Source::Live(p) => write!(f, "run {p}"),
+        }
+    }
+}
+
+/// One scored run of one pair.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub pair: Pair,
+    pub template: String,
+    pub source: Source,
+    /// Canonical identifier → the reply text.
+    pub replies: HashMap<String, String>,
+    pub report: Report,
+    /// Canonical identifier → index into `report.instances`.
+    by_id: HashMap<String, usize>,
+}
+
+impl Run {
+    /// Scores `replies` (canonical identifier, reply) with the official scorer.
+    pub fn score(
+        data: &EaiData,
+        scorer: &Scorer,
+        pair: Pair,
+        template: &str,
+        source: Source,
+        replies: Vec<(String, String)>,
+    ) -> Result<Run, ScoreError> {
+        let set = data.pair(pair)?;
+        let entries: Vec<OutputEntry> = replies
+            .iter()
+            .map(|(id, reply)| OutputEntry {
+                identifier: package_id(&set, pair, id),
+                llm_output: Some(reply.clone()),
+            })
+            .collect();
+        let report = scorer.score(pair, &entries)?;
+        let by_id = report
+            .instances
+            .iter()
+            .enumerate()
+            .filter_map(|(n, r)| set.get(&r.identifier).map(|i| (i.id.to_string(), n)))
+            .collect();
+        Ok(Run {
+            pair,
+            template: template.to_string(),
+            source,
+            replies: replies.into_iter().collect(),
+            report,
+            by_id,
+        })
+    }
+
+    /// The record of the instance `id` (canonical form), if it was scored.
+    pub fn record(&self, id: &str) -> Option<&InstanceRecord> {
+        self.by_id.get(id).map(|&n| &self.report.instances[n])
+    }
+
+    /// A short label for the metrics panel and the status line.
+    pub fn label(&self) -> String {
+        format!(
+            "{} · {} · {} scored",
+            self.template, self.source, self.report.scored
+        )
+    }
+
+    /// Error categories present in this run, in first-seen order.
+    pub fn categories(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.report.instances {
+            for c in r.errors.iter().chain(r.items.iter().filter_map(|i| i.category.as_ref())) {
+                if !out.contains(c) {
+                    out.push(c.clone());
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The identifier form the official evaluator expects for `id`.
+fn package_id(set: &InstanceSet, pair: Pair, id: &str) -> String {
+    set.get(id)
+        .map(|i| i.id.package_form(pair.task))
+        .unwrap_or_else(|| id.to_string())
+}
+
+/// The verdict mark of the instance list.
+pub fn mark(record: Option<&InstanceRecord>) -> (&'static str, Outcome) {
+    match record {
+        None => ("·", Outcome::None),
+        Some(r) => match r.verdict {
+            Verdict::Crash => ("☠", Outcome::Fail),
+            Verdict::Excluded => ("–", Outcome::None),
+            Verdict::FormatError => ("!", Outcome::Fail),
+            Verdict::Scored if r.success => ("✓", Outcome::Pass),
+            Verdict::Scored => ("✗", Outcome::Fail),
+        },
+    }
+}
+
+/// How a list row is coloured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Pass,
+    Fail,
+    None,
+}
+
+/// The share of counted items that matched, `matched / (matched + extra +
+/// missing)`: a per-instance summary for the list column, not an official metric.
+pub fn item_score(record: &InstanceRecord) -> Option<f64> {
+    let (mut tp, mut all) = (0usize, 0usize);
+    for i in &record.items {
+        match i.status {
+            MatchStatus::TruePositive => {
+                tp += 1;
+                all += 1;
+            }
+            MatchStatus::FalsePositive | MatchStatus::FalseNegative => all += 1,
+            MatchStatus::NotCounted => {}
+        }
+    }
+    (all > 0).then(|| tp as f64 / all as f64)
+}
+
+/// Whether an instance passes (success) in a run; `None` when not scored there.
+pub fn passed(run: &Run, id: &str) -> Option<bool> {
+    run.record(id)
+        .filter(|r| r.verdict != Verdict::Excluded)
+        .map(|r| r.verdict == Verdict::Scored && r.success)
+}
+
+/// The numeric leaves of an official summary, as dotted keys in file order.
+pub fn flat_metrics(metrics: &Value) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    flatten("", metrics, &mut out);
+    out
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(map) => {
+            for (k, v) in map {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        Value::Number(n) => {
+            if let Some(x) = n.as_f64() {
+                out.push((prefix.to_string(), x));
+            }
+        }
+        Value::Bool(b) => out.push((prefix.to_string(), f64::from(u8::from(*b)))),
+        _ => {}
+    }
+}
+
+/// A sparkline of `values` scaled between their minimum and maximum.
+pub fn sparkline(values: &[f64]) -> String {
+    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    values
+        .iter()
+        .map(|&v| {
+            if hi - lo <= f64::EPSILON {
+                BARS[3]
+            } else {
+                BARS[(((v - lo) / (hi - lo)) * 7.0).round() as usize]
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn metrics_flatten_in_order_and_sparklines_scale() {
+        let m = json!({"goal": {"f1": 0.5, "n": 3}, "name": "x", "ok": true});
+        assert_eq!(
+            flat_metrics(&m),
+            vec![
+                ("goal.f1".to_string(), 0.5),
+                ("goal.n".to_string(), 3.0),
+                ("ok".to_string(), 1.0)
+            ]
+        );
+        assert_eq!(sparkline(&[0.0, 0.5, 1.0]), "▁▅█");
+        assert_eq!(sparkline(&[2.0, 2.0]), "▄▄");
+    }
+}
