@@ -3,7 +3,7 @@
 //! the TUI both go through here.
 
 use super::official::{OrganizersTemplate, official_prompt, organizers_template};
-use super::{Library, Prompt, Template, Variables};
+use super::{Library, Prompt, Template, Variables, Vars};
 use crate::data::{EaiData, Instance, Pair};
 
 /// The name of the organizers' prompt, present for every pair.
@@ -63,6 +63,20 @@ impl Choice {
                 t.render(&inst.id.to_string(), &v)
                     .map_err(|e| e.to_string())
             }
+        }
+    }
+
+    /// The prompt for `inst` from its variables computed earlier (the TUI
+    /// keeps them per instance, so re-rendering after a template edit skips
+    /// the scene loads).
+    pub fn render_with(&self, vars: &Vars, inst: &Instance) -> Result<Prompt, String> {
+        match self {
+            Choice::Official(organizers) => {
+                official_prompt(organizers.as_ref(), inst, || Ok(vars.clone()))
+            }
+            Choice::Library(t) => t
+                .render(&inst.id.to_string(), vars)
+                .map_err(|e| e.to_string()),
         }
     }
 }

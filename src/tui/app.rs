@@ -8,6 +8,7 @@ use super::{inspect, metrics};
 use ratatui::style::{Color, Style};
 use ratatui::text::Line;
 use super::runner::{self, Progress, RunMsg};
+use super::prepared::VarsTable;
 use super::scores::{self, Run, Source};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
@@ -16,7 +17,7 @@ use crate::task::scorer::Scorer;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -144,6 +145,10 @@ pub struct App {
     /// Where background work sends its events (set by the event loop's owner).
     pub events: Option<Sender<AppEvent>>,
     pub editor: Option<Editor>,
+    /// The prepared template variables of the last pair prepared.
+    vars: Option<Arc<VarsTable>>,
+    /// The pair whose variables are being prepared in the background.
+    vars_pending: Option<Pair>,
     /// A template file to open in `$EDITOR` (the event loop suspends the screen).
     pub external_edit: Option<PathBuf>,
     pub help: bool,
@@ -155,7 +160,15 @@ pub struct App {
     /// Rows of the list and the detail pane at the last draw (for paging).
     pub list_rows: Cell<usize>,
     pub detail_rows: Cell<usize>,
+    /// Bumped whenever `detail` changes; part of the key of `lines_memo`.
+    detail_gen: u64,
+    /// The detail pane's lines for the last key they were built for, so
+    /// scrolling a 10k-line reply does not rebuild them on every key.
+    lines_memo: RefCell<Option<(MemoKey, Arc<Vec<Line<'static>>>)>>,
 }
+
+/// What the detail pane's lines depend on besides `detail` itself.
+type MemoKey = (DetailTab, u64, usize, Option<usize>);
 
 impl App {
     /// Opens the workbench on `pair` with `template` (default `official`) of
@@ -204,6 +217,8 @@ impl App {
             progress: None,
             events: None,
             editor: None,
+            vars: None,
+            vars_pending: None,
             external_edit: None,
             help: false,
             status,
@@ -212,10 +227,81 @@ impl App {
             list_offset: Cell::new(0),
             list_rows: Cell::new(20),
             detail_rows: Cell::new(20),
+            detail_gen: 0,
+            lines_memo: RefCell::new(None),
         };
         app.refresh_detail();
-        app.rescore_from_cache();
         Ok(app)
+    }
+
+    /// Connects the app to its event channel: background work (prompt
+    /// preparation, runs) reports there. With a provider and a cache, the
+    /// cached replies of the template are scored once the prompts are ready.
+    pub fn start(&mut self, events: Sender<AppEvent>) {
+        self.events = Some(events);
+        self.rescore_from_cache();
+    }
+
+    /// The prepared variables of the pair, or `None` while they are being
+    /// prepared in the background (computed here when there is no event channel).
+    fn prepared(&mut self) -> Option<Arc<VarsTable>> {
+        if let Some(t) = self.vars.as_ref().filter(|t| t.pair == self.pair) {
+            return Some(t.clone());
+        }
+        let Some(tx) = self.events.clone() else {
+            return match VarsTable::compute(&self.data, self.pair) {
+                Ok(t) => {
+                    let t = Arc::new(t);
+                    self.vars = Some(t.clone());
+                    Some(t)
+                }
+                Err(e) => {
+                    self.status = Status::Error(format!("preparing prompts: {e}"));
+                    None
+                }
+            };
+        };
+        if self.vars_pending != Some(self.pair) {
+            self.vars_pending = Some(self.pair);
+            let data = self.data.clone();
+            let pair = self.pair;
+            std::thread::spawn(move || {
+                let table = VarsTable::compute(&data, pair).map(Arc::new);
+                let _ = tx.send(AppEvent::Vars(table));
+            });
+        }
+        self.status = Status::Info(format!(
+            "preparing the prompts of {} instances…",
+            self.set.len()
+        ));
+        None
+    }
+
+    /// True while the prompts of a pair are being prepared in the background.
+    pub fn preparing(&self) -> bool {
+        self.vars_pending.is_some()
+    }
+
+    /// Prepared variables arrived from the background.
+    pub fn apply_vars(&mut self, table: Result<Arc<VarsTable>, String>) {
+        match table {
+            Ok(t) => {
+                if self.vars_pending == Some(t.pair) {
+                    self.vars_pending = None;
+                }
+                self.vars = Some(t);
+                if self.rescore_from_cache() == 0 {
+                    self.status = Status::Info(format!(
+                        "prompts ready · no cached replies for template {}",
+                        self.template
+                    ));
+                }
+            }
+            Err(e) => {
+                self.vars_pending = None;
+                self.status = Status::Error(format!("preparing prompts: {e}"));
+            }
+        }
     }
 
     /// The selected instance, if the filter leaves any.
@@ -466,12 +552,14 @@ impl App {
         }
     }
 
-    /// Renders the chosen template for the instance at `index` of `set`.
-    fn render_at(&self, vars: &Variables, index: usize) -> Result<Prompt, String> {
+    /// Renders the chosen template for the instance at `index` of `set`
+    /// from its prepared variables.
+    fn render_at(&self, table: &VarsTable, index: usize) -> Result<Prompt, String> {
         let inst = self.set.at(index).expect("index in range");
+        let vars = table.vars[index].as_ref().map_err(String::clone)?;
         match &self.choice {
             Err(e) => Err(e.clone()),
-            Ok(choice) => choice.render(vars, inst),
+            Ok(choice) => choice.render_with(vars, inst),
         }
     }
 
@@ -479,6 +567,12 @@ impl App {
     /// scores the replies the cache holds for them, as a run. Returns the
     /// number of cached replies found.
     pub fn rescore_from_cache(&mut self) -> usize {
+        if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
+            return 0;
+        }
+        let Some(table) = self.prepared() else {
+            return 0;
+        };
         let Some(Connection {
             provider,
             cache: Some(cache),
@@ -486,12 +580,9 @@ impl App {
         else {
             return 0;
         };
-        let Ok(vars) = Variables::new(&self.data, self.pair) else {
-            return 0;
-        };
         let replies: Vec<(String, String)> = (0..self.set.len())
             .filter_map(|i| {
-                let prompt = self.render_at(&vars, i).ok()?;
+                let prompt = self.render_at(&table, i).ok()?;
                 let id = self.set.at(i)?.id.to_string();
                 let reply = runner::cached_reply(provider.as_ref(), cache, &runner::request(&id, &prompt))?;
                 Some((id, reply))
@@ -513,7 +604,7 @@ impl App {
             self.status = Status::Info("a run is in progress (x cancels it)".into());
             return;
         }
-        let Some(conn) = &self.connection else {
+        let Some(provider) = self.connection.as_ref().map(|c| c.provider.clone()) else {
             self.status = Status::Error(NO_PROVIDER.to_string());
             return;
         };
@@ -526,18 +617,30 @@ impl App {
         } else {
             self.marked.iter().copied().collect()
         };
-        let vars = match Variables::new(&self.data, self.pair) {
-            Ok(v) => v,
-            Err(e) => {
-                self.status = Status::Error(e.to_string());
-                return;
-            }
+        // The prepared variables when they are ready, else just the targets'.
+        let table = self.vars.clone().filter(|t| t.pair == self.pair);
+        let variables = match table {
+            Some(_) => None,
+            None => match Variables::new(&self.data, self.pair) {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    self.status = Status::Error(e.to_string());
+                    return;
+                }
+            },
         };
         let mut ids = Vec::new();
         let mut requests = Vec::new();
         for i in targets {
-            let id = self.set.at(i).expect("index in range").id.to_string();
-            match self.render_at(&vars, i) {
+            let inst = self.set.at(i).expect("index in range");
+            let id = inst.id.to_string();
+            let prompt = match (&table, &variables, &self.choice) {
+                (_, _, Err(e)) => Err(e.clone()),
+                (Some(t), _, _) => self.render_at(t, i),
+                (None, Some(v), Ok(choice)) => choice.render(v, inst),
+                (None, None, _) => unreachable!("variables are computed when no table is ready"),
+            };
+            match prompt {
                 Ok(p) => {
                     requests.push(runner::request(&id, &p));
                     ids.push(id);
@@ -548,7 +651,6 @@ impl App {
                 }
             }
         }
-        let provider = conn.provider.clone();
         match runner::start(provider, ids, requests, tx, AppEvent::Run) {
             Ok(p) => {
                 self.status = Status::Info(p.line());
@@ -772,7 +874,7 @@ impl App {
     }
 
     fn rerender(&mut self) {
-        self.detail = None;
+        self.set_detail(None);
         let scroll = self.detail_scroll;
         self.refresh_detail();
         self.detail_scroll = scroll;
@@ -785,7 +887,7 @@ impl App {
             Ok(set) => {
                 self.pair = pair;
                 self.set = set;
-                self.detail = None;
+                self.set_detail(None);
                 if self.library.find(pair, &self.template).is_none() {
                     self.template = OFFICIAL.to_string();
                 }
@@ -837,9 +939,9 @@ impl App {
                     VerdictFilter::Failed => now == Some(false),
                     VerdictFilter::Passed => now == Some(true),
                     VerdictFilter::Unscored => now.is_none(),
-                    VerdictFilter::Changed => {
-                        now.is_some() && now != baseline.and_then(|b| scores::passed(b, &id))
-                    }
+                    VerdictFilter::Changed => baseline.is_some_and(|b| {
+                        now.is_some() && now != scores::passed(b, &id)
+                    }),
                 }
             })
             .filter(|(_, i)| {
@@ -904,7 +1006,7 @@ impl App {
     fn refresh_detail(&mut self) {
         self.detail_scroll = 0;
         let Some(&index) = self.visible.get(self.cursor) else {
-            self.detail = None;
+            self.set_detail(None);
             return;
         };
         if self.detail.as_ref().is_some_and(|d| d.index == index) {
@@ -934,15 +1036,38 @@ impl App {
                 self.template
             )
         });
-        self.detail = Some(Detail {
+        self.set_detail(Some(Detail {
             index,
             truth,
             prompt,
-        });
+        }));
     }
 
-    /// The lines the detail pane shows for the current tab.
-    pub fn detail_lines(&self) -> Vec<Line<'static>> {
+    fn set_detail(&mut self, detail: Option<Detail>) {
+        self.detail = detail;
+        self.detail_gen += 1;
+    }
+
+    /// The lines the detail pane shows for the current tab (built once per
+    /// change of what they show).
+    pub fn detail_lines(&self) -> Arc<Vec<Line<'static>>> {
+        let key = (
+            self.tab,
+            self.detail_gen,
+            self.runs.len(),
+            self.baseline_run().map(|(i, _)| i),
+        );
+        if let Some((k, lines)) = &*self.lines_memo.borrow()
+            && *k == key
+        {
+            return lines.clone();
+        }
+        let lines = Arc::new(self.build_detail_lines());
+        *self.lines_memo.borrow_mut() = Some((key, lines.clone()));
+        lines
+    }
+
+    fn build_detail_lines(&self) -> Vec<Line<'static>> {
         let Some(d) = &self.detail else {
             return vec![Line::raw(
                 "No instance matches the filters. Esc clears the text filter, v / c cycle the others.",

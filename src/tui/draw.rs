@@ -179,9 +179,10 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
     // a 10k-line reply scrolls as fast as a short one.
     let lines: Vec<Line> = app
         .detail_lines()
-        .into_iter()
+        .iter()
         .skip(app.detail_scroll)
         .take(rows)
+        .cloned()
         .collect();
     frame.render_widget(
         Paragraph::new(lines).block(block).wrap(Wrap { trim: false }),

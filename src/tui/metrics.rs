@@ -50,7 +50,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
     out.push(Line::raw(""));
     out.push(Line::styled(
         format!(
-            "{:<44} {:>10} {:>10}  runs 1..{}",
+            "{:<32} {:>10} {:>10}  runs 1..{}",
             "official metric",
             "value",
             "Δ baseline",
@@ -83,7 +83,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
             })
             .collect();
         out.push(Line::from(vec![
-            Span::raw(format!("{key:<44} {value:>10.4} ")),
+            Span::raw(format!("{key:<32} {value:>10.4} ")),
             delta_span,
             Span::styled(format!("  {}", sparkline(&series)), Style::new().fg(Color::Cyan)),
         ]));

@@ -12,6 +12,7 @@ pub mod editor;
 pub mod inspect;
 pub mod keys;
 pub mod metrics;
+pub mod prepared;
 pub mod runner;
 pub mod scores;
 
@@ -39,6 +40,8 @@ pub enum AppEvent {
     Template(Box<Reload>),
     /// Progress or the end of a background run.
     Run(runner::RunMsg),
+    /// The template variables of a pair's instances, prepared in the background.
+    Vars(Result<Arc<prepared::VarsTable>, String>),
 }
 
 /// What the event loop hands the real terminal's owner to do outside the screen.
@@ -95,7 +98,7 @@ pub fn run(
         app.import(&file.display().to_string());
     }
     let (tx, rx) = channel();
-    app.events = Some(tx.clone());
+    app.start(tx.clone());
     let _watcher = dir
         .is_dir()
         .then(|| watch_templates(dir, tx.clone()))
@@ -224,6 +227,7 @@ pub fn handle(app: &mut App, ev: AppEvent) {
         AppEvent::Key(key) => key,
         AppEvent::Template(reload) => return app.apply_reload(*reload),
         AppEvent::Run(msg) => return app.apply_run(msg),
+        AppEvent::Vars(table) => return app.apply_vars(table),
         AppEvent::Resize => return,
     };
     if app.editor.is_some() {

@@ -1,0 +1,281 @@
+//! The workbench's main flows on the real app in `TestBackend`: import an
+//! outputs file and inspect the diff; run marked instances against the
+//! loopback test server, see progress, the diff, the metrics and their delta
+//! against the earlier run; rescore from the response cache on a template
+//! switch; a 10k-line reply scrolls.
+
+use eaiw::data::EaiData;
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
+use eaiw::template::Library;
+use eaiw::tui::app::{App, Connection, Status};
+use eaiw::tui::scores::Source;
+use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use serde_json::json;
+use std::path::Path;
+use std::sync::mpsc::{Receiver, channel};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+
+fn data() -> Arc<EaiData> {
+    static DATA: OnceLock<Arc<EaiData>> = OnceLock::new();
+    DATA.get_or_init(|| Arc::new(EaiData::fetch_and_open().expect("the EAI package")))
+        .clone()
+}
+
+fn library() -> Library {
+    Library::scan(&Path::new(env!("CARGO_MANIFEST_DIR")).join("templates"))
+}
+
+fn keys(app: &mut App, text: &str) {
+    for c in text.chars() {
+        press(app, KeyCode::Char(c));
+    }
+}
+
+fn press(app: &mut App, code: KeyCode) {
+    handle(app, AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE)));
+}
+
+fn screen(app: &App, width: u16, height: u16) -> String {
+    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
+    terminal.draw(|f| draw::draw(f, app)).unwrap();
+    terminal.backend().to_string()
+}
+
+const WASHER_ON: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#;
+const WASHER_FULL: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}, {"name": "washing_machine", "state": "CLOSED"}], "edge goals": [{"from_name": "soap", "relation": "ON", "to_name": "washing_machine"}, {"from_name": "clothes_jacket", "relation": "ON", "to_name": "washing_machine"}], "action goals": []}"#;
+
+fn completion(content: &str) -> Behavior {
+    Behavior::Body(
+        json!({
+            "id": "x", "object": "chat.completion", "model": "mock",
+            "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 100, "completion_tokens": 20, "total_tokens": 120}
+        })
+        .to_string(),
+    )
+}
+
+/// Applies events until the run in progress ends.
+fn finish_run(app: &mut App, rx: &Receiver<AppEvent>) {
+    let start = Instant::now();
+    while app.progress.is_some() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run never ended");
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
+            handle(app, ev);
+        }
+    }
+}
+
+#[test]
+fn an_imported_outputs_file_is_scored_and_inspected_offline() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("outputs.json");
+    let outputs = json!([
+        {"identifier": "27_2", "llm_output": WASHER_ON},
+        {"identifier": "scene_1_417_1", "llm_output": "I think the washer should be on."},
+    ]);
+    std::fs::write(&file, outputs.to_string()).unwrap();
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    keys(&mut app, "o");
+    keys(&mut app, &file.display().to_string());
+    press(&mut app, KeyCode::Enter);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains("scored imported")),
+        "{:?}",
+        app.status
+    );
+    let run = app.current_run().unwrap();
+    assert_eq!(run.source, Source::Replay(file.display().to_string()));
+    assert_eq!(run.report.scored, 2);
+
+    keys(&mut app, "3");
+    let text = app.detail_text();
+    assert!(text.contains("verdict  scored · not a success"), "{text}");
+    assert!(text.contains("  = node"), "a matched node goal:\n{text}");
+    assert!(text.contains("  - "), "missing goals listed:\n{text}");
+    keys(&mut app, ":27_2");
+    press(&mut app, KeyCode::Enter);
+    insta::assert_snapshot!("import_diff", screen(&app, 120, 32));
+
+    keys(&mut app, "j4");
+    assert!(app.detail_text().contains("I think the washer should be on."));
+    keys(&mut app, "3");
+    assert!(app.detail_text().contains("format error"), "{}", app.detail_text());
+
+    keys(&mut app, "v");
+    assert_eq!(app.visible.len(), 2, "both replies fail");
+    keys(&mut app, "vv");
+    assert_eq!(app.visible.len(), 0, "nothing changed: there is no baseline");
+    keys(&mut app, "vv");
+    assert_eq!(app.visible.len(), 342);
+    keys(&mut app, "c");
+    assert!(app.category_filter.is_some() && app.visible.len() <= 2);
+}
+
+#[test]
+fn a_bad_outputs_file_is_reported_in_place() {
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    keys(&mut app, "o/nonexistent/outputs.json");
+    press(&mut app, KeyCode::Enter);
+    assert!(
+        matches!(&app.status, Status::Error(m) if m.contains("/nonexistent/outputs.json: cannot read")),
+        "{:?}",
+        app.status
+    );
+}
+
+#[test]
+fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
+    let server = MockServer::start();
+    server.push(completion(WASHER_ON));
+    server.push(completion(WASHER_FULL));
+    let dir = tempfile::tempdir().unwrap();
+    let cache = Arc::new(Cache::open(dir.path().join("cache.sqlite")).unwrap());
+    let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
+    config.name = "mock".into();
+    let live = OpenAiCompatible::new(config).unwrap();
+    let provider = Arc::new(CachedProvider::new(
+        Arc::new(live),
+        cache.clone(),
+        CacheMode::ReadWrite,
+    ));
+    let conn = Connection {
+        provider,
+        cache: Some(cache),
+    };
+    let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
+    let (tx, rx) = channel();
+    app.start(tx);
+    assert!(app.preparing(), "prompts are prepared in the background");
+    let start = Instant::now();
+    while app.preparing() {
+        assert!(start.elapsed() < Duration::from_secs(120), "never prepared");
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
+            handle(&mut app, ev);
+        }
+    }
+    assert!(app.runs.is_empty(), "an empty cache scores nothing");
+    assert!(
+        matches!(&app.status, Status::Info(m) if m == "prompts ready · no cached replies for template official"),
+        "{:?}",
+        app.status
+    );
+
+    keys(&mut app, "r");
+    assert!(app.progress.is_some(), "{:?}", app.status);
+    finish_run(&mut app, &rx);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.starts_with("run done: 1 replies (0 cached), 0 failed of 1 · 120 tokens")),
+        "{:?}",
+        app.status
+    );
+    assert_eq!(server.requests(), 1);
+    keys(&mut app, "3");
+    let first = app.detail_text();
+    assert!(first.contains("Items: 1 matched"), "{first}");
+
+    // A second template: another prompt, so another request and reply.
+    keys(&mut app, "t");
+    let template = app.template.clone();
+    assert_ne!(template, "official");
+    keys(&mut app, "r");
+    finish_run(&mut app, &rx);
+    assert_eq!(server.requests(), 2);
+    let second = app.detail_text();
+    assert!(second.contains("Items: 4 matched"), "{second}");
+    keys(&mut app, "5");
+    let metrics = app.detail_text();
+    assert!(metrics.contains("baseline run 1"), "{metrics}");
+    assert!(metrics.contains("fixed 0") && metrics.contains("broke 0"), "{metrics}");
+    assert!(
+        metrics.lines().any(|l| l.contains('+') && l.contains('▁')),
+        "a rising metric with its sparkline:\n{metrics}"
+    );
+    keys(&mut app, "b");
+    insta::assert_snapshot!("run_metrics", screen(&app, 120, 36));
+    keys(&mut app, "4");
+    assert!(
+        app.detail_text().contains("Changes since run 1"),
+        "{}",
+        app.detail_text()
+    );
+
+    // Back to the official template: its reply is cached, rescored at once.
+    let runs = app.runs.len();
+    while app.template != "official" {
+        keys(&mut app, "t");
+    }
+    assert_eq!(app.runs.len(), runs + 1);
+    assert_eq!(app.current_run().unwrap().source, Source::Cache);
+    assert_eq!(server.requests(), 2, "nothing sent for a cached prompt");
+    keys(&mut app, "r");
+    finish_run(&mut app, &rx);
+    assert_eq!(server.requests(), 2, "a run of a cached prompt is answered by the cache");
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains("1 replies (1 cached)")),
+        "{:?}",
+        app.status
+    );
+}
+
+#[test]
+fn a_run_can_be_cancelled_and_failures_are_reported() {
+    let server = MockServer::start();
+    server.set_latency(Duration::from_secs(30));
+    let live = OpenAiCompatible::new(ProviderConfig::ad_hoc(
+        server.base_url(),
+        "mock",
+        None,
+    ))
+    .unwrap();
+    let conn = Connection {
+        provider: Arc::new(live),
+        cache: None,
+    };
+    let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
+    let (tx, rx) = channel();
+    app.start(tx);
+    assert!(!app.preparing(), "no cache, nothing to rescore, nothing prepared");
+    keys(&mut app, "mmm");
+    assert_eq!(app.marked.len(), 3);
+    keys(&mut app, "r");
+    let start = Instant::now();
+    while app.progress.as_ref().is_some_and(|p| p.in_flight == 0) {
+        assert!(start.elapsed() < Duration::from_secs(30), "nothing started");
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
+            handle(&mut app, ev);
+        }
+    }
+    let s = screen(&app, 160, 20);
+    assert!(s.contains("running: done 0/3 · in flight"), "{s}");
+    keys(&mut app, "x");
+    finish_run(&mut app, &rx);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.starts_with("run cancelled: 0 replies")),
+        "{:?}",
+        app.status
+    );
+    assert!(app.runs.is_empty(), "a run with no replies adds no scored run");
+}
+
+#[test]
+fn a_ten_thousand_line_reply_scrolls_to_its_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("long.json");
+    let reply: String = (0..10_000).map(|n| format!("line {n}\n")).collect();
+    std::fs::write(&file, json!([{"identifier": "27_2", "llm_output": reply}]).to_string()).unwrap();
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    app.import(&file.display().to_string());
+    keys(&mut app, "4");
+    press(&mut app, KeyCode::Tab);
+    screen(&app, 100, 30);
+    press(&mut app, KeyCode::End);
+    let s = screen(&app, 100, 30);
+    assert!(s.contains("line 9999"), "{s}");
+    assert!(!s.contains("line 9000 "), "{s}");
+}
