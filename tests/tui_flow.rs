@@ -279,3 +279,46 @@ fn a_ten_thousand_line_reply_scrolls_to_its_end() {
     assert!(s.contains("line 9999"), "{s}");
     assert!(!s.contains("line 9000 "), "{s}");
 }
+
+#[test]
+fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is_read_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&folder).unwrap();
+    let file = folder.join("mine.md");
+    let front = "---\nname: mine\ndescription: a test template\ndialect: markers\nmarkers: task_name\n---\n";
+    std::fs::write(&file, format!("{front}Goal: <task_name>.\n")).unwrap();
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, Library::scan(dir.path())).unwrap();
+    keys(&mut app, "i");
+    assert!(app.editor.is_none(), "official is not a file");
+    assert!(
+        matches!(&app.status, Status::Error(m) if m.contains("read-only")),
+        "{:?}",
+        app.status
+    );
+    keys(&mut app, "t2");
+    assert_eq!(app.template, "mine");
+    assert!(app.detail_text().contains("Goal: Wash clothes."));
+    keys(&mut app, "i");
+    assert!(app.editor.is_some());
+    let ctrl = |app: &mut App, c: char| {
+        handle(app, AppEvent::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL)))
+    };
+    ctrl(&mut app, 'f');
+    keys(&mut app, "Goal");
+    press(&mut app, KeyCode::Enter);
+    keys(&mut app, "Our ");
+    insta::assert_snapshot!("editor", screen(&app, 100, 20));
+    ctrl(&mut app, 's');
+    assert_eq!(
+        std::fs::read_to_string(&file).unwrap(),
+        format!("{front}Our Goal: <task_name>.\n")
+    );
+    press(&mut app, KeyCode::Esc);
+    assert!(app.editor.is_none());
+    assert!(
+        app.detail_text().contains("Our Goal: Wash clothes."),
+        "{}",
+        app.detail_text()
+    );
+}

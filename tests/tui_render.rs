@@ -250,7 +250,7 @@ fn keys_of_unbuilt_parts_say_so_and_running_offline_says_how_to_add_a_provider()
     keys(&mut app, "r");
     let s = text(&screen(&app, 160, 20));
     assert!(
-        s.contains("offline: no provider (add [providers.NAME] to ./eaiw.toml"),
+        s.contains("offline, no provider: add [providers.NAME] to ./eaiw.toml"),
         "{s}"
     );
 }

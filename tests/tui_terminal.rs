@@ -57,10 +57,104 @@ impl Drop for Tmux {
     }
 }
 
-#[test]
-fn the_binary_browses_and_quits_in_a_real_terminal() {
+fn tmux_missing() -> bool {
     if Command::new("tmux").arg("-V").output().is_err() {
         eprintln!("skipped: tmux is not installed (.ci/run installs it)");
+        return true;
+    }
+    false
+}
+
+/// Waits until the session is gone (eaiw quit).
+fn wait_quit(tmux: &Tmux) {
+    let start = Instant::now();
+    while tmux.alive() {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "eaiw did not quit:\n{}",
+            tmux.screen()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
+    if tmux_missing() {
+        return;
+    }
+    eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("templates/virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&folder).unwrap();
+    let template = folder.join("persistent_actions.md");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/templates/virtualhome/goal_interpretation/persistent_actions.md"),
+        &template,
+    )
+    .unwrap();
+    let outputs = dir.path().join("outputs.json");
+    std::fs::write(
+        &outputs,
+        r#"[{"identifier": "27_2", "llm_output": "{\"node goals\": [{\"name\": \"washing_machine\", \"state\": \"ON\"}], \"edge goals\": [], \"action goals\": []}"}]"#,
+    )
+    .unwrap();
+    // The "editor": appends a line to the file it is given, as a user would.
+    let editor = dir.path().join("editor.sh");
+    std::fs::write(&editor, "#!/bin/sh\necho 'Appended in the outside editor.' >> \"$1\"\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&editor, std::fs::Permissions::from_mode(0o755)).unwrap();
+
+    let tmux = Tmux {
+        socket: format!("eaiw-test-ed-{}", std::process::id()),
+    };
+    let command = format!(
+        "{} tui --replay {}",
+        env!("CARGO_BIN_EXE_eaiw"),
+        outputs.display()
+    );
+    let out = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "eaiw",
+        "-x",
+        "130",
+        "-y",
+        "32",
+        "-c",
+        &dir.path().display().to_string(),
+        "-e",
+        &format!("EDITOR={}", editor.display()),
+        "-e",
+        "VISUAL=",
+        &command,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let screen = tmux.wait_for("scored imported");
+    assert!(screen.contains("✗  20% scene_1_27_2"), "{screen}");
+    tmux.keys(&["3"]);
+    tmux.wait_for("Items: 1 matched");
+
+    tmux.keys(&["t"]);
+    tmux.wait_for("template: persistent_actions");
+    tmux.keys(&["E"]);
+    tmux.wait_for("reloaded");
+    let text = std::fs::read_to_string(&template).unwrap();
+    assert!(text.ends_with("Appended in the outside editor.\n"), "{text}");
+    let screen = tmux.wait_for("instances 342");
+    assert!(screen.contains("template: persistent_actions"), "{screen}");
+    tmux.keys(&["q"]);
+    wait_quit(&tmux);
+}
+
+#[test]
+fn the_binary_browses_and_quits_in_a_real_terminal() {
+    if tmux_missing() {
         return;
     }
     eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
@@ -99,13 +193,5 @@ fn the_binary_browses_and_quits_in_a_real_terminal() {
     tmux.wait_for("virtualhome · subgoal_decomposition");
 
     tmux.keys(&["q"]);
-    let start = Instant::now();
-    while tmux.alive() {
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "eaiw did not quit:\n{}",
-            tmux.screen()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    wait_quit(&tmux);
 }

@@ -109,7 +109,7 @@ pub struct Detail {
 }
 
 /// What the status line says when no provider is configured.
-pub const NO_PROVIDER: &str = "offline: no provider (add [providers.NAME] to ./eaiw.toml, start with --provider NAME) · o imports an outputs file · ? help";
+pub const NO_PROVIDER: &str = "offline, no provider: add [providers.NAME] to ./eaiw.toml, start eaiw tui --provider NAME · o imports outputs";
 
 /// The whole state of the workbench screen.
 pub struct App {
@@ -523,7 +523,12 @@ impl App {
         match Run::score(&self.data, &scorer, self.pair, &template, source, replies) {
             Ok(run) => {
                 self.status = Status::Info(format!("scored {}", run.label()));
-                self.runs.push(run);
+                // A save that leaves every prompt as it was scores the same
+                // replies again: that is the same run, not a new one.
+                match self.current_index() {
+                    Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
+                    _ => self.runs.push(run),
+                }
                 self.apply_filters();
                 true
             }

@@ -102,15 +102,8 @@ impl Editor {
                 Ok(()) => Outcome::Saved,
                 Err(e) => Outcome::SaveFailed(e),
             },
-            KeyCode::Esc | KeyCode::Char('c') if key.code == KeyCode::Esc || ctrl => {
-                if self.dirty() && !self.confirm_discard {
-                    self.confirm_discard = true;
-                    self.note = Some("unsaved changes: Ctrl-S saves, Esc again discards".into());
-                    Outcome::Stay
-                } else {
-                    Outcome::Close
-                }
-            }
+            KeyCode::Esc => self.close(),
+            KeyCode::Char('c') if ctrl => self.close(),
             KeyCode::Char('z') if ctrl => {
                 self.area.undo();
                 Outcome::Stay
@@ -130,6 +123,17 @@ impl Editor {
                 self.area.input(key);
                 Outcome::Stay
             }
+        }
+    }
+
+    /// Closes, unless there are unsaved changes and this is the first try.
+    fn close(&mut self) -> Outcome {
+        if self.dirty() && !self.confirm_discard {
+            self.confirm_discard = true;
+            self.note = Some("unsaved changes: Ctrl-S saves, Esc again discards".into());
+            Outcome::Stay
+        } else {
+            Outcome::Close
         }
     }
 

@@ -267,9 +267,10 @@ where
 
 /// Runs `$VISUAL` / `$EDITOR` (default `vi`) on `file` and waits for it.
 fn edit_outside(file: &Path) -> std::io::Result<()> {
-    let editor = std::env::var("VISUAL")
-        .or_else(|_| std::env::var("EDITOR"))
-        .unwrap_or_else(|_| "vi".to_string());
+    let set = |name: &str| std::env::var(name).ok().filter(|v| !v.trim().is_empty());
+    let editor = set("VISUAL")
+        .or_else(|| set("EDITOR"))
+        .unwrap_or_else(|| "vi".to_string());
     // The variable may carry arguments (`code --wait`).
     let mut parts = editor.split_whitespace();
     let program = parts.next().unwrap_or("vi");

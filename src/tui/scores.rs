@@ -84,6 +84,14 @@ impl Run {
         self.by_id.get(id).map(|&n| &self.report.instances[n])
     }
 
+    /// Same pair, template, source and replies: scoring both gives one result.
+    pub fn same_replies(&self, other: &Run) -> bool {
+        self.pair == other.pair
+            && self.template == other.template
+            && self.source == other.source
+            && self.replies == other.replies
+    }
+
     /// A short label for the metrics panel and the status line.
     pub fn label(&self) -> String {
         format!(
