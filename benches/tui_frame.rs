@@ -65,12 +65,8 @@ fn app_with_cached_replies(data: Arc<EaiData>, dir: &Path) -> (App, std::path::P
     let library = Library::scan(dir);
     let cache = Arc::new(Cache::open(dir.join("cache.sqlite")).unwrap());
     // Never contacted: every prompt is answered by the cache.
-    let live = OpenAiCompatible::new(ProviderConfig::ad_hoc(
-        "http://127.0.0.1:9/v1",
-        "bench",
-        None,
-    ))
-    .unwrap();
+    let config = ProviderConfig::ad_hoc("http://127.0.0.1:9/v1", "bench", None);
+    let live = OpenAiCompatible::new(config.clone()).unwrap();
     let choice = Choice::resolve(&data, &library, DEFAULT_PAIR, "persistent_actions").unwrap();
     let vars = Variables::new(&data, DEFAULT_PAIR).unwrap();
     let known = replies();
@@ -78,7 +74,7 @@ fn app_with_cached_replies(data: Arc<EaiData>, dir: &Path) -> (App, std::path::P
     for inst in data.pair(DEFAULT_PAIR).unwrap().iter() {
         let id = inst.id.to_string();
         let prompt = choice.render(&vars, inst).unwrap();
-        let request = runner::request(&id, &prompt);
+        let request = runner::request(&choice, &inst.id.package_form(DEFAULT_PAIR.task), &prompt);
         let material = live.cache_material(&request).unwrap();
         let text = known.get(&id).cloned().unwrap_or_else(|| fallback.to_string());
         cache.put(&Cache::key(&material), &material, &reply(text)).unwrap();
@@ -89,6 +85,7 @@ fn app_with_cached_replies(data: Arc<EaiData>, dir: &Path) -> (App, std::path::P
         CacheMode::ReadWrite,
     ));
     let conn = Connection {
+        config,
         provider,
         cache: Some(cache),
     };

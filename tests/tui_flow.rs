@@ -8,6 +8,7 @@ use eaiw::data::EaiData;
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
 use eaiw::template::Library;
+use eaiw::session::{SessionStatus, Store};
 use eaiw::tui::app::{App, Connection, Status};
 use eaiw::tui::scores::Source;
 use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
@@ -138,17 +139,20 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     let cache = Arc::new(Cache::open(dir.path().join("cache.sqlite")).unwrap());
     let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
     config.name = "mock".into();
-    let live = OpenAiCompatible::new(config).unwrap();
+    let live = OpenAiCompatible::new(config.clone()).unwrap();
     let provider = Arc::new(CachedProvider::new(
         Arc::new(live),
         cache.clone(),
         CacheMode::ReadWrite,
     ));
     let conn = Connection {
+        config,
         provider,
         cache: Some(cache),
     };
     let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
+    let sessions = dir.path().join("sessions");
+    app.store = Some(Store::new(&sessions));
     let (tx, rx) = channel();
     app.start(tx);
     assert!(app.preparing(), "prompts are prepared in the background");
@@ -170,11 +174,17 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     assert!(app.progress.is_some(), "{:?}", app.status);
     finish_run(&mut app, &rx);
     assert!(
-        matches!(&app.status, Status::Info(m) if m.starts_with("run done: 1 replies (0 cached), 0 failed of 1 · 120 tokens")),
+        matches!(&app.status, Status::Info(m) if m.starts_with("run done: done 1/1 · in flight 0 · failed 0 · cached 0 · 120 tokens") && m.contains("saved as session virtualhome")),
         "{:?}",
         app.status
     );
     assert_eq!(server.requests(), 1);
+    let saved = store_sessions(&sessions);
+    assert_eq!(saved.len(), 1, "the run was saved as a session");
+    let session = Store::new(&sessions).load(&saved[0]).unwrap();
+    assert_eq!(session.meta.status, SessionStatus::Finished);
+    assert_eq!(session.records.len(), 1);
+    assert_eq!(session.records[0].reply_text(), Some(WASHER_ON));
     keys(&mut app, "3");
     let first = app.detail_text();
     assert!(first.contains("Items: 1 matched"), "{first}");
@@ -217,23 +227,55 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     finish_run(&mut app, &rx);
     assert_eq!(server.requests(), 2, "a run of a cached prompt is answered by the cache");
     assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("1 replies (1 cached)")),
+        matches!(&app.status, Status::Info(m) if m.contains("failed 0 · cached 1")),
         "{:?}",
         app.status
     );
+
+    // Saved sessions reopen as runs: the first one, compared with the last.
+    assert_eq!(store_sessions(&sessions).len(), 3);
+    let runs = app.runs.len();
+    keys(&mut app, "S");
+    assert!(app.picker.is_some());
+    insta::assert_snapshot!("sessions", redact(&screen(&app, 120, 12)));
+    keys(&mut app, "jj");
+    press(&mut app, KeyCode::Enter);
+    assert!(app.picker.is_none());
+    assert_eq!(app.runs.len(), runs + 1);
+    let reopened = app.current_run().unwrap();
+    assert!(matches!(&reopened.source, Source::Session(n) if *n == store_sessions(&sessions)[0]));
+    assert_eq!(reopened.replies.values().next().map(String::as_str), Some(WASHER_ON));
+}
+
+/// The session names in the store, oldest first.
+fn store_sessions(dir: &Path) -> Vec<String> {
+    Store::new(dir)
+        .list()
+        .unwrap()
+        .into_iter()
+        .map(|m| m.unwrap().name)
+        .collect()
+}
+
+/// Session names carry the UTC time, the status line the elapsed time,
+/// editor titles a temporary path: masked for snapshots.
+fn redact(screen: &str) -> String {
+    let time = regex::Regex::new(r"\d{8}-\d{6}(-\d+)?").unwrap();
+    let secs = regex::Regex::new(r"\d+\.\d s").unwrap();
+    let tmp = regex::Regex::new(r"/tmp/\.tmp\w+").unwrap();
+    let s = time.replace_all(screen, "<time>");
+    let s = secs.replace_all(&s, "<n> s");
+    tmp.replace_all(&s, "<tmp>").into_owned()
 }
 
 #[test]
 fn a_run_can_be_cancelled_and_failures_are_reported() {
     let server = MockServer::start();
     server.set_latency(Duration::from_secs(30));
-    let live = OpenAiCompatible::new(ProviderConfig::ad_hoc(
-        server.base_url(),
-        "mock",
-        None,
-    ))
-    .unwrap();
+    let config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
+    let live = OpenAiCompatible::new(config.clone()).unwrap();
     let conn = Connection {
+        config,
         provider: Arc::new(live),
         cache: None,
     };
@@ -245,7 +287,7 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
     assert_eq!(app.marked.len(), 3);
     keys(&mut app, "r");
     let start = Instant::now();
-    while app.progress.as_ref().is_some_and(|p| p.in_flight == 0) {
+    while app.progress.as_ref().is_some_and(|p| p.progress.in_flight == 0) {
         assert!(start.elapsed() < Duration::from_secs(30), "nothing started");
         if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
             handle(&mut app, ev);
@@ -256,7 +298,7 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
     keys(&mut app, "x");
     finish_run(&mut app, &rx);
     assert!(
-        matches!(&app.status, Status::Info(m) if m.starts_with("run cancelled: 0 replies")),
+        matches!(&app.status, Status::Info(m) if m.starts_with("run cancelled: done 0/3")),
         "{:?}",
         app.status
     );
@@ -308,7 +350,7 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
     keys(&mut app, "Goal");
     press(&mut app, KeyCode::Enter);
     keys(&mut app, "Our ");
-    insta::assert_snapshot!("editor", screen(&app, 100, 20));
+    insta::assert_snapshot!("editor", redact(&screen(&app, 100, 20)));
     ctrl(&mut app, 's');
     assert_eq!(
         std::fs::read_to_string(&file).unwrap(),

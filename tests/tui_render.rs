@@ -241,10 +241,10 @@ fn help_lists_every_key_and_what_is_not_built() {
 #[test]
 fn keys_of_unbuilt_parts_say_so_and_running_offline_says_how_to_add_a_provider() {
     let mut app = app(DEFAULT_PAIR);
-    keys(&mut app, "S");
+    keys(&mut app, "W");
     let s = text(&screen(&app, 140, 20));
     assert!(
-        s.contains("saved sessions") && s.contains("not built yet"),
+        s.contains("exporting the winner") && s.contains("not built yet"),
         "{s}"
     );
     keys(&mut app, "r");

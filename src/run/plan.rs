@@ -156,7 +156,7 @@ fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> 
 
 /// What the template asks of the request: a JSON-schema `response_format`
 /// when it names a response schema.
-fn request_params(choice: &Choice) -> Params {
+pub fn request_params(choice: &Choice) -> Params {
     let mut p = Params::default();
     if let Choice::Library(t) = choice
         && let Some(schema) = &t.meta.response_schema

@@ -7,12 +7,14 @@ use super::keys::Action;
 use super::{inspect, metrics};
 use ratatui::style::{Color, Style};
 use ratatui::text::Line;
-use super::runner::{self, Progress, RunMsg};
+use super::runner::{self, Running};
 use super::prepared::VarsTable;
 use super::scores::{self, Run, Source};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
-use crate::llm::{Cache, Provider};
+use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
+use crate::run::{RunEvent, RunOptions, RunPlan};
+use crate::session::{SessionMeta, Store};
 use crate::task::scorer::Scorer;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
@@ -79,8 +81,16 @@ impl VerdictFilter {
 
 /// The provider runs go through, with the response cache in front.
 pub struct Connection {
+    /// What sessions record about the provider.
+    pub config: ProviderConfig,
     pub provider: Arc<dyn Provider>,
     pub cache: Option<Arc<Cache>>,
+}
+
+/// The saved sessions of the pair, open for choosing one (`S`).
+pub struct SessionPicker {
+    pub sessions: Vec<SessionMeta>,
+    pub cursor: usize,
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -141,7 +151,12 @@ pub struct App {
     /// current run of the pair unless chosen with `b`).
     pub baseline: Option<usize>,
     pub connection: Option<Connection>,
-    pub progress: Option<Progress>,
+    pub progress: Option<Running>,
+    /// Where every run is saved as a session (`None`: runs are not saved).
+    pub store: Option<Store>,
+    pub picker: Option<SessionPicker>,
+    /// The async runtime runs go on, started with the first run.
+    runtime: Option<tokio::runtime::Runtime>,
     /// Where background work sends its events (set by the event loop's owner).
     pub events: Option<Sender<AppEvent>>,
     pub editor: Option<Editor>,
@@ -215,6 +230,9 @@ impl App {
             baseline: None,
             connection,
             progress: None,
+            store: None,
+            picker: None,
+            runtime: None,
             events: None,
             editor: None,
             vars: None,
@@ -374,9 +392,10 @@ impl App {
                 self.status = Status::Info(format!("{} marked", self.marked.len()));
             }
             Action::Run => self.start_run(),
+            Action::Sessions => self.open_picker(),
             Action::Cancel => match &self.progress {
                 Some(p) => {
-                    p.cancel.cancel();
+                    p.cancel();
                     self.status = Status::Info("cancelling the run…".into());
                 }
                 None => self.status = Status::Info("no run in progress".into()),
@@ -514,12 +533,13 @@ impl App {
     }
 
     /// Scores `replies` and makes them the current run; errors go to the status line.
-    pub fn add_run(&mut self, source: Source, replies: Vec<(String, String)>) -> bool {
+    pub fn add_run(
+        &mut self,
+        source: Source,
+        template: &str,
+        replies: Vec<(String, String)>,
+    ) -> bool {
         let scorer = Scorer::new(&self.data, None);
-        let template = match &source {
-            Source::Replay(_) => "imported".to_string(),
-            _ => self.template.clone(),
-        };
         match Run::score(&self.data, &scorer, self.pair, &template, source, replies) {
             Ok(run) => {
                 self.status = Status::Info(format!("scored {}", run.label()));
@@ -552,7 +572,7 @@ impl App {
                         Some((id, e.llm_output?))
                     })
                     .collect();
-                self.add_run(Source::Replay(path.to_string()), replies);
+                self.add_run(Source::Replay(path.to_string()), "imported", replies);
             }
         }
     }
@@ -581,20 +601,27 @@ impl App {
         let Some(Connection {
             provider,
             cache: Some(cache),
+            ..
         }) = &self.connection
         else {
             return 0;
         };
+        let Ok(choice) = &self.choice else {
+            return 0;
+        };
+        let task = self.pair.task;
         let replies: Vec<(String, String)> = (0..self.set.len())
             .filter_map(|i| {
                 let prompt = self.render_at(&table, i).ok()?;
-                let id = self.set.at(i)?.id.to_string();
-                let reply = runner::cached_reply(provider.as_ref(), cache, &runner::request(&id, &prompt))?;
-                Some((id, reply))
+                let inst = self.set.at(i)?;
+                let request = runner::request(choice, &inst.id.package_form(task), &prompt);
+                let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
+                Some((inst.id.to_string(), reply))
             })
             .collect();
         let n = replies.len();
-        if n > 0 && self.add_run(Source::Cache, replies) {
+        let template = self.template.clone();
+        if n > 0 && self.add_run(Source::Cache, &template, replies) {
             self.status = Status::Info(format!(
                 "{n} cached replies for template {} scored",
                 self.template
@@ -603,13 +630,14 @@ impl App {
         n
     }
 
-    /// Runs the marked instances (or the selected one) through the provider.
+    /// Runs the marked instances (or the selected one) through the provider,
+    /// saved as a session when there is a store.
     fn start_run(&mut self) {
         if self.progress.is_some() {
             self.status = Status::Info("a run is in progress (x cancels it)".into());
             return;
         }
-        let Some(provider) = self.connection.as_ref().map(|c| c.provider.clone()) else {
+        let Some(conn) = &self.connection else {
             self.status = Status::Error(NO_PROVIDER.to_string());
             return;
         };
@@ -617,117 +645,220 @@ impl App {
             self.status = Status::Error("runs need the event loop (internal)".into());
             return;
         };
+        let choice = match &self.choice {
+            Ok(c) => c,
+            Err(e) => {
+                self.status = Status::Error(e.clone());
+                return;
+            }
+        };
         let targets: Vec<usize> = if self.marked.is_empty() {
             self.visible.get(self.cursor).copied().into_iter().collect()
         } else {
             self.marked.iter().copied().collect()
         };
-        // The prepared variables when they are ready, else just the targets'.
-        let table = self.vars.clone().filter(|t| t.pair == self.pair);
-        let variables = match table {
-            Some(_) => None,
-            None => match Variables::new(&self.data, self.pair) {
-                Ok(v) => Some(v),
-                Err(e) => {
-                    self.status = Status::Error(e.to_string());
-                    return;
-                }
-            },
+        let ids: Vec<String> = targets
+            .into_iter()
+        .filter_map(|i| self.set.at(i).map(|inst| inst.id.to_string()))
+        .collect();
+        if ids.is_empty() {
+            self.status = Status::Info("nothing to run: no instance is shown".into());
+            return;
+        }
+        let plan = match RunPlan::build(
+            &self.data,
+            self.pair,
+            &self.template,
+            choice,
+            &conn.config,
+            &ids,
+        ) {
+            Ok(p) => p,
+            Err(e) => {
+                self.status = Status::Error(format!("planning the run: {e}"));
+                return;
+            }
         };
-        let mut ids = Vec::new();
-        let mut requests = Vec::new();
-        for i in targets {
-            let inst = self.set.at(i).expect("index in range");
-            let id = inst.id.to_string();
-            let prompt = match (&table, &variables, &self.choice) {
-                (_, _, Err(e)) => Err(e.clone()),
-                (Some(t), _, _) => self.render_at(t, i),
-                (None, Some(v), Ok(choice)) => choice.render(v, inst),
-                (None, None, _) => unreachable!("variables are computed when no table is ready"),
-            };
-            match prompt {
-                Ok(p) => {
-                    requests.push(runner::request(&id, &p));
-                    ids.push(id);
+        let mode = conn.cache.as_ref().map(|_| CacheMode::ReadWrite);
+        let session = match &self.store {
+            None => None,
+            Some(store) => {
+                let base = plan.default_session_name();
+                let name = (1..)
+                    .map(|n| {
+                        if n == 1 {
+                            base.clone()
+                        } else {
+                            format!("{base}-{n}")
+                        }
+                    })
+                    .find(|n| !store.exists(n))
+                    .expect("an unused name");
+                match store.create(plan.session_meta(&name, mode)) {
+                    Ok(w) => Some(w),
+                    Err(e) => {
+                        self.status = Status::Error(format!("saving the session: {e}"));
+                        return;
+                    }
                 }
+            }
+        };
+        if self.runtime.is_none() {
+            match tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+            {
+                Ok(rt) => self.runtime = Some(rt),
                 Err(e) => {
-                    self.status = Status::Error(format!("{id}: the template does not render: {e}"));
+                    self.status = Status::Error(format!("cannot start the async runtime: {e}"));
                     return;
                 }
             }
         }
-        match runner::start(provider, ids, requests, tx, AppEvent::Run) {
-            Ok(p) => {
-                self.status = Status::Info(p.line());
-                self.progress = Some(p);
+        let options = RunOptions {
+            session,
+            cache_mode: mode,
+            ..RunOptions::default()
+        };
+        let running = runner::start(
+            self.runtime.as_ref().expect("started above"),
+            self.data.clone(),
+            plan,
+            conn.provider.clone(),
+            options,
+            tx,
+            AppEvent::Run,
+        );
+        self.status = Status::Info(running.line());
+        self.progress = Some(running);
+    }
+
+    /// An event of the run in progress.
+    pub fn apply_run(&mut self, event: RunEvent) {
+        let Some(running) = self.progress.as_mut() else {
+            return;
+        };
+        let Some(summary) = running.apply(event) else {
+            self.status = Status::Info(running.line());
+            return;
+        };
+        let running = self.progress.take().expect("checked above");
+        // The new run carries the replies of the template's earlier run of
+        // this pair, so its metrics cover everything answered so far.
+        let mut replies: std::collections::HashMap<String, String> = self
+            .runs
+            .iter()
+            .rev()
+            .find(|r| r.pair == self.pair && r.template == self.template)
+            .map(|r| r.replies.clone())
+            .unwrap_or_default();
+        let fresh = running.replies.len();
+        replies.extend(running.replies);
+        let mut replies: Vec<(String, String)> = replies.into_iter().collect();
+        replies.sort();
+        let source = Source::Live {
+            provider: self
+                .connection
+                .as_ref()
+                .map(|c| c.provider.name().to_string())
+                .unwrap_or_default(),
+            session: summary.session.clone(),
+        };
+        let template = self.template.clone();
+        if fresh > 0 && !self.add_run(source, &template, replies) {
+            return;
+        }
+        let what = if summary.cancelled {
+            "run cancelled"
+        } else {
+            "run done"
+        };
+        let mut line = runner::line(what, running.planned, &summary.progress);
+        if let Some(name) = &summary.session {
+            line.push_str(&format!(" · saved as session {name}"));
+        }
+        self.status = match running.failures.first().or(running.warnings.first()) {
+            Some(f) => Status::Error(format!("{line} · {f}")),
+            None => Status::Info(line),
+        };
+        self.rerender();
+    }
+
+    /// Lists the saved sessions of the pair for choosing one.
+    fn open_picker(&mut self) {
+        let Some(store) = &self.store else {
+            self.status = Status::Error("no session store (runs are not saved in this mode)".into());
+            return;
+        };
+        match store.list() {
+            Err(e) => self.status = Status::Error(e.to_string()),
+            Ok(all) => {
+                let mut sessions: Vec<SessionMeta> = all
+                    .into_iter()
+                    .filter_map(Result::ok)
+                    .filter(|m| m.pair() == self.pair)
+                    .collect();
+                sessions.reverse();
+                if sessions.is_empty() {
+                    self.status = Status::Info(format!(
+                        "no saved session of {} in {}",
+                        self.pair,
+                        store.dir().display()
+                    ));
+                } else {
+                    self.picker = Some(SessionPicker {
+                        sessions,
+                        cursor: 0,
+                    });
+                }
             }
-            Err(e) => self.status = Status::Error(e),
         }
     }
 
-    /// A message from a background run.
-    pub fn apply_run(&mut self, msg: RunMsg) {
-        match msg {
-            RunMsg::Batch(e) => {
-                if let Some(p) = self.progress.as_mut() {
-                    p.apply(&e);
-                    self.status = Status::Info(p.line());
-                }
+    /// A key while the session picker is open: move, open (Enter), close (Esc).
+    pub fn picker_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
+        use ratatui::crossterm::event::KeyCode;
+        let Some(p) = self.picker.as_mut() else {
+            return;
+        };
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => {
+                p.cursor = (p.cursor + 1).min(p.sessions.len().saturating_sub(1))
             }
-            RunMsg::Done {
-                results,
-                usage,
-                cancelled,
-            } => {
-                let Some(progress) = self.progress.take() else {
-                    return;
-                };
-                let failures: Vec<String> = results
-                    .iter()
-                    .filter_map(|(id, r)| r.as_ref().err().map(|e| format!("{id}: {e}")))
-                    .collect();
-                // The new run carries the replies of the template's earlier run
-                // of this pair, so its metrics cover everything answered so far.
-                let mut replies: std::collections::HashMap<String, String> = self
-                    .runs
-                    .iter()
-                    .rev()
-                    .find(|r| r.pair == self.pair && r.template == self.template)
-                    .map(|r| r.replies.clone())
-                    .unwrap_or_default();
-                let fresh = results.iter().filter(|(_, r)| r.is_ok()).count();
-                for (id, r) in results {
-                    if let Ok(text) = r {
-                        replies.insert(id, text);
-                    }
-                }
-                let name = self
-                    .connection
-                    .as_ref()
-                    .map(|c| c.provider.name().to_string())
-                    .unwrap_or_default();
-                let mut replies: Vec<(String, String)> = replies.into_iter().collect();
-                replies.sort();
-                if fresh > 0 && !self.add_run(Source::Live(name), replies) {
-                    return;
-                }
-                let summary = format!(
-                    "run {}: {fresh} replies ({} cached), {} failed of {} · {} tokens · ${:.4} · {:.1} s",
-                    if cancelled { "cancelled" } else { "done" },
-                    usage.cached,
-                    usage.failed,
-                    progress.ids.len(),
-                    usage.prompt_tokens + usage.completion_tokens,
-                    usage.cost_usd,
-                    progress.started.elapsed().as_secs_f64()
-                );
-                self.status = match failures.first() {
-                    Some(f) => Status::Error(format!("{summary} · first failure {f}")),
-                    None => Status::Info(summary),
-                };
-                self.rerender();
+            KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
+            KeyCode::Enter => {
+                let name = p.sessions[p.cursor].name.clone();
+                self.picker = None;
+                self.open_session(&name);
             }
+            _ => {}
         }
+    }
+
+    /// Loads a saved session as a run (its latest reply per instance, rescored).
+    pub fn open_session(&mut self, name: &str) {
+        let Some(store) = &self.store else {
+            return;
+        };
+        let session = match store.load(name) {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = Status::Error(e.to_string());
+                return;
+            }
+        };
+        if session.meta.pair() != self.pair {
+            self.switch_pair(session.meta.pair());
+        }
+        let replies: Vec<(String, String)> = session
+            .latest()
+            .into_iter()
+            .filter_map(|r| Some((r.identifier.clone(), r.reply_text()?.to_string())))
+            .collect();
+        let template = session.meta.template.name.clone();
+        self.add_run(Source::Session(name.to_string()), &template, replies);
     }
 
     fn update_input(&mut self, action: Action) {

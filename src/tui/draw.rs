@@ -38,6 +38,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
     if app.editor.is_some() {
         draw_editor(frame, app, body);
     }
+    if app.picker.is_some() {
+        draw_picker(frame, app, body);
+    }
     if app.help {
         draw_help(frame, area);
     }
@@ -190,6 +193,50 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
     );
 }
 
+fn draw_picker(frame: &mut Frame, app: &App, area: Rect) {
+    let Some(p) = &app.picker else {
+        return;
+    };
+    let items: Vec<ListItem> = p
+        .sessions
+        .iter()
+        .map(|m| {
+            let metric = m
+                .summary
+                .as_ref()
+                .map(|s| format!("{} scored, {} succeeded", s.scored, s.succeeded))
+                .unwrap_or_else(|| "no summary".into());
+            ListItem::new(Line::from(vec![
+                Span::raw(format!("{}  ", m.name)),
+                Span::styled(
+                    format!(
+                        "{} · {} · {:?} · {}",
+                        m.template.name,
+                        m.model(),
+                        m.status,
+                        metric
+                    ),
+                    Style::new().fg(Color::DarkGray),
+                ),
+            ]))
+        })
+        .collect();
+    let list = List::new(items)
+        .block(
+            Block::new()
+                .borders(Borders::ALL)
+                .border_style(Style::new().fg(Color::Yellow))
+                .title(format!(
+                    " saved sessions of {} · Enter opens as a run · Esc closes ",
+                    app.pair
+                )),
+        )
+        .highlight_style(Style::new().add_modifier(Modifier::REVERSED));
+    let mut state = ListState::default().with_selected(Some(p.cursor));
+    frame.render_widget(Clear, area);
+    frame.render_stateful_widget(list, area, &mut state);
+}
+
 fn draw_editor(frame: &mut Frame, app: &App, area: Rect) {
     let Some(ed) = &app.editor else {
         return;
@@ -248,8 +295,8 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
 }
 
 fn draw_help(frame: &mut Frame, area: Rect) {
-    let width = 80.min(area.width.saturating_sub(4));
-    let height = (HELP.len() as u16 + 5).min(area.height.saturating_sub(2));
+    let width = 104.min(area.width.saturating_sub(4));
+    let height = (HELP.len() as u16 + 6).min(area.height.saturating_sub(2));
     let popup = Rect {
         x: area.x + (area.width - width) / 2,
         y: area.y + (area.height - height) / 2,
@@ -271,7 +318,7 @@ fn draw_help(frame: &mut Frame, area: Rect) {
     ]));
     lines.push(Line::raw(""));
     lines.push(Line::styled(
-        "Not built yet: saved sessions and export (issue #9); runs live only in this sitting.",
+        "Every run is saved as a session (sessions/). Not built yet: export of the winner (issue #9).",
         Style::new().fg(Color::DarkGray),
     ));
     frame.render_widget(Clear, popup);

@@ -29,6 +29,7 @@ pub enum Action {
     Run,
     Cancel,
     CycleBaseline,
+    Sessions,
     StartImport,
     EditTemplate,
     EditExternal,
@@ -106,8 +107,12 @@ pub const HELP: &[KeyHelp] = &[
         what: "edit the template here / in $EDITOR (both reload on save)",
     },
     KeyHelp {
-        keys: "S  W",
-        what: "sessions, export the winner: not built yet (issue #9)",
+        keys: "S",
+        what: "saved sessions of the pair: Enter reopens one as a run (b compares)",
+    },
+    KeyHelp {
+        keys: "W",
+        what: "export the winner to a batch config: not built yet (issue #9)",
     },
     KeyHelp {
         keys: "?",
@@ -160,7 +165,7 @@ pub fn normal(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('o') => Action::StartImport,
         KeyCode::Char('i') => Action::EditTemplate,
         KeyCode::Char('E') => Action::EditExternal,
-        KeyCode::Char('S') => Action::NotBuilt("saved sessions (issue #9)"),
+        KeyCode::Char('S') => Action::Sessions,
         KeyCode::Char('W') => Action::NotBuilt("exporting the winner to a batch config (issue #9)"),
         _ => return None,
     })

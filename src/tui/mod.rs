@@ -39,7 +39,7 @@ pub enum AppEvent {
     /// A template file changed on disk.
     Template(Box<Reload>),
     /// Progress or the end of a background run.
-    Run(runner::RunMsg),
+    Run(crate::run::RunEvent),
     /// The template variables of a pair's instances, prepared in the background.
     Vars(Result<Arc<prepared::VarsTable>, String>),
 }
@@ -94,6 +94,7 @@ pub fn run(
     };
     let dir = Path::new(DEFAULT_DIR);
     let mut app = App::new(data, pair, template, connection, Library::scan(dir))?;
+    app.store = Some(crate::session::Store::at(None));
     if let Some(file) = replay {
         app.import(&file.display().to_string());
     }
@@ -109,7 +110,7 @@ pub fn run(
     let result = event_loop(&mut terminal, &mut app, &rx, outside);
     ratatui::restore();
     if let Some(p) = &app.progress {
-        p.cancel.cancel();
+        p.cancel();
     }
     result.map_err(TuiError::from)
 }
@@ -119,8 +120,12 @@ pub fn run(
 fn connection(name: &str) -> Result<Connection, TuiError> {
     let config = Config::load_default()?.resolve(Some(name), None, None, None)?;
     let cache = Cache::open_default().ok().map(Arc::new);
-    let provider = connect(config, cache.clone(), CacheMode::ReadWrite)?;
-    Ok(Connection { provider, cache })
+    let provider = connect(config.clone(), cache.clone(), CacheMode::ReadWrite)?;
+    Ok(Connection {
+        config,
+        provider,
+        cache,
+    })
 }
 
 fn open_or_fetch() -> Result<EaiData, DataError> {
@@ -232,6 +237,9 @@ pub fn handle(app: &mut App, ev: AppEvent) {
     };
     if app.editor.is_some() {
         return app.editor_key(key);
+    }
+    if app.picker.is_some() {
+        return app.picker_key(key);
     }
     let action = if app.input.is_some() {
         keys::input(key)

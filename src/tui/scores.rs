@@ -17,8 +17,13 @@ pub enum Source {
     Replay(String),
     /// The response cache, for the prompts the template renders now.
     Cache,
-    /// A run through a provider.
-    Live(String),
+    /// A run through a provider, saved as `session` when there is a store.
+    Live {
+        provider: String,
+        session: Option<String>,
+    },
+    /// A saved session, reopened.
+    Session(String),
 }
 
 impl std::fmt::Display for Source {
@@ -26,7 +31,9 @@ impl std::fmt::Display for Source {
         match self {
             Source::Replay(file) => write!(f, "replay {file}"),
             Source::Cache => write!(f, "cache"),
-            Source::Live(p) => write!(f, "run {p}"),
+            // The session name is in the status line when the run ends.
+            Source::Live { provider, .. } => write!(f, "run {provider}"),
+            Source::Session(s) => write!(f, "session {s}"),
         }
     }
 }
