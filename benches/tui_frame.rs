@@ -35,7 +35,9 @@ fn replies() -> HashMap<String, String> {
             .filter_map(|e| Some((e.identifier, e.llm_output?)))
             .collect(),
         Err(_) => {
-            eprintln!("note: ../shared/peer-outputs absent; every cached reply is the same short one");
+            eprintln!(
+                "note: ../shared/peer-outputs absent; every cached reply is the same short one"
+            );
             HashMap::new()
         }
     }
@@ -76,8 +78,13 @@ fn app_with_cached_replies(data: Arc<EaiData>, dir: &Path) -> (App, std::path::P
         let prompt = choice.render(&vars, inst).unwrap();
         let request = runner::request(&choice, &inst.id.package_form(DEFAULT_PAIR.task), &prompt);
         let material = live.cache_material(&request).unwrap();
-        let text = known.get(&id).cloned().unwrap_or_else(|| fallback.to_string());
-        cache.put(&Cache::key(&material), &material, &reply(text)).unwrap();
+        let text = known
+            .get(&id)
+            .cloned()
+            .unwrap_or_else(|| fallback.to_string());
+        cache
+            .put(&Cache::key(&material), &material, &reply(text))
+            .unwrap();
     }
     let provider = Arc::new(CachedProvider::new(
         Arc::new(live),
@@ -89,7 +96,14 @@ fn app_with_cached_replies(data: Arc<EaiData>, dir: &Path) -> (App, std::path::P
         provider,
         cache: Some(cache),
     };
-    let app = App::new(data, DEFAULT_PAIR, Some("persistent_actions"), Some(conn), library).unwrap();
+    let app = App::new(
+        data,
+        DEFAULT_PAIR,
+        Some("persistent_actions"),
+        Some(conn),
+        library,
+    )
+    .unwrap();
     (app, file)
 }
 

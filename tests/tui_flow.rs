@@ -7,8 +7,8 @@
 use eaiw::data::EaiData;
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
-use eaiw::template::Library;
 use eaiw::session::{SessionStatus, Store};
+use eaiw::template::Library;
 use eaiw::tui::app::{App, Connection, Status};
 use eaiw::tui::scores::Source;
 use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
@@ -65,7 +65,10 @@ fn completion(content: &str) -> Behavior {
 fn finish_run(app: &mut App, rx: &Receiver<AppEvent>) {
     let start = Instant::now();
     while app.progress.is_some() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run never ended");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run never ended"
+        );
         if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
             handle(app, ev);
         }
@@ -104,14 +107,25 @@ fn an_imported_outputs_file_is_scored_and_inspected_offline() {
     insta::assert_snapshot!("import_diff", screen(&app, 120, 32));
 
     keys(&mut app, "j4");
-    assert!(app.detail_text().contains("I think the washer should be on."));
+    assert!(
+        app.detail_text()
+            .contains("I think the washer should be on.")
+    );
     keys(&mut app, "3");
-    assert!(app.detail_text().contains("format error"), "{}", app.detail_text());
+    assert!(
+        app.detail_text().contains("format error"),
+        "{}",
+        app.detail_text()
+    );
 
     keys(&mut app, "v");
     assert_eq!(app.visible.len(), 2, "both replies fail");
     keys(&mut app, "vv");
-    assert_eq!(app.visible.len(), 0, "nothing changed: there is no baseline");
+    assert_eq!(
+        app.visible.len(),
+        0,
+        "nothing changed: there is no baseline"
+    );
     keys(&mut app, "vv");
     assert_eq!(app.visible.len(), 342);
     keys(&mut app, "c");
@@ -201,7 +215,10 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     keys(&mut app, "5");
     let metrics = app.detail_text();
     assert!(metrics.contains("baseline run 1"), "{metrics}");
-    assert!(metrics.contains("fixed 0") && metrics.contains("broke 0"), "{metrics}");
+    assert!(
+        metrics.contains("fixed 0") && metrics.contains("broke 0"),
+        "{metrics}"
+    );
     assert!(
         metrics.lines().any(|l| l.contains('+') && l.contains('▁')),
         "a rising metric with its sparkline:\n{metrics}"
@@ -225,7 +242,11 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     assert_eq!(server.requests(), 2, "nothing sent for a cached prompt");
     keys(&mut app, "r");
     finish_run(&mut app, &rx);
-    assert_eq!(server.requests(), 2, "a run of a cached prompt is answered by the cache");
+    assert_eq!(
+        server.requests(),
+        2,
+        "a run of a cached prompt is answered by the cache"
+    );
     assert!(
         matches!(&app.status, Status::Info(m) if m.contains("failed 0 · cached 1")),
         "{:?}",
@@ -244,7 +265,10 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     assert_eq!(app.runs.len(), runs + 1);
     let reopened = app.current_run().unwrap();
     assert!(matches!(&reopened.source, Source::Session(n) if *n == store_sessions(&sessions)[0]));
-    assert_eq!(reopened.replies.values().next().map(String::as_str), Some(WASHER_ON));
+    assert_eq!(
+        reopened.replies.values().next().map(String::as_str),
+        Some(WASHER_ON)
+    );
 }
 
 /// The session names in the store, oldest first.
@@ -282,12 +306,19 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
     let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
     let (tx, rx) = channel();
     app.start(tx);
-    assert!(!app.preparing(), "no cache, nothing to rescore, nothing prepared");
+    assert!(
+        !app.preparing(),
+        "no cache, nothing to rescore, nothing prepared"
+    );
     keys(&mut app, "mmm");
     assert_eq!(app.marked.len(), 3);
     keys(&mut app, "r");
     let start = Instant::now();
-    while app.progress.as_ref().is_some_and(|p| p.progress.in_flight == 0) {
+    while app
+        .progress
+        .as_ref()
+        .is_some_and(|p| p.progress.in_flight == 0)
+    {
         assert!(start.elapsed() < Duration::from_secs(30), "nothing started");
         if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
             handle(&mut app, ev);
@@ -302,7 +333,10 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
         "{:?}",
         app.status
     );
-    assert!(app.runs.is_empty(), "a run with no replies adds no scored run");
+    assert!(
+        app.runs.is_empty(),
+        "a run with no replies adds no scored run"
+    );
 }
 
 #[test]
@@ -310,7 +344,11 @@ fn a_ten_thousand_line_reply_scrolls_to_its_end() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("long.json");
     let reply: String = (0..10_000).map(|n| format!("line {n}\n")).collect();
-    std::fs::write(&file, json!([{"identifier": "27_2", "llm_output": reply}]).to_string()).unwrap();
+    std::fs::write(
+        &file,
+        json!([{"identifier": "27_2", "llm_output": reply}]).to_string(),
+    )
+    .unwrap();
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
     app.import(&file.display().to_string());
     keys(&mut app, "4");
@@ -344,7 +382,10 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
     keys(&mut app, "i");
     assert!(app.editor.is_some());
     let ctrl = |app: &mut App, c: char| {
-        handle(app, AppEvent::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL)))
+        handle(
+            app,
+            AppEvent::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::CONTROL)),
+        )
     };
     ctrl(&mut app, 'f');
     keys(&mut app, "Goal");

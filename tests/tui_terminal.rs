@@ -89,7 +89,10 @@ fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
     std::fs::create_dir_all(&folder).unwrap();
     let template = folder.join("persistent_actions.md");
     std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/templates/virtualhome/goal_interpretation/persistent_actions.md"),
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/templates/virtualhome/goal_interpretation/persistent_actions.md"
+        ),
         &template,
     )
     .unwrap();
@@ -101,7 +104,11 @@ fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
     .unwrap();
     // The "editor": appends a line to the file it is given, as a user would.
     let editor = dir.path().join("editor.sh");
-    std::fs::write(&editor, "#!/bin/sh\necho 'Appended in the outside editor.' >> \"$1\"\n").unwrap();
+    std::fs::write(
+        &editor,
+        "#!/bin/sh\necho 'Appended in the outside editor.' >> \"$1\"\n",
+    )
+    .unwrap();
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(&editor, std::fs::Permissions::from_mode(0o755)).unwrap();
 
@@ -145,7 +152,10 @@ fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
     tmux.keys(&["E"]);
     tmux.wait_for("reloaded");
     let text = std::fs::read_to_string(&template).unwrap();
-    assert!(text.ends_with("Appended in the outside editor.\n"), "{text}");
+    assert!(
+        text.ends_with("Appended in the outside editor.\n"),
+        "{text}"
+    );
     let screen = tmux.wait_for("instances 342");
     assert!(screen.contains("template: persistent_actions"), "{screen}");
     tmux.keys(&["q"]);

@@ -4,12 +4,10 @@
 use super::AppEvent;
 use super::editor::{self, Editor};
 use super::keys::Action;
-use super::{inspect, metrics};
-use ratatui::style::{Color, Style};
-use ratatui::text::Line;
-use super::runner::{self, Running};
 use super::prepared::VarsTable;
+use super::runner::{self, Running};
 use super::scores::{self, Run, Source};
+use super::{inspect, metrics};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
@@ -19,6 +17,8 @@ use crate::task::scorer::Scorer;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
+use ratatui::style::{Color, Style};
+use ratatui::text::Line;
 use std::cell::{Cell, RefCell};
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -503,12 +503,19 @@ impl App {
             self.status = Status::Info("no earlier run of this pair to compare with".into());
             return;
         }
-        let next = match self.baseline.and_then(|b| earlier.iter().position(|&i| i == b)) {
+        let next = match self
+            .baseline
+            .and_then(|b| earlier.iter().position(|&i| i == b))
+        {
             Some(p) => earlier[(p + 1) % earlier.len()],
             None => *earlier.last().expect("not empty"),
         };
         self.baseline = Some(next);
-        self.status = Status::Info(format!("baseline: run {} ({})", next + 1, self.runs[next].label()));
+        self.status = Status::Info(format!(
+            "baseline: run {} ({})",
+            next + 1,
+            self.runs[next].label()
+        ));
         self.apply_filters();
     }
 
@@ -528,7 +535,11 @@ impl App {
         let chosen = self
             .baseline
             .filter(|&b| b != current && self.runs.get(b).is_some_and(|r| r.pair == self.pair));
-        let i = chosen.or_else(|| self.runs[..current].iter().rposition(|r| r.pair == self.pair))?;
+        let i = chosen.or_else(|| {
+            self.runs[..current]
+                .iter()
+                .rposition(|r| r.pair == self.pair)
+        })?;
         Some((i, &self.runs[i]))
     }
 
@@ -540,7 +551,7 @@ impl App {
         replies: Vec<(String, String)>,
     ) -> bool {
         let scorer = Scorer::new(&self.data, None);
-        match Run::score(&self.data, &scorer, self.pair, &template, source, replies) {
+        match Run::score(&self.data, &scorer, self.pair, template, source, replies) {
             Ok(run) => {
                 self.status = Status::Info(format!("scored {}", run.label()));
                 // A save that leaves every prompt as it was scores the same
@@ -659,8 +670,8 @@ impl App {
         };
         let ids: Vec<String> = targets
             .into_iter()
-        .filter_map(|i| self.set.at(i).map(|inst| inst.id.to_string()))
-        .collect();
+            .filter_map(|i| self.set.at(i).map(|inst| inst.id.to_string()))
+            .collect();
         if ids.is_empty() {
             self.status = Status::Info("nothing to run: no instance is shown".into());
             return;
@@ -788,7 +799,8 @@ impl App {
     /// Lists the saved sessions of the pair for choosing one.
     fn open_picker(&mut self) {
         let Some(store) = &self.store else {
-            self.status = Status::Error("no session store (runs are not saved in this mode)".into());
+            self.status =
+                Status::Error("no session store (runs are not saved in this mode)".into());
             return;
         };
         match store.list() {
@@ -1075,9 +1087,9 @@ impl App {
                     VerdictFilter::Failed => now == Some(false),
                     VerdictFilter::Passed => now == Some(true),
                     VerdictFilter::Unscored => now.is_none(),
-                    VerdictFilter::Changed => baseline.is_some_and(|b| {
-                        now.is_some() && now != scores::passed(b, &id)
-                    }),
+                    VerdictFilter::Changed => {
+                        baseline.is_some_and(|b| now.is_some() && now != scores::passed(b, &id))
+                    }
                 }
             })
             .filter(|(_, i)| {
@@ -1271,7 +1283,12 @@ impl App {
     pub fn detail_text(&self) -> String {
         self.detail_lines()
             .iter()
-            .map(|l| l.spans.iter().map(|s| s.content.as_ref()).collect::<String>())
+            .map(|l| {
+                l.spans
+                    .iter()
+                    .map(|s| s.content.as_ref())
+                    .collect::<String>()
+            })
             .collect::<Vec<_>>()
             .join("\n")
     }

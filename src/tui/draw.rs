@@ -61,7 +61,13 @@ fn draw_top(frame: &mut Frame, app: &App, area: Rect) {
             None => Span::styled("none (offline)", Style::new().fg(Color::DarkGray)),
         },
         Span::raw("  ·  runs: "),
-        Span::raw(app.runs.iter().filter(|r| r.pair == app.pair).count().to_string()),
+        Span::raw(
+            app.runs
+                .iter()
+                .filter(|r| r.pair == app.pair)
+                .count()
+                .to_string(),
+        ),
     ]);
     frame.render_widget(Paragraph::new(line), area);
 }
@@ -126,10 +132,16 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
             };
             let score = record
                 .and_then(scores::item_score)
-                .map_or("    ".to_string(), |s| format!("{:>3}%", (s * 100.0).round()));
+                .map_or("    ".to_string(), |s| {
+                    format!("{:>3}%", (s * 100.0).round())
+                });
             ListItem::new(Line::from(vec![
                 Span::styled(
-                    if app.marked.contains(&i) { "● " } else { "  " },
+                    if app.marked.contains(&i) {
+                        "● "
+                    } else {
+                        "  "
+                    },
                     Style::new().fg(Color::Yellow),
                 ),
                 Span::styled(format!("{mark} "), Style::new().fg(colour)),
@@ -188,7 +200,9 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         .cloned()
         .collect();
     frame.render_widget(
-        Paragraph::new(lines).block(block).wrap(Wrap { trim: false }),
+        Paragraph::new(lines)
+            .block(block)
+            .wrap(Wrap { trim: false }),
         area,
     );
 }
@@ -313,7 +327,10 @@ fn draw_help(frame: &mut Frame, area: Rect) {
         })
         .collect();
     lines.push(Line::from(vec![
-        Span::styled(format!("{:>16}  ", "editor (i)"), Style::new().fg(Color::Yellow)),
+        Span::styled(
+            format!("{:>16}  ", "editor (i)"),
+            Style::new().fg(Color::Yellow),
+        ),
         Span::raw(super::editor::KEYS),
     ]));
     lines.push(Line::raw(""));

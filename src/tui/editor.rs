@@ -212,6 +212,9 @@ mod tests {
             "Xone\ntwo 3 three\n"
         );
         assert!(!ed.dirty());
-        assert_eq!(ed.key(key(KeyCode::Esc, KeyModifiers::NONE)), Outcome::Close);
+        assert_eq!(
+            ed.key(key(KeyCode::Esc, KeyModifiers::NONE)),
+            Outcome::Close
+        );
     }
 }

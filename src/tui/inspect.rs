@@ -61,7 +61,10 @@ pub fn diff_lines(record: &InstanceRecord) -> Vec<Line<'static>> {
         };
         let mut spans = vec![
             Span::styled(sign, style),
-            Span::styled(format!("{:<14} ", item.kind), Style::new().fg(Color::DarkGray)),
+            Span::styled(
+                format!("{:<14} ", item.kind),
+                Style::new().fg(Color::DarkGray),
+            ),
             Span::styled(item.item.clone(), style),
         ];
         if let Some(c) = &item.category {
@@ -175,7 +178,12 @@ mod tests {
     fn plain(lines: &[Line]) -> String {
         lines
             .iter()
-            .map(|l| l.spans.iter().map(|s| s.content.as_ref()).collect::<String>())
+            .map(|l| {
+                l.spans
+                    .iter()
+                    .map(|s| s.content.as_ref())
+                    .collect::<String>()
+            })
             .collect::<Vec<_>>()
             .join("\n")
     }
@@ -204,9 +212,14 @@ mod tests {
         let lines = diff_lines(&record);
         let text = plain(&lines);
         assert!(text.contains("1 matched · 1 extra · 0 missing"), "{text}");
-        assert!(text.contains("  + edge           x ON y  [hallucination]"), "{text}");
+        assert!(
+            text.contains("  + edge           x ON y  [hallucination]"),
+            "{text}"
+        );
         assert!(text.contains("▶   1 \"grab\""), "{text}");
-        let failing = lines.iter().find(|l| plain(&[(*l).clone()]).starts_with('▶'));
+        let failing = lines
+            .iter()
+            .find(|l| plain(&[(*l).clone()]).starts_with('▶'));
         assert_eq!(failing.unwrap().style.fg, Some(Color::Red));
     }
 

@@ -62,7 +62,10 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         .map(|(_, b)| flat_metrics(&b.report.metrics))
         .unwrap_or_default();
     for (key, value) in flat_metrics(&current.report.metrics) {
-        let delta = before.iter().find(|(k, _)| *k == key).map(|(_, v)| value - v);
+        let delta = before
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| value - v);
         let delta_span = match delta {
             None => Span::styled(format!("{:>10}", "—"), Style::new().fg(Color::DarkGray)),
             Some(d) if d.abs() < 1e-12 => {
@@ -85,7 +88,10 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         out.push(Line::from(vec![
             Span::raw(format!("{key:<32} {value:>10.4} ")),
             delta_span,
-            Span::styled(format!("  {}", sparkline(&series)), Style::new().fg(Color::Cyan)),
+            Span::styled(
+                format!("  {}", sparkline(&series)),
+                Style::new().fg(Color::Cyan),
+            ),
         ]));
     }
     if let Some((_, b)) = baseline {
@@ -101,11 +107,17 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         }
         out.push(Line::raw(""));
         out.push(Line::from(vec![
-            Span::styled(format!("fixed {}: ", fixed.len()), Style::new().bold().fg(Color::Green)),
+            Span::styled(
+                format!("fixed {}: ", fixed.len()),
+                Style::new().bold().fg(Color::Green),
+            ),
             Span::raw(fixed.join(" ")),
         ]));
         out.push(Line::from(vec![
-            Span::styled(format!("broke {}: ", broke.len()), Style::new().bold().fg(Color::Red)),
+            Span::styled(
+                format!("broke {}: ", broke.len()),
+                Style::new().bold().fg(Color::Red),
+            ),
             Span::raw(broke.join(" ")),
         ]));
         out.push(Line::styled(

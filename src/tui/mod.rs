@@ -26,9 +26,9 @@ use ratatui::Terminal;
 use ratatui::backend::Backend;
 use ratatui::crossterm::event::{self, Event, KeyEvent, KeyEventKind};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
-use std::sync::Arc;
 use std::time::Duration;
 
 /// What reaches the event loop.
@@ -289,7 +289,9 @@ fn edit_outside(file: &Path) -> std::io::Result<()> {
     if status.success() {
         Ok(())
     } else {
-        Err(std::io::Error::other(format!("`{editor}` exited with {status}")))
+        Err(std::io::Error::other(format!(
+            "`{editor}` exited with {status}"
+        )))
     }
 }
 

@@ -111,7 +111,11 @@ impl Run {
     pub fn categories(&self) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();
         for r in &self.report.instances {
-            for c in r.errors.iter().chain(r.items.iter().filter_map(|i| i.category.as_ref())) {
+            for c in r
+                .errors
+                .iter()
+                .chain(r.items.iter().filter_map(|i| i.category.as_ref()))
+            {
                 if !out.contains(c) {
                     out.push(c.clone());
                 }
