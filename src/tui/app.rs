@@ -7,13 +7,13 @@ use super::keys::Action;
 use super::prepared::VarsTable;
 use super::runner::{self, Running};
 use super::scores::{self, Run, Source};
+use super::scoring::ScoringService;
 use super::{inspect, metrics};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
 use crate::session::{SessionMeta, Store};
-use crate::task::scorer::Scorer;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
@@ -155,6 +155,8 @@ pub struct App {
     /// Where every run is saved as a session (`None`: runs are not saved).
     pub store: Option<Store>,
     pub picker: Option<SessionPicker>,
+    /// The scorer, whose caches last as long as the app.
+    scoring: ScoringService,
     /// The async runtime runs go on, started with the first run.
     runtime: Option<tokio::runtime::Runtime>,
     /// Where background work sends its events (set by the event loop's owner).
@@ -208,6 +210,7 @@ impl App {
         if let Err(e) = &choice {
             status = Status::Error(e.clone());
         }
+        let scoring = ScoringService::start(data.clone());
         let mut app = App {
             data,
             pair,
@@ -233,6 +236,7 @@ impl App {
             store: None,
             picker: None,
             runtime: None,
+            scoring,
             events: None,
             editor: None,
             vars: None,
@@ -550,8 +554,14 @@ impl App {
         template: &str,
         replies: Vec<(String, String)>,
     ) -> bool {
-        let scorer = Scorer::new(&self.data, None);
-        match Run::score(&self.data, &scorer, self.pair, template, source, replies) {
+        match Run::score(
+            &self.data,
+            &self.scoring,
+            self.pair,
+            template,
+            source,
+            replies,
+        ) {
             Ok(run) => {
                 self.status = Status::Info(format!("scored {}", run.label()));
                 // A save that leaves every prompt as it was scores the same

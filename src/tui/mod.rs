@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod prepared;
 pub mod runner;
 pub mod scores;
+pub mod scoring;
 
 use crate::data::{self, DataError, EaiData, Env, Pair, Task};
 use crate::llm::{Cache, CacheMode, Config, LlmError, connect};

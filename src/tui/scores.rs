@@ -3,10 +3,10 @@
 //! scorer's report over them, and per-instance lookups for the list columns,
 //! filters, the inspect view and the metrics panel.
 
+use super::scoring::ScoringService;
 use crate::data::{EaiData, InstanceSet, Pair};
 use crate::task::outputs::OutputEntry;
 use crate::task::record::{InstanceRecord, MatchStatus, Report, Verdict};
-use crate::task::scorer::{ScoreError, Scorer};
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -55,13 +55,13 @@ impl Run {
     /// Scores `replies` (canonical identifier, reply) with the official scorer.
     pub fn score(
         data: &EaiData,
-        scorer: &Scorer,
+        scorer: &ScoringService,
         pair: Pair,
         template: &str,
         source: Source,
         replies: Vec<(String, String)>,
-    ) -> Result<Run, ScoreError> {
-        let set = data.pair(pair)?;
+    ) -> Result<Run, String> {
+        let set = data.pair(pair).map_err(|e| e.to_string())?;
         let entries: Vec<OutputEntry> = replies
             .iter()
             .map(|(id, reply)| OutputEntry {
@@ -69,7 +69,7 @@ impl Run {
                 llm_output: Some(reply.clone()),
             })
             .collect();
-        let report = scorer.score(pair, &entries)?;
+        let report = scorer.score(pair, entries)?;
         let by_id = report
             .instances
             .iter()
