@@ -6,8 +6,9 @@
 //! modeling ([`transition`], both environments), driven by [`scorer::Scorer`];
 //! VirtualHome action sequencing ([`vh_action_sequencing`]) and subgoal
 //! decomposition ([`vh_subgoal`], with its TL parser [`vh_tl`]) over the
-//! simulator in `sim::virtualhome`. BEHAVIOR action sequencing and subgoal
-//! decomposition (issue #7) are not built yet.
+//! simulator in `sim::virtualhome`; BEHAVIOR action sequencing
+//! ([`bh_action_sequencing`]) and subgoal decomposition ([`bh_subgoal`]),
+//! reported by [`bh_simulated`], over the symbolic simulator in `sim::behavior`.
 //! Scoring is synchronous and pure given the data (and, for transition
 //! modeling, Fast Downward's verdicts).
 //!
@@ -26,7 +27,11 @@
 //!   verdicts are wall-clock bounded (100 s / 200 s as officially), so a
 //!   problem near the limit can differ between machines.
 
+pub mod bh_action_sequencing;
 pub mod bh_goal;
+pub mod bh_scene;
+pub mod bh_simulated;
+pub mod bh_subgoal;
 pub mod lenient;
 pub mod logic_score;
 pub mod metrics;

@@ -1,14 +1,29 @@
 //! The TUI's state and how each action changes it. Drawing reads this state
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
+use super::AppEvent;
+use super::editor::{self, Editor};
 use super::keys::Action;
+use super::prepared::VarsTable;
+use super::runner::{self, Running};
+use super::scores::{self, Run, Source};
+use super::scoring::ScoringService;
+use super::{inspect, metrics};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
+use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
+use crate::run::{RunEvent, RunOptions, RunPlan};
+use crate::session::{SessionMeta, Store};
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
-use crate::template::{Library, Prompt, Variables};
-use std::cell::Cell;
+use crate::template::{Library, Prompt, Template, Variables};
+use ratatui::style::{Color, Style};
+use ratatui::text::Line;
+use std::cell::{Cell, RefCell};
+use std::collections::BTreeSet;
+use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::mpsc::Sender;
 
 /// Which pane receives movement keys.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +37,60 @@ pub enum Focus {
 pub enum DetailTab {
     Truth,
     Prompt,
+    /// The predicate-level diff of the current run's record.
+    Diff,
+    /// The raw reply, and what changed against the baseline run.
+    Reply,
+    /// The official summary metrics of the current run against the baseline.
+    Metrics,
+}
+
+/// Which instances the verdict filter keeps (cycled with `v`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VerdictFilter {
+    All,
+    Failed,
+    Passed,
+    /// Pass/fail differs between the current run and the baseline.
+    Changed,
+    /// No reply in the current run.
+    Unscored,
+}
+
+impl VerdictFilter {
+    fn next(self) -> Self {
+        match self {
+            VerdictFilter::All => VerdictFilter::Failed,
+            VerdictFilter::Failed => VerdictFilter::Passed,
+            VerdictFilter::Passed => VerdictFilter::Changed,
+            VerdictFilter::Changed => VerdictFilter::Unscored,
+            VerdictFilter::Unscored => VerdictFilter::All,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            VerdictFilter::All => "all",
+            VerdictFilter::Failed => "failed",
+            VerdictFilter::Passed => "passed",
+            VerdictFilter::Changed => "changed since baseline",
+            VerdictFilter::Unscored => "not scored",
+        }
+    }
+}
+
+/// The provider runs go through, with the response cache in front.
+pub struct Connection {
+    /// What sessions record about the provider.
+    pub config: ProviderConfig,
+    pub provider: Arc<dyn Provider>,
+    pub cache: Option<Arc<Cache>>,
+}
+
+/// The saved sessions of the pair, open for choosing one (`S`).
+pub struct SessionPicker {
+    pub sessions: Vec<SessionMeta>,
+    pub cursor: usize,
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -29,6 +98,8 @@ pub enum DetailTab {
 pub enum InputKind {
     Filter,
     Jump,
+    /// The path of an outputs file to import and score.
+    Import,
 }
 
 /// A message in the status line.
@@ -46,6 +117,9 @@ pub struct Detail {
     /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
 }
+
+/// What the status line says when no provider is configured.
+pub const NO_PROVIDER: &str = "offline, no provider: add [providers.NAME] to ./eaiw.toml, start eaiw tui --provider NAME · o imports outputs";
 
 /// The whole state of the workbench screen.
 pub struct App {
@@ -67,6 +141,33 @@ pub struct App {
     pub detail: Option<Detail>,
     pub detail_scroll: usize,
     pub input: Option<(InputKind, String)>,
+    pub verdict_filter: VerdictFilter,
+    pub category_filter: Option<String>,
+    /// Indices into `set` of the instances marked for a run.
+    pub marked: BTreeSet<usize>,
+    /// Every scored run of this sitting, oldest first.
+    pub runs: Vec<Run>,
+    /// Index into `runs` of the run compared against (the one before the
+    /// current run of the pair unless chosen with `b`).
+    pub baseline: Option<usize>,
+    pub connection: Option<Connection>,
+    pub progress: Option<Running>,
+    /// Where every run is saved as a session (`None`: runs are not saved).
+    pub store: Option<Store>,
+    pub picker: Option<SessionPicker>,
+    /// The scorer, whose caches last as long as the app.
+    scoring: ScoringService,
+    /// The async runtime runs go on, started with the first run.
+    runtime: Option<tokio::runtime::Runtime>,
+    /// Where background work sends its events (set by the event loop's owner).
+    pub events: Option<Sender<AppEvent>>,
+    pub editor: Option<Editor>,
+    /// The prepared template variables of the last pair prepared.
+    vars: Option<Arc<VarsTable>>,
+    /// The pair whose variables are being prepared in the background.
+    vars_pending: Option<Pair>,
+    /// A template file to open in `$EDITOR` (the event loop suspends the screen).
+    pub external_edit: Option<PathBuf>,
     pub help: bool,
     pub status: Status,
     pub quit: bool,
@@ -76,34 +177,40 @@ pub struct App {
     /// Rows of the list and the detail pane at the last draw (for paging).
     pub list_rows: Cell<usize>,
     pub detail_rows: Cell<usize>,
+    /// Bumped whenever `detail` changes; part of the key of `lines_memo`.
+    detail_gen: u64,
+    /// The detail pane's lines for the last key they were built for, so
+    /// scrolling a 10k-line reply does not rebuild them on every key.
+    lines_memo: RefCell<Option<(MemoKey, Arc<Vec<Line<'static>>>)>>,
 }
+
+/// What the detail pane's lines depend on besides `detail` itself.
+type MemoKey = (DetailTab, u64, usize, Option<usize>);
 
 impl App {
     /// Opens the workbench on `pair` with `template` (default `official`) of
-    /// `library`. Running through a provider is not built in the TUI yet: the
-    /// status line says so.
+    /// `library`, running through `connection` when there is one.
     pub fn new(
         data: Arc<EaiData>,
         pair: Pair,
         template: Option<&str>,
-        provider: Option<&str>,
+        connection: Option<Connection>,
         library: Library,
     ) -> Result<App, DataError> {
         let set = data.pair(pair)?;
-        let mut status = Status::Info(
-            "running templates from the TUI is not built yet (issue #8) · t: next template · ? for help"
-                .to_string(),
-        );
-        if let Some(p) = provider {
-            status = Status::Error(format!(
-                "provider `{p}`: running from the TUI is not built yet (issue #8); browsing only"
-            ));
-        }
+        let mut status = Status::Info(match &connection {
+            Some(c) => format!(
+                "provider {} · r runs the selection · ? for help",
+                c.provider.name()
+            ),
+            None => NO_PROVIDER.to_string(),
+        });
         let template = template.unwrap_or(OFFICIAL).to_string();
         let choice = Choice::resolve(&data, &library, pair, &template);
         if let Err(e) = &choice {
             status = Status::Error(e.clone());
         }
+        let scoring = ScoringService::start(data.clone());
         let mut app = App {
             data,
             pair,
@@ -119,6 +226,22 @@ impl App {
             detail: None,
             detail_scroll: 0,
             input: None,
+            verdict_filter: VerdictFilter::All,
+            category_filter: None,
+            marked: BTreeSet::new(),
+            runs: Vec::new(),
+            baseline: None,
+            connection,
+            progress: None,
+            store: None,
+            picker: None,
+            runtime: None,
+            scoring,
+            events: None,
+            editor: None,
+            vars: None,
+            vars_pending: None,
+            external_edit: None,
             help: false,
             status,
             quit: false,
@@ -126,9 +249,81 @@ impl App {
             list_offset: Cell::new(0),
             list_rows: Cell::new(20),
             detail_rows: Cell::new(20),
+            detail_gen: 0,
+            lines_memo: RefCell::new(None),
         };
         app.refresh_detail();
         Ok(app)
+    }
+
+    /// Connects the app to its event channel: background work (prompt
+    /// preparation, runs) reports there. With a provider and a cache, the
+    /// cached replies of the template are scored once the prompts are ready.
+    pub fn start(&mut self, events: Sender<AppEvent>) {
+        self.events = Some(events);
+        self.rescore_from_cache();
+    }
+
+    /// The prepared variables of the pair, or `None` while they are being
+    /// prepared in the background (computed here when there is no event channel).
+    fn prepared(&mut self) -> Option<Arc<VarsTable>> {
+        if let Some(t) = self.vars.as_ref().filter(|t| t.pair == self.pair) {
+            return Some(t.clone());
+        }
+        let Some(tx) = self.events.clone() else {
+            return match VarsTable::compute(&self.data, self.pair) {
+                Ok(t) => {
+                    let t = Arc::new(t);
+                    self.vars = Some(t.clone());
+                    Some(t)
+                }
+                Err(e) => {
+                    self.status = Status::Error(format!("preparing prompts: {e}"));
+                    None
+                }
+            };
+        };
+        if self.vars_pending != Some(self.pair) {
+            self.vars_pending = Some(self.pair);
+            let data = self.data.clone();
+            let pair = self.pair;
+            std::thread::spawn(move || {
+                let table = VarsTable::compute(&data, pair).map(Arc::new);
+                let _ = tx.send(AppEvent::Vars(table));
+            });
+        }
+        self.status = Status::Info(format!(
+            "preparing the prompts of {} instances…",
+            self.set.len()
+        ));
+        None
+    }
+
+    /// True while the prompts of a pair are being prepared in the background.
+    pub fn preparing(&self) -> bool {
+        self.vars_pending.is_some()
+    }
+
+    /// Prepared variables arrived from the background.
+    pub fn apply_vars(&mut self, table: Result<Arc<VarsTable>, String>) {
+        match table {
+            Ok(t) => {
+                if self.vars_pending == Some(t.pair) {
+                    self.vars_pending = None;
+                }
+                self.vars = Some(t);
+                if self.rescore_from_cache() == 0 {
+                    self.status = Status::Info(format!(
+                        "prompts ready · no cached replies for template {}",
+                        self.template
+                    ));
+                }
+            }
+            Err(e) => {
+                self.vars_pending = None;
+                self.status = Status::Error(format!("preparing prompts: {e}"));
+            }
+        }
     }
 
     /// The selected instance, if the filter leaves any.
@@ -171,6 +366,51 @@ impl App {
             }
             Action::ShowTruth => self.set_tab(DetailTab::Truth),
             Action::ShowPrompt => self.set_tab(DetailTab::Prompt),
+            Action::ShowDiff => self.set_tab(DetailTab::Diff),
+            Action::ShowReply => self.set_tab(DetailTab::Reply),
+            Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
+            Action::CycleVerdictFilter => {
+                self.verdict_filter = self.verdict_filter.next();
+                self.apply_filters();
+                self.status = Status::Info(format!(
+                    "verdict filter: {} ({} shown)",
+                    self.verdict_filter.name(),
+                    self.visible.len()
+                ));
+            }
+            Action::CycleCategoryFilter => self.cycle_category(),
+            Action::ToggleMark => {
+                if let Some(&i) = self.visible.get(self.cursor) {
+                    if !self.marked.remove(&i) {
+                        self.marked.insert(i);
+                    }
+                    self.move_by(1);
+                }
+            }
+            Action::MarkAllVisible => {
+                if self.visible.iter().all(|i| self.marked.contains(i)) {
+                    self.marked.clear();
+                } else {
+                    self.marked.extend(self.visible.iter().copied());
+                }
+                self.status = Status::Info(format!("{} marked", self.marked.len()));
+            }
+            Action::Run => self.start_run(),
+            Action::Sessions => self.open_picker(),
+            Action::Cancel => match &self.progress {
+                Some(p) => {
+                    p.cancel();
+                    self.status = Status::Info("cancelling the run…".into());
+                }
+                None => self.status = Status::Info("no run in progress".into()),
+            },
+            Action::CycleBaseline => self.cycle_baseline(),
+            Action::StartImport => self.input = Some((InputKind::Import, String::new())),
+            Action::EditTemplate => self.open_editor(),
+            Action::EditExternal => match self.template_file() {
+                Ok(f) => self.external_edit = Some(f),
+                Err(e) => self.status = Status::Error(e),
+            },
             Action::NextTask => self.step_task(1),
             Action::PrevTask => self.step_task(Task::ALL.len() - 1),
             Action::NextTemplate => self.next_template(),
@@ -188,6 +428,459 @@ impl App {
             }
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
         }
+    }
+
+    /// The file of the chosen template, or why it cannot be edited.
+    pub fn template_file(&self) -> Result<PathBuf, String> {
+        match self.library.find(self.pair, &self.template) {
+            Some(t) => Ok(PathBuf::from(&t.file)),
+            None => Err(format!(
+                "`{}` is the organizers' prompt and read-only: t picks a library template (templates/{}/{}/*.md), or copy one there",
+                self.template,
+                self.pair.env.name(),
+                self.pair.task.name()
+            )),
+        }
+    }
+
+    fn open_editor(&mut self) {
+        match self.template_file().and_then(|f| Editor::open(&f)) {
+            Ok(ed) => self.editor = Some(ed),
+            Err(e) => self.status = Status::Error(e),
+        }
+    }
+
+    /// A key for the open editor.
+    pub fn editor_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
+        let Some(ed) = self.editor.as_mut() else {
+            return;
+        };
+        match ed.key(key) {
+            editor::Outcome::Stay => {}
+            editor::Outcome::Close => self.editor = None,
+            editor::Outcome::SaveFailed(e) => self.status = Status::Error(e),
+            editor::Outcome::Saved => {
+                let path = ed.path.clone();
+                self.reload_file(&path);
+            }
+        }
+    }
+
+    /// Reads a template file again after a save from the TUI (the watcher,
+    /// where there is one, reports the same change once more; harmless).
+    pub fn reload_file(&mut self, path: &std::path::Path) {
+        let reload = match Template::load(path) {
+            Ok(t) => Reload::Updated(t),
+            Err(error) => Reload::Broken {
+                path: path.to_path_buf(),
+                error,
+                last_good: None,
+            },
+        };
+        self.apply_reload(reload);
+    }
+
+    fn cycle_category(&mut self) {
+        let cats = self.current_run().map(Run::categories).unwrap_or_default();
+        self.category_filter = match &self.category_filter {
+            None => cats.first().cloned(),
+            Some(c) => cats
+                .iter()
+                .position(|x| x == c)
+                .and_then(|i| cats.get(i + 1))
+                .cloned(),
+        };
+        self.apply_filters();
+        self.status = Status::Info(match &self.category_filter {
+            Some(c) => format!("error category: {c} ({} shown)", self.visible.len()),
+            None if cats.is_empty() => "no error categories: nothing scored yet".into(),
+            None => "error category filter off".into(),
+        });
+    }
+
+    fn cycle_baseline(&mut self) {
+        let current = self.current_index();
+        let earlier: Vec<usize> = (0..self.runs.len())
+            .filter(|&i| Some(i) != current && self.runs[i].pair == self.pair)
+            .collect();
+        if earlier.is_empty() {
+            self.status = Status::Info("no earlier run of this pair to compare with".into());
+            return;
+        }
+        let next = match self
+            .baseline
+            .and_then(|b| earlier.iter().position(|&i| i == b))
+        {
+            Some(p) => earlier[(p + 1) % earlier.len()],
+            None => *earlier.last().expect("not empty"),
+        };
+        self.baseline = Some(next);
+        self.status = Status::Info(format!(
+            "baseline: run {} ({})",
+            next + 1,
+            self.runs[next].label()
+        ));
+        self.apply_filters();
+    }
+
+    /// Index into `runs` of the latest run of the current pair.
+    pub fn current_index(&self) -> Option<usize> {
+        self.runs.iter().rposition(|r| r.pair == self.pair)
+    }
+
+    pub fn current_run(&self) -> Option<&Run> {
+        self.current_index().map(|i| &self.runs[i])
+    }
+
+    /// The run compared against: the chosen baseline, else the run of the
+    /// pair before the current one.
+    pub fn baseline_run(&self) -> Option<(usize, &Run)> {
+        let current = self.current_index()?;
+        let chosen = self
+            .baseline
+            .filter(|&b| b != current && self.runs.get(b).is_some_and(|r| r.pair == self.pair));
+        let i = chosen.or_else(|| {
+            self.runs[..current]
+                .iter()
+                .rposition(|r| r.pair == self.pair)
+        })?;
+        Some((i, &self.runs[i]))
+    }
+
+    /// Scores `replies` and makes them the current run; errors go to the status line.
+    pub fn add_run(
+        &mut self,
+        source: Source,
+        template: &str,
+        replies: Vec<(String, String)>,
+    ) -> bool {
+        match Run::score(
+            &self.data,
+            &self.scoring,
+            self.pair,
+            template,
+            source,
+            replies,
+        ) {
+            Ok(run) => {
+                self.status = Status::Info(format!("scored {}", run.label()));
+                // A save that leaves every prompt as it was scores the same
+                // replies again: that is the same run, not a new one.
+                match self.current_index() {
+                    Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
+                    _ => self.runs.push(run),
+                }
+                self.apply_filters();
+                true
+            }
+            Err(e) => {
+                self.status = Status::Error(format!("scoring {}: {e}", self.pair));
+                false
+            }
+        }
+    }
+
+    /// Imports an outputs file (the official submission shape) as a run.
+    pub fn import(&mut self, path: &str) {
+        let path = path.trim();
+        match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+            Err(e) => self.status = Status::Error(e.to_string()),
+            Ok(entries) => {
+                let replies = entries
+                    .into_iter()
+                    .filter_map(|e| {
+                        let id = self.set.get(&e.identifier).map(|i| i.id.to_string())?;
+                        Some((id, e.llm_output?))
+                    })
+                    .collect();
+                self.add_run(Source::Replay(path.to_string()), "imported", replies);
+            }
+        }
+    }
+
+    /// Renders the chosen template for the instance at `index` of `set`
+    /// from its prepared variables.
+    fn render_at(&self, table: &VarsTable, index: usize) -> Result<Prompt, String> {
+        let inst = self.set.at(index).expect("index in range");
+        let vars = table.vars[index].as_ref().map_err(String::clone)?;
+        match &self.choice {
+            Err(e) => Err(e.clone()),
+            Ok(choice) => choice.render_with(vars, inst),
+        }
+    }
+
+    /// With a provider and a cache: renders every instance's prompt and
+    /// scores the replies the cache holds for them, as a run. Returns the
+    /// number of cached replies found.
+    pub fn rescore_from_cache(&mut self) -> usize {
+        if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
+            return 0;
+        }
+        let Some(table) = self.prepared() else {
+            return 0;
+        };
+        let Some(Connection {
+            provider,
+            cache: Some(cache),
+            ..
+        }) = &self.connection
+        else {
+            return 0;
+        };
+        let Ok(choice) = &self.choice else {
+            return 0;
+        };
+        let task = self.pair.task;
+        let replies: Vec<(String, String)> = (0..self.set.len())
+            .filter_map(|i| {
+                let prompt = self.render_at(&table, i).ok()?;
+                let inst = self.set.at(i)?;
+                let request = runner::request(choice, &inst.id.package_form(task), &prompt);
+                let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
+                Some((inst.id.to_string(), reply))
+            })
+            .collect();
+        let n = replies.len();
+        let template = self.template.clone();
+        if n > 0 && self.add_run(Source::Cache, &template, replies) {
+            self.status = Status::Info(format!(
+                "{n} cached replies for template {} scored",
+                self.template
+            ));
+        }
+        n
+    }
+
+    /// Runs the marked instances (or the selected one) through the provider,
+    /// saved as a session when there is a store.
+    fn start_run(&mut self) {
+        if self.progress.is_some() {
+            self.status = Status::Info("a run is in progress (x cancels it)".into());
+            return;
+        }
+        let Some(conn) = &self.connection else {
+            self.status = Status::Error(NO_PROVIDER.to_string());
+            return;
+        };
+        let Some(tx) = self.events.clone() else {
+            self.status = Status::Error("runs need the event loop (internal)".into());
+            return;
+        };
+        let choice = match &self.choice {
+            Ok(c) => c,
+            Err(e) => {
+                self.status = Status::Error(e.clone());
+                return;
+            }
+        };
+        let targets: Vec<usize> = if self.marked.is_empty() {
+            self.visible.get(self.cursor).copied().into_iter().collect()
+        } else {
+            self.marked.iter().copied().collect()
+        };
+        let ids: Vec<String> = targets
+            .into_iter()
+            .filter_map(|i| self.set.at(i).map(|inst| inst.id.to_string()))
+            .collect();
+        if ids.is_empty() {
+            self.status = Status::Info("nothing to run: no instance is shown".into());
+            return;
+        }
+        let plan = match RunPlan::build(
+            &self.data,
+            self.pair,
+            &self.template,
+            choice,
+            &conn.config,
+            &ids,
+        ) {
+            Ok(p) => p,
+            Err(e) => {
+                self.status = Status::Error(format!("planning the run: {e}"));
+                return;
+            }
+        };
+        let mode = conn.cache.as_ref().map(|_| CacheMode::ReadWrite);
+        let session = match &self.store {
+            None => None,
+            Some(store) => {
+                let base = plan.default_session_name();
+                let name = (1..)
+                    .map(|n| {
+                        if n == 1 {
+                            base.clone()
+                        } else {
+                            format!("{base}-{n}")
+                        }
+                    })
+                    .find(|n| !store.exists(n))
+                    .expect("an unused name");
+                match store.create(plan.session_meta(&name, mode)) {
+                    Ok(w) => Some(w),
+                    Err(e) => {
+                        self.status = Status::Error(format!("saving the session: {e}"));
+                        return;
+                    }
+                }
+            }
+        };
+        if self.runtime.is_none() {
+            match tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+            {
+                Ok(rt) => self.runtime = Some(rt),
+                Err(e) => {
+                    self.status = Status::Error(format!("cannot start the async runtime: {e}"));
+                    return;
+                }
+            }
+        }
+        let options = RunOptions {
+            session,
+            cache_mode: mode,
+            ..RunOptions::default()
+        };
+        let running = runner::start(
+            self.runtime.as_ref().expect("started above"),
+            self.data.clone(),
+            plan,
+            conn.provider.clone(),
+            options,
+            tx,
+            AppEvent::Run,
+        );
+        self.status = Status::Info(running.line());
+        self.progress = Some(running);
+    }
+
+    /// An event of the run in progress.
+    pub fn apply_run(&mut self, event: RunEvent) {
+        let Some(running) = self.progress.as_mut() else {
+            return;
+        };
+        let Some(summary) = running.apply(event) else {
+            self.status = Status::Info(running.line());
+            return;
+        };
+        let running = self.progress.take().expect("checked above");
+        // The new run carries the replies of the template's earlier run of
+        // this pair, so its metrics cover everything answered so far.
+        let mut replies: std::collections::HashMap<String, String> = self
+            .runs
+            .iter()
+            .rev()
+            .find(|r| r.pair == self.pair && r.template == self.template)
+            .map(|r| r.replies.clone())
+            .unwrap_or_default();
+        let fresh = running.replies.len();
+        replies.extend(running.replies);
+        let mut replies: Vec<(String, String)> = replies.into_iter().collect();
+        replies.sort();
+        let source = Source::Live {
+            provider: self
+                .connection
+                .as_ref()
+                .map(|c| c.provider.name().to_string())
+                .unwrap_or_default(),
+            session: summary.session.clone(),
+        };
+        let template = self.template.clone();
+        if fresh > 0 && !self.add_run(source, &template, replies) {
+            return;
+        }
+        let what = if summary.cancelled {
+            "run cancelled"
+        } else {
+            "run done"
+        };
+        let mut line = runner::line(what, running.planned, &summary.progress);
+        if let Some(name) = &summary.session {
+            line.push_str(&format!(" · saved as session {name}"));
+        }
+        self.status = match running.failures.first().or(running.warnings.first()) {
+            Some(f) => Status::Error(format!("{line} · {f}")),
+            None => Status::Info(line),
+        };
+        self.rerender();
+    }
+
+    /// Lists the saved sessions of the pair for choosing one.
+    fn open_picker(&mut self) {
+        let Some(store) = &self.store else {
+            self.status =
+                Status::Error("no session store (runs are not saved in this mode)".into());
+            return;
+        };
+        match store.list() {
+            Err(e) => self.status = Status::Error(e.to_string()),
+            Ok(all) => {
+                let mut sessions: Vec<SessionMeta> = all
+                    .into_iter()
+                    .filter_map(Result::ok)
+                    .filter(|m| m.pair() == self.pair)
+                    .collect();
+                sessions.reverse();
+                if sessions.is_empty() {
+                    self.status = Status::Info(format!(
+                        "no saved session of {} in {}",
+                        self.pair,
+                        store.dir().display()
+                    ));
+                } else {
+                    self.picker = Some(SessionPicker {
+                        sessions,
+                        cursor: 0,
+                    });
+                }
+            }
+        }
+    }
+
+    /// A key while the session picker is open: move, open (Enter), close (Esc).
+    pub fn picker_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
+        use ratatui::crossterm::event::KeyCode;
+        let Some(p) = self.picker.as_mut() else {
+            return;
+        };
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => {
+                p.cursor = (p.cursor + 1).min(p.sessions.len().saturating_sub(1))
+            }
+            KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
+            KeyCode::Enter => {
+                let name = p.sessions[p.cursor].name.clone();
+                self.picker = None;
+                self.open_session(&name);
+            }
+            _ => {}
+        }
+    }
+
+    /// Loads a saved session as a run (its latest reply per instance, rescored).
+    pub fn open_session(&mut self, name: &str) {
+        let Some(store) = &self.store else {
+            return;
+        };
+        let session = match store.load(name) {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = Status::Error(e.to_string());
+                return;
+            }
+        };
+        if session.meta.pair() != self.pair {
+            self.switch_pair(session.meta.pair());
+        }
+        let replies: Vec<(String, String)> = session
+            .latest()
+            .into_iter()
+            .filter_map(|r| Some((r.identifier.clone(), r.reply_text()?.to_string())))
+            .collect();
+        let template = session.meta.template.name.clone();
+        self.add_run(Source::Session(name.to_string()), &template, replies);
     }
 
     fn update_input(&mut self, action: Action) {
@@ -218,6 +911,7 @@ impl App {
             Action::InputSubmit => match kind {
                 InputKind::Filter => self.set_filter(text),
                 InputKind::Jump => self.jump(&text),
+                InputKind::Import => self.import(&text),
             },
             _ => self.input = Some((kind, text)),
         }
@@ -244,7 +938,7 @@ impl App {
                 }
             }
             Focus::Detail => {
-                let lines = self.detail_text().lines().count();
+                let lines = self.detail_lines().len();
                 let max = lines.saturating_sub(self.detail_rows.get().max(1));
                 self.detail_scroll = (self.detail_scroll as isize)
                     .saturating_add(delta)
@@ -284,7 +978,7 @@ impl App {
             Ok(_) => Status::Info(format!("template {name}")),
             Err(e) => Status::Error(e.clone()),
         };
-        self.rerender();
+        self.retemplate();
     }
 
     /// A template file changed on disk: update the library, keep the last good
@@ -323,11 +1017,22 @@ impl App {
             }
             Reload::WatchError(e) => self.status = Status::Error(format!("template watcher: {e}")),
         }
+        let status = self.status.clone();
+        if self.retemplate() == 0 {
+            self.status = status;
+        }
+    }
+
+    /// Re-renders the selection and rescores the cached replies of the
+    /// template as it is now (a template save or switch).
+    fn retemplate(&mut self) -> usize {
+        let n = self.rescore_from_cache();
         self.rerender();
+        n
     }
 
     fn rerender(&mut self) {
-        self.detail = None;
+        self.set_detail(None);
         let scroll = self.detail_scroll;
         self.refresh_detail();
         self.detail_scroll = scroll;
@@ -340,13 +1045,15 @@ impl App {
             Ok(set) => {
                 self.pair = pair;
                 self.set = set;
-                self.detail = None;
+                self.set_detail(None);
                 if self.library.find(pair, &self.template).is_none() {
                     self.template = OFFICIAL.to_string();
                 }
                 self.choice = Choice::resolve(&self.data, &self.library, pair, &self.template);
                 self.cursor = 0;
                 self.list_offset.set(0);
+                self.marked.clear();
+                self.category_filter = None;
                 self.set_filter(self.filter.clone());
                 if let Some(id) = keep.filter(|_| pair.env == self.pair.env) {
                     self.select_id(&id);
@@ -358,11 +1065,21 @@ impl App {
     }
 
     /// Keeps only the instances whose identifier, task name or instruction
-    /// contains `filter` (case-insensitive).
+    /// contains `filter` (case-insensitive) and that pass the verdict and
+    /// error category filters.
     fn set_filter(&mut self, filter: String) {
+        self.filter = filter;
+        self.apply_filters();
+    }
+
+    /// Recomputes the visible instances from the three filters, keeping the
+    /// selection where it stays visible.
+    pub fn apply_filters(&mut self) {
         let keep = self.selected().map(|i| i.id.clone());
-        let needle = filter.to_lowercase();
-        self.visible = self
+        let needle = self.filter.to_lowercase();
+        let current = self.current_run();
+        let baseline = self.baseline_run().map(|(_, r)| r);
+        let visible: Vec<usize> = self
             .set
             .iter()
             .enumerate()
@@ -372,16 +1089,41 @@ impl App {
                     || i.task_name.to_lowercase().contains(&needle)
                     || i.instruction.to_lowercase().contains(&needle)
             })
+            .filter(|(_, i)| {
+                let id = i.id.to_string();
+                let now = current.and_then(|r| scores::passed(r, &id));
+                match self.verdict_filter {
+                    VerdictFilter::All => true,
+                    VerdictFilter::Failed => now == Some(false),
+                    VerdictFilter::Passed => now == Some(true),
+                    VerdictFilter::Unscored => now.is_none(),
+                    VerdictFilter::Changed => {
+                        baseline.is_some_and(|b| now.is_some() && now != scores::passed(b, &id))
+                    }
+                }
+            })
+            .filter(|(_, i)| {
+                let Some(cat) = &self.category_filter else {
+                    return true;
+                };
+                current
+                    .and_then(|r| r.record(&i.id.to_string()))
+                    .is_some_and(|r| {
+                        r.errors.contains(cat)
+                            || r.items.iter().any(|d| d.category.as_ref() == Some(cat))
+                    })
+            })
             .map(|(n, _)| n)
             .collect();
-        self.filter = filter;
+        self.visible = visible;
         self.cursor = keep
             .and_then(|id| {
                 self.visible
                     .iter()
                     .position(|&n| self.set.at(n).is_some_and(|i| i.id == id))
             })
-            .unwrap_or(0);
+            .unwrap_or(0)
+            .min(self.visible.len().saturating_sub(1));
         self.refresh_detail();
     }
 
@@ -422,7 +1164,7 @@ impl App {
     fn refresh_detail(&mut self) {
         self.detail_scroll = 0;
         let Some(&index) = self.visible.get(self.cursor) else {
-            self.detail = None;
+            self.set_detail(None);
             return;
         };
         if self.detail.as_ref().is_some_and(|d| d.index == index) {
@@ -452,25 +1194,113 @@ impl App {
                 self.template
             )
         });
-        self.detail = Some(Detail {
+        self.set_detail(Some(Detail {
             index,
             truth,
             prompt,
-        });
+        }));
     }
 
-    /// The text the detail pane shows for the current tab.
-    pub fn detail_text(&self) -> &str {
-        match &self.detail {
-            None => "No instance matches the filter. Esc clears it.",
-            Some(d) => match self.tab {
-                DetailTab::Truth => match &d.truth {
-                    Ok(t) => t,
-                    Err(e) => e,
-                },
-                DetailTab::Prompt => &d.prompt,
-            },
+    fn set_detail(&mut self, detail: Option<Detail>) {
+        self.detail = detail;
+        self.detail_gen += 1;
+    }
+
+    /// The lines the detail pane shows for the current tab (built once per
+    /// change of what they show).
+    pub fn detail_lines(&self) -> Arc<Vec<Line<'static>>> {
+        let key = (
+            self.tab,
+            self.detail_gen,
+            self.runs.len(),
+            self.baseline_run().map(|(i, _)| i),
+        );
+        if let Some((k, lines)) = &*self.lines_memo.borrow()
+            && *k == key
+        {
+            return lines.clone();
         }
+        let lines = Arc::new(self.build_detail_lines());
+        *self.lines_memo.borrow_mut() = Some((key, lines.clone()));
+        lines
+    }
+
+    fn build_detail_lines(&self) -> Vec<Line<'static>> {
+        let Some(d) = &self.detail else {
+            return vec![Line::raw(
+                "No instance matches the filters. Esc clears the text filter, v / c cycle the others.",
+            )];
+        };
+        let text_lines = |t: &str, bold_heads: bool| -> Vec<Line<'static>> {
+            t.lines()
+                .map(|l| {
+                    if bold_heads && !l.is_empty() && !l.starts_with(' ') {
+                        Line::styled(l.to_string(), Style::new().bold())
+                    } else {
+                        Line::raw(l.to_string())
+                    }
+                })
+                .collect()
+        };
+        let id = self
+            .set
+            .at(d.index)
+            .map(|i| i.id.to_string())
+            .unwrap_or_default();
+        let not_run = || {
+            vec![Line::styled(
+                match self.current_run() {
+                    Some(r) => format!("{id} has no reply in the current run ({})", r.label()),
+                    None => format!(
+                        "Nothing scored yet for {}. {}",
+                        self.pair,
+                        if self.connection.is_some() {
+                            "r runs the selection; o imports an outputs file."
+                        } else {
+                            "o imports an outputs file; a provider (--provider NAME) runs templates."
+                        }
+                    ),
+                },
+                Style::new().fg(Color::DarkGray),
+            )]
+        };
+        match self.tab {
+            DetailTab::Truth => match &d.truth {
+                Ok(t) => text_lines(t, true),
+                Err(e) => text_lines(e, false),
+            },
+            DetailTab::Prompt => text_lines(&d.prompt, false),
+            DetailTab::Diff => match self.current_run().and_then(|r| r.record(&id)) {
+                Some(rec) => inspect::diff_lines(rec),
+                None => not_run(),
+            },
+            DetailTab::Reply => match self.current_run().and_then(|r| r.replies.get(&id)) {
+                Some(reply) => {
+                    let earlier = self.baseline_run().and_then(|(n, b)| {
+                        b.replies
+                            .get(&id)
+                            .map(|r| (format!("run {}", n + 1), r.as_str()))
+                    });
+                    inspect::reply_lines(reply, earlier.as_ref().map(|(l, r)| (l.as_str(), *r)))
+                }
+                None => not_run(),
+            },
+            DetailTab::Metrics => metrics::lines(self),
+        }
+    }
+
+    /// The detail pane's text without styles (what tests read).
+    pub fn detail_text(&self) -> String {
+        self.detail_lines()
+            .iter()
+            .map(|l| {
+                l.spans
+                    .iter()
+                    .map(|s| s.content.as_ref())
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 

@@ -1,0 +1,589 @@
+//! The real `eaiw` binary against the loopback server: `batch` killed with
+//! SIGKILL mid-run and restarted finishes without redoing or losing a
+//! completed instance and gives the same outputs file as an uninterrupted
+//! run; a batch through injected faults (500s, 429 + Retry-After, truncated
+//! and malformed bodies) writes a file the official evaluator accepts; then
+//! `eval --session` import, `sessions list/show/compare`, flags and `export`
+//! → `batch --config`.
+
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A working directory with an `eaiw.toml` naming the mock server, its own
+/// sessions dir and response cache.
+struct Work {
+    dir: tempfile::TempDir,
+}
+
+impl Work {
+    fn new(server: &MockServer, concurrency: usize) -> Work {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("eaiw.toml"),
+            format!(
+                "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = 6\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
+                server.base_url()
+            ),
+        )
+        .unwrap();
+        Work { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    fn cmd(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+        c.args(args)
+            .current_dir(self.path())
+            .env("EAIW_SESSIONS", self.path().join("sessions"))
+            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
+            .stdin(Stdio::null());
+        c
+    }
+
+    fn ok(&self, args: &[&str]) -> String {
+        let out = self.cmd(args).output().unwrap();
+        assert_ok(&out, args);
+        String::from_utf8(out.stdout).unwrap()
+    }
+
+    fn json(&self, args: &[&str]) -> Value {
+        serde_json::from_str(&self.ok(args)).unwrap()
+    }
+}
+
+fn assert_ok(out: &Output, args: &[&str]) {
+    assert!(
+        out.status.success(),
+        "eaiw {args:?} failed ({:?}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+const BATCH: [&str; 12] = [
+    "batch",
+    "--env",
+    "virtualhome",
+    "--task",
+    "goal_interpretation",
+    "--template",
+    "official",
+    "--provider",
+    "mock",
+    "--no-cache",
+    "--ids",
+    "",
+];
+
+fn ids(n: usize) -> String {
+    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
+    let set = data
+        .pair(eaiw::data::Pair::new(
+            eaiw::data::Env::VirtualHome,
+            eaiw::data::Task::GoalInterpretation,
+        ))
+        .unwrap();
+    set.iter()
+        .take(n)
+        .map(|i| i.id.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn batch_args<'a>(ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> {
+    let mut a: Vec<&str> = BATCH.to_vec();
+    *a.last_mut().unwrap() = ids;
+    a.extend(["--out", out, "--session", session]);
+    a
+}
+
+fn records_with_reply(file: &Path) -> usize {
+    std::fs::read_to_string(file)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|v| !v["reply"].is_null())
+        .count()
+}
+
+fn outputs(file: &Path) -> Vec<(String, String)> {
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["identifier"].as_str().unwrap().to_string(),
+                e["llm_output"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
+    let n = 24;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_latency(Duration::from_millis(200));
+    let work = Work::new(&server, 2);
+    let records = work.path().join("sessions/cut/records.jsonl");
+
+    let mut child = work
+        .cmd(&batch_args(&ids, "out-cut", "cut"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while records_with_reply(&records) < 6 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "batch made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let done = records_with_reply(&records);
+    assert!(done < n, "killed mid-run: {done} of {n}");
+    // Let the server take in whatever the killed process had already sent.
+    let settle = Instant::now();
+    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+
+    let before = server.requests();
+    work.ok(&batch_args(&ids, "out-cut", "cut"));
+    assert_eq!(
+        server.requests() - before,
+        n - done,
+        "the restart asks only for the instances without a reply"
+    );
+    let cut = outputs(
+        &work
+            .path()
+            .join("out-cut/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(cut.len(), n);
+
+    work.ok(&batch_args(&ids, "out-full", "full"));
+    let full = outputs(
+        &work
+            .path()
+            .join("out-full/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(cut, full, "same file as an uninterrupted run");
+    let mut unique: Vec<_> = cut.iter().map(|(id, _)| id.clone()).collect();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), n, "no duplicates");
+    // Package-form identifiers, as the official evaluator expects.
+    assert!(!cut[0].0.starts_with("scene_1_"), "{}", cut[0].0);
+
+    let s = work.json(&["sessions", "show", "cut", "--json"]);
+    assert_eq!(s["instances"].as_array().unwrap().len(), n);
+    assert_eq!(s["meta"]["status"], "finished");
+}
+
+/// The official evaluator: `$EAIW_EAI_EVAL`, else the venv `.ci/run` makes.
+fn eai_eval() -> Option<PathBuf> {
+    let p = std::env::var_os("EAIW_EAI_EVAL")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/eai-eval/venv/bin/eai-eval")
+        });
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "skipped: the official evaluator check (no {}; .ci/run installs it, or set EAIW_EAI_EVAL)",
+            p.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessions_work() {
+    let n = 8;
+    let ids = ids(n);
+    let server = MockServer::start();
+    for b in [
+        Behavior::status(500),
+        Behavior::rate_limited("0"),
+        Behavior::Truncated,
+        Behavior::Malformed,
+        Behavior::status(503),
+    ] {
+        server.push(b);
+    }
+    let work = Work::new(&server, 3);
+    // A malformed 200 body is not retried (llm's policy): that instance ends
+    // without a reply, the batch says so and exits 1; rerunning retries it alone.
+    let out = work
+        .cmd(&batch_args(&ids, "out", "faults"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("run the same command again"), "{stderr}");
+    assert!(stderr.contains("retrying"), "{stderr}");
+    let before = server.requests();
+    work.ok(&batch_args(&ids, "out", "faults"));
+    assert_eq!(server.requests() - before, 1);
+    let file = work
+        .path()
+        .join("out/virtualhome_goal_interpretation_outputs.json");
+    let entries = outputs(&file);
+    assert_eq!(entries.len(), n);
+    assert!(entries.iter().all(|(_, o)| o.starts_with("echo: ")));
+    let metrics: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            work.path()
+                .join("out/virtualhome_goal_interpretation_metrics.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        metrics["summary"]["metrics"]["all_f1"].is_number(),
+        "{metrics}"
+    );
+
+    if let Some(eai) = eai_eval() {
+        let r = work.path().join("R/virtualhome/goal_interpretation");
+        std::fs::create_dir_all(&r).unwrap();
+        std::fs::copy(&file, r.join("mock-model_outputs.json")).unwrap();
+        let o = Command::new(&eai)
+            .args([
+                "--dataset",
+                "virtualhome",
+                "--eval-type",
+                "goal_interpretation",
+            ])
+            .args(["--mode", "evaluate_results", "--llm-response-path"])
+            .arg(work.path().join("R"))
+            .arg("--output-dir")
+            .arg(work.path().join("O"))
+            .current_dir(work.path())
+            .output()
+            .unwrap();
+        let log =
+            String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "eai-eval refused the file:\n{log}");
+        assert!(!log.contains("Traceback"), "{log}");
+        let official: Value = serde_json::from_str(
+            &std::fs::read_to_string(work.path().join(
+                "O/virtualhome/evaluate_results/goal_interpretation/mock-model/summary.json",
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        let ours = &metrics["summary"]["metrics"];
+        for (k, v) in official.as_object().unwrap() {
+            assert!(
+                (v.as_f64().unwrap() - ours[k].as_f64().unwrap()).abs() < 1e-9,
+                "{k}: official {v}, ours {}",
+                ours[k]
+            );
+        }
+    }
+
+    // Import the same file as a session and compare it with the batch's.
+    let report = work.json(&[
+        "eval",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--outputs",
+        file.to_str().unwrap(),
+        "--json",
+        "--session",
+        "imported",
+    ]);
+    assert_eq!(report["scored"], n);
+    let c = work.json(&["sessions", "compare", "faults", "imported", "--json"]);
+    assert_eq!(c["paired"], n);
+    assert_eq!(c["fixed"].as_array().unwrap().len(), 0);
+    assert_eq!(c["mcnemar"]["p_value"], 1.0);
+    let list = work.json(&["sessions", "list", "--json"]);
+    assert_eq!(list.as_array().unwrap().len(), 2);
+
+    // Flag one instance for exclusion: every summary says so.
+    let first = ids.split(',').next().unwrap();
+    work.ok(&[
+        "sessions",
+        "flag",
+        first,
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--note",
+        "gold goal names the wrong object",
+        "--exclude",
+    ]);
+    let table = work.json(&[
+        "sessions",
+        "list",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--sort",
+        "all_f1",
+        "--json",
+    ]);
+    for row in table["rows"].as_array().unwrap() {
+        assert_eq!(row["excluded"], 1, "{row}");
+    }
+    let shown = work.ok(&["sessions", "show", "faults"]);
+    assert!(shown.contains("excluding 1 flagged"), "{shown}");
+    assert!(
+        shown.contains("gold goal names the wrong object"),
+        "{shown}"
+    );
+    let c = work.json(&["sessions", "compare", "faults", "imported", "--json"]);
+    assert_eq!(c["paired"], n - 1);
+    assert_eq!(c["excluded"].as_array().unwrap().len(), 1);
+
+    // Export → batch --config reproduces the run from the pinned config.
+    work.ok(&[
+        "export",
+        "faults",
+        "--out",
+        "run.toml",
+        "--batch-out",
+        "again",
+    ]);
+    let text = std::fs::read_to_string(work.path().join("run.toml")).unwrap();
+    assert!(
+        text.contains("[[pair]]") && text.contains("mock-model"),
+        "{text}"
+    );
+    // A second pair in the same config: one batch, two official outputs files.
+    let bh = bh_ids(2);
+    let extra = format!(
+        "\n[[pair]]\nenv = \"behavior\"\ntask = \"goal_interpretation\"\ntemplate = \"official\"\nids = [{}]\n",
+        bh.iter()
+            .map(|i| format!("\"{i}\""))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    std::fs::write(work.path().join("run.toml"), text + &extra).unwrap();
+    work.ok(&["batch", "--config", "run.toml", "--no-cache"]);
+    assert_eq!(
+        outputs(
+            &work
+                .path()
+                .join("again/virtualhome_goal_interpretation_outputs.json")
+        ),
+        entries
+    );
+    let bh_out = outputs(
+        &work
+            .path()
+            .join("again/behavior_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(
+        bh_out.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
+        bh
+    );
+    // `official` is pinned by name and package version: no template copy.
+    let pinned = work.path().join("run.templates");
+    assert!(!pinned.exists(), "official needs no pinned copy");
+}
+
+fn bh_ids(n: usize) -> Vec<String> {
+    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
+    let set = data
+        .pair(eaiw::data::Pair::new(
+            eaiw::data::Env::Behavior,
+            eaiw::data::Task::GoalInterpretation,
+        ))
+        .unwrap();
+    set.iter().take(n).map(|i| i.id.to_string()).collect()
+}
+
+#[test]
+fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
+    let secret = "sk-test-SECRET-4242";
+    let ids = ids(3);
+    let server = MockServer::start();
+    server.push(Behavior::status(400));
+    let work = Work::new(&server, 1);
+    let toml = std::fs::read_to_string(work.path().join("eaiw.toml")).unwrap();
+    std::fs::write(
+        work.path().join("eaiw.toml"),
+        toml + "api_key_env = \"EAIW_TEST_KEY\"\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "official",
+            "--provider",
+            "mock",
+        ];
+        args.extend_from_slice(extra);
+        let out = work
+            .cmd(&args)
+            .env("EAIW_TEST_KEY", secret)
+            .output()
+            .unwrap();
+        assert_ok(&out, &args);
+        (
+            String::from_utf8(out.stdout).unwrap(),
+            String::from_utf8(out.stderr).unwrap(),
+        )
+    };
+    let (stdout, stderr) = run(&["--ids", &ids, "--session", "r1"]);
+    assert!(stdout.contains("3 done (1 failed"), "{stdout}");
+    assert!(stdout.contains("session: r1"), "{stdout}");
+    assert!(
+        stderr.contains("error") && stderr.contains("400"),
+        "{stderr}"
+    );
+    assert_eq!(
+        server.recorded()[0].header("authorization"),
+        Some(format!("Bearer {secret}").as_str()),
+        "the key was sent"
+    );
+    // Echo replies never succeed: all three are rerun, the cache answers the two that had replies.
+    let (stdout, _) = run(&["--failed-from", "r1", "--session", "r2"]);
+    assert!(stdout.contains("3 done (0 failed, 2 cached)"), "{stdout}");
+    let s = work.json(&["sessions", "show", "r2", "--json"]);
+    assert_eq!(s["instances"].as_array().unwrap().len(), 3);
+    assert_eq!(s["meta"]["provider"]["api_key_env"], "EAIW_TEST_KEY");
+    // Nothing written anywhere holds the key.
+    let mut stack = vec![work.path().to_path_buf()];
+    let mut files = 0;
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files += 1;
+                let bytes = std::fs::read(&p).unwrap();
+                assert!(
+                    !bytes.windows(secret.len()).any(|w| w == secret.as_bytes()),
+                    "{} holds the key",
+                    p.display()
+                );
+            }
+        }
+    }
+    assert!(
+        files >= 5,
+        "sessions, cache and config were checked ({files} files)"
+    );
+
+    // A library template: the session keeps its text and hash, export pins a
+    // copy, and a batch refuses the copy once it changed.
+    let tdir = work
+        .path()
+        .join("templates/virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&tdir).unwrap();
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("templates/virtualhome/goal_interpretation/relevance_rules.md");
+    let text = std::fs::read_to_string(&src).unwrap();
+    std::fs::write(tdir.join("relevance_rules.md"), &text).unwrap();
+    let two = ids.split(',').take(2).collect::<Vec<_>>().join(",");
+    let mut args = vec![
+        "run",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--template",
+        "relevance_rules",
+        "--provider",
+        "mock",
+        "--ids",
+        &two,
+        "--session",
+        "lib",
+    ];
+    let out = work
+        .cmd(&args)
+        .env("EAIW_TEST_KEY", secret)
+        .output()
+        .unwrap();
+    assert_ok(&out, &args);
+    let s = work.json(&["sessions", "show", "lib", "--json"]);
+    assert_eq!(s["meta"]["template"]["text"], text.as_str());
+    work.ok(&["export", "lib", "--out", "lib.toml"]);
+    let pinned = work
+        .path()
+        .join("lib.templates/virtualhome/goal_interpretation/relevance_rules.md");
+    assert_eq!(std::fs::read_to_string(&pinned).unwrap(), text);
+    std::fs::write(&pinned, text.replace("symbolic AI", "cooking")).unwrap();
+    args = vec!["batch", "--config", "lib.toml"];
+    let out = work
+        .cmd(&args)
+        .env("EAIW_TEST_KEY", secret)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("relevance_rules.md") && stderr.contains("changed since export"),
+        "{stderr}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_batch_and_saves_what_finished() {
+    let n = 24;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_latency(Duration::from_millis(120));
+    let work = Work::new(&server, 2);
+    let records = work.path().join("sessions/int/records.jsonl");
+    let child = work
+        .cmd(&batch_args(&ids, "out-int", "int"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while records_with_reply(&records) < 4 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "batch made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: signalling our own child process by its id.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    let s = work.json(&["sessions", "show", "int", "--json"]);
+    assert_eq!(s["meta"]["status"], "cancelled");
+    let saved = outputs(
+        &work
+            .path()
+            .join("out-int/virtualhome_goal_interpretation_outputs.json"),
+    );
+    assert_eq!(saved.len(), records_with_reply(&records));
+    assert!(saved.len() < n);
+}
