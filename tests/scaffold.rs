@@ -12,6 +12,9 @@ use eaiw::pddl::ast::{Domain, Problem};
 use eaiw::pddl::check::{check_domain, check_problem};
 use eaiw::pddl::fast_downward::{FastDownward, Search};
 use eaiw::scaffold::{Drafter, Filter, Finish, finish};
+use eaiw::sim::behavior::InitRules;
+use eaiw::task::bh_action_sequencing::{score as bh_score, summarize as bh_summarize};
+use eaiw::task::bh_scene;
 use eaiw::task::vh_action_sequencing::{AsInstance, score, summarize};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -261,6 +264,12 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
             .all(|s| s.starts_with("NAVIGATE_TO"))
     );
     println!("{}: {}", inst.id, r.output);
+    // The converted plan passes the official format checks and runs in the
+    // symbolic BEHAVIOR simulator.
+    let scene = bh_scene::scene(&data, &inst.id.to_string(), InitRules::default()).unwrap();
+    let sim = bh_score(&scene, &inst.id.to_string(), Some(&r.output));
+    assert_eq!(sim.format_error(), None, "{sim:#?}");
+    println!("simulated: {:?}", sim.error_type);
 
     // A corrected problem with a typo: Fast Downward's own message comes back typed.
     let bad = serde_json::json!({"corrected_problem": r.corrected_problem.replacen("(ontop ", "(on_top ", 1)}).to_string();
@@ -363,6 +372,24 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
         times[times.len() / 2],
         times.last().unwrap(),
     );
+    if env == Env::Behavior {
+        let scored: Vec<_> = results
+            .iter()
+            .map(|(_, inst, r, _)| {
+                let scene =
+                    bh_scene::scene(data, &inst.id.to_string(), InitRules::default()).unwrap();
+                bh_score(&scene, &inst.id.to_string(), Some(&r.output))
+            })
+            .collect();
+        let format_errors = scored.iter().filter(|r| r.format_error().is_some()).count();
+        let m = bh_summarize(&scored.iter().collect::<Vec<_>>());
+        println!(
+            "  BEHAVIOR symbolic simulator (drop-navigation): {} demos, format errors {format_errors}, task SR {}, exec SR {}",
+            scored.len(),
+            m["goal_evaluation"]["task_success_rate"],
+            m["trajectory_evaluation"]["execution_success_rate"],
+        );
+    }
     if env == Env::VirtualHome {
         for filters in [vec![], vec![Filter::DropPlugin]] {
             let mut scored = Vec::new();
