@@ -6,7 +6,8 @@
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
 use super::runner::{
-    Display, choose, connect, execute, parse_cache_mode, planner, provider_config, summary_lines,
+    Display, choose, connect, execute, parse_cache_mode, planner_for, provider_config,
+    summary_lines,
 };
 use super::{BatchArgs, Failure};
 use crate::data::{EaiData, Pair};
@@ -28,6 +29,8 @@ struct Job {
     choice: Choice,
     ids: Vec<String>,
     session: Option<String>,
+    /// Scaffold settings that override the template's default.
+    scaffold: Option<crate::scaffold::Settings>,
 }
 
 pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
@@ -76,6 +79,7 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         choice,
         ids: args.ids.clone(),
         session: args.session.clone(),
+        scaffold: args.scaffold.settings(env)?,
     };
     Ok((
         provider_config(&args.provider)?,
@@ -108,7 +112,11 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
     }
     let mut jobs = Vec::new();
     for job in &config.pairs {
-        jobs.push(resolve_job(data, path, &config, job)?);
+        let mut resolved = resolve_job(data, path, &config, job)?;
+        if let Some(s) = args.scaffold.settings(job.env)? {
+            resolved.scaffold = Some(s);
+        }
+        jobs.push(resolved);
     }
     Ok((provider, mode, dir, jobs))
 }
@@ -140,13 +148,14 @@ fn resolve_job(
         choice,
         ids: job.ids.clone(),
         session: job.session.clone(),
+        scaffold: job.scaffold.clone(),
     })
 }
 
 /// The session a batch writes when none is named: the same template text,
 /// endpoint, model and instance set give the same name, so a rerun resumes.
 fn default_name(plan: &RunPlan, dir: &Path) -> String {
-    let key = format!(
+    let mut key = format!(
         "{}\n{}\n{}\n{}\n{}",
         plan.template.sha256,
         plan.provider.base_url,
@@ -154,6 +163,9 @@ fn default_name(plan: &RunPlan, dir: &Path) -> String {
         plan.instance_ids().join(","),
         dir.display()
     );
+    if let Some(s) = &plan.scaffold {
+        key.push_str(&format!("\nscaffold {}", s.describe()));
+    }
     let template: String = plan
         .template
         .name
@@ -185,6 +197,9 @@ fn run_job(
     out: &mut impl Write,
 ) -> Result<Vec<String>, Failure> {
     let mut plan = RunPlan::build(data, job.pair, &job.template, &job.choice, config, &job.ids)?;
+    if job.scaffold.is_some() {
+        plan = plan.with_scaffold(job.scaffold.clone())?;
+    }
     let name = job
         .session
         .clone()
@@ -207,7 +222,7 @@ fn run_job(
     };
     let options = RunOptions {
         session: Some(writer),
-        planner: planner(job.pair)?,
+        planner: planner_for(job.pair, plan.scaffold.as_ref())?,
         excluded: store.flags(job.pair)?.excluded(),
         cache_mode: Some(mode),
     };
@@ -273,6 +288,17 @@ fn check_same(
     if meta.template.sha256 != plan.template.sha256 || !same_provider || meta.pair() != plan.pair {
         return Err(Failure::input(format!(
             "session {name} exists but ran another template, pair or provider; name a new one with --session (or `session =` in the config)"
+        )));
+    }
+    if meta.scaffold != plan.scaffold {
+        return Err(Failure::input(format!(
+            "session {name} exists but finished its replies another way (scaffold {} there, {} now); name a new one with --session (or `session =` in the config)",
+            meta.scaffold
+                .as_ref()
+                .map_or("none".into(), |s| s.describe()),
+            plan.scaffold
+                .as_ref()
+                .map_or("none".into(), |s| s.describe()),
         )));
     }
     Ok(())

@@ -202,6 +202,7 @@ fn import(
             score,
             started_ms: None,
             finished_ms: now,
+            scaffold: None,
         };
         writer.append(&record)?;
     }

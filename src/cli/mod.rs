@@ -10,6 +10,7 @@ mod instances;
 mod prompts;
 mod run_cmd;
 mod runner;
+mod scaffold_opts;
 mod sessions;
 mod show;
 mod templates_cmd;
@@ -225,6 +226,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub session: Option<String>,
     #[command(flatten)]
+    pub scaffold: scaffold_opts::ScaffoldArgs,
+    #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]
     pub store: StoreArgs,
@@ -255,6 +258,8 @@ pub struct BatchArgs {
     /// The session to write and resume (default derived from template, provider and instances)
     #[arg(long, conflicts_with = "config")]
     pub session: Option<String>,
+    #[command(flatten)]
+    pub scaffold: scaffold_opts::ScaffoldArgs,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]

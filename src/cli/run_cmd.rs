@@ -1,7 +1,9 @@
 //! `eaiw run`: a template through a provider on dev instances, one line per
 //! finished instance, saved as a session.
 
-use super::runner::{Display, choose, connect, execute, planner, provider_config, summary_lines};
+use super::runner::{
+    Display, choose, connect, execute, planner_for, provider_config, summary_lines,
+};
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
 use crate::run::{RunOptions, RunPlan};
@@ -40,7 +42,10 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let config = provider_config(&args.provider)?;
     let data = Arc::new(EaiData::fetch_and_open()?);
     let choice = choose(&data, pair, &args.template)?;
-    let plan = RunPlan::build(&data, pair, &args.template, &choice, &config, &ids)?;
+    let mut plan = RunPlan::build(&data, pair, &args.template, &choice, &config, &ids)?;
+    if let Some(s) = args.scaffold.settings(pair.env)? {
+        plan = plan.with_scaffold(Some(s))?;
+    }
     let mode = args.cache.mode();
     let name = args
         .session
@@ -49,7 +54,7 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let writer = store.create(plan.session_meta(&name, Some(mode)))?;
     let options = RunOptions {
         session: Some(writer),
-        planner: planner(pair)?,
+        planner: planner_for(pair, plan.scaffold.as_ref())?,
         excluded: store.flags(pair)?.excluded(),
         cache_mode: Some(mode),
     };

@@ -89,6 +89,20 @@ pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
     }
 }
 
+/// The planner a run needs: transition modeling's scoring, or a scaffold
+/// run that finishes with Fast Downward.
+pub fn planner_for(
+    pair: Pair,
+    scaffold: Option<&crate::scaffold::Settings>,
+) -> Result<Option<FastDownward>, Failure> {
+    match scaffold.map(|s| s.finish) {
+        Some(crate::scaffold::Finish::FastDownward(_)) => FastDownward::from_env()
+            .map(Some)
+            .map_err(|e| Failure::other(format!("--scaffold-finish fd: {e}"))),
+        _ => planner(pair),
+    }
+}
+
 /// How a run shows its progress.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Display {

@@ -5,7 +5,7 @@
 //! part of its precondition that is false; at the end, the unmet goal parts.
 
 use super::ast::{Atom, Domain, Expr, Problem, Typed};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeSet, HashMap};
 
 /// One plan step as text: `(grab cup_1)` or `grab cup_1`.
@@ -16,7 +16,7 @@ pub fn parse_step(text: &str) -> Option<(String, Vec<String>)> {
     Some((name, words.collect()))
 }
 
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StepCheck {
     pub step: String,
     pub ok: bool,
@@ -24,7 +24,7 @@ pub struct StepCheck {
     pub message: Option<String>,
 }
 
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Validation {
     pub steps: Vec<StepCheck>,
     /// Index of the first step that cannot be applied (the plan stops there).

@@ -125,6 +125,7 @@ impl RunPlan {
         meta.provider = Some(self.provider.clone());
         meta.cache_mode = cache_mode.map(|m| cache_mode_name(m).to_string());
         meta.instances = self.instance_ids();
+        meta.scaffold = self.scaffold.clone();
         meta
     }
 
@@ -187,6 +188,7 @@ async fn drive(
     let (jobs, scorer) = scoring::spawn(
         data,
         plan.pair,
+        plan.scaffold.clone(),
         options,
         tx.clone(),
         Arc::clone(&progress),

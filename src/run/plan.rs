@@ -7,6 +7,7 @@ use super::error::RunError;
 use crate::data::{EAI_EVAL_VERSION, EaiData, Instance, Pair};
 use crate::llm::cache::canonical_json;
 use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
+use crate::scaffold::Settings;
 use crate::session::meta::sha256_hex;
 use crate::session::{ProviderInfo, TemplateInfo};
 use crate::template::select::Choice;
@@ -42,6 +43,9 @@ pub struct RunPlan {
     pub provider: ProviderInfo,
     pub items: Vec<PlannedItem>,
     pub render_failures: Vec<RenderFailure>,
+    /// When set, each reply is finished by the PDDL scaffold before scoring
+    /// (the template's `scaffold:` default; `with_scaffold` overrides it).
+    pub scaffold: Option<Settings>,
 }
 
 impl RunPlan {
@@ -91,6 +95,7 @@ impl RunPlan {
             provider: ProviderInfo::from_config(provider),
             items,
             render_failures,
+            scaffold: template_scaffold(choice),
         })
     }
 
@@ -130,7 +135,23 @@ impl RunPlan {
             provider: ProviderInfo::from_config(provider),
             items,
             render_failures,
+            scaffold: template_scaffold(choice),
         })
+    }
+
+    /// Finishes replies with the scaffold `settings` (or not, for `None`),
+    /// whatever the template says.
+    pub fn with_scaffold(mut self, settings: Option<Settings>) -> Result<RunPlan, RunError> {
+        if settings.is_some() && self.pair.task != crate::data::Task::ActionSequencing {
+            return Err(RunError::Template {
+                message: format!(
+                    "--scaffold-finish: the PDDL scaffold finishes action sequencing only, not {}",
+                    self.pair
+                ),
+            });
+        }
+        self.scaffold = settings;
+        Ok(self)
     }
 
     /// Every planned instance (rendered or not), challenge form, in order.
@@ -156,6 +177,14 @@ impl RunPlan {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// The template's scaffold default.
+fn template_scaffold(choice: &Choice) -> Option<Settings> {
+    match choice {
+        Choice::Library(t) => t.meta.scaffold.clone(),
+        Choice::Official(_) => None,
     }
 }
 

@@ -2,11 +2,14 @@
 //! official parse and scorer, appends the record to the session, updates the
 //! counts, and at the end scores the session's latest replies as a whole and
 //! writes the final metadata. One thread, so records are written in one place.
+//! In a scaffold run each reply is first finished by `scaffold::Drafter::finish`
+//! and its converted EAI output is what gets scored.
 
 use super::plan::{PlannedItem, RenderFailure};
 use super::{Progress, RunEvent, RunOptions, RunSummary};
 use crate::data::{EaiData, Pair};
 use crate::llm::{LlmError, Reply, RunUsage};
+use crate::scaffold::{Drafter, ScaffoldResult, Settings};
 use crate::session::store::{Session, Store};
 use crate::session::summary::summarize;
 use crate::session::time::now_ms;
@@ -35,6 +38,7 @@ pub(super) enum Job {
 pub(super) fn spawn(
     data: Arc<EaiData>,
     pair: Pair,
+    scaffold: Option<Settings>,
     options: RunOptions,
     tx: UnboundedSender<RunEvent>,
     progress: Arc<Mutex<Progress>>,
@@ -43,8 +47,14 @@ pub(super) fn spawn(
     let (jobs, rx) = channel();
     let handle = std::thread::spawn(move || {
         let scorer = Scorer::new(&data, options.planner.clone());
+        let scaffold = scaffold.map(|settings| Scaffold {
+            drafter: Drafter::new(&data, pair.env).map_err(|e| e.to_string()),
+            settings,
+        });
         Worker {
             scorer,
+            data: &data,
+            scaffold,
             pair,
             options,
             tx,
@@ -58,8 +68,16 @@ pub(super) fn spawn(
     (jobs, handle)
 }
 
+/// A scaffold run's finishing: the drafter (or why there is none) and the settings.
+struct Scaffold<'a> {
+    drafter: Result<Drafter<'a>, String>,
+    settings: Settings,
+}
+
 struct Worker<'a> {
     scorer: Scorer<'a>,
+    data: &'a EaiData,
+    scaffold: Option<Scaffold<'a>>,
     pair: Pair,
     options: RunOptions,
     tx: UnboundedSender<RunEvent>,
@@ -96,6 +114,7 @@ impl Worker<'_> {
                     score_error: None,
                     started_ms: None,
                     finished_ms: now_ms(),
+                    scaffold: None,
                 }),
                 Job::End { cancelled: c } => {
                     cancelled = c;
@@ -128,14 +147,29 @@ impl Worker<'_> {
             score_error: None,
             started_ms,
             finished_ms: now_ms(),
+            scaffold: None,
         };
         match result {
             Ok(reply) => {
+                let output = match &self.scaffold {
+                    None => Ok(reply.text.clone()),
+                    Some(s) => self
+                        .finish_scaffold(s, &item.identifier, &reply.text)
+                        .map(|r| {
+                            let out = r.output.clone();
+                            record.scaffold = Some(Box::new(r));
+                            out
+                        }),
+                };
                 let entry = OutputEntry {
                     identifier: item.output_id.clone(),
-                    llm_output: Some(reply.text.clone()),
+                    llm_output: Some(output.clone().unwrap_or_default()),
                 };
-                match self.scorer.score(self.pair, &[entry]) {
+                match output.and_then(|_| {
+                    self.scorer
+                        .score(self.pair, &[entry])
+                        .map_err(|e| e.to_string())
+                }) {
                     Ok(report) => match report.instances.into_iter().next() {
                         Some(r) => record.score = Some(r),
                         None => {
@@ -143,13 +177,35 @@ impl Worker<'_> {
                                 Some("the scorer found no ground truth for it".into())
                         }
                     },
-                    Err(e) => record.score_error = Some(e.to_string()),
+                    Err(e) => record.score_error = Some(e),
                 }
                 record.reply = Some(reply);
             }
             Err(e) => record.error = Some(e.to_string()),
         }
         self.finish(record);
+    }
+
+    /// The scaffold's finishing of one reply (an error when the instance cannot be drafted).
+    fn finish_scaffold(
+        &self,
+        s: &Scaffold<'_>,
+        identifier: &str,
+        text: &str,
+    ) -> Result<ScaffoldResult, String> {
+        let drafter = s.drafter.as_ref().map_err(|e| format!("scaffold: {e}"))?;
+        let set = self.data.pair(self.pair).map_err(|e| e.to_string())?;
+        let inst = set.find(identifier).map_err(|e| e.to_string())?;
+        drafter
+            .finish(
+                inst,
+                text,
+                s.settings.finish,
+                &s.settings.filters,
+                self.options.planner.as_ref(),
+                s.settings.timeout(),
+            )
+            .map_err(|e| format!("scaffold: {e}"))
     }
 
     fn finish(&mut self, record: SessionRecord) {

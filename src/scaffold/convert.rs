@@ -9,10 +9,10 @@
 
 use super::EaiNames;
 use crate::pddl::validate::parse_step;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One EAI action.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum EaiAction {
     VirtualHome {
@@ -50,7 +50,7 @@ impl std::fmt::Display for EaiAction {
 }
 
 /// A plan step and what it became.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ConvertedStep {
     pub pddl: String,
     pub eai: Option<EaiAction>,

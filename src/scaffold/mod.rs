@@ -21,7 +21,7 @@ use crate::pddl::check::{Diagnostic, check_domain, check_problem};
 use crate::pddl::fast_downward::{FastDownward, FdError, FdPlan, Search};
 use crate::pddl::validate::{Validation, validate};
 use convert::{ConvertedStep, EaiAction, convert_step, output_text};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -144,9 +144,9 @@ pub fn draft_behavior_files(inst: &Instance) -> Result<Draft, ScaffoldError> {
     bh::draft(inst)
 }
 
-/// The finishing path of a scaffold run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "path", content = "search")]
+/// The finishing path of a scaffold run; serialized by its name (`fd:astar-hmax`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum Finish {
     LlmPddl,
     FastDownward(Search),
@@ -173,8 +173,25 @@ impl Finish {
     }
 }
 
+impl From<Finish> for String {
+    fn from(f: Finish) -> String {
+        f.name()
+    }
+}
+
+impl TryFrom<String> for Finish {
+    type Error = String;
+    fn try_from(s: String) -> Result<Finish, String> {
+        Finish::parse(&s)
+            .ok_or_else(|| format!("unknown scaffold finishing path `{s}` ({FINISH_NAMES})"))
+    }
+}
+
+/// The finishing-path names, for messages.
+pub const FINISH_NAMES: &str = "llm-pddl, fd, fd:astar-hmax, fd:astar-blind, fd:lama-first";
+
 /// A named post-filter on the converted EAI actions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Filter {
     /// Remove every PLUGIN action (VirtualHome: the official grammar check
@@ -214,22 +231,92 @@ impl Filter {
     }
 }
 
+/// How a run finishes scaffold replies: recorded in the session meta and the
+/// batch config, set by `--scaffold-finish` / `--scaffold-filter` or a
+/// template's `scaffold:` front matter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    pub finish: Finish,
+    #[serde(default)]
+    pub filters: Vec<Filter>,
+    /// Fast Downward's time limit per instance.
+    #[serde(default = "default_timeout_secs")]
+    pub timeout_secs: u64,
+}
+
+fn default_timeout_secs() -> u64 {
+    DEFAULT_TIMEOUT_SECS
+}
+
+/// Fast Downward's default time limit per instance in a run.
+pub const DEFAULT_TIMEOUT_SECS: u64 = 60;
+
+impl Settings {
+    pub fn new(finish: Finish, filters: Vec<Filter>) -> Self {
+        Settings {
+            finish,
+            filters,
+            timeout_secs: DEFAULT_TIMEOUT_SECS,
+        }
+    }
+
+    /// `FINISH` and `FILTER,...` as written on the command line (an empty filter list: none).
+    pub fn parse(finish: &str, filters: &[String]) -> Result<Settings, String> {
+        let finish = Finish::try_from(finish.trim().to_string())?;
+        let filters = filters
+            .iter()
+            .map(|f| f.trim())
+            .filter(|f| !f.is_empty())
+            .map(|f| {
+                Filter::parse(f).ok_or_else(|| {
+                    format!("unknown scaffold filter `{f}` (drop-plugin, drop-navigation)")
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Settings::new(finish, filters))
+    }
+
+    /// The front matter form `FINISH, FILTER, ...`.
+    pub fn parse_list(items: &[String]) -> Result<Settings, String> {
+        match items.split_first() {
+            Some((finish, filters)) => Settings::parse(finish, filters),
+            None => Err(format!(
+                "name a finishing path ({FINISH_NAMES}), then filters"
+            )),
+        }
+    }
+
+    pub fn timeout(&self) -> Duration {
+        Duration::from_secs(self.timeout_secs.max(1))
+    }
+
+    /// `fd:astar-hmax + drop-plugin`, for lists and summaries.
+    pub fn describe(&self) -> String {
+        let mut s = self.finish.name();
+        for f in &self.filters {
+            s.push_str(" + ");
+            s.push_str(f.name());
+        }
+        s
+    }
+}
+
 /// What one filter removed.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FilterRecord {
     pub filter: Filter,
     pub removed: Vec<String>,
 }
 
 /// The planner's part of a Fast Downward run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannerRun {
     pub search: Search,
     pub result: Result<FdPlan, FdError>,
 }
 
 /// Everything about one scaffold run, for the session and the TUI.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScaffoldResult {
     pub finish: Finish,
     pub filters: Vec<Filter>,

@@ -257,6 +257,7 @@ mod tests {
                 score_error: None,
                 started_ms: None,
                 finished_ms: 0,
+                scaffold: None,
             })
             .collect();
         Session {

@@ -44,6 +44,11 @@ pub struct PairJob {
     /// The session to write (and resume); default derived from the config.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub session: Option<String>,
+    /// The PDDL scaffold's finishing path and filters (`[pair.scaffold]`
+    /// `finish = "fd:astar-hmax"`, `filters = ["drop-plugin"]`, `timeout_secs`);
+    /// absent: the template's default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaffold: Option<crate::scaffold::Settings>,
 }
 
 impl PairJob {
@@ -150,6 +155,7 @@ pub fn export(
             meta.instances.clone()
         },
         session: None,
+        scaffold: meta.scaffold.clone(),
     };
     if let Some(text) = &meta.template.text {
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("batch");

@@ -207,6 +207,9 @@ pub struct SessionMeta {
     #[serde(default)]
     pub usage: RunUsage,
     pub summary: Option<Summary>,
+    /// A scaffold run's finishing path and post-filters (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaffold: Option<crate::scaffold::Settings>,
 }
 
 impl SessionMeta {
@@ -229,6 +232,7 @@ impl SessionMeta {
             status: SessionStatus::Running,
             usage: RunUsage::default(),
             summary: None,
+            scaffold: None,
         }
     }
 

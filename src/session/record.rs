@@ -1,8 +1,10 @@
 //! One line of `records.jsonl`: a finished instance — the prompt's hash, the
 //! raw reply with usage, cost, latency and whether it was cached, the official
-//! parse and score (`task::record::InstanceRecord`), errors, timestamps.
+//! parse and score (`task::record::InstanceRecord`), errors, timestamps, and
+//! for a scaffold run the `scaffold::ScaffoldResult` of the reply.
 
 use crate::llm::Reply;
+use crate::scaffold::ScaffoldResult;
 use crate::task::record::InstanceRecord;
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +28,10 @@ pub struct SessionRecord {
     /// When the request was handed to the provider, and when it finished (ms since epoch).
     pub started_ms: Option<u64>,
     pub finished_ms: u64,
+    /// A scaffold run's finishing of the reply (files, plan, Fast Downward,
+    /// conversion, filters); its `output` is what was scored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scaffold: Option<Box<ScaffoldResult>>,
 }
 
 impl SessionRecord {
@@ -42,5 +48,15 @@ impl SessionRecord {
     /// The reply text, if any.
     pub fn reply_text(&self) -> Option<&str> {
         self.reply.as_ref().map(|r| r.text.as_str())
+    }
+
+    /// The `llm_output` that was scored: the scaffold's converted EAI output
+    /// for a scaffold run, else the reply text.
+    pub fn scored_output(&self) -> Option<&str> {
+        self.reply.as_ref()?;
+        match &self.scaffold {
+            Some(s) => Some(s.output.as_str()),
+            None => self.reply_text(),
+        }
     }
 }

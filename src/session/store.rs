@@ -78,9 +78,9 @@ impl Session {
         latest
             .into_iter()
             .filter_map(|r| {
-                r.reply.as_ref().map(|reply| OutputEntry {
+                r.scored_output().map(|text| OutputEntry {
                     identifier: r.output_id.clone(),
-                    llm_output: Some(reply.text.clone()),
+                    llm_output: Some(text.to_string()),
                 })
             })
             .collect()
@@ -386,6 +386,7 @@ mod tests {
             score_error: None,
             started_ms: None,
             finished_ms: 1,
+            scaffold: None,
         }
     }
 

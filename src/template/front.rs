@@ -4,7 +4,8 @@
 //! (`format` or `markers`), `markers` (comma-separated variable names, each
 //! written `<name>` in the body), `postprocess` (comma-separated named steps
 //! the reply expects), `response_schema` (a JSON Schema file, relative to the
-//! template). `env` and `task` default to the folders of
+//! template), `scaffold` (a scaffold run's finishing path, then its
+//! post-filters: `fd:astar-hmax, drop-plugin`). `env` and `task` default to the folders of
 //! `templates/<env>/<task>/<name>.md`; `name` defaults to the file stem.
 
 use super::error::{ErrorKind, Location, TemplateError};
@@ -27,6 +28,7 @@ pub const KEYS: &[&str] = &[
     "markers",
     "postprocess",
     "response_schema",
+    "scaffold",
 ];
 
 /// Splits `text` (the whole file, named `file`) into front matter and body offset.

@@ -56,6 +56,9 @@ pub struct Meta {
     pub postprocess: Vec<String>,
     /// The JSON Schema the reply should follow, where the template names one.
     pub response_schema: Option<serde_json::Value>,
+    /// The scaffold finishing a run of this template gets by default
+    /// (front matter `scaffold: FINISH, FILTER, ...`).
+    pub scaffold: Option<crate::scaffold::Settings>,
 }
 
 /// A compiled template file.
@@ -175,6 +178,23 @@ impl Template {
                 "markers need `dialect: markers`".into(),
             ));
         }
+        let scaffold = match fm.get("scaffold") {
+            None => None,
+            Some((v, o)) => {
+                if pair.task != Task::ActionSequencing {
+                    return Err(bad(
+                        "scaffold",
+                        v,
+                        o,
+                        "the PDDL scaffold finishes action sequencing only".into(),
+                    ));
+                }
+                Some(
+                    crate::scaffold::Settings::parse_list(&list("scaffold"))
+                        .map_err(|why| bad("scaffold", v, o, why))?,
+                )
+            }
+        };
         let response_schema = match fm.get("response_schema") {
             None => None,
             Some((v, o)) => {
@@ -241,6 +261,7 @@ impl Template {
                 parent: fm.get("parent").map(|(v, _)| v.to_string()),
                 postprocess: list("postprocess"),
                 response_schema,
+                scaffold,
             },
             file,
             system,

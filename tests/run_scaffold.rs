@@ -1,0 +1,242 @@
+//! A scaffold run end to end against the loopback server: the model's replies
+//! are scaffold JSON (the gold program written as a PDDL plan in the draft's
+//! names), each reply is finished by the PDDL scaffold before scoring, the
+//! session records hold the `ScaffoldResult`, the score and the session's
+//! outputs are those of the converted EAI output, and the session meta and
+//! its exported batch config carry the finishing path and filters. The Fast
+//! Downward path runs when `target/fd/0.5.2` (or `EAIW_FAST_DOWNWARD`) is there.
+
+mod llm_common;
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::llm::{OpenAiCompatible, Provider};
+use eaiw::pddl::fast_downward::{FastDownward, Search};
+use eaiw::run::{RunEvent, RunOptions, RunPlan, start};
+use eaiw::scaffold::{Filter, Finish, Settings};
+use eaiw::session::export::{BatchConfig, export};
+use eaiw::session::{SessionRecord, Store};
+use eaiw::task::outputs::OutputEntry;
+use eaiw::task::record::Verdict;
+use eaiw::task::scorer::Scorer;
+use eaiw::task::vh_action_sequencing::AsInstance;
+use eaiw::template::Library;
+use eaiw::template::select::Choice;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+const PAIR: Pair = Pair {
+    env: Env::VirtualHome,
+    task: Task::ActionSequencing,
+};
+
+fn fd() -> Option<FastDownward> {
+    if let Ok(fd) = FastDownward::from_env() {
+        return Some(fd);
+    }
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("target/fd/0.5.2/up_fast_downward/downward/fast-downward.py");
+    p.exists().then(|| FastDownward::new(p, None, None))
+}
+
+/// A chat completion whose content is `content`.
+fn completion(content: &str) -> Behavior {
+    Behavior::Body(
+        serde_json::json!({
+            "id": "mock", "object": "chat.completion", "created": 0, "model": "mock-model",
+            "choices": [{"index": 0, "message": {"role": "assistant", "content": content},
+                         "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 10, "completion_tokens": 5, "total_tokens": 15}
+        })
+        .to_string(),
+    )
+}
+
+/// The gold program of `id` as a PDDL plan in the draft's object names.
+fn gold_plan(data: &EaiData, id: &str) -> Vec<String> {
+    let set = data.pair(PAIR).unwrap();
+    let script = set.find(id).unwrap().data.vh_script().unwrap().clone();
+    script
+        .program
+        .iter()
+        .map(|s| {
+            let args: String = s
+                .args
+                .iter()
+                .map(|a| format!(" {}_{}", a.name, a.id))
+                .collect();
+            format!("({}{args})", s.action.to_lowercase())
+        })
+        .collect()
+}
+
+/// Runs the scaffold template on `n` instances finished with `settings`;
+/// the server answers each with `reply(identifier)` (concurrency 1: in plan order).
+async fn run(
+    data: &Arc<EaiData>,
+    store: &Store,
+    settings: Settings,
+    planner: Option<FastDownward>,
+    n: usize,
+    reply: impl Fn(&str) -> String,
+) -> Vec<SessionRecord> {
+    let server = MockServer::start();
+    let lib = Library::scan(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("templates"));
+    let choice = Choice::resolve(data, &lib, PAIR, "pddl_scaffold").unwrap();
+    // Instances the official evaluator scores (its gold program passes).
+    let ids: Vec<String> = data
+        .pair(PAIR)
+        .unwrap()
+        .iter()
+        .filter(|i| {
+            let scene = data.vh_scene(&i.data.vh_script().unwrap().file_id).unwrap();
+            AsInstance::new(i, &scene).unwrap().gold_test_passed
+        })
+        .take(n)
+        .map(|i| i.id.to_string())
+        .collect();
+    let mut config = llm_common::config(&server);
+    config.limits.concurrency = 1;
+    let plan = RunPlan::build(data, PAIR, "pddl_scaffold", &choice, &config, &ids)
+        .unwrap()
+        .with_scaffold(Some(settings.clone()))
+        .unwrap();
+    assert!(
+        plan.render_failures.is_empty(),
+        "{:?}",
+        plan.render_failures
+    );
+    for item in &plan.items {
+        server.push(completion(&reply(&item.identifier)));
+    }
+    let name = settings.finish.name().replace(':', "-");
+    let writer = store.create(plan.session_meta(&name, None)).unwrap();
+    let provider: Arc<dyn Provider> = Arc::new(OpenAiCompatible::new(config).unwrap());
+    let mut handle = start(
+        Arc::clone(data),
+        plan,
+        provider,
+        RunOptions {
+            session: Some(writer),
+            planner,
+            ..RunOptions::default()
+        },
+    );
+    while let Some(e) = handle.events.recv().await {
+        if let RunEvent::Warning(w) = e {
+            panic!("warning: {w}");
+        }
+    }
+    let summary = handle.task.await.unwrap();
+    assert!(summary.summary.is_some());
+    let session = store.load(&name).unwrap();
+    assert_eq!(session.meta.scaffold.as_ref(), Some(&settings));
+    // The session's outputs (what batch writes) are the converted EAI outputs.
+    let outputs = session.outputs();
+    assert_eq!(outputs.len(), n);
+    for (o, r) in outputs.iter().zip(&session.records) {
+        assert_eq!(
+            o.llm_output.as_deref(),
+            Some(r.scaffold.as_ref().unwrap().output.as_str())
+        );
+    }
+    session.records
+}
+
+/// The record's score is the official score of its scaffold output.
+fn assert_scored_output(data: &EaiData, r: &SessionRecord) {
+    let s = r
+        .scaffold
+        .as_ref()
+        .expect("a scaffold result in the record");
+    let entry = OutputEntry {
+        identifier: r.output_id.clone(),
+        llm_output: Some(s.output.clone()),
+    };
+    let report = Scorer::new(data, None).score(PAIR, &[entry]).unwrap();
+    assert_eq!(
+        r.score.as_ref(),
+        report.instances.first(),
+        "{}",
+        r.identifier
+    );
+    assert_ne!(r.reply_text(), Some(s.output.as_str()));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
+    let data = Arc::new(EaiData::fetch_and_open().unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::new(dir.path().join("sessions"));
+    let settings = Settings::new(Finish::LlmPddl, vec![Filter::DropPlugin]);
+    let records = run(&data, &store, settings.clone(), None, 3, |id| {
+        serde_json::json!({"action_plan": gold_plan(&data, id)}).to_string()
+    })
+    .await;
+    assert_eq!(records.len(), 3);
+    for r in &records {
+        let s = r.scaffold.as_ref().unwrap();
+        assert_eq!(s.finish, Finish::LlmPddl);
+        assert_eq!(s.filters, vec![Filter::DropPlugin]);
+        assert_eq!(s.filtered.len(), 1);
+        assert_eq!(s.model_plan, gold_plan(&data, &r.identifier));
+        assert!(!s.actions.is_empty(), "{}: {:?}", r.identifier, s.converted);
+        assert!(s.output.starts_with("{\""), "{}", s.output);
+        assert_scored_output(&data, r);
+        assert_ne!(r.score.as_ref().unwrap().verdict, Verdict::Excluded);
+    }
+    // A record written with a scaffold result reads back from JSON the same.
+    let line = serde_json::to_string(&records[0]).unwrap();
+    let back: SessionRecord = serde_json::from_str(&line).unwrap();
+    assert_eq!(back, records[0]);
+
+    // export → batch config carries the settings; reading it gives them back.
+    let session = store.load("llm-pddl").unwrap();
+    let out = dir.path().join("run.toml");
+    export(&session.meta, &out, "runs/x").unwrap();
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("finish = \"llm-pddl\""), "{text}");
+    assert!(text.contains("drop-plugin"), "{text}");
+    let config = BatchConfig::read(&out).unwrap();
+    assert_eq!(config.pairs[0].scaffold.as_ref(), Some(&settings));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn fast_downward_run_plans_the_corrected_files_and_scores_its_plan() {
+    let Some(planner) = fd() else {
+        println!(
+            "skipped: target/fd/0.5.2 absent and EAIW_FAST_DOWNWARD unset (.ci/run installs up-fast-downward there)"
+        );
+        return;
+    };
+    let data = Arc::new(EaiData::fetch_and_open().unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::new(dir.path().join("sessions"));
+    let settings = Settings::new(Finish::FastDownward(Search::LamaFirst), vec![]);
+    // No corrections and no plan: Fast Downward plans the drafts.
+    let records = run(&data, &store, settings, Some(planner), 2, |_| "{}".into()).await;
+    let mut planned = 0;
+    for r in &records {
+        let s = r.scaffold.as_ref().unwrap();
+        let run = s.planner.as_ref().expect("a planner run");
+        assert_eq!(run.search, Search::LamaFirst);
+        assert_eq!(s.corrected_domain, s.draft_domain);
+        if let Ok(plan) = &run.result {
+            planned += 1;
+            assert_eq!(s.plan, plan.steps);
+            assert!(
+                s.validation.as_ref().unwrap().valid(),
+                "{:#?}",
+                s.validation
+            );
+        }
+        println!(
+            "{}: planner {:?}, verdict {:?}",
+            r.identifier,
+            run.result.as_ref().map(|p| p.steps.len()),
+            r.score.as_ref().map(|s| s.verdict)
+        );
+        assert_scored_output(&data, r);
+    }
+    assert!(planned > 0, "Fast Downward planned none of the drafts");
+}
