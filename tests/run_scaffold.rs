@@ -240,3 +240,86 @@ async fn fast_downward_run_plans_the_corrected_files_and_scores_its_plan() {
     }
     assert!(planned > 0, "Fast Downward planned none of the drafts");
 }
+
+/// The real binary: `batch --scaffold-finish` writes the converted outputs and
+/// records the settings; `export` → `batch --config` applies them again.
+#[test]
+fn batch_flags_and_export_config_carry_the_scaffold_settings() {
+    let data = EaiData::fetch_and_open().unwrap();
+    let server = MockServer::start();
+    let work = tempfile::tempdir().unwrap();
+    let w = work.path();
+    std::fs::write(
+        w.join("eaiw.toml"),
+        format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 2\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\n",
+            server.base_url()
+        ),
+    )
+    .unwrap();
+    let tdir = w.join("templates/virtualhome/action_sequencing");
+    std::fs::create_dir_all(&tdir).unwrap();
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("templates/virtualhome/action_sequencing/pddl_scaffold.md"),
+        tdir.join("pddl_scaffold.md"),
+    )
+    .unwrap();
+    let ids = ["scene_1_11_1", "scene_1_120_1"];
+    for id in ids {
+        let reply = serde_json::json!({"action_plan": gold_plan(&data, id)}).to_string();
+        server.push(completion(&reply));
+    }
+    let eaiw = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
+            .args(args)
+            .current_dir(w)
+            .env("EAIW_SESSIONS", w.join("sessions"))
+            .env("EAIW_LLM_CACHE", w.join("cache.sqlite3"))
+            .stdin(std::process::Stdio::null())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "eaiw {args:?}:\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let ids = ids.join(",");
+    #[rustfmt::skip]
+    eaiw(&["batch", "--env", "virtualhome", "--task", "action_sequencing", "--template", "pddl_scaffold",
+        "--provider", "mock", "--ids", &ids, "--out", "out1", "--session", "s1",
+        "--scaffold-finish", "llm-pddl", "--scaffold-filter", "drop-plugin"]);
+    let store = Store::new(w.join("sessions"));
+    let s1 = store.load("s1").unwrap();
+    let want = Settings::new(Finish::LlmPddl, vec![Filter::DropPlugin]);
+    assert_eq!(s1.meta.scaffold.as_ref(), Some(&want));
+    let outputs = |dir: &str| -> serde_json::Value {
+        let f = w
+            .join(dir)
+            .join("virtualhome_action_sequencing_outputs.json");
+        serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap()
+    };
+    let first = outputs("out1");
+    for (o, r) in first.as_array().unwrap().iter().zip(&s1.records) {
+        assert_eq!(
+            o["llm_output"].as_str(),
+            Some(r.scaffold.as_ref().unwrap().output.as_str())
+        );
+    }
+    eaiw(&["export", "s1", "--out", "run.toml", "--batch-out", "out2"]);
+    // The cache answers the same prompts: no second round of requests.
+    eaiw(&["batch", "--config", "run.toml"]);
+    assert_eq!(outputs("out2"), first);
+    let second: Vec<_> = store
+        .list()
+        .unwrap()
+        .into_iter()
+        .filter_map(Result::ok)
+        .filter(|m| m.name != "s1")
+        .collect();
+    assert_eq!(second.len(), 1);
+    assert_eq!(second[0].scaffold.as_ref(), Some(&want));
+    assert_eq!(server.requests(), 2);
+}

@@ -390,4 +390,27 @@ mod tests {
         assert!(matches!(*e.kind, ErrorKind::BadSchema { .. }));
         assert_eq!(e.at.line, 3);
     }
+
+    #[test]
+    fn scaffold_front_matter_sets_the_finishing_path_and_filters() {
+        use crate::scaffold::{Filter, Finish};
+        let path = "templates/virtualhome/action_sequencing/t.md";
+        let t = parse(path, "---\nscaffold: fd:lama-first, drop-plugin\n---\nx\n").unwrap();
+        let s = t.meta.scaffold.unwrap();
+        assert_eq!(
+            s.finish,
+            Finish::FastDownward(crate::pddl::fast_downward::Search::LamaFirst)
+        );
+        assert_eq!(s.filters, vec![Filter::DropPlugin]);
+        let e = parse(path, "---\nscaffold: fd:lmcut\n---\nx\n").unwrap_err();
+        assert!(
+            e.to_string().contains("unknown scaffold finishing path"),
+            "{e}"
+        );
+        let e = parse(path, "---\nscaffold: llm-pddl, drop-all\n---\nx\n").unwrap_err();
+        assert!(e.to_string().contains("unknown scaffold filter"), "{e}");
+        let other = "templates/virtualhome/goal_interpretation/t.md";
+        let e = parse(other, "---\nscaffold: llm-pddl\n---\nx\n").unwrap_err();
+        assert!(e.to_string().contains("action sequencing only"), "{e}");
+    }
 }
