@@ -190,6 +190,22 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
     let back: SessionRecord = serde_json::from_str(&line).unwrap();
     assert_eq!(back, records[0]);
 
+    // The TUI's scaffold tab reads the record back from the session.
+    let tab = eaiw::tui::scaffold_view::tab_lines(
+        Some(&store),
+        &eaiw::tui::scores::Source::Session("llm-pddl".into()),
+        &records[0].identifier,
+    );
+    let tab: Vec<String> = tab.iter().map(|l| l.to_string()).collect();
+    assert!(
+        tab[0].contains("finish llm-pddl · filters drop-plugin"),
+        "{tab:?}"
+    );
+    assert!(
+        tab.iter()
+            .any(|l| l.contains("── converted EAI actions ──"))
+    );
+
     // export → batch config carries the settings; reading it gives them back.
     let session = store.load("llm-pddl").unwrap();
     let out = dir.path().join("run.toml");

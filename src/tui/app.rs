@@ -8,7 +8,7 @@ use super::prepared::VarsTable;
 use super::runner::{self, Running};
 use super::scores::{self, Run, Source};
 use super::scoring::ScoringService;
-use super::{inspect, metrics};
+use super::{inspect, metrics, scaffold_view};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
@@ -43,6 +43,8 @@ pub enum DetailTab {
     Reply,
     /// The official summary metrics of the current run against the baseline.
     Metrics,
+    /// A scaffold run's files, plan, Fast Downward verdict and conversion.
+    Scaffold,
 }
 
 /// Which instances the verdict filter keeps (cycled with `v`).
@@ -369,6 +371,7 @@ impl App {
             Action::ShowDiff => self.set_tab(DetailTab::Diff),
             Action::ShowReply => self.set_tab(DetailTab::Reply),
             Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
+            Action::ShowScaffold => self.set_tab(DetailTab::Scaffold),
             Action::CycleVerdictFilter => {
                 self.verdict_filter = self.verdict_filter.next();
                 self.apply_filters();
@@ -877,7 +880,7 @@ impl App {
         let replies: Vec<(String, String)> = session
             .latest()
             .into_iter()
-            .filter_map(|r| Some((r.identifier.clone(), r.reply_text()?.to_string())))
+            .filter_map(|r| Some((r.identifier.clone(), r.scored_output()?.to_string())))
             .collect();
         let template = session.meta.template.name.clone();
         self.add_run(Source::Session(name.to_string()), &template, replies);
@@ -1286,6 +1289,10 @@ impl App {
                 None => not_run(),
             },
             DetailTab::Metrics => metrics::lines(self),
+            DetailTab::Scaffold => match self.current_run() {
+                Some(r) => scaffold_view::tab_lines(self.store.as_ref(), &r.source, &id),
+                None => not_run(),
+            },
         }
     }
 

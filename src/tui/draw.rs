@@ -176,6 +176,7 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("3 diff", DetailTab::Diff),
         ("4 reply", DetailTab::Reply),
         ("5 metrics", DetailTab::Metrics),
+        ("6 scaffold", DetailTab::Scaffold),
     ]
     .into_iter()
     .enumerate()

@@ -22,6 +22,7 @@ pub enum Action {
     ShowDiff,
     ShowReply,
     ShowMetrics,
+    ShowScaffold,
     CycleVerdictFilter,
     CycleCategoryFilter,
     ToggleMark,
@@ -67,8 +68,8 @@ pub const HELP: &[KeyHelp] = &[
         what: "switch focus: instance list ↔ detail",
     },
     KeyHelp {
-        keys: "1 2 3 4 5",
-        what: "detail: ground truth / prompt / diff / reply / metrics",
+        keys: "1 2 3 4 5 6",
+        what: "detail: ground truth / prompt / diff / reply / metrics / scaffold",
     },
     KeyHelp {
         keys: "]  [",
@@ -155,6 +156,7 @@ pub fn normal(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('3') => Action::ShowDiff,
         KeyCode::Char('4') => Action::ShowReply,
         KeyCode::Char('5') => Action::ShowMetrics,
+        KeyCode::Char('6') => Action::ShowScaffold,
         KeyCode::Char('v') => Action::CycleVerdictFilter,
         KeyCode::Char('c') => Action::CycleCategoryFilter,
         KeyCode::Char('m') => Action::ToggleMark,
@@ -209,8 +211,8 @@ mod tests {
                 .all(|h| !h.keys.is_empty() && !h.what.is_empty())
         );
         for c in [
-            '1', '2', '3', '4', '5', ']', '[', 'e', '/', ':', '?', 'q', 'v', 'c', 'm', 'M', 'r',
-            'x', 'o', 'b', 'i', 'E', 'S', 'W',
+            '1', '2', '3', '4', '5', '6', ']', '[', 'e', '/', ':', '?', 'q', 'v', 'c', 'm', 'M',
+            'r', 'x', 'o', 'b', 'i', 'E', 'S', 'W',
         ] {
             assert!(
                 normal(key(KeyCode::Char(c))).is_some(),

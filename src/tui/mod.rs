@@ -14,6 +14,7 @@ pub mod keys;
 pub mod metrics;
 pub mod prepared;
 pub mod runner;
+pub mod scaffold_view;
 pub mod scores;
 pub mod scoring;
 

@@ -65,7 +65,7 @@ impl Running {
             RunEvent::Progress(p) => self.progress = p,
             RunEvent::Retrying { .. } => {}
             RunEvent::Record(r) => {
-                if let Some(text) = r.reply_text() {
+                if let Some(text) = r.scored_output() {
                     self.replies.push((r.identifier.clone(), text.to_string()));
                 } else if let Some(e) = &r.error {
                     self.failures.push(format!("{}: {e}", r.identifier));
