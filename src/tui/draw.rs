@@ -179,6 +179,12 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("6 scaffold", DetailTab::Scaffold),
     ]
     .into_iter()
+    // The scaffold tab is named where it applies (action sequencing) or is open.
+    .filter(|(_, t)| {
+        *t != DetailTab::Scaffold
+            || app.pair.task == crate::data::Task::ActionSequencing
+            || app.tab == DetailTab::Scaffold
+    })
     .enumerate()
     {
         if n > 0 {
