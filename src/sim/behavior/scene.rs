@@ -276,6 +276,24 @@ pub fn prompt_object_names(prompt: &str) -> Vec<String> {
         .collect()
 }
 
+/// The BDDL → iGibson name mapping in BDDL scope order (the agent has no
+/// iGibson name): the scope zipped with the prompt's object list. `Err` holds
+/// (listed, scope) counts when they differ.
+pub fn name_mapping(
+    problem: &Problem,
+    as_prompt: &str,
+) -> Result<Vec<(String, String)>, (usize, usize)> {
+    let listed = prompt_object_names(as_prompt);
+    let scope: Vec<&str> = problem
+        .scope()
+        .filter(|o| synset_of(o) != "agent.n.01")
+        .collect();
+    if listed.len() != scope.len() {
+        return Err((listed.len(), scope.len()));
+    }
+    Ok(scope.iter().map(|s| s.to_string()).zip(listed).collect())
+}
+
 impl Scene {
     /// Builds the scene of `demo`. `gi_states` are the goal-interpretation
     /// `all_objects.json` entries of the demo (BDDL name → state names).
@@ -291,22 +309,13 @@ impl Scene {
             err,
         };
         let problem = Problem::parse(problem_text).map_err(bddl_err)?;
-        let listed = prompt_object_names(as_prompt);
-        let scope: Vec<&str> = problem
-            .scope()
-            .filter(|o| synset_of(o) != "agent.n.01")
-            .collect();
-        if listed.len() != scope.len() {
-            return Err(SceneError::Mapping {
+        let ig_names: HashMap<String, String> = name_mapping(&problem, as_prompt)
+            .map_err(|(listed, scope)| SceneError::Mapping {
                 demo: demo.to_string(),
-                listed: listed.len(),
-                scope: scope.len(),
-            });
-        }
-        let ig_names: HashMap<String, String> = scope
-            .iter()
-            .map(|s| s.to_string())
-            .zip(listed.iter().cloned())
+                listed,
+                scope,
+            })?
+            .into_iter()
             .collect();
         let mut inroom: Vec<(String, String)> = Vec::new();
         for lit in &problem.init {
