@@ -4,21 +4,12 @@
 //! file joins the ablation table.
 
 use super::{EvalArgs, Failure};
-use crate::data::InstanceId;
 use crate::data::{EaiData, Env, Pair, Task};
-use crate::llm::{Reply, Usage};
 use crate::pddl::fast_downward::FastDownward;
-use crate::session::summary::{apply_exclusions, of_report};
-use crate::session::time::now_ms;
-use crate::session::{
-    Session, SessionMeta, SessionRecord, SessionStatus, Source, Store, TemplateInfo,
-};
-use crate::task::outputs::{OutputEntry, read_outputs};
-use crate::task::record::{InstanceRecord, Report, Verdict};
+use crate::task::outputs::read_outputs;
+use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
-use std::collections::HashMap;
 use std::io::Write;
-use std::time::Duration;
 
 pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
@@ -48,7 +39,7 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     })?;
     if let Some(name) = &args.session {
         let store = args.store.store();
-        let session = import(
+        let session = crate::session::import::import(
             &store,
             &scorer,
             name,
@@ -146,74 +137,3 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Saves a scored outputs file as session `name`: one record per entry with
-/// its reply and score, and the summary (with flagged exclusions).
-fn import(
-    store: &Store,
-    scorer: &Scorer<'_>,
-    name: &str,
-    pair: Pair,
-    file: &std::path::Path,
-    entries: &[OutputEntry],
-    report: &Report,
-) -> Result<Session, Failure> {
-    let mut meta = SessionMeta::new(
-        name,
-        pair,
-        Source::Import {
-            file: file.display().to_string(),
-        },
-        TemplateInfo::imported(),
-    );
-    let challenge = |id: &str| InstanceId::parse(pair.env, id).to_string();
-    meta.instances = entries.iter().map(|e| challenge(&e.identifier)).collect();
-    let mut writer = store.create(meta)?;
-    let scored: HashMap<&str, &InstanceRecord> = report
-        .instances
-        .iter()
-        .map(|r| (r.identifier.as_str(), r))
-        .collect();
-    let now = now_ms();
-    for e in entries {
-        let score = scored.get(e.identifier.as_str()).map(|r| (*r).clone());
-        let record = SessionRecord {
-            identifier: challenge(&e.identifier),
-            output_id: e.identifier.clone(),
-            prompt_sha256: None,
-            reply: e.llm_output.as_ref().map(|text| Reply {
-                text: text.clone(),
-                reasoning: None,
-                usage: Usage::default(),
-                cost_usd: None,
-                latency: Duration::ZERO,
-                cached: false,
-                raw_body: String::new(),
-                finish_reason: None,
-                model: None,
-                attempts: 0,
-            }),
-            error: e
-                .llm_output
-                .is_none()
-                .then(|| "llm_output is not a string".to_string()),
-            score_error: score
-                .is_none()
-                .then(|| "not scored: no ground truth, or superseded by a later entry".to_string()),
-            score,
-            started_ms: None,
-            finished_ms: now,
-        };
-        writer.append(&record)?;
-    }
-    let mut session = store.load(name)?;
-    let excluded = store.flags(pair)?.excluded();
-    let mut summary = of_report(report);
-    let latest = crate::session::summary::entries(&session);
-    apply_exclusions(scorer, pair, &latest, &excluded, &mut summary);
-    writer.update_meta(|m| {
-        m.status = SessionStatus::Finished;
-        m.summary = Some(summary.clone());
-    })?;
-    session.meta = writer.meta().clone();
-    Ok(session)
-}

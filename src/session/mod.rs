@@ -10,6 +10,7 @@ pub mod compare;
 pub mod error;
 pub mod export;
 pub mod flags;
+pub mod import;
 pub mod meta;
 pub mod record;
 pub mod stats;

@@ -2,6 +2,10 @@
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
 use super::AppEvent;
+
+mod export;
+mod flags;
+mod picker;
 use super::editor::{self, Editor};
 use super::keys::Action;
 use super::prepared::VarsTable;
@@ -13,7 +17,8 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
-use crate::session::{SessionMeta, Store};
+use crate::session::ablation::{Ablation, FIXED_COLUMNS};
+use crate::session::{Flags, Store};
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
@@ -87,10 +92,38 @@ pub struct Connection {
     pub cache: Option<Arc<Cache>>,
 }
 
-/// The saved sessions of the pair, open for choosing one (`S`).
+/// The saved sessions of the pair as an ablation table, open for choosing
+/// one (`S`), sorted by one of its columns.
 pub struct SessionPicker {
-    pub sessions: Vec<SessionMeta>,
+    pub table: Ablation,
     pub cursor: usize,
+    /// Index into `columns()` of the sort column.
+    pub column: usize,
+    pub descending: bool,
+}
+
+impl SessionPicker {
+    /// Every column of the table: the fixed ones, then the metrics.
+    pub fn columns(&self) -> Vec<String> {
+        FIXED_COLUMNS
+            .iter()
+            .map(|c| c.to_string())
+            .chain(self.table.columns.iter().cloned())
+            .collect()
+    }
+
+    /// The name of the sort column.
+    pub fn sort_column(&self) -> String {
+        self.columns().swap_remove(self.column)
+    }
+
+    fn sort(&mut self) {
+        let column = self.sort_column();
+        self.table
+            .sort_by(&column, self.descending)
+            .expect("sorting by one of the table's own columns");
+        self.cursor = 0;
+    }
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -100,6 +133,10 @@ pub enum InputKind {
     Jump,
     /// The path of an outputs file to import and score.
     Import,
+    /// The path of the batch config the winner is exported to.
+    Export,
+    /// The note of a flag on the selected instance.
+    Flag,
 }
 
 /// A message in the status line.
@@ -155,6 +192,8 @@ pub struct App {
     /// Where every run is saved as a session (`None`: runs are not saved).
     pub store: Option<Store>,
     pub picker: Option<SessionPicker>,
+    /// The annotation flags of the pair, read from the store when first needed.
+    flags_memo: RefCell<Option<(Pair, Flags)>>,
     /// The scorer, whose caches last as long as the app.
     scoring: ScoringService,
     /// The async runtime runs go on, started with the first run.
@@ -235,6 +274,7 @@ impl App {
             progress: None,
             store: None,
             picker: None,
+            flags_memo: RefCell::new(None),
             runtime: None,
             scoring,
             events: None,
@@ -297,6 +337,11 @@ impl App {
             self.set.len()
         ));
         None
+    }
+
+    /// Whether transition modeling's planner success is scored.
+    pub fn planner(&self) -> bool {
+        self.scoring.planner
     }
 
     /// True while the prompts of a pair are being prepared in the background.
@@ -423,9 +468,8 @@ impl App {
             }
             Action::StartFilter => self.input = Some((InputKind::Filter, self.filter.clone())),
             Action::StartJump => self.input = Some((InputKind::Jump, String::new())),
-            Action::NotBuilt(what) => {
-                self.status = Status::Error(format!("{what}: not built yet"));
-            }
+            Action::Export => self.input = Some((InputKind::Export, "run.toml".into())),
+            Action::Flag => self.flag_selected(),
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
         }
     }
@@ -554,6 +598,7 @@ impl App {
         template: &str,
         replies: Vec<(String, String)>,
     ) -> bool {
+        let excluded = self.flags().excluded();
         match Run::score(
             &self.data,
             &self.scoring,
@@ -561,9 +606,14 @@ impl App {
             template,
             source,
             replies,
+            &excluded,
         ) {
             Ok(run) => {
-                self.status = Status::Info(format!("scored {}", run.label()));
+                let mut line = format!("scored {}", run.label());
+                if let Some(note) = metrics::score_note(self.pair, self.scoring.planner) {
+                    line.push_str(&format!(" · {note}"));
+                }
+                self.status = Status::Info(line);
                 // A save that leaves every prompt as it was scores the same
                 // replies again: that is the same run, not a new one.
                 match self.current_index() {
@@ -806,59 +856,6 @@ impl App {
         self.rerender();
     }
 
-    /// Lists the saved sessions of the pair for choosing one.
-    fn open_picker(&mut self) {
-        let Some(store) = &self.store else {
-            self.status =
-                Status::Error("no session store (runs are not saved in this mode)".into());
-            return;
-        };
-        match store.list() {
-            Err(e) => self.status = Status::Error(e.to_string()),
-            Ok(all) => {
-                let mut sessions: Vec<SessionMeta> = all
-                    .into_iter()
-                    .filter_map(Result::ok)
-                    .filter(|m| m.pair() == self.pair)
-                    .collect();
-                sessions.reverse();
-                if sessions.is_empty() {
-                    self.status = Status::Info(format!(
-                        "no saved session of {} in {}",
-                        self.pair,
-                        store.dir().display()
-                    ));
-                } else {
-                    self.picker = Some(SessionPicker {
-                        sessions,
-                        cursor: 0,
-                    });
-                }
-            }
-        }
-    }
-
-    /// A key while the session picker is open: move, open (Enter), close (Esc).
-    pub fn picker_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
-        use ratatui::crossterm::event::KeyCode;
-        let Some(p) = self.picker.as_mut() else {
-            return;
-        };
-        match key.code {
-            KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                p.cursor = (p.cursor + 1).min(p.sessions.len().saturating_sub(1))
-            }
-            KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
-            KeyCode::Enter => {
-                let name = p.sessions[p.cursor].name.clone();
-                self.picker = None;
-                self.open_session(&name);
-            }
-            _ => {}
-        }
-    }
-
     /// Loads a saved session as a run (its latest reply per instance, rescored).
     pub fn open_session(&mut self, name: &str) {
         let Some(store) = &self.store else {
@@ -912,6 +909,8 @@ impl App {
                 InputKind::Filter => self.set_filter(text),
                 InputKind::Jump => self.jump(&text),
                 InputKind::Import => self.import(&text),
+                InputKind::Export => self.export_winner(&text),
+                InputKind::Flag => self.flag_with_note(&text),
             },
             _ => self.input = Some((kind, text)),
         }

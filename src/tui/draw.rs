@@ -114,6 +114,7 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
     }
     app.list_offset.set(offset);
     let run = app.current_run();
+    let flags = app.flags();
     // Only the rows in view are built: the list stays cheap for any length.
     let items: Vec<ListItem> = app
         .visible
@@ -144,6 +145,11 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
                     },
                     Style::new().fg(Color::Yellow),
                 ),
+                match flags.get(&id) {
+                    Some(f) if f.exclude => Span::styled("⚑", Style::new().fg(Color::Magenta)),
+                    Some(_) => Span::styled("⚐", Style::new().fg(Color::Magenta)),
+                    None => Span::raw(" "),
+                },
                 Span::styled(format!("{mark} "), Style::new().fg(colour)),
                 Span::styled(score, Style::new().fg(colour)),
                 Span::raw(" "),
@@ -211,44 +217,8 @@ fn draw_picker(frame: &mut Frame, app: &App, area: Rect) {
     let Some(p) = &app.picker else {
         return;
     };
-    let items: Vec<ListItem> = p
-        .sessions
-        .iter()
-        .map(|m| {
-            let metric = m
-                .summary
-                .as_ref()
-                .map(|s| format!("{} scored, {} succeeded", s.scored, s.succeeded))
-                .unwrap_or_else(|| "no summary".into());
-            ListItem::new(Line::from(vec![
-                Span::raw(format!("{}  ", m.name)),
-                Span::styled(
-                    format!(
-                        "{} · {} · {:?} · {}",
-                        m.template.name,
-                        m.model(),
-                        m.status,
-                        metric
-                    ),
-                    Style::new().fg(Color::DarkGray),
-                ),
-            ]))
-        })
-        .collect();
-    let list = List::new(items)
-        .block(
-            Block::new()
-                .borders(Borders::ALL)
-                .border_style(Style::new().fg(Color::Yellow))
-                .title(format!(
-                    " saved sessions of {} · Enter opens as a run · Esc closes ",
-                    app.pair
-                )),
-        )
-        .highlight_style(Style::new().add_modifier(Modifier::REVERSED));
-    let mut state = ListState::default().with_selected(Some(p.cursor));
     frame.render_widget(Clear, area);
-    frame.render_stateful_widget(list, area, &mut state);
+    super::picker::draw(frame, p, app.pair, area);
 }
 
 fn draw_editor(frame: &mut Frame, app: &App, area: Rect) {
@@ -293,6 +263,8 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
                 InputKind::Filter => "filter: ",
                 InputKind::Jump => "jump to: ",
                 InputKind::Import => "outputs file to score: ",
+                InputKind::Export => "export the winner's batch config to: ",
+                InputKind::Flag => "annotation error, note: ",
             };
             Line::from(vec![
                 Span::styled(prompt, Style::new().fg(Color::Yellow)),

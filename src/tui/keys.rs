@@ -39,8 +39,10 @@ pub enum Action {
     NextTemplate,
     StartFilter,
     StartJump,
-    /// A key that belongs to a part that is not built yet.
-    NotBuilt(&'static str),
+    /// Export the current template as the winner to a batch config.
+    Export,
+    /// Flag the selected instance as a suspected annotation error, or step its flag on.
+    Flag,
     InputChar(char),
     InputBackspace,
     InputSubmit,
@@ -108,11 +110,15 @@ pub const HELP: &[KeyHelp] = &[
     },
     KeyHelp {
         keys: "S",
-        what: "saved sessions of the pair: Enter reopens one as a run (b compares)",
+        what: "sessions of the pair as an ablation table: < > sort column, r reverse, Enter reopens as a run",
     },
     KeyHelp {
         keys: "W",
-        what: "export the winner to a batch config: not built yet (issue #9)",
+        what: "export the current template as the winner to a batch config (asks the path)",
+    },
+    KeyHelp {
+        keys: "F",
+        what: "flag the instance as an annotation error (note; excluded from metrics), again: count it, again: unflag",
     },
     KeyHelp {
         keys: "?",
@@ -166,7 +172,8 @@ pub fn normal(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('i') => Action::EditTemplate,
         KeyCode::Char('E') => Action::EditExternal,
         KeyCode::Char('S') => Action::Sessions,
-        KeyCode::Char('W') => Action::NotBuilt("exporting the winner to a batch config (issue #9)"),
+        KeyCode::Char('W') => Action::Export,
+        KeyCode::Char('F') => Action::Flag,
         _ => return None,
     })
 }
@@ -210,7 +217,7 @@ mod tests {
         );
         for c in [
             '1', '2', '3', '4', '5', ']', '[', 'e', '/', ':', '?', 'q', 'v', 'c', 'm', 'M', 'r',
-            'x', 'o', 'b', 'i', 'E', 'S', 'W',
+            'x', 'o', 'b', 'i', 'E', 'S', 'W', 'F',
         ] {
             assert!(
                 normal(key(KeyCode::Char(c))).is_some(),

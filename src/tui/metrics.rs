@@ -1,10 +1,15 @@
 //! The metrics tab: the official summary metrics of the current run of the
-//! pair, each with its change against the baseline run and a sparkline over
-//! every run of the pair in this sitting, plus the instances that got fixed or
-//! broke between the two runs.
+//! pair (without the instances flagged as annotation errors, saying how many),
+//! each with its change against the baseline run and a sparkline over every
+//! run of the pair in this sitting, plus the instances that got fixed or broke
+//! between the two runs with the paired exact McNemar p-value. It says where
+//! scores are not the official evaluator's: BEHAVIOR's simulated tasks, and
+//! transition modeling without a planner.
 
 use super::app::App;
 use super::scores::{self, flat_metrics, sparkline};
+use crate::data::{Env, Pair, Task};
+use crate::session::stats::mcnemar_exact;
 use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 
@@ -47,6 +52,19 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
             Style::new().fg(Color::Magenta),
         ));
     }
+    if !current.excluded.is_empty() {
+        out.push(Line::styled(
+            format!(
+                "excluded {} flagged as annotation errors (metrics leave them out; F steps a flag): {}",
+                current.excluded.len(),
+                current.excluded.join(" ")
+            ),
+            Style::new().fg(Color::Magenta),
+        ));
+    }
+    if let Some(note) = score_note(app.pair, app.planner()) {
+        out.push(Line::styled(note, Style::new().fg(Color::Yellow)));
+    }
     out.push(Line::raw(""));
     out.push(Line::styled(
         format!(
@@ -59,9 +77,9 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         Style::new().bold(),
     ));
     let before = baseline
-        .map(|(_, b)| flat_metrics(&b.report.metrics))
+        .map(|(_, b)| flat_metrics(b.metrics()))
         .unwrap_or_default();
-    for (key, value) in flat_metrics(&current.report.metrics) {
+    for (key, value) in flat_metrics(current.metrics()) {
         let delta = before
             .iter()
             .find(|(k, _)| *k == key)
@@ -79,7 +97,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         let series: Vec<f64> = runs
             .iter()
             .filter_map(|(_, r)| {
-                flat_metrics(&r.report.metrics)
+                flat_metrics(r.metrics())
                     .into_iter()
                     .find(|(k, _)| *k == key)
                     .map(|(_, v)| v)
@@ -95,11 +113,25 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         ]));
     }
     if let Some((_, b)) = baseline {
+        let excluded = app.excluded();
         let mut fixed = Vec::new();
         let mut broke = Vec::new();
+        let (mut paired, mut b_only, mut c_only) = (0, 0u64, 0u64);
         for inst in app.set.iter() {
             let id = inst.id.to_string();
-            match (scores::passed(b, &id), scores::passed(current, &id)) {
+            if excluded.contains(&id) {
+                continue;
+            }
+            let (before, now) = (scores::passed(b, &id), scores::passed(current, &id));
+            if before.is_some() && now.is_some() {
+                paired += 1;
+            }
+            match (before, now) {
+                (Some(false), Some(true)) => b_only += 1,
+                (Some(true), Some(false)) => c_only += 1,
+                _ => {}
+            }
+            match (before, now) {
                 (Some(false) | None, Some(true)) => fixed.push(id),
                 (Some(true), Some(false)) => broke.push(id),
                 _ => {}
@@ -120,10 +152,34 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
             ),
             Span::raw(broke.join(" ")),
         ]));
+        let test = mcnemar_exact(b_only, c_only);
+        out.push(Line::raw(format!(
+            "McNemar exact, paired over {paired} instances scored in both{}: {b_only} fixed vs {c_only} broke, p = {:.4}",
+            if excluded.is_empty() {
+                String::new()
+            } else {
+                format!(" ({} flagged excluded)", excluded.len())
+            },
+            test.p_value
+        )));
         out.push(Line::styled(
             "v cycles the list to “changed since baseline”",
             Style::new().fg(Color::DarkGray),
         ));
     }
     out
+}
+
+/// What the scores of `pair` are when they are not the official evaluator's
+/// (`planner`: transition modeling's planner is available).
+pub fn score_note(pair: Pair, planner: bool) -> Option<&'static str> {
+    match (pair.env, pair.task) {
+        (Env::Behavior, Task::ActionSequencing | Task::SubgoalDecomposition) => Some(
+            "these scores come from eaiw's symbolic BEHAVIOR simulator, not an official iGibson run (README, docs/ARCHITECTURE.md)",
+        ),
+        (_, Task::TransitionModeling) if !planner => Some(
+            "planner success is not computed: no Fast Downward found (set EAIW_FAST_DOWNWARD; .ci/run installs one under target/fd)",
+        ),
+        _ => None,
+    }
 }

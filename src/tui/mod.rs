@@ -12,6 +12,7 @@ pub mod editor;
 pub mod inspect;
 pub mod keys;
 pub mod metrics;
+pub mod picker;
 pub mod prepared;
 pub mod runner;
 pub mod scores;

@@ -8,7 +8,7 @@ use crate::data::{EaiData, InstanceSet, Pair};
 use crate::task::outputs::OutputEntry;
 use crate::task::record::{InstanceRecord, MatchStatus, Report, Verdict};
 use serde_json::Value;
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 
 /// Where the replies of a run came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -47,6 +47,10 @@ pub struct Run {
     /// Canonical identifier → the reply text.
     pub replies: HashMap<String, String>,
     pub report: Report,
+    /// The instances of this run flagged for exclusion (canonical form).
+    pub excluded: Vec<String>,
+    /// The official metrics without `excluded` (`None` when nothing is excluded).
+    pub metrics_excluding: Option<Value>,
     /// Canonical identifier → index into `report.instances`.
     by_id: HashMap<String, usize>,
 }
@@ -60,6 +64,7 @@ impl Run {
         template: &str,
         source: Source,
         replies: Vec<(String, String)>,
+        excluded: &BTreeSet<String>,
     ) -> Result<Run, String> {
         let set = data.pair(pair).map_err(|e| e.to_string())?;
         let entries: Vec<OutputEntry> = replies
@@ -76,14 +81,64 @@ impl Run {
             .enumerate()
             .filter_map(|(n, r)| set.get(&r.identifier).map(|i| (i.id.to_string(), n)))
             .collect();
-        Ok(Run {
+        let mut run = Run {
             pair,
             template: template.to_string(),
             source,
             replies: replies.into_iter().collect(),
             report,
+            excluded: Vec::new(),
+            metrics_excluding: None,
             by_id,
-        })
+        };
+        run.exclude(data, scorer, excluded)?;
+        Ok(run)
+    }
+
+    /// Leaves the flagged instances `excluded` out of the metrics: scores the
+    /// other replies again when any reply is flagged.
+    pub fn exclude(
+        &mut self,
+        data: &EaiData,
+        scorer: &ScoringService,
+        excluded: &BTreeSet<String>,
+    ) -> Result<(), String> {
+        let mut hit: Vec<String> = self
+            .replies
+            .keys()
+            .filter(|id| excluded.contains(*id))
+            .cloned()
+            .collect();
+        hit.sort();
+        if hit == self.excluded {
+            return Ok(());
+        }
+        self.metrics_excluding = if hit.is_empty() {
+            None
+        } else {
+            let set = data.pair(self.pair).map_err(|e| e.to_string())?;
+            let mut kept: Vec<(&String, &String)> = self
+                .replies
+                .iter()
+                .filter(|(id, _)| !excluded.contains(*id))
+                .collect();
+            kept.sort();
+            let kept: Vec<OutputEntry> = kept
+                .into_iter()
+                .map(|(id, reply)| OutputEntry {
+                    identifier: package_id(&set, self.pair, id),
+                    llm_output: Some(reply.clone()),
+                })
+                .collect();
+            Some(scorer.score(self.pair, kept)?.metrics)
+        };
+        self.excluded = hit;
+        Ok(())
+    }
+
+    /// The metrics to show: without the flagged instances when any are flagged.
+    pub fn metrics(&self) -> &Value {
+        self.metrics_excluding.as_ref().unwrap_or(&self.report.metrics)
     }
 
     /// The record of the instance `id` (canonical form), if it was scored.
