@@ -17,6 +17,7 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
+use crate::task::outputs::OutputEntry;
 use crate::session::ablation::{Ablation, FIXED_COLUMNS};
 use crate::session::{Flags, Store};
 use crate::template::select::{Choice, OFFICIAL, names};
@@ -630,21 +631,77 @@ impl App {
         }
     }
 
-    /// Imports an outputs file (the official submission shape) as a run.
+    /// Imports an outputs file (the official submission shape) as a run,
+    /// saved as a session (an import, as `eaiw eval --session` saves one)
+    /// when there is a store.
     pub fn import(&mut self, path: &str) {
         let path = path.trim();
-        match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
-            Err(e) => self.status = Status::Error(e.to_string()),
-            Ok(entries) => {
-                let replies = entries
-                    .into_iter()
-                    .filter_map(|e| {
-                        let id = self.set.get(&e.identifier).map(|i| i.id.to_string())?;
-                        Some((id, e.llm_output?))
-                    })
-                    .collect();
-                self.add_run(Source::Replay(path.to_string()), "imported", replies);
+        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+            Err(e) => {
+                self.status = Status::Error(e.to_string());
+                return;
             }
+            Ok(entries) => entries,
+        };
+        let task = self.pair.task;
+        // The pair's instances only, in the official identifier form.
+        let entries: Vec<OutputEntry> = entries
+            .into_iter()
+            .filter_map(|e| {
+                let inst = self.set.get(&e.identifier)?;
+                Some(OutputEntry {
+                    identifier: inst.id.package_form(task),
+                    llm_output: e.llm_output,
+                })
+            })
+            .collect();
+        let replies = entries
+            .iter()
+            .filter_map(|e| {
+                let id = self.set.get(&e.identifier)?.id.to_string();
+                Some((id, e.llm_output.clone()?))
+            })
+            .collect();
+        if !self.add_run(Source::Replay(path.to_string()), "imported", replies) {
+            return;
+        }
+        if let Some(store) = self.store.clone() {
+            self.save_import(store, path, entries);
+        }
+    }
+
+    /// Saves the current run, just imported from `path`, as a session.
+    fn save_import(&mut self, store: Store, path: &str, entries: Vec<OutputEntry>) {
+        let stem: String = std::path::Path::new(path)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("outputs")
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' })
+            .collect();
+        let base = format!(
+            "{}-import-{stem}-{}",
+            self.pair.file_stem(),
+            crate::session::time::compact_utc(crate::session::time::now_ms())
+        );
+        let name = unused_name(&store, &base);
+        let report = self.current_run().expect("just added").report.clone();
+        let (pair, file) = (self.pair, std::path::PathBuf::from(path));
+        let saved = {
+            let name = name.clone();
+            self.scoring.with(move |scorer| {
+                crate::session::import::import(&store, scorer, &name, pair, &file, &entries, &report)
+                    .map(|s| s.records.len())
+                    .map_err(|e| e.to_string())
+            })
+        };
+        match saved.and_then(|r| r) {
+            Ok(n) => {
+                if let Status::Info(line) = &mut self.status {
+                    line.push_str(&format!(" · saved as session {name} ({n} records)"));
+                }
+            }
+            Err(e) => self.status = Status::Error(format!("saving the import as a session: {e}")),
         }
     }
 
@@ -754,17 +811,7 @@ impl App {
         let session = match &self.store {
             None => None,
             Some(store) => {
-                let base = plan.default_session_name();
-                let name = (1..)
-                    .map(|n| {
-                        if n == 1 {
-                            base.clone()
-                        } else {
-                            format!("{base}-{n}")
-                        }
-                    })
-                    .find(|n| !store.exists(n))
-                    .expect("an unused name");
+                let name = unused_name(store, &plan.default_session_name());
                 match store.create(plan.session_meta(&name, mode)) {
                     Ok(w) => Some(w),
                     Err(e) => {
@@ -787,10 +834,14 @@ impl App {
                 }
             }
         }
+        let planner = (self.pair.task == Task::TransitionModeling && self.scoring.planner)
+            .then(|| crate::pddl::fast_downward::FastDownward::from_env().ok())
+            .flatten();
         let options = RunOptions {
             session,
             cache_mode: mode,
-            ..RunOptions::default()
+            planner,
+            excluded: self.excluded(),
         };
         let running = runner::start(
             self.runtime.as_ref().expect("started above"),
@@ -1301,6 +1352,20 @@ impl App {
             .collect::<Vec<_>>()
             .join("\n")
     }
+}
+
+/// `base`, or `base-2`, `base-3`, … : the first name the store does not hold.
+fn unused_name(store: &Store, base: &str) -> String {
+    (1..)
+        .map(|n| {
+            if n == 1 {
+                base.to_string()
+            } else {
+                format!("{base}-{n}")
+            }
+        })
+        .find(|n| !store.exists(n))
+        .expect("an unused name")
 }
 
 /// Two spellings of one template file (relative as scanned, absolute from the watcher).
