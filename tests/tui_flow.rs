@@ -287,7 +287,9 @@ fn redact(screen: &str) -> String {
     let time = regex::Regex::new(r"\d{8}-\d{6}(-\d+)?").unwrap();
     let secs = regex::Regex::new(r"\d+\.\d s").unwrap();
     let tmp = regex::Regex::new(r"/tmp/\.tmp\w+").unwrap();
+    let date = regex::Regex::new(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2}").unwrap();
     let s = time.replace_all(screen, "<time>");
+    let s = date.replace_all(&s, "<date>");
     let s = secs.replace_all(&s, "<n> s");
     tmp.replace_all(&s, "<tmp>").into_owned()
 }
@@ -404,4 +406,239 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
         "{}",
         app.detail_text()
     );
+}
+
+/// A connection to the loopback test server behind a fresh cache in `dir`.
+fn mock_connection(server: &MockServer, dir: &Path) -> Connection {
+    let cache = Arc::new(Cache::open(dir.join("cache.sqlite")).unwrap());
+    let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
+    config.name = "mock".into();
+    let live = OpenAiCompatible::new(config.clone()).unwrap();
+    let provider = Arc::new(CachedProvider::new(
+        Arc::new(live),
+        cache.clone(),
+        CacheMode::ReadWrite,
+    ));
+    Connection {
+        config,
+        provider,
+        cache: Some(cache),
+    }
+}
+
+fn wait_prepared(app: &mut App, rx: &Receiver<AppEvent>) {
+    let start = Instant::now();
+    while app.preparing() {
+        assert!(start.elapsed() < Duration::from_secs(120), "never prepared");
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
+            handle(app, ev);
+        }
+    }
+}
+
+fn clear_input(app: &mut App) {
+    let n = app.input.as_ref().map_or(0, |(_, t)| t.chars().count());
+    for _ in 0..n {
+        press(app, KeyCode::Backspace);
+    }
+}
+
+#[test]
+fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort() {
+    let server = MockServer::start();
+    server.push(completion(WASHER_ON));
+    server.push(completion(WASHER_FULL));
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = App::new(
+        data(),
+        DEFAULT_PAIR,
+        None,
+        Some(mock_connection(&server, dir.path())),
+        library(),
+    )
+    .unwrap();
+    let sessions = dir.path().join("sessions");
+    app.store = Some(Store::new(&sessions));
+    let (tx, rx) = channel();
+    app.start(tx);
+    wait_prepared(&mut app, &rx);
+    keys(&mut app, "r");
+    finish_run(&mut app, &rx);
+    keys(&mut app, "t");
+    let winner = app.template.clone();
+    keys(&mut app, "r");
+    finish_run(&mut app, &rx);
+    assert_eq!(server.requests(), 2);
+
+    // McNemar over the one paired instance: it failed both times, p = 1.
+    keys(&mut app, "5");
+    let metrics = app.detail_text();
+    assert!(
+        metrics.contains("McNemar exact p = 1.0000 · 0 fixed vs 0 broke among 1 paired"),
+        "{metrics}"
+    );
+
+    // Flag the instance: a note, excluded, marked in the list, counted again, unflagged.
+    let id = app.selected().unwrap().id.to_string();
+    keys(&mut app, "F");
+    keys(&mut app, "the goal names the wrong washer");
+    press(&mut app, KeyCode::Enter);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains("flagged as an annotation error")),
+        "{:?}",
+        app.status
+    );
+    let flags = Store::new(&sessions).flags(DEFAULT_PAIR).unwrap();
+    assert_eq!(flags.get(&id).unwrap().note, "the goal names the wrong washer");
+    assert!(app.excluded().contains(&id));
+    assert_eq!(app.current_run().unwrap().excluded, vec![id.clone()]);
+    let metrics = app.detail_text();
+    assert!(
+        metrics.contains("excluded 1 flagged as annotation errors"),
+        "{metrics}"
+    );
+    assert!(
+        metrics.contains("among 0 paired (1 flagged excluded)"),
+        "{metrics}"
+    );
+    let s = screen(&app, 120, 20);
+    assert!(s.contains(&format!("⚑✗  80% {id}")), "{s}");
+    keys(&mut app, "F");
+    assert!(!app.excluded().contains(&id));
+    assert!(app.current_run().unwrap().excluded.is_empty());
+    assert!(!app.detail_text().contains("excluded 1 flagged"));
+    keys(&mut app, "F");
+    assert!(Store::new(&sessions).flags(DEFAULT_PAIR).unwrap().flags.is_empty());
+
+    // W: the winner's session (a run through the provider) becomes a batch config.
+    keys(&mut app, "W");
+    assert_eq!(app.input.as_ref().map(|(_, t)| t.as_str()), Some("run.toml"));
+    clear_input(&mut app);
+    let out = dir.path().join("winner.toml");
+    keys(&mut app, &out.display().to_string());
+    press(&mut app, KeyCode::Enter);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains(&format!("winner {winner} exported")) && m.contains("eaiw batch --config")),
+        "{:?}",
+        app.status
+    );
+    let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
+    assert_eq!(config.pairs[0].template, winner);
+    assert_eq!(config.pairs[0].ids, [id.clone()]);
+    assert_eq!(config.provider.name, "mock");
+
+    // S: the ablation table, newest first, sorted by another column and reversed.
+    keys(&mut app, "S");
+    let p = app.picker.as_ref().unwrap();
+    assert_eq!(p.table.rows.len(), 2);
+    assert_eq!(p.sort_column(), "date");
+    assert_eq!(p.table.rows[0].template, winner);
+    insta::assert_snapshot!("ablation", redact(&screen(&app, 160, 12)));
+    keys(&mut app, "<");
+    assert_eq!(app.picker.as_ref().unwrap().sort_column(), "scored");
+    keys(&mut app, ">>");
+    assert_eq!(app.picker.as_ref().unwrap().sort_column(), "name");
+    assert!(
+        screen(&app, 100, 12).contains("name ▼"),
+        "the sort column stays on screen"
+    );
+    keys(&mut app, "r");
+    let p = app.picker.as_ref().unwrap();
+    assert!(!p.descending);
+    assert!(p.table.rows[0].name < p.table.rows[1].name);
+    let first = p.table.rows[0].name.clone();
+    press(&mut app, KeyCode::Enter);
+    assert!(matches!(&app.current_run().unwrap().source, Source::Session(n) if *n == first));
+
+    // Without a session of the template, W plans the template over every instance.
+    while app.template != "official" {
+        keys(&mut app, "t");
+    }
+    assert_eq!(app.current_run().unwrap().source, Source::Cache);
+    keys(&mut app, "W");
+    clear_input(&mut app);
+    let out = dir.path().join("official.toml");
+    keys(&mut app, &out.display().to_string());
+    press(&mut app, KeyCode::Enter);
+    let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
+    assert_eq!(config.pairs[0].template, "official");
+    assert!(config.pairs[0].ids.is_empty(), "every instance");
+}
+
+#[test]
+fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("outputs.json");
+    std::fs::write(
+        &file,
+        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
+    )
+    .unwrap();
+    let sessions = dir.path().join("sessions");
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    app.store = Some(Store::new(&sessions));
+    app.import(&file.display().to_string());
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains("saved as session virtualhome_goal_interpretation-import-outputs-") && m.contains("(1 records)")),
+        "{:?}",
+        app.status
+    );
+    let saved = store_sessions(&sessions);
+    assert_eq!(saved.len(), 1);
+    let session = Store::new(&sessions).load(&saved[0]).unwrap();
+    assert_eq!(session.meta.status, SessionStatus::Finished);
+    assert!(matches!(&session.meta.source, eaiw::session::Source::Import { file: f } if *f == file.display().to_string()));
+    assert_eq!(session.records[0].identifier, "scene_1_27_2");
+    assert!(session.records[0].score.is_some(), "scored, not just stored");
+    assert_eq!(session.meta.summary.as_ref().unwrap().scored, 1);
+    keys(&mut app, "S");
+    assert_eq!(app.picker.as_ref().unwrap().table.rows.len(), 1);
+    press(&mut app, KeyCode::Esc);
+
+    keys(&mut app, "W");
+    press(&mut app, KeyCode::Enter);
+    assert!(
+        matches!(&app.status, Status::Error(m) if m.contains("no run through a provider")),
+        "{:?}",
+        app.status
+    );
+}
+
+#[test]
+fn behavior_simulated_scores_and_the_transition_planner_are_named() {
+    use eaiw::data::{Env, Pair, Task};
+    let dir = tempfile::tempdir().unwrap();
+    for (pair, reply) in [
+        (Pair::new(Env::Behavior, Task::ActionSequencing), "[]"),
+        (Pair::new(Env::VirtualHome, Task::TransitionModeling), "nothing"),
+    ] {
+        let mut app = App::new(data(), pair, None, None, library()).unwrap();
+        let id = app.set.at(0).unwrap().id.package_form(pair.task);
+        let file = dir.path().join(format!("{}.json", pair.file_stem()));
+        std::fs::write(
+            &file,
+            json!([{"identifier": id, "llm_output": reply}]).to_string(),
+        )
+        .unwrap();
+        app.import(&file.display().to_string());
+        let status = match &app.status {
+            Status::Info(m) => m.clone(),
+            Status::Error(e) => panic!("{e}"),
+        };
+        keys(&mut app, "5");
+        let metrics = app.detail_text();
+        if pair.env == Env::Behavior {
+            for text in [&status, &metrics] {
+                assert!(text.contains("eaiw's symbolic BEHAVIOR simulator"), "{text}");
+            }
+        } else {
+            let planner = eaiw::pddl::fast_downward::FastDownward::from_env().is_ok();
+            assert_eq!(app.planner(), planner);
+            assert_eq!(
+                metrics.contains("planner success is not computed"),
+                !planner,
+                "{metrics}"
+            );
+        }
+    }
 }

@@ -104,12 +104,31 @@ pub struct SessionPicker {
 }
 
 impl SessionPicker {
-    /// Every column of the table: the fixed ones, then the metrics.
+    /// Every column of the table in display order (what `<` / `>` step
+    /// through): template, model, cost, successes, the headline metric
+    /// (`session::compare::headline`) and the other metrics, then the
+    /// number scored, date and the session's name.
     pub fn columns(&self) -> Vec<String> {
-        FIXED_COLUMNS
+        let probe: serde_json::Map<String, serde_json::Value> = self
+            .table
+            .columns
             .iter()
-            .map(|c| c.to_string())
-            .chain(self.table.columns.iter().cloned())
+            .map(|c| (c.clone(), serde_json::Value::from(0.0)))
+            .collect();
+        let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
+        let metrics = headline
+            .iter()
+            .chain(self.table.columns.iter().filter(|c| Some(*c) != headline.as_ref()))
+            .cloned();
+        let fixed = |c: &str| {
+            debug_assert!(FIXED_COLUMNS.contains(&c));
+            c.to_string()
+        };
+        ["template", "model", "cost", "succeeded"]
+            .into_iter()
+            .map(fixed)
+            .chain(metrics)
+            .chain(["scored", "date", "name"].into_iter().map(fixed))
             .collect()
     }
 

@@ -154,13 +154,13 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         ]));
         let test = mcnemar_exact(b_only, c_only);
         out.push(Line::raw(format!(
-            "McNemar exact, paired over {paired} instances scored in both{}: {b_only} fixed vs {c_only} broke, p = {:.4}",
+            "McNemar exact p = {:.4} · {b_only} fixed vs {c_only} broke among {paired} paired{}",
+            test.p_value,
             if excluded.is_empty() {
                 String::new()
             } else {
                 format!(" ({} flagged excluded)", excluded.len())
-            },
-            test.p_value
+            }
         )));
         out.push(Line::styled(
             "v cycles the list to “changed since baseline”",

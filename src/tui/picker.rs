@@ -1,5 +1,6 @@
-//! Drawing the sessions picker: the ablation table of the pair's sessions
-//! (fixed columns, then every metric), the sort column marked in its header.
+//! Drawing the sessions picker: the ablation table of the pair's sessions,
+//! as many columns as fit the width (the sort column always among them),
+//! the sort column marked in its header.
 
 use super::app::SessionPicker;
 use crate::data::Pair;
@@ -36,9 +37,43 @@ pub fn cell(row: &AblationRow, column: &str) -> String {
 
 /// Draws the table into `area`.
 pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
-    let columns = p.columns();
+    let all = p.columns();
+    let width = |c: &str| {
+        let widest = p
+            .table
+            .rows
+            .iter()
+            .map(|r| cell(r, c).chars().count())
+            .max()
+            .unwrap_or(0);
+        widest.max(c.chars().count() + 2).min(40)
+    };
+    // Columns from the left while they fit; the sort column replaces the
+    // last that fit when it would fall off.
+    let room = area.width.saturating_sub(2) as usize;
+    let mut shown: Vec<usize> = Vec::new();
+    let mut used = 0;
+    for (i, c) in all.iter().enumerate() {
+        let w = width(c) + 1;
+        if used + w > room {
+            break;
+        }
+        used += w;
+        shown.push(i);
+    }
+    if !shown.contains(&p.column) {
+        let w = width(&all[p.column]) + 1;
+        while used + w > room {
+            match shown.pop() {
+                Some(i) => used -= width(&all[i]) + 1,
+                None => break,
+            }
+        }
+        shown.push(p.column);
+    }
     let arrow = if p.descending { "▼" } else { "▲" };
-    let header = Row::new(columns.iter().enumerate().map(|(i, c)| {
+    let header = Row::new(shown.iter().map(|&i| {
+        let c = &all[i];
         let text = if i == p.column {
             format!("{c} {arrow}")
         } else {
@@ -57,17 +92,9 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
         .table
         .rows
         .iter()
-        .map(|r| Row::new(columns.iter().map(|c| cell(r, c))));
-    let widths = columns.iter().map(|c| {
-        let widest = p
-            .table
-            .rows
-            .iter()
-            .map(|r| cell(r, c).chars().count())
-            .max()
-            .unwrap_or(0);
-        Constraint::Length((widest.max(c.chars().count() + 2)).min(40) as u16)
-    });
+        .map(|r| Row::new(shown.iter().map(|&i| cell(r, &all[i]))));
+    let widths = shown.iter().map(|&i| Constraint::Length(width(&all[i]) as u16));
+    let hidden = all.len() - shown.len();
     let table = Table::new(rows, widths)
         .header(header)
         .block(
@@ -75,8 +102,13 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
                 .borders(Borders::ALL)
                 .border_style(Style::new().fg(Color::Yellow))
                 .title(format!(
-                    " sessions of {pair} · sort: {} {arrow} (< > column, r reverse) · Enter reopens · Esc closes ",
-                    p.sort_column()
+                    " sessions of {pair} · sort: {} {arrow} (< > column, r reverse){} · Enter reopens · Esc closes ",
+                    p.sort_column(),
+                    if hidden > 0 {
+                        format!(" · {hidden} columns off-screen")
+                    } else {
+                        String::new()
+                    }
                 )),
         )
         .row_highlight_style(Style::new().add_modifier(Modifier::REVERSED));

@@ -5,7 +5,7 @@
 
 use super::{App, SessionPicker, Status};
 use crate::session::SessionMeta;
-use crate::session::ablation::{Ablation, FIXED_COLUMNS};
+use crate::session::ablation::Ablation;
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
 impl App {
@@ -32,12 +32,14 @@ impl App {
                 let mut picker = SessionPicker {
                     table,
                     cursor: 0,
-                    column: FIXED_COLUMNS
-                        .iter()
-                        .position(|c| *c == "date")
-                        .expect("a date column"),
+                    column: 0,
                     descending: true,
                 };
+                picker.column = picker
+                    .columns()
+                    .iter()
+                    .position(|c| c == "date")
+                    .expect("a date column");
                 picker.sort();
                 self.picker = Some(picker);
             }
