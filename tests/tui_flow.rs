@@ -489,7 +489,10 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
         app.status
     );
     let flags = Store::new(&sessions).flags(DEFAULT_PAIR).unwrap();
-    assert_eq!(flags.get(&id).unwrap().note, "the goal names the wrong washer");
+    assert_eq!(
+        flags.get(&id).unwrap().note,
+        "the goal names the wrong washer"
+    );
     assert!(app.excluded().contains(&id));
     assert_eq!(app.current_run().unwrap().excluded, vec![id.clone()]);
     let metrics = app.detail_text();
@@ -508,11 +511,20 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     assert!(app.current_run().unwrap().excluded.is_empty());
     assert!(!app.detail_text().contains("excluded 1 flagged"));
     keys(&mut app, "F");
-    assert!(Store::new(&sessions).flags(DEFAULT_PAIR).unwrap().flags.is_empty());
+    assert!(
+        Store::new(&sessions)
+            .flags(DEFAULT_PAIR)
+            .unwrap()
+            .flags
+            .is_empty()
+    );
 
     // W: the winner's session (a run through the provider) becomes a batch config.
     keys(&mut app, "W");
-    assert_eq!(app.input.as_ref().map(|(_, t)| t.as_str()), Some("run.toml"));
+    assert_eq!(
+        app.input.as_ref().map(|(_, t)| t.as_str()),
+        Some("run.toml")
+    );
     clear_input(&mut app);
     let out = dir.path().join("winner.toml");
     keys(&mut app, &out.display().to_string());
@@ -587,9 +599,14 @@ fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     assert_eq!(saved.len(), 1);
     let session = Store::new(&sessions).load(&saved[0]).unwrap();
     assert_eq!(session.meta.status, SessionStatus::Finished);
-    assert!(matches!(&session.meta.source, eaiw::session::Source::Import { file: f } if *f == file.display().to_string()));
+    assert!(
+        matches!(&session.meta.source, eaiw::session::Source::Import { file: f } if *f == file.display().to_string())
+    );
     assert_eq!(session.records[0].identifier, "scene_1_27_2");
-    assert!(session.records[0].score.is_some(), "scored, not just stored");
+    assert!(
+        session.records[0].score.is_some(),
+        "scored, not just stored"
+    );
     assert_eq!(session.meta.summary.as_ref().unwrap().scored, 1);
     keys(&mut app, "S");
     assert_eq!(app.picker.as_ref().unwrap().table.rows.len(), 1);
@@ -610,7 +627,10 @@ fn behavior_simulated_scores_and_the_transition_planner_are_named() {
     let dir = tempfile::tempdir().unwrap();
     for (pair, reply) in [
         (Pair::new(Env::Behavior, Task::ActionSequencing), "[]"),
-        (Pair::new(Env::VirtualHome, Task::TransitionModeling), "nothing"),
+        (
+            Pair::new(Env::VirtualHome, Task::TransitionModeling),
+            "nothing",
+        ),
     ] {
         let mut app = App::new(data(), pair, None, None, library()).unwrap();
         let id = app.set.at(0).unwrap().id.package_form(pair.task);
@@ -629,7 +649,10 @@ fn behavior_simulated_scores_and_the_transition_planner_are_named() {
         let metrics = app.detail_text();
         if pair.env == Env::Behavior {
             for text in [&status, &metrics] {
-                assert!(text.contains("eaiw's symbolic BEHAVIOR simulator"), "{text}");
+                assert!(
+                    text.contains("eaiw's symbolic BEHAVIOR simulator"),
+                    "{text}"
+                );
             }
         } else {
             let planner = eaiw::pddl::fast_downward::FastDownward::from_env().is_ok();

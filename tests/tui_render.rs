@@ -230,7 +230,7 @@ fn saving_a_template_in_an_editor_reloads_it_live_and_a_broken_save_keeps_the_la
 }
 
 #[test]
-fn help_lists_every_key_and_what_is_not_built() {
+fn help_lists_every_key() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "?");
     insta::assert_snapshot!("help", screen(&app, 110, 30).backend());
@@ -239,12 +239,24 @@ fn help_lists_every_key_and_what_is_not_built() {
 }
 
 #[test]
-fn keys_of_unbuilt_parts_say_so_and_running_offline_says_how_to_add_a_provider() {
+fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_provider() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "W");
     let s = text(&screen(&app, 140, 20));
     assert!(
-        s.contains("exporting the winner") && s.contains("not built yet"),
+        s.contains("export the winner's batch config to: run.toml"),
+        "{s}"
+    );
+    press(&mut app, KeyCode::Enter);
+    let s = text(&screen(&app, 200, 20));
+    assert!(
+        s.contains("exporting the winner: template official has no run through a provider"),
+        "{s}"
+    );
+    keys(&mut app, "F");
+    let s = text(&screen(&app, 200, 20));
+    assert!(
+        s.contains("no session store: flags are saved in the store"),
         "{s}"
     );
     keys(&mut app, "r");

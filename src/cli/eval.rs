@@ -136,4 +136,3 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     }
     Ok(())
 }
-

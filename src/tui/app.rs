@@ -17,9 +17,9 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
-use crate::task::outputs::OutputEntry;
 use crate::session::ablation::{Ablation, FIXED_COLUMNS};
 use crate::session::{Flags, Store};
+use crate::task::outputs::OutputEntry;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
@@ -118,7 +118,12 @@ impl SessionPicker {
         let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
         let metrics = headline
             .iter()
-            .chain(self.table.columns.iter().filter(|c| Some(*c) != headline.as_ref()))
+            .chain(
+                self.table
+                    .columns
+                    .iter()
+                    .filter(|c| Some(*c) != headline.as_ref()),
+            )
             .cloned();
         let fixed = |c: &str| {
             debug_assert!(FIXED_COLUMNS.contains(&c));
@@ -696,7 +701,13 @@ impl App {
             .and_then(|s| s.to_str())
             .unwrap_or("outputs")
             .chars()
-            .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' })
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '-'
+                }
+            })
             .collect();
         let base = format!(
             "{}-import-{stem}-{}",
@@ -709,9 +720,11 @@ impl App {
         let saved = {
             let name = name.clone();
             self.scoring.with(move |scorer| {
-                crate::session::import::import(&store, scorer, &name, pair, &file, &entries, &report)
-                    .map(|s| s.records.len())
-                    .map_err(|e| e.to_string())
+                crate::session::import::import(
+                    &store, scorer, &name, pair, &file, &entries, &report,
+                )
+                .map(|s| s.records.len())
+                .map_err(|e| e.to_string())
             })
         };
         match saved.and_then(|r| r) {

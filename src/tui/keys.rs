@@ -118,7 +118,7 @@ pub const HELP: &[KeyHelp] = &[
     },
     KeyHelp {
         keys: "F",
-        what: "flag the instance as an annotation error (note; excluded from metrics), again: count it, again: unflag",
+        what: "flag an annotation error with a note (excluded); again: count it; again: unflag",
     },
     KeyHelp {
         keys: "?",

@@ -93,7 +93,9 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
         .rows
         .iter()
         .map(|r| Row::new(shown.iter().map(|&i| cell(r, &all[i]))));
-    let widths = shown.iter().map(|&i| Constraint::Length(width(&all[i]) as u16));
+    let widths = shown
+        .iter()
+        .map(|&i| Constraint::Length(width(&all[i]) as u16));
     let hidden = all.len() - shown.len();
     let table = Table::new(rows, widths)
         .header(header)

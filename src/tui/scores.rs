@@ -138,7 +138,9 @@ impl Run {
 
     /// The metrics to show: without the flagged instances when any are flagged.
     pub fn metrics(&self) -> &Value {
-        self.metrics_excluding.as_ref().unwrap_or(&self.report.metrics)
+        self.metrics_excluding
+            .as_ref()
+            .unwrap_or(&self.report.metrics)
     }
 
     /// The record of the instance `id` (canonical form), if it was scored.

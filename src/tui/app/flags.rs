@@ -54,7 +54,9 @@ impl App {
                         exclude: false,
                         ..f
                     }),
-                    format!("{id} stays flagged ({note}) but counts in the metrics again · F unflags"),
+                    format!(
+                        "{id} stays flagged ({note}) but counts in the metrics again · F unflags"
+                    ),
                 );
             }
             Some(_) => self.save_flag(&id, None, format!("{id} unflagged")),
@@ -68,7 +70,9 @@ impl App {
         };
         let note = note.trim();
         if note.is_empty() {
-            self.status = Status::Error("a flag needs a note saying what looks wrong; F again to retry".into());
+            self.status = Status::Error(
+                "a flag needs a note saying what looks wrong; F again to retry".into(),
+            );
             return;
         }
         let flag = Flag {
@@ -94,7 +98,8 @@ impl App {
                 *self.flags_memo.borrow_mut() = Some((self.pair, flags));
                 for run in self.runs.iter_mut().filter(|r| r.pair == self.pair) {
                     if let Err(e) = run.exclude(&self.data, &self.scoring, &excluded) {
-                        self.status = Status::Error(format!("rescoring without flagged instances: {e}"));
+                        self.status =
+                            Status::Error(format!("rescoring without flagged instances: {e}"));
                         return;
                     }
                 }
