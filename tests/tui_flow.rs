@@ -506,6 +506,16 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     );
     let s = screen(&app, 120, 20);
     assert!(s.contains(&format!("⚑✗  80% {id}")), "{s}");
+    // The ablation table's summaries follow the flags (refreshed on opening).
+    keys(&mut app, "S");
+    let rows = &app.picker.as_ref().unwrap().table.rows;
+    assert_eq!(rows.len(), 2);
+    assert!(
+        rows.iter().all(|r| r.excluded == 1),
+        "{:?}",
+        rows.iter().map(|r| r.excluded).collect::<Vec<_>>()
+    );
+    press(&mut app, KeyCode::Esc);
     keys(&mut app, "F");
     assert!(!app.excluded().contains(&id));
     assert!(app.current_run().unwrap().excluded.is_empty());
@@ -536,13 +546,17 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     );
     let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
     assert_eq!(config.pairs[0].template, winner);
-    assert_eq!(config.pairs[0].ids, [id.clone()]);
+    assert_eq!(config.pairs[0].ids, std::slice::from_ref(&id));
     assert_eq!(config.provider.name, "mock");
 
     // S: the ablation table, newest first, sorted by another column and reversed.
     keys(&mut app, "S");
     let p = app.picker.as_ref().unwrap();
     assert_eq!(p.table.rows.len(), 2);
+    assert!(
+        p.table.rows.iter().all(|r| r.excluded == 0),
+        "unflagged again"
+    );
     assert_eq!(p.sort_column(), "date");
     assert_eq!(p.table.rows[0].template, winner);
     insta::assert_snapshot!("ablation", redact(&screen(&app, 160, 12)));
