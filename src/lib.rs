@@ -9,6 +9,7 @@ pub mod llm;
 pub mod pddl;
 pub mod py;
 pub mod run;
+pub mod scaffold;
 pub mod session;
 pub mod sim;
 pub mod task;

@@ -66,7 +66,14 @@ impl Shared {
                 vars.set("init_state", o.init_state());
                 vars.set("target_state", o.target_state());
                 vars.set("obj_list", o.obj_list());
-                fill_bddl(&a.bddl, vars)
+                fill_bddl(&a.bddl, vars);
+                let draft = crate::scaffold::draft_behavior_files(inst).map_err(|e| {
+                    data.package().format_error(
+                        "behavior_eval/evaluation/transition_modeling/resources/pddl_behavior",
+                        format!("the scaffold's draft problem of {}: {e}", inst.id),
+                    )
+                })?;
+                super::fill_scaffold(&draft, vars);
             }
             InstanceData::BehaviorTransitionModeling(t) => self.fill_transition(t, vars),
             _ => unreachable!("a BEHAVIOR pair has BEHAVIOR data"),

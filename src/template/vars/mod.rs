@@ -157,6 +157,21 @@ const VH_AS: &[VarSpec] = &[
         false,
         "JSON list of {id, name, properties, initial_states} of the relevant objects",
     ),
+    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
+    ),
 ];
 
 const VH_TM: &[VarSpec] = &[
@@ -238,6 +253,21 @@ const BH_SD: &[VarSpec] = &[
         "the BDDL :init literals, one per line",
     ),
     v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
+    ),
 ];
 
 const BH_AS: &[VarSpec] = &[
@@ -267,6 +297,21 @@ const BH_AS: &[VarSpec] = &[
         "the BDDL :init literals, one per line",
     ),
     v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+    v(
+        "scaffold_domain",
+        false,
+        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
+    ),
+    v(
+        "scaffold_problem",
+        false,
+        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
+    ),
+    v(
+        "scaffold_notes",
+        false,
+        "what the draft problem could not express, one per line, or `None`",
+    ),
 ];
 
 const BH_TM: &[VarSpec] = &[
@@ -361,6 +406,20 @@ impl<'a> Variables<'a> {
         }
         Ok(vars)
     }
+}
+
+/// The scaffold variables of an action-sequencing instance.
+fn fill_scaffold(draft: &crate::scaffold::Draft, vars: &mut Vars) {
+    vars.set("scaffold_domain", draft.domain.clone());
+    vars.set("scaffold_problem", draft.problem.clone());
+    vars.set(
+        "scaffold_notes",
+        if draft.notes.is_empty() {
+            "None".into()
+        } else {
+            draft.notes.join("\n")
+        },
+    );
 }
 
 /// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.
