@@ -78,18 +78,18 @@ pub fn apply_exclusions(
 }
 
 /// The latest reply of each instance of `session` as an outputs entry beside
-/// its challenge-form identifier.
+/// its challenge-form identifier (a scaffold run's converted output).
 pub fn entries(session: &Session) -> Vec<(String, OutputEntry)> {
     session
         .latest()
         .into_iter()
         .filter_map(|r| {
-            r.reply.as_ref().map(|reply| {
+            r.scored_output().map(|text| {
                 (
                     r.identifier.clone(),
                     OutputEntry {
                         identifier: r.output_id.clone(),
-                        llm_output: Some(reply.text.clone()),
+                        llm_output: Some(text.to_string()),
                     },
                 )
             })

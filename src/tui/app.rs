@@ -2,6 +2,10 @@
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
 use super::AppEvent;
+
+mod export;
+mod flags;
+mod picker;
 use super::editor::{self, Editor};
 use super::keys::Action;
 use super::prepared::VarsTable;
@@ -13,7 +17,9 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
-use crate::session::{SessionMeta, Store};
+use crate::session::ablation::{Ablation, FIXED_COLUMNS};
+use crate::session::{Flags, Store};
+use crate::task::outputs::OutputEntry;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
@@ -89,10 +95,62 @@ pub struct Connection {
     pub cache: Option<Arc<Cache>>,
 }
 
-/// The saved sessions of the pair, open for choosing one (`S`).
+/// The saved sessions of the pair as an ablation table, open for choosing
+/// one (`S`), sorted by one of its columns.
 pub struct SessionPicker {
-    pub sessions: Vec<SessionMeta>,
+    pub table: Ablation,
     pub cursor: usize,
+    /// Index into `columns()` of the sort column.
+    pub column: usize,
+    pub descending: bool,
+}
+
+impl SessionPicker {
+    /// Every column of the table in display order (what `<` / `>` step
+    /// through): template, model, cost, successes, the headline metric
+    /// (`session::compare::headline`) and the other metrics, then the
+    /// number scored, date and the session's name.
+    pub fn columns(&self) -> Vec<String> {
+        let probe: serde_json::Map<String, serde_json::Value> = self
+            .table
+            .columns
+            .iter()
+            .map(|c| (c.clone(), serde_json::Value::from(0.0)))
+            .collect();
+        let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
+        let metrics = headline
+            .iter()
+            .chain(
+                self.table
+                    .columns
+                    .iter()
+                    .filter(|c| Some(*c) != headline.as_ref()),
+            )
+            .cloned();
+        let fixed = |c: &str| {
+            debug_assert!(FIXED_COLUMNS.contains(&c));
+            c.to_string()
+        };
+        ["template", "model", "cost", "succeeded"]
+            .into_iter()
+            .map(fixed)
+            .chain(metrics)
+            .chain(["scored", "date", "name"].into_iter().map(fixed))
+            .collect()
+    }
+
+    /// The name of the sort column.
+    pub fn sort_column(&self) -> String {
+        self.columns().swap_remove(self.column)
+    }
+
+    fn sort(&mut self) {
+        let column = self.sort_column();
+        self.table
+            .sort_by(&column, self.descending)
+            .expect("sorting by one of the table's own columns");
+        self.cursor = 0;
+    }
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -102,6 +160,10 @@ pub enum InputKind {
     Jump,
     /// The path of an outputs file to import and score.
     Import,
+    /// The path of the batch config the winner is exported to.
+    Export,
+    /// The note of a flag on the selected instance.
+    Flag,
 }
 
 /// A message in the status line.
@@ -157,6 +219,8 @@ pub struct App {
     /// Where every run is saved as a session (`None`: runs are not saved).
     pub store: Option<Store>,
     pub picker: Option<SessionPicker>,
+    /// The annotation flags of the pair, read from the store when first needed.
+    flags_memo: RefCell<Option<(Pair, Flags)>>,
     /// The scorer, whose caches last as long as the app.
     scoring: ScoringService,
     /// The async runtime runs go on, started with the first run.
@@ -237,6 +301,7 @@ impl App {
             progress: None,
             store: None,
             picker: None,
+            flags_memo: RefCell::new(None),
             runtime: None,
             scoring,
             events: None,
@@ -299,6 +364,11 @@ impl App {
             self.set.len()
         ));
         None
+    }
+
+    /// Whether transition modeling's planner success is scored.
+    pub fn planner(&self) -> bool {
+        self.scoring.planner
     }
 
     /// True while the prompts of a pair are being prepared in the background.
@@ -426,9 +496,8 @@ impl App {
             }
             Action::StartFilter => self.input = Some((InputKind::Filter, self.filter.clone())),
             Action::StartJump => self.input = Some((InputKind::Jump, String::new())),
-            Action::NotBuilt(what) => {
-                self.status = Status::Error(format!("{what}: not built yet"));
-            }
+            Action::Export => self.input = Some((InputKind::Export, "run.toml".into())),
+            Action::Flag => self.flag_selected(),
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
         }
     }
@@ -557,6 +626,7 @@ impl App {
         template: &str,
         replies: Vec<(String, String)>,
     ) -> bool {
+        let excluded = self.flags().excluded();
         match Run::score(
             &self.data,
             &self.scoring,
@@ -564,9 +634,14 @@ impl App {
             template,
             source,
             replies,
+            &excluded,
         ) {
             Ok(run) => {
-                self.status = Status::Info(format!("scored {}", run.label()));
+                let mut line = format!("scored {}", run.label());
+                if let Some(note) = metrics::score_note(self.pair, self.scoring.planner) {
+                    line.push_str(&format!(" · {note}"));
+                }
+                self.status = Status::Info(line);
                 // A save that leaves every prompt as it was scores the same
                 // replies again: that is the same run, not a new one.
                 match self.current_index() {
@@ -583,21 +658,85 @@ impl App {
         }
     }
 
-    /// Imports an outputs file (the official submission shape) as a run.
+    /// Imports an outputs file (the official submission shape) as a run,
+    /// saved as a session (an import, as `eaiw eval --session` saves one)
+    /// when there is a store.
     pub fn import(&mut self, path: &str) {
         let path = path.trim();
-        match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
-            Err(e) => self.status = Status::Error(e.to_string()),
-            Ok(entries) => {
-                let replies = entries
-                    .into_iter()
-                    .filter_map(|e| {
-                        let id = self.set.get(&e.identifier).map(|i| i.id.to_string())?;
-                        Some((id, e.llm_output?))
-                    })
-                    .collect();
-                self.add_run(Source::Replay(path.to_string()), "imported", replies);
+        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+            Err(e) => {
+                self.status = Status::Error(e.to_string());
+                return;
             }
+            Ok(entries) => entries,
+        };
+        let task = self.pair.task;
+        // The pair's instances only, in the official identifier form.
+        let entries: Vec<OutputEntry> = entries
+            .into_iter()
+            .filter_map(|e| {
+                let inst = self.set.get(&e.identifier)?;
+                Some(OutputEntry {
+                    identifier: inst.id.package_form(task),
+                    llm_output: e.llm_output,
+                })
+            })
+            .collect();
+        let replies = entries
+            .iter()
+            .filter_map(|e| {
+                let id = self.set.get(&e.identifier)?.id.to_string();
+                Some((id, e.llm_output.clone()?))
+            })
+            .collect();
+        if !self.add_run(Source::Replay(path.to_string()), "imported", replies) {
+            return;
+        }
+        if let Some(store) = self.store.clone() {
+            self.save_import(store, path, entries);
+        }
+    }
+
+    /// Saves the current run, just imported from `path`, as a session.
+    fn save_import(&mut self, store: Store, path: &str, entries: Vec<OutputEntry>) {
+        let stem: String = std::path::Path::new(path)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("outputs")
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        let base = format!(
+            "{}-import-{stem}-{}",
+            self.pair.file_stem(),
+            crate::session::time::compact_utc(crate::session::time::now_ms())
+        );
+        let name = unused_name(&store, &base);
+        let report = self.current_run().expect("just added").report.clone();
+        let (pair, file) = (self.pair, std::path::PathBuf::from(path));
+        let saved = {
+            let name = name.clone();
+            self.scoring.with(move |scorer| {
+                crate::session::import::import(
+                    &store, scorer, &name, pair, &file, &entries, &report,
+                )
+                .map(|s| s.records.len())
+                .map_err(|e| e.to_string())
+            })
+        };
+        match saved.and_then(|r| r) {
+            Ok(n) => {
+                if let Status::Info(line) = &mut self.status {
+                    line.push_str(&format!(" · saved as session {name} ({n} records)"));
+                }
+            }
+            Err(e) => self.status = Status::Error(format!("saving the import as a session: {e}")),
         }
     }
 
@@ -707,17 +846,7 @@ impl App {
         let session = match &self.store {
             None => None,
             Some(store) => {
-                let base = plan.default_session_name();
-                let name = (1..)
-                    .map(|n| {
-                        if n == 1 {
-                            base.clone()
-                        } else {
-                            format!("{base}-{n}")
-                        }
-                    })
-                    .find(|n| !store.exists(n))
-                    .expect("an unused name");
+                let name = unused_name(store, &plan.default_session_name());
                 match store.create(plan.session_meta(&name, mode)) {
                     Ok(w) => Some(w),
                     Err(e) => {
@@ -740,10 +869,19 @@ impl App {
                 }
             }
         }
+        let scaffold_fd = plan
+            .scaffold
+            .as_ref()
+            .is_some_and(|s| matches!(s.finish, crate::scaffold::Finish::FastDownward(_)));
+        let planner = ((self.pair.task == Task::TransitionModeling && self.scoring.planner)
+            || scaffold_fd)
+            .then(|| crate::pddl::fast_downward::FastDownward::from_env().ok())
+            .flatten();
         let options = RunOptions {
             session,
             cache_mode: mode,
-            ..RunOptions::default()
+            planner,
+            excluded: self.excluded(),
         };
         let running = runner::start(
             self.runtime.as_ref().expect("started above"),
@@ -809,59 +947,6 @@ impl App {
         self.rerender();
     }
 
-    /// Lists the saved sessions of the pair for choosing one.
-    fn open_picker(&mut self) {
-        let Some(store) = &self.store else {
-            self.status =
-                Status::Error("no session store (runs are not saved in this mode)".into());
-            return;
-        };
-        match store.list() {
-            Err(e) => self.status = Status::Error(e.to_string()),
-            Ok(all) => {
-                let mut sessions: Vec<SessionMeta> = all
-                    .into_iter()
-                    .filter_map(Result::ok)
-                    .filter(|m| m.pair() == self.pair)
-                    .collect();
-                sessions.reverse();
-                if sessions.is_empty() {
-                    self.status = Status::Info(format!(
-                        "no saved session of {} in {}",
-                        self.pair,
-                        store.dir().display()
-                    ));
-                } else {
-                    self.picker = Some(SessionPicker {
-                        sessions,
-                        cursor: 0,
-                    });
-                }
-            }
-        }
-    }
-
-    /// A key while the session picker is open: move, open (Enter), close (Esc).
-    pub fn picker_key(&mut self, key: ratatui::crossterm::event::KeyEvent) {
-        use ratatui::crossterm::event::KeyCode;
-        let Some(p) = self.picker.as_mut() else {
-            return;
-        };
-        match key.code {
-            KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                p.cursor = (p.cursor + 1).min(p.sessions.len().saturating_sub(1))
-            }
-            KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
-            KeyCode::Enter => {
-                let name = p.sessions[p.cursor].name.clone();
-                self.picker = None;
-                self.open_session(&name);
-            }
-            _ => {}
-        }
-    }
-
     /// Loads a saved session as a run (its latest reply per instance, rescored).
     pub fn open_session(&mut self, name: &str) {
         let Some(store) = &self.store else {
@@ -915,6 +1000,8 @@ impl App {
                 InputKind::Filter => self.set_filter(text),
                 InputKind::Jump => self.jump(&text),
                 InputKind::Import => self.import(&text),
+                InputKind::Export => self.export_winner(&text),
+                InputKind::Flag => self.flag_with_note(&text),
             },
             _ => self.input = Some((kind, text)),
         }
@@ -1309,6 +1396,20 @@ impl App {
             .collect::<Vec<_>>()
             .join("\n")
     }
+}
+
+/// `base`, or `base-2`, `base-3`, … : the first name the store does not hold.
+fn unused_name(store: &Store, base: &str) -> String {
+    (1..)
+        .map(|n| {
+            if n == 1 {
+                base.to_string()
+            } else {
+                format!("{base}-{n}")
+            }
+        })
+        .find(|n| !store.exists(n))
+        .expect("an unused name")
 }
 
 /// Two spellings of one template file (relative as scanned, absolute from the watcher).
