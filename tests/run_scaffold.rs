@@ -185,6 +185,14 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
         assert_scored_output(&data, r);
         assert_ne!(r.score.as_ref().unwrap().verdict, Verdict::Excluded);
     }
+    // The session summary scores the converted outputs too.
+    let meta = store.load("llm-pddl").unwrap().meta;
+    let summary = meta.summary.unwrap();
+    let succeeded = records.iter().filter(|r| r.success()).count();
+    println!("llm-pddl gold plans: {succeeded} of 3 succeed; summary {summary:?}");
+    assert_eq!(summary.scored, 3);
+    assert_eq!(summary.succeeded, succeeded);
+    assert!(succeeded > 0, "no gold plan succeeded: {records:#?}");
     // A record written with a scaffold result reads back from JSON the same.
     let line = serde_json::to_string(&records[0]).unwrap();
     let back: SessionRecord = serde_json::from_str(&line).unwrap();
