@@ -187,12 +187,18 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
     }
     // The session summary scores the converted outputs too.
     let meta = store.load("llm-pddl").unwrap().meta;
-    let summary = meta.summary.unwrap();
+    let summary = meta.summary.clone().unwrap();
     let succeeded = records.iter().filter(|r| r.success()).count();
     println!("llm-pddl gold plans: {succeeded} of 3 succeed; summary {summary:?}");
     assert_eq!(summary.scored, 3);
     assert_eq!(summary.succeeded, succeeded);
     assert!(succeeded > 0, "no gold plan succeeded: {records:#?}");
+    // The ablation table tells scaffold runs apart by their finishing.
+    let table = eaiw::session::ablation::Ablation::build(PAIR, std::slice::from_ref(&meta));
+    assert_eq!(
+        table.rows[0].template_label(),
+        "pddl_scaffold [llm-pddl + drop-plugin]"
+    );
     // A record written with a scaffold result reads back from JSON the same.
     let line = serde_json::to_string(&records[0]).unwrap();
     let back: SessionRecord = serde_json::from_str(&line).unwrap();

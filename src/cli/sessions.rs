@@ -183,7 +183,7 @@ fn list(
         for r in &table.rows {
             let mut cells = vec![
                 r.name.clone(),
-                r.template.clone(),
+                r.template_label(),
                 r.model.clone(),
                 format_utc(r.created_ms),
                 format!("{}/{}", r.succeeded, r.scored),

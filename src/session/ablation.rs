@@ -15,6 +15,9 @@ pub struct AblationRow {
     pub name: String,
     pub template: String,
     pub template_sha256: String,
+    /// A scaffold run's finishing path and filters (`fd:astar-hmax + drop-plugin`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scaffold: Option<String>,
     pub model: String,
     pub created_ms: u64,
     pub status: SessionStatus,
@@ -24,6 +27,16 @@ pub struct AblationRow {
     pub excluded: usize,
     pub cost_usd: f64,
     pub metrics: BTreeMap<String, f64>,
+}
+
+impl AblationRow {
+    /// The template, with the scaffold's finishing in brackets for a scaffold run.
+    pub fn template_label(&self) -> String {
+        match &self.scaffold {
+            Some(s) => format!("{} [{s}]", self.template),
+            None => self.template.clone(),
+        }
+    }
 }
 
 /// The sessions of one pair.
@@ -72,6 +85,7 @@ impl Ablation {
                     name: m.name.clone(),
                     template: m.template.name.clone(),
                     template_sha256: m.template.sha256.clone(),
+                    scaffold: m.scaffold.as_ref().map(|s| s.describe()),
                     model: m.model().to_string(),
                     created_ms: m.created_ms,
                     status: m.status,
@@ -105,7 +119,7 @@ impl Ablation {
         let key = |r: &AblationRow| -> (Option<f64>, String) {
             match column {
                 "name" => (None, r.name.clone()),
-                "template" => (None, r.template.clone()),
+                "template" => (None, r.template_label()),
                 "model" => (None, r.model.clone()),
                 "date" => (Some(r.created_ms as f64), String::new()),
                 "cost" => (Some(r.cost_usd), String::new()),

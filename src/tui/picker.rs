@@ -16,7 +16,7 @@ use ratatui::widgets::{Block, Borders, Row, Table, TableState};
 pub fn cell(row: &AblationRow, column: &str) -> String {
     match column {
         "name" => row.name.clone(),
-        "template" => row.template.clone(),
+        "template" => row.template_label(),
         "model" => row.model.clone(),
         "date" => format_utc(row.created_ms),
         "cost" => format!("${:.4}", row.cost_usd),
