@@ -291,7 +291,11 @@ fn redact(screen: &str) -> String {
     let s = time.replace_all(screen, "<time>");
     let s = date.replace_all(&s, "<date>");
     let s = secs.replace_all(&s, "<n> s");
-    tmp.replace_all(&s, "<tmp>").into_owned()
+    let s = tmp.replace_all(&s, "<tmp>");
+    // Column padding follows the longest session name, which gains a `-2`
+    // suffix when two sessions start within one second: pad-independent.
+    let padding = regex::Regex::new(r" {2,}│").unwrap();
+    padding.replace_all(&s, "  │").into_owned()
 }
 
 #[test]
