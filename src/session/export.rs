@@ -170,6 +170,7 @@ pub fn export(
             std::fs::create_dir_all(dir).map_err(SessionError::io(dir))?;
         }
         crate::atomic::write(&path, text.as_bytes()).map_err(SessionError::io(&path))?;
+        written.extend(copy_response_schema(meta, text, &path)?);
         written.push(path);
         job.template_file = Some(rel);
         job.template_sha256 = Some(meta.template.sha256.clone());
@@ -193,6 +194,37 @@ pub fn export(
     crate::atomic::write(out, text.as_bytes()).map_err(SessionError::io(out))?;
     written.push(out.to_path_buf());
     Ok(written)
+}
+
+/// A template's `response_schema` names a file relative to the template: it
+/// is copied from beside the session's template file to beside the pinned
+/// copy, so `batch --config` finds it. `None` when there is none.
+fn copy_response_schema(
+    meta: &SessionMeta,
+    text: &str,
+    pinned: &Path,
+) -> Result<Option<PathBuf>, SessionError> {
+    let Some(file) = &meta.template.file else {
+        return Ok(None);
+    };
+    let front = crate::template::front::parse(file, text).map_err(|e| SessionError::Config {
+        path: PathBuf::from(file),
+        message: e.to_string(),
+    })?;
+    let Some((schema, _)) = front.get("response_schema") else {
+        return Ok(None);
+    };
+    let from = Path::new(file)
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(schema);
+    let to = pinned.parent().unwrap_or(Path::new(".")).join(schema);
+    let bytes = std::fs::read(&from).map_err(SessionError::io(&from))?;
+    if let Some(dir) = to.parent() {
+        std::fs::create_dir_all(dir).map_err(SessionError::io(dir))?;
+    }
+    crate::atomic::write(&to, &bytes).map_err(SessionError::io(&to))?;
+    Ok(Some(to))
 }
 
 #[cfg(test)]
@@ -238,5 +270,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("file changed since export"), "{e}");
+    }
+
+    #[test]
+    fn export_copies_the_response_schema_beside_the_pinned_template() {
+        let dir = tempfile::tempdir().unwrap();
+        let lib = dir.path().join("lib");
+        std::fs::create_dir_all(&lib).unwrap();
+        std::fs::write(lib.join("t5.schema.json"), "{\"type\": \"object\"}").unwrap();
+        let text = "---\nresponse_schema: t5.schema.json\n---\nhello\n".to_string();
+        let file = lib.join("t5.md").display().to_string();
+        let pair = Pair::new(Env::Behavior, Task::GoalInterpretation);
+        let mut meta = SessionMeta::new(
+            "s",
+            pair,
+            Source::Run,
+            TemplateInfo::from_text("t5", Some(file), text, Vec::new()),
+        );
+        meta.provider = Some(ProviderInfo::from_config(&ProviderConfig::ad_hoc(
+            "http://127.0.0.1:9/v1",
+            "m",
+            None,
+        )));
+        let out = dir.path().join("run.toml");
+        let written = export(&meta, &out, "runs/x").unwrap();
+        let copy = dir
+            .path()
+            .join("run.templates/behavior/goal_interpretation/t5.schema.json");
+        assert!(written.contains(&copy), "{written:?}");
+        assert_eq!(
+            std::fs::read_to_string(copy).unwrap(),
+            "{\"type\": \"object\"}"
+        );
+        std::fs::remove_file(lib.join("t5.schema.json")).unwrap();
+        let e = export(&meta, &out, "runs/x").unwrap_err().to_string();
+        assert!(e.contains("t5.schema.json"), "{e}");
     }
 }
