@@ -7,12 +7,13 @@
 //! multiset. The counts are printed; see `templates/README.md` for the list of
 //! exceptions and why.
 //!
-//! The same pass renders every template of the repository's `templates/`
+//! The same pass checks that every variable of each pair's catalog is
+//! computed, and renders every template of the repository's `templates/`
 //! library for every instance of its pair (the variables are the expensive part).
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::template::official::organizers_template;
-use eaiw::template::{Library, Variables};
+use eaiw::template::{Library, Variables, catalog};
 
 fn normalized(text: &str) -> Vec<String> {
     let mut lines: Vec<String> = text
@@ -84,6 +85,14 @@ fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>
     let mut fixed_texts: Vec<(Vec<String>, usize)> = Vec::new();
     for inst in set.iter() {
         let v = vars.compute(inst).expect("variables compute");
+        for spec in catalog(pair) {
+            assert!(
+                v.get(spec.name).is_some(),
+                "{pair} {}: the catalog's `{}` is not computed",
+                inst.id,
+                spec.name
+            );
+        }
         for (k, t) in ours_lib.iter().enumerate() {
             t.render(&inst.id.to_string(), &v)
                 .unwrap_or_else(|e| panic!("{}: {e}", t.file));

@@ -157,21 +157,6 @@ const VH_AS: &[VarSpec] = &[
         false,
         "JSON list of {id, name, properties, initial_states} of the relevant objects",
     ),
-    v(
-        "scaffold_domain",
-        false,
-        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
-    ),
-    v(
-        "scaffold_problem",
-        false,
-        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
-    ),
-    v(
-        "scaffold_notes",
-        false,
-        "what the draft problem could not express, one per line, or `None`",
-    ),
 ];
 
 const VH_TM: &[VarSpec] = &[
@@ -230,43 +215,17 @@ const BH_SD: &[VarSpec] = &[
     v(
         "relevant_objects",
         true,
-        "`{'name': …, 'category': …}` per object, TL names (read from the package's prompt)",
+        "`{'name': …, 'category': …}` per object, TL names, from the BDDL problem and the name mapping",
     ),
     v(
         "initial_states",
         true,
-        "initial states as TL expressions `pred(a, b)` (read from the package's prompt)",
+        "initial states as TL expressions `pred(a, b)`, from the BDDL problem and the name mapping",
     ),
     v(
         "goal_states",
         true,
-        "goal states as TL expressions (read from the package's prompt)",
-    ),
-    v(
-        "bddl_objects",
-        false,
-        "`name - category` per object of the BDDL problem",
-    ),
-    v(
-        "bddl_initial",
-        false,
-        "the BDDL :init literals, one per line",
-    ),
-    v("bddl_goal", false, "the BDDL :goal section, verbatim"),
-    v(
-        "scaffold_domain",
-        false,
-        "the PDDL scaffold's draft domain (ours, assets/pddl/)",
-    ),
-    v(
-        "scaffold_problem",
-        false,
-        "the PDDL scaffold's draft problem of the instance (objects, init, goal)",
-    ),
-    v(
-        "scaffold_notes",
-        false,
-        "what the draft problem could not express, one per line, or `None`",
+        "goal states as TL expressions, from the BDDL problem and the name mapping",
     ),
 ];
 
@@ -274,18 +233,22 @@ const BH_AS: &[VarSpec] = &[
     v(
         "init_state",
         true,
-        "initial literals as Python lists, iGibson names (read from the package's prompt)",
+        "initial literals as Python lists, iGibson names, from the BDDL problem and the name mapping",
     ),
     v(
         "target_state",
         true,
-        "goal terms as Python lists, iGibson names (read from the package's prompt)",
+        "goal terms as Python lists, iGibson names, from the BDDL problem and the name mapping",
     ),
     v(
         "obj_list",
         true,
-        "`{'name': …, 'category': …}` per interactable object (read from the package's prompt)",
+        "`{'name': …, 'category': …}` per interactable object, from the BDDL problem and the name mapping",
     ),
+];
+
+/// The BDDL views of BEHAVIOR subgoal decomposition and action sequencing.
+const BH_BDDL: &[VarSpec] = &[
     v(
         "bddl_objects",
         false,
@@ -297,6 +260,10 @@ const BH_AS: &[VarSpec] = &[
         "the BDDL :init literals, one per line",
     ),
     v("bddl_goal", false, "the BDDL :goal section, verbatim"),
+];
+
+/// The PDDL scaffold's drafts, for both action-sequencing pairs.
+const SCAFFOLD: &[VarSpec] = &[
     v(
         "scaffold_domain",
         false,
@@ -359,7 +326,18 @@ pub fn catalog(pair: Pair) -> Vec<VarSpec> {
         (Env::Behavior, Task::ActionSequencing) => BH_AS,
         (Env::Behavior, Task::TransitionModeling) => BH_TM,
     };
-    COMMON.iter().chain(own).copied().collect()
+    let shared: &[&[VarSpec]] = match (pair.env, pair.task) {
+        (Env::VirtualHome, Task::ActionSequencing) => &[SCAFFOLD],
+        (Env::Behavior, Task::SubgoalDecomposition) => &[BH_BDDL],
+        (Env::Behavior, Task::ActionSequencing) => &[BH_BDDL, SCAFFOLD],
+        _ => &[],
+    };
+    COMMON
+        .iter()
+        .chain(own)
+        .chain(shared.iter().copied().flatten())
+        .copied()
+        .collect()
 }
 
 /// The names of [`catalog`].
