@@ -170,12 +170,13 @@ pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'stat
 }
 
 #[cfg(test)]
-mod tests {
+pub(in crate::tui) mod tests {
     use super::*;
     use crate::task::record::ItemDiff;
     use serde_json::json;
 
-    fn plain(lines: &[Line]) -> String {
+    /// The text of rendered lines, one per line (shared by the view tests).
+    pub(in crate::tui) fn plain(lines: &[Line]) -> String {
         lines
             .iter()
             .map(|l| {

@@ -214,21 +214,9 @@ pub fn lines(r: &ScaffoldResult) -> Vec<Line<'static>> {
 mod tests {
     use super::*;
     use crate::scaffold::{Draft, EaiNames, Filter, Finish, finish};
+    use crate::tui::inspect::tests::plain;
     use std::collections::BTreeMap;
     use std::time::Duration;
-
-    fn text(lines: &[Line<'static>]) -> String {
-        lines
-            .iter()
-            .map(|l| {
-                l.spans
-                    .iter()
-                    .map(|s| s.content.as_ref())
-                    .collect::<String>()
-            })
-            .collect::<Vec<_>>()
-            .join("\n")
-    }
 
     #[test]
     fn shows_the_plan_its_validation_conversion_filters_and_file_diffs() {
@@ -255,7 +243,7 @@ mod tests {
             None,
             Duration::from_secs(1),
         );
-        let t = text(&lines(&r));
+        let t = plain(&lines(&r));
         assert!(t.contains("finish llm-pddl · filters drop-plugin"), "{t}");
         assert!(t.contains("1 ✓ (switchon tv_410)"), "{t}");
         assert!(t.contains("(walk tv_410) → [WALK] <tv> (410)"), "{t}");
