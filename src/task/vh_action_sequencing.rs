@@ -395,6 +395,9 @@ fn simulate(inst: &AsInstance, lines: &[String], r: &mut InstanceResult) {
                 });
                 done.push(line);
                 history.push(change);
+                // The official loop records `env_state.to_dict()` after each
+                // executed step, which changes the sets' iteration order.
+                state.to_dict_py();
             }
             Err((code, messages)) => {
                 r.steps.push(Step {

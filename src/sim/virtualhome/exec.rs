@@ -149,12 +149,14 @@ impl Ctx<'_> {
                 .any(|f| s.has(f, Rel::Facing, n))
     }
 
-    /// `_get_room_node`. A cyclic INSIDE chain (an endless loop in Python) gives `None`.
+    /// `_get_room_node`, in the official iteration order (the first room of
+    /// several, the first container of a chain). A cyclic INSIDE chain (an
+    /// endless loop in Python) gives `None`.
     fn room(&self, s: &VhState, n: u32) -> Option<u32> {
         if self.scene.is_room(n) {
             return Some(n);
         }
-        let inside: Vec<u32> = s.targets(n, Rel::Inside).collect();
+        let inside = s.targets_py(n, Rel::Inside);
         if inside.len() > 1 {
             return inside.into_iter().find(|&i| self.scene.is_room(i));
         }
@@ -168,7 +170,7 @@ impl Ctx<'_> {
             if steps > self.scene.node_ids().len() {
                 return None;
             }
-            cur = s.targets(i, Rel::Inside).next();
+            cur = s.targets_py(i, Rel::Inside).first().copied();
         }
         None
     }
@@ -572,6 +574,7 @@ pub fn execute(
         )),
     };
     let effect = plan?;
+    state.copy_for_change();
     apply(&cx, state, effect);
     Ok(state.take_change(scene))
 }
@@ -656,8 +659,8 @@ fn walk(cx: &Ctx, s: &VhState, n: u32) -> Result<Effect, Failure> {
             ..Failure::default()
         });
     };
-    let mut held: Vec<u32> = s.targets(cx.c, Rel::HoldsLh).collect();
-    held.extend(s.targets(cx.c, Rel::HoldsRh));
+    let mut held = s.targets_py(cx.c, Rel::HoldsLh);
+    held.extend(s.targets_py(cx.c, Rel::HoldsRh));
     Ok(Effect::Walk {
         node: n,
         room,
@@ -716,10 +719,12 @@ fn grab(cx: &Ctx, s: &VhState, n: u32) -> Result<Effect, Failure> {
     cx.need_close(s, n)?;
     cx.need_not_inside_closed(s, n)?;
     let hand = cx.free_hand(s).ok_or_else(|| Failure::no_free_hand(cx.c))?;
+    // `_find_first_node_from`: the first non-room target in CPython's set order.
     let from = [Rel::On, Rel::Inside, Rel::Close]
         .into_iter()
         .find_map(|r| {
-            s.targets(n, r)
+            s.targets_py(n, r)
+                .into_iter()
                 .find(|&t| !cx.scene.is_room(t))
                 .map(|t| (t, r))
         });
@@ -902,14 +907,14 @@ fn apply(cx: &Ctx, s: &mut VhState, effect: Effect) {
             s.delete_with_any(scene, c, &[Rel::Inside, Rel::Close, Rel::Facing], true);
             s.add(c, Rel::Inside, room);
             if room != node {
-                let boxes: Vec<u32> = s
-                    .targets(node, Rel::Inside)
-                    .filter(|&b| !scene.is_room(b))
-                    .collect();
-                for b in boxes {
-                    s.add_both(c, Rel::Close, b);
+                // BoxObjectNode(node)
+                for b in s.nodes_from_py(node, Rel::Inside) {
+                    if !scene.is_room(b) {
+                        s.add_both(c, Rel::Close, b);
+                    }
                 }
-                for &b in scene.node_ids() {
+                // BodyNode()
+                for b in s.node_order_py(scene) {
                     if scene.has_prop(b, Prop::BodyPart) {
                         s.add_both(c, Rel::Close, b);
                     }
@@ -924,16 +929,15 @@ fn apply(cx: &Ctx, s: &mut VhState, effect: Effect) {
                 s.add(h, Rel::Inside, old_room);
             }
             if scene.has_prop(node, Prop::CanOpen) {
-                let inside: Vec<u32> = s
-                    .sources(node, Rel::Inside)
-                    .filter(|&x| scene.contains(x))
-                    .collect();
-                for x in inside {
-                    s.add_both(c, Rel::Close, x);
+                // ObjectInsideNode(node): `get_nodes_from(n, INSIDE)` for every node.
+                for x in s.node_order_py(scene) {
+                    if s.nodes_from_py(x, Rel::Inside).contains(&node) {
+                        s.add_both(c, Rel::Close, x);
+                    }
                 }
             }
-            let surfaces: Vec<u32> = s.targets(node, Rel::On).collect();
-            for x in surfaces {
+            // SurfaceObjectNode(node)
+            for x in s.nodes_from_py(node, Rel::On) {
                 s.add_both(c, Rel::Close, x);
             }
         }
@@ -943,8 +947,8 @@ fn apply(cx: &Ctx, s: &mut VhState, effect: Effect) {
         }
         Effect::Sit(n) => {
             s.add(c, Rel::On, n);
-            let facing: Vec<u32> = s.targets(n, Rel::Facing).collect();
-            for f in facing {
+            // RelationFrom(node, FACING)
+            for f in s.nodes_from_py(n, Rel::Facing) {
                 s.add(c, Rel::Facing, f);
             }
             s.change_states(scene, c, &[St::Lying], &[St::Sitting]);

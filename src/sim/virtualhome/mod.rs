@@ -6,6 +6,7 @@
 
 mod checker;
 mod exec;
+mod py_order;
 mod script;
 mod state;
 mod types;

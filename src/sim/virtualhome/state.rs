@@ -3,12 +3,16 @@
 //!
 //! The official `EnvironmentState` is an overlay over the initial graph whose
 //! visible content is plain set semantics; this port keeps a full copy of the
-//! relation sets instead, so a state is cheap to clone and to compare.
+//! relation sets instead, so a state is cheap to clone and to compare, plus
+//! the overlay's CPython iteration order ([`super::py_order`]) wherever the
+//! official code's result depends on it.
 
+use super::py_order::{BaseOrder, PyOrder};
 use super::types::{Prop, Rel, St};
 use crate::data::SceneGraph;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Why a graph cannot be loaded (the official loader raises `KeyError`).
@@ -48,7 +52,7 @@ pub struct Scene {
 }
 
 /// The mutable part of a simulation state.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct VhState {
     states: Vec<u32>,
     out: HashMap<(u32, Rel), BTreeSet<u32>>,
@@ -56,6 +60,7 @@ pub struct VhState {
     /// `executor_data[(GRAB, id)]`: where a grabbed object came from.
     grabbed_from: BTreeMap<u32, (u32, Rel)>,
     log: Vec<Op>,
+    order: PyOrder,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -145,12 +150,14 @@ impl Scene {
             }
             states.push(s);
         }
+        let mut base = BaseOrder::default();
         let mut initial = VhState {
             states,
             out: HashMap::new(),
             inc: HashMap::new(),
             grabbed_from: BTreeMap::new(),
             log: Vec::new(),
+            order: PyOrder::new(Arc::new(BaseOrder::default())),
         };
         for e in &graph.edges {
             let bad = |problem| SceneError::BadEdge {
@@ -164,7 +171,9 @@ impl Scene {
                 return Err(bad("target is not a node"));
             }
             initial.insert_raw(e.from_id, rel, e.to_id);
+            base.push(e.from_id, rel, e.to_id);
         }
+        initial.order = PyOrder::new(Arc::new(base));
         let char_id = ids
             .iter()
             .zip(&class)
@@ -275,7 +284,9 @@ impl VhState {
         self.states(scene, id).is_some_and(|m| m & s.bit() != 0)
     }
 
+    /// `add_edge`: the content, and the overlay's order.
     pub(crate) fn add(&mut self, from: u32, rel: Rel, to: u32) {
+        self.order.add_edge(from, rel, to);
         if self.insert_raw(from, rel, to) {
             self.log.push(Op::Edge {
                 from,
@@ -291,7 +302,9 @@ impl VhState {
         self.add(b, rel, a);
     }
 
+    /// `delete_edge`: the content, and the overlay's order.
     pub(crate) fn delete(&mut self, from: u32, rel: Rel, to: u32) {
+        self.order.delete_edge(from, rel, to);
         if self.remove_raw(from, rel, to) {
             self.log.push(Op::Edge {
                 from,
@@ -325,7 +338,9 @@ impl VhState {
         }
     }
 
+    /// `ChangeNode`: the node's states, and its place in `get_nodes()`.
     pub(crate) fn change_states(&mut self, scene: &Scene, id: u32, remove: &[St], add: &[St]) {
+        self.order.change_node(id);
         if let Some(idx) = scene.idx(id) {
             let was = self.states[idx];
             let mut now = was;
@@ -340,6 +355,34 @@ impl VhState {
                 self.states[idx] = now;
             }
         }
+    }
+
+    /// Targets of `from --rel-->` in the official iteration order, as a
+    /// check sees them (`get_nodes_from` in an executor's preconditions).
+    pub(crate) fn targets_py(&self, from: u32, rel: Rel) -> Vec<u32> {
+        self.order.peek(from, rel)
+    }
+
+    /// Targets of `from --rel-->` in the official order, updating the
+    /// overlay as `get_nodes_from` does inside `change_state`'s changers.
+    pub(crate) fn nodes_from_py(&mut self, from: u32, rel: Rel) -> Vec<u32> {
+        self.order.nodes_from(from, rel)
+    }
+
+    /// `state.get_nodes()`: node ids in the official order.
+    pub(crate) fn node_order_py(&self, scene: &Scene) -> Vec<u32> {
+        self.order.node_order(scene.node_ids())
+    }
+
+    /// `change_state`'s deep copy of the overlay, before the changers run.
+    pub(crate) fn copy_for_change(&mut self) {
+        self.order.deep_copy();
+    }
+
+    /// `state.to_dict()`, which the official evaluation loop calls after
+    /// every executed step (it refreshes every stored set's order).
+    pub fn to_dict_py(&mut self) {
+        self.order.to_dict();
     }
 
     pub(crate) fn grabbed_from(&self, id: u32) -> Option<(u32, Rel)> {
