@@ -30,18 +30,21 @@ BINARY = ["ontop", "inside", "nextto", "under", "touching", "onfloor", "attached
 COUNTS = ["num_satisfied_conditions", "num_unsatisfied_conditions", "num_false_positive_conditions", "num_predicted_conditions"]
 
 
+def inner_of(c):
+    """The predicate list of a condition (`["not", [...]]` or a flat one)."""
+    return c[1] if c[0] == "not" and isinstance(c[1], list) else c
+
+
 def objects_of(conds):
     out = set()
     for c in conds:
-        inner = c[1] if c[0] == "not" else c
-        out.update(x for x in inner[1:] if isinstance(x, str))
+        out.update(x for x in inner_of(c)[1:] if isinstance(x, str))
     return sorted(out)
 
 
 def split(conds):
     def is_node(c):
-        inner = c[1] if c[0] == "not" and isinstance(c[1], list) else c
-        return len(inner) == 2
+        return len(inner_of(c)) == 2
     return {"node goals": [c for c in conds if is_node(c)], "edge goals": [c for c in conds if not is_node(c)]}
 
 
@@ -75,27 +78,24 @@ class Gen:
         elif k in (2, 3):
             cs.insert(r.randrange(len(cs) + 1), self.cond())
         elif k == 4 and cs:
-            c = r.choice(cs)
-            inner = c[1] if c[0] == "not" else c
-            inner[r.randrange(1, len(inner))] = self.obj()
+            inner = inner_of(r.choice(cs))
+            if len(inner) > 1:
+                inner[r.randrange(1, len(inner))] = self.obj()
         elif k == 5 and cs:
-            c = r.choice(cs)
-            inner = c[1] if c[0] == "not" else c
+            inner = inner_of(r.choice(cs))
             inner[0] = r.choice(UNARY if len(inner) == 2 else BINARY)
         elif k == 6 and cs:
-            c = r.choice(cs)
-            inner = c[1] if c[0] == "not" else c
+            inner = inner_of(r.choice(cs))
             inner[0] = r.choice([inner[0].upper(), inner[0].capitalize(), "ToggledOn", inner[0] + "_x"])
         elif k == 7 and cs:
             i = r.randrange(len(cs))
             c = cs[i]
-            if c[0] == "not":
+            if c[0] == "not" and isinstance(c[1], list):
                 cs[i] = c[1] if r.random() < 0.7 else ["not"] + c[1]
             else:
                 cs[i] = ["not", c] if r.random() < 0.7 else ["NOT", c]
         elif k == 8 and cs:
-            c = r.choice(cs)
-            inner = c[1] if c[0] == "not" else c
+            inner = inner_of(r.choice(cs))
             if len(inner) > 2 and r.random() < 0.5:
                 inner.pop()
             else:

@@ -81,8 +81,8 @@ class Gen:
             goals.append(dict(r.choice(goals)))
         elif k in (2, 3):
             goals.insert(r.randrange(len(goals) + 1), self.goal(kind))
-        elif k == 4 and goals:
-            g = r.choice(goals)
+        elif k == 4 and any(goals):
+            g = r.choice([g for g in goals if g])
             key = r.choice(list(g))
             if key in ("name", "from_name", "to_name"):
                 g[key] = self.name()
@@ -92,8 +92,8 @@ class Gen:
                 g[key] = r.choice(RELATIONS)
             else:
                 g[key] = self.goal(kind)["action"]
-        elif k == 5 and goals:
-            g = r.choice(goals)
+        elif k == 5 and any(goals):
+            g = r.choice([g for g in goals if g])
             key = r.choice(list(g))
             v = g.pop(key)
             if r.random() < 0.5:

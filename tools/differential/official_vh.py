@@ -33,8 +33,9 @@ dicts (plain dicts and lists of ints and strings). By default the harness
 gives `evaluate_results` a `copy` whose `deepcopy` round-trips such values
 through `marshal` (same values, same order) and hands everything else (the
 `EnvironmentState` objects, whose set layout matters) to `copy.deepcopy`.
-It also keeps each instance's parsed scene-graph file in memory (every
-reply still gets a fresh `EnvironmentGraph` and planner, built from a copy).
+It also keeps each instance's parsed scene-graph file in memory, and (action
+sequencing) each instance's planner: the loop only reassigns the planner's
+`env_state` (reset to the untouched `init_state` before every simulation).
 `--exact-copies` turns both off; `run.sh` checks on a sample that both ways
 give byte-identical decisions before a long run.
 """
@@ -181,6 +182,20 @@ def cache_scene_files():
 PARSERS = {"action_sequencing": parse_as_log, "goal_interpretation": parse_gi_log}
 
 
+def cache_planners(module):
+    """One `construct_planner` result per instance for action sequencing."""
+    build = module.construct_planner
+    cache = {}
+
+    def construct(*args, **kwargs):
+        key = (kwargs.get("scenegraph_id"), kwargs.get("script_id"), kwargs.get("dataset_root"))
+        if key not in cache:
+            cache[key] = build(*args, **kwargs)
+        return cache[key]
+
+    module.construct_planner = construct
+
+
 def run_chunk(task, items, workdir):
     """Runs the official evaluator once over `items`; returns (decisions, crash message or None)."""
     module = sys.modules[MODULES[task]]
@@ -234,6 +249,8 @@ def main():
     if not a.exact_copies:
         module.copy = FastCopy
         cache_scene_files()
+        if a.task == "action_sequencing":
+            cache_planners(module)
 
     items = [json.loads(l) for l in open(a.replies) if l.strip()]
     done = 0
@@ -245,8 +262,8 @@ def main():
             chunk = items[k:k + a.chunk]
             decisions, crash = run_chunk(a.task, chunk, os.path.join(tmp, str(k)))
             if crash is not None:
-                # the last started reply raised: its decision is the crash
-                decisions[-1]["official"]["crash"] = crash
+                # the last started reply raised: its decision is the crash alone
+                decisions[-1]["official"] = {"crash": crash}
             for d in decisions:
                 out.write(json.dumps(d) + "\n")
             out.flush()
