@@ -7,6 +7,7 @@ pub mod cli;
 pub mod data;
 pub mod llm;
 pub mod pddl;
+pub mod postprocess;
 pub mod py;
 pub mod run;
 pub mod scaffold;

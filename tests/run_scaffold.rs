@@ -197,7 +197,7 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
     let table = eaiw::session::ablation::Ablation::build(PAIR, std::slice::from_ref(&meta));
     assert_eq!(
         table.rows[0].template_label(),
-        "pddl_scaffold [llm-pddl + drop-plugin]"
+        "pddl_scaffold [llm-pddl + drop_plugin]"
     );
     // A record written with a scaffold result reads back from JSON the same.
     let line = serde_json::to_string(&records[0]).unwrap();
@@ -212,7 +212,7 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
     );
     let tab: Vec<String> = tab.iter().map(|l| l.to_string()).collect();
     assert!(
-        tab[0].contains("finish llm-pddl · filters drop-plugin"),
+        tab[0].contains("finish llm-pddl · filters drop_plugin"),
         "{tab:?}"
     );
     assert!(
@@ -226,7 +226,7 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
     export(&session.meta, &out, "runs/x").unwrap();
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("finish = \"llm-pddl\""), "{text}");
-    assert!(text.contains("drop-plugin"), "{text}");
+    assert!(text.contains("drop_plugin"), "{text}");
     let config = BatchConfig::read(&out).unwrap();
     assert_eq!(config.pairs[0].scaffold.as_ref(), Some(&settings));
 }
@@ -320,7 +320,7 @@ fn batch_flags_and_export_config_carry_the_scaffold_settings() {
     #[rustfmt::skip]
     eaiw(&["batch", "--env", "virtualhome", "--task", "action_sequencing", "--template", "pddl_scaffold",
         "--provider", "mock", "--ids", &ids, "--out", "out1", "--session", "s1",
-        "--scaffold-finish", "llm-pddl", "--scaffold-filter", "drop-plugin"]);
+        "--scaffold-finish", "llm-pddl", "--scaffold-filter", "drop_plugin"]);
     let store = Store::new(w.join("sessions"));
     let s1 = store.load("s1").unwrap();
     let want = Settings::new(Finish::LlmPddl, vec![Filter::DropPlugin]);

@@ -384,7 +384,7 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
         let format_errors = scored.iter().filter(|r| r.format_error().is_some()).count();
         let m = bh_summarize(&scored.iter().collect::<Vec<_>>());
         println!(
-            "  BEHAVIOR symbolic simulator (drop-navigation): {} demos, format errors {format_errors}, task SR {}, exec SR {}",
+            "  BEHAVIOR symbolic simulator (drop_navigation): {} demos, format errors {format_errors}, task SR {}, exec SR {}",
             scored.len(),
             m["goal_evaluation"]["task_success_rate"],
             m["trajectory_evaluation"]["execution_success_rate"],

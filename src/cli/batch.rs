@@ -6,12 +6,13 @@
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
 use super::runner::{
-    Display, choose, connect, execute, parse_cache_mode, planner_for, provider_config,
-    summary_lines,
+    Display, choose, connect, execute, parse_cache_mode, planner_for, postprocess_steps,
+    provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
 use crate::data::{EaiData, Pair};
 use crate::llm::{CacheMode, ProviderConfig};
+use crate::postprocess::Step;
 use crate::run::{RunOptions, RunPlan};
 use crate::session::export::{BatchConfig, PairJob};
 use crate::session::meta::sha256_hex;
@@ -31,6 +32,8 @@ struct Job {
     session: Option<String>,
     /// Scaffold settings that override the template's default.
     scaffold: Option<crate::scaffold::Settings>,
+    /// Post-processing steps that override the template's default.
+    postprocess: Option<Vec<Step>>,
 }
 
 pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
@@ -80,6 +83,7 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         ids: args.ids.clone(),
         session: args.session.clone(),
         scaffold: args.scaffold.settings(env)?,
+        postprocess: postprocess_steps(args.postprocess.as_ref())?,
     };
     Ok((
         provider_config(&args.provider)?,
@@ -116,6 +120,9 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
         if let Some(s) = args.scaffold.settings(job.env)? {
             resolved.scaffold = Some(s);
         }
+        if let Some(steps) = postprocess_steps(args.postprocess.as_ref())? {
+            resolved.postprocess = Some(steps);
+        }
         jobs.push(resolved);
     }
     Ok((provider, mode, dir, jobs))
@@ -149,6 +156,7 @@ fn resolve_job(
         ids: job.ids.clone(),
         session: job.session.clone(),
         scaffold: job.scaffold.clone(),
+        postprocess: job.postprocess.clone(),
     })
 }
 
@@ -165,6 +173,12 @@ fn default_name(plan: &RunPlan, dir: &Path) -> String {
     );
     if let Some(s) = &plan.scaffold {
         key.push_str(&format!("\nscaffold {}", s.describe()));
+    }
+    if !plan.postprocess.is_empty() {
+        key.push_str(&format!(
+            "\npostprocess {}",
+            crate::postprocess::describe(&plan.postprocess)
+        ));
     }
     let template: String = plan
         .template
@@ -199,6 +213,9 @@ fn run_job(
     let mut plan = RunPlan::build(data, job.pair, &job.template, &job.choice, config, &job.ids)?;
     if job.scaffold.is_some() {
         plan = plan.with_scaffold(job.scaffold.clone())?;
+    }
+    if let Some(steps) = job.postprocess {
+        plan = plan.with_postprocess(steps);
     }
     let name = job
         .session
@@ -299,6 +316,13 @@ fn check_same(
             plan.scaffold
                 .as_ref()
                 .map_or("none".into(), |s| s.describe()),
+        )));
+    }
+    if meta.postprocess != plan.postprocess {
+        return Err(Failure::input(format!(
+            "session {name} exists but post-processed its replies another way ({} there, {} now); name a new one with --session (or `session =` in the config)",
+            crate::postprocess::describe(&meta.postprocess),
+            crate::postprocess::describe(&plan.postprocess),
         )));
     }
     Ok(())

@@ -1,15 +1,51 @@
 //! `eaiw eval`: scores an outputs file with the official evaluator's parsing
 //! and metrics (`docs/CLI.md` gives the JSON shape); with `--session NAME`
 //! it also saves the scored file as a session (an import), so any outputs
-//! file joins the ablation table.
+//! file joins the ablation table. `--postprocess STEP,…` applies the
+//! post-processing steps to each `llm_output` first (an import records the raw
+//! text and each step's change).
 
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
 use crate::pddl::fast_downward::FastDownward;
-use crate::task::outputs::read_outputs;
+use crate::postprocess::Step;
+use crate::task::outputs::{OutputEntry, read_outputs};
 use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
 use std::io::Write;
+
+/// The entries with `steps` applied to each `llm_output` (a note on stderr
+/// says how many each step changed).
+fn postprocessed(pair: Pair, steps: &[Step], raw: &[OutputEntry]) -> Vec<OutputEntry> {
+    if steps.is_empty() {
+        return raw.to_vec();
+    }
+    let mut changed = vec![0usize; steps.len()];
+    let entries = raw
+        .iter()
+        .map(|e| OutputEntry {
+            identifier: e.identifier.clone(),
+            llm_output: e.llm_output.as_ref().map(|text| {
+                let p = crate::postprocess::apply(steps, pair, text);
+                for (n, s) in changed.iter_mut().zip(&p.steps) {
+                    *n += usize::from(s.change.is_some());
+                }
+                p.output
+            }),
+        })
+        .collect();
+    let counts: Vec<String> = steps
+        .iter()
+        .zip(&changed)
+        .map(|(s, n)| format!("{} {n}", s.name()))
+        .collect();
+    eprintln!(
+        "post-processing changed, of {} outputs: {}",
+        raw.len(),
+        counts.join(", ")
+    );
+    entries
+}
 
 pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
@@ -24,7 +60,10 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             .into());
         }
     }
-    let entries = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
+    let steps = crate::postprocess::Step::parse_list(&args.postprocess)
+        .map_err(|e| Failure::input(format!("--postprocess: {e}")))?;
+    let raw = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
+    let entries = postprocessed(pair, &steps, &raw);
     let data = EaiData::open_cached()?;
     let planner = match pair.task {
         Task::TransitionModeling => {
@@ -45,7 +84,8 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             name,
             pair,
             &args.outputs,
-            &entries,
+            &raw,
+            &steps,
             &report,
         )?;
         eprintln!(

@@ -164,6 +164,11 @@ pub struct EvalArgs {
     /// Also save the scored file as a session of this name (an import)
     #[arg(long)]
     pub session: Option<String>,
+    /// Post-process each `llm_output` before scoring, in order (comma-separated:
+    /// strip_reasoning, extract_json, repair_json, canonical_actions, drop_plugin,
+    /// drop_navigation)
+    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
+    pub postprocess: Vec<String>,
     #[command(flatten)]
     pub store: StoreArgs,
 }
@@ -225,6 +230,11 @@ pub struct RunArgs {
     /// The session's name (default `<env>_<task>-<template>-<UTC time>`)
     #[arg(long)]
     pub session: Option<String>,
+    /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
+    /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
+    /// `none`); default: the template's `postprocess:`
+    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
+    pub postprocess: Option<Vec<String>>,
     #[command(flatten)]
     pub scaffold: scaffold_opts::ScaffoldArgs,
     #[command(flatten)]
@@ -258,6 +268,11 @@ pub struct BatchArgs {
     /// The session to write and resume (default derived from template, provider and instances)
     #[arg(long, conflicts_with = "config")]
     pub session: Option<String>,
+    /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
+    /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
+    /// `none`); default: the template's `postprocess:`
+    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
+    pub postprocess: Option<Vec<String>>,
     #[command(flatten)]
     pub scaffold: scaffold_opts::ScaffoldArgs,
     #[command(flatten)]

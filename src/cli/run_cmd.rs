@@ -2,7 +2,8 @@
 //! finished instance, saved as a session.
 
 use super::runner::{
-    Display, choose, connect, execute, planner_for, provider_config, summary_lines,
+    Display, choose, connect, execute, planner_for, postprocess_steps, provider_config,
+    summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
@@ -45,6 +46,9 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let mut plan = RunPlan::build(&data, pair, &args.template, &choice, &config, &ids)?;
     if let Some(s) = args.scaffold.settings(pair.env)? {
         plan = plan.with_scaffold(Some(s))?;
+    }
+    if let Some(steps) = postprocess_steps(args.postprocess.as_ref())? {
+        plan = plan.with_postprocess(steps);
     }
     let mode = args.cache.mode();
     let name = args

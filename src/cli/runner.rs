@@ -89,6 +89,17 @@ pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
     }
 }
 
+/// The steps `--postprocess` names (`None` without the flag: the template's default).
+pub fn postprocess_steps(
+    arg: Option<&Vec<String>>,
+) -> Result<Option<Vec<crate::postprocess::Step>>, Failure> {
+    arg.map(|items| {
+        crate::postprocess::Step::parse_list(items)
+            .map_err(|e| Failure::input(format!("--postprocess: {e}")))
+    })
+    .transpose()
+}
+
 /// The planner a run needs: transition modeling's scoring, or a scaffold
 /// run that finishes with Fast Downward.
 pub fn planner_for(

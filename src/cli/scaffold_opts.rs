@@ -11,8 +11,8 @@ pub struct ScaffoldArgs {
     /// Finish replies with the PDDL scaffold: llm-pddl, fd (= fd:astar-hmax), fd:astar-blind, fd:lama-first
     #[arg(long, value_name = "PATH")]
     pub scaffold_finish: Option<String>,
-    /// The scaffold's post-filters (comma-separated: drop-plugin, drop-navigation; `none`);
-    /// default: drop-navigation for BEHAVIOR, none for VirtualHome
+    /// The scaffold's post-filters (comma-separated: drop_plugin, drop_navigation; `none`);
+    /// default: drop_navigation for BEHAVIOR, none for VirtualHome
     #[arg(
         long,
         value_name = "NAME,...",

@@ -126,6 +126,7 @@ impl RunPlan {
         meta.cache_mode = cache_mode.map(|m| cache_mode_name(m).to_string());
         meta.instances = self.instance_ids();
         meta.scaffold = self.scaffold.clone();
+        meta.postprocess = self.postprocess.clone();
         meta
     }
 
@@ -189,6 +190,7 @@ async fn drive(
         data,
         plan.pair,
         plan.scaffold.clone(),
+        plan.postprocess.clone(),
         options,
         tx.clone(),
         Arc::clone(&progress),

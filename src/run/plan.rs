@@ -1,12 +1,14 @@
 //! What a run will do: the template rendered for each chosen instance into a
 //! chat request (system + user messages, the provider's parameters, a
 //! `response_format` when the template names a response schema), each with
-//! the hash of its messages, plus the instances that failed to render.
+//! the hash of its messages, plus the instances that failed to render, and
+//! how replies are finished before scoring (scaffold, post-processing).
 
 use super::error::RunError;
 use crate::data::{EAI_EVAL_VERSION, EaiData, Instance, Pair};
 use crate::llm::cache::canonical_json;
 use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
+use crate::postprocess::Step;
 use crate::scaffold::Settings;
 use crate::session::meta::sha256_hex;
 use crate::session::{ProviderInfo, TemplateInfo};
@@ -46,6 +48,10 @@ pub struct RunPlan {
     /// When set, each reply is finished by the PDDL scaffold before scoring
     /// (the template's `scaffold:` default; `with_scaffold` overrides it).
     pub scaffold: Option<Settings>,
+    /// The post-processing steps applied to each reply (after the scaffold,
+    /// if any) before scoring: the template's `postprocess:` default;
+    /// `with_postprocess` overrides it.
+    pub postprocess: Vec<Step>,
 }
 
 impl RunPlan {
@@ -96,6 +102,7 @@ impl RunPlan {
             items,
             render_failures,
             scaffold: template_scaffold(choice),
+            postprocess: template_postprocess(choice),
         })
     }
 
@@ -136,6 +143,7 @@ impl RunPlan {
             items,
             render_failures,
             scaffold: template_scaffold(choice),
+            postprocess: template_postprocess(choice),
         })
     }
 
@@ -152,6 +160,12 @@ impl RunPlan {
         }
         self.scaffold = settings;
         Ok(self)
+    }
+
+    /// Applies `steps` to the replies, whatever the template says.
+    pub fn with_postprocess(mut self, steps: Vec<Step>) -> RunPlan {
+        self.postprocess = steps;
+        self
     }
 
     /// Every planned instance (rendered or not), challenge form, in order.
@@ -188,6 +202,14 @@ fn template_scaffold(choice: &Choice) -> Option<Settings> {
     }
 }
 
+/// The template's post-processing default.
+fn template_postprocess(choice: &Choice) -> Vec<Step> {
+    match choice {
+        Choice::Library(t) => t.meta.postprocess.clone(),
+        Choice::Official(_) => Vec::new(),
+    }
+}
+
 /// The session's record of the template: the file's text and hash, or `official`.
 fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> {
     match choice {
@@ -200,7 +222,11 @@ fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> 
                 name,
                 Some(t.file.clone()),
                 text,
-                t.meta.postprocess.clone(),
+                t.meta
+                    .postprocess
+                    .iter()
+                    .map(|s| s.name().to_string())
+                    .collect(),
             ))
         }
     }

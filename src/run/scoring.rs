@@ -3,12 +3,15 @@
 //! counts, and at the end scores the session's latest replies as a whole and
 //! writes the final metadata. One thread, so records are written in one place.
 //! In a scaffold run each reply is first finished by `scaffold::Drafter::finish`
-//! and its converted EAI output is what gets scored.
+//! and its converted EAI output is what gets scored. The run's
+//! post-processing steps (`postprocess::apply`) then turn that text into the
+//! `llm_output` that is scored; the record keeps both.
 
 use super::plan::{PlannedItem, RenderFailure};
 use super::{Progress, RunEvent, RunOptions, RunSummary};
 use crate::data::{EaiData, Pair};
 use crate::llm::{LlmError, Reply, RunUsage};
+use crate::postprocess::{self, Step};
 use crate::scaffold::{Drafter, ScaffoldResult, Settings};
 use crate::session::store::{Session, Store};
 use crate::session::summary::summarize;
@@ -39,6 +42,7 @@ pub(super) fn spawn(
     data: Arc<EaiData>,
     pair: Pair,
     scaffold: Option<Settings>,
+    postprocess: Vec<Step>,
     options: RunOptions,
     tx: UnboundedSender<RunEvent>,
     progress: Arc<Mutex<Progress>>,
@@ -55,6 +59,7 @@ pub(super) fn spawn(
             scorer,
             data: &data,
             scaffold,
+            postprocess,
             pair,
             options,
             tx,
@@ -78,6 +83,7 @@ struct Worker<'a> {
     scorer: Scorer<'a>,
     data: &'a EaiData,
     scaffold: Option<Scaffold<'a>>,
+    postprocess: Vec<Step>,
     pair: Pair,
     options: RunOptions,
     tx: UnboundedSender<RunEvent>,
@@ -115,6 +121,7 @@ impl Worker<'_> {
                     started_ms: None,
                     finished_ms: now_ms(),
                     scaffold: None,
+                    postprocess: None,
                 }),
                 Job::End { cancelled: c } => {
                     cancelled = c;
@@ -148,6 +155,7 @@ impl Worker<'_> {
             started_ms,
             finished_ms: now_ms(),
             scaffold: None,
+            postprocess: None,
         };
         match result {
             Ok(reply) => {
@@ -161,6 +169,15 @@ impl Worker<'_> {
                             out
                         }),
                 };
+                let output = output.map(|text| {
+                    if self.postprocess.is_empty() {
+                        return text;
+                    }
+                    let p = postprocess::apply(&self.postprocess, self.pair, &text);
+                    let out = p.output.clone();
+                    record.postprocess = Some(p);
+                    out
+                });
                 let entry = OutputEntry {
                     identifier: item.output_id.clone(),
                     llm_output: Some(output.clone().unwrap_or_default()),

@@ -190,14 +190,18 @@ impl TryFrom<String> for Finish {
 /// The finishing-path names, for messages.
 pub const FINISH_NAMES: &str = "llm-pddl, fd, fd:astar-hmax, fd:astar-blind, fd:lama-first";
 
-/// A named post-filter on the converted EAI actions.
+/// A named post-filter on the converted EAI actions; the names are those of
+/// the post-processing steps that do the same to a reply (`postprocess`),
+/// and the earlier `drop-plugin` / `drop-navigation` are still read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[serde(rename_all = "snake_case")]
 pub enum Filter {
     /// Remove every PLUGIN action (VirtualHome: the official grammar check
     /// rejects PLUGIN, and models add it for unplugged defaults they invent).
+    #[serde(alias = "drop-plugin")]
     DropPlugin,
     /// Remove NAVIGATE_TO (BEHAVIOR: PDDL needs it, the EAI simulator has no handler).
+    #[serde(alias = "drop-navigation")]
     DropNavigation,
 }
 
@@ -206,12 +210,14 @@ impl Filter {
 
     pub fn name(self) -> &'static str {
         match self {
-            Filter::DropPlugin => "drop-plugin",
-            Filter::DropNavigation => "drop-navigation",
+            Filter::DropPlugin => "drop_plugin",
+            Filter::DropNavigation => "drop_navigation",
         }
     }
 
+    /// A filter by name (`drop_plugin`, or the earlier `drop-plugin`).
     pub fn parse(s: &str) -> Option<Filter> {
+        let s = s.replace('-', "_");
         Filter::ALL.into_iter().find(|f| f.name() == s)
     }
 
@@ -269,7 +275,7 @@ impl Settings {
             .filter(|f| !f.is_empty())
             .map(|f| {
                 Filter::parse(f).ok_or_else(|| {
-                    format!("unknown scaffold filter `{f}` (drop-plugin, drop-navigation)")
+                    format!("unknown scaffold filter `{f}` (drop_plugin, drop_navigation)")
                 })
             })
             .collect::<Result<_, _>>()?;
@@ -290,7 +296,7 @@ impl Settings {
         Duration::from_secs(self.timeout_secs.max(1))
     }
 
-    /// `fd:astar-hmax + drop-plugin`, for lists and summaries.
+    /// `fd:astar-hmax + drop_plugin`, for lists and summaries.
     pub fn describe(&self) -> String {
         let mut s = self.finish.name();
         for f in &self.filters {
@@ -551,5 +557,11 @@ mod tests {
         for f in Filter::ALL {
             assert_eq!(Filter::parse(f.name()), Some(f));
         }
+        // Saved sessions and configs spell them `drop-plugin`.
+        assert_eq!(Filter::parse("drop-plugin"), Some(Filter::DropPlugin));
+        let s: Settings =
+            serde_json::from_str(r#"{"finish": "llm-pddl", "filters": ["drop-navigation"]}"#)
+                .unwrap();
+        assert_eq!(s.filters, [Filter::DropNavigation]);
     }
 }

@@ -15,7 +15,7 @@ pub struct AblationRow {
     pub name: String,
     pub template: String,
     pub template_sha256: String,
-    /// A scaffold run's finishing path and filters (`fd:astar-hmax + drop-plugin`).
+    /// A scaffold run's finishing path and filters (`fd:astar-hmax + drop_plugin`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scaffold: Option<String>,
     pub model: String,

@@ -258,6 +258,7 @@ mod tests {
                 started_ms: None,
                 finished_ms: 0,
                 scaffold: None,
+                postprocess: None,
             })
             .collect();
         Session {

@@ -14,6 +14,7 @@
 //! template = "t5"
 //! template_file = "run.templates/virtualhome/goal_interpretation/t5.md"  # relative to this file
 //! template_sha256 = "…"
+//! postprocess = ["strip_reasoning", "extract_json"]  # absent: the template's default
 //! ids = []              # empty: every instance
 //! ```
 
@@ -36,8 +37,10 @@ pub struct PairJob {
     /// SHA-256 of that file's text; a batch refuses a file that differs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub template_sha256: Option<String>,
-    #[serde(default)]
-    pub postprocess: Vec<String>,
+    /// The post-processing steps applied before scoring, in order (`[]`:
+    /// none); absent: the template's `postprocess:` default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub postprocess: Option<Vec<crate::postprocess::Step>>,
     /// Challenge-form identifiers; empty means every instance of the pair.
     #[serde(default)]
     pub ids: Vec<String>,
@@ -45,7 +48,7 @@ pub struct PairJob {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub session: Option<String>,
     /// The PDDL scaffold's finishing path and filters (`[pair.scaffold]`
-    /// `finish = "fd:astar-hmax"`, `filters = ["drop-plugin"]`, `timeout_secs`);
+    /// `finish = "fd:astar-hmax"`, `filters = ["drop_plugin"]`, `timeout_secs`);
     /// absent: the template's default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaffold: Option<crate::scaffold::Settings>,
@@ -148,7 +151,7 @@ pub fn export(
         template: meta.template.name.clone(),
         template_file: None,
         template_sha256: None,
-        postprocess: meta.template.postprocess.clone(),
+        postprocess: Some(meta.postprocess.clone()),
         ids: if meta.instances.is_empty() {
             Vec::new()
         } else {
@@ -231,6 +234,7 @@ fn copy_response_schema(
 mod tests {
     use super::*;
     use crate::llm::ProviderConfig;
+    use crate::postprocess::Step;
     use crate::session::meta::{Source, TemplateInfo};
 
     #[test]
@@ -249,13 +253,27 @@ mod tests {
         c.params.extra.insert("top_k".into(), serde_json::json!(5));
         meta.provider = Some(ProviderInfo::from_config(&c));
         meta.instances = vec!["scene_1_27_2".into()];
+        meta.postprocess = vec![Step::StripReasoning, Step::DropPlugin];
         let out = dir.path().join("run.toml");
         let written = export(&meta, &out, "runs/x").unwrap();
         assert_eq!(written.len(), 2);
         let config = BatchConfig::read(&out).unwrap();
         assert_eq!(config.provider, meta.provider.clone().unwrap());
         assert_eq!(config.pairs[0].ids, ["scene_1_27_2"]);
-        assert_eq!(config.pairs[0].postprocess, ["strip"]);
+        assert_eq!(
+            config.pairs[0].postprocess,
+            Some(vec![Step::StripReasoning, Step::DropPlugin])
+        );
+        // The scaffold filters' spelling in a saved config is read as the step.
+        let old = std::fs::read_to_string(&out)
+            .unwrap()
+            .replace("\"drop_plugin\"", "\"drop-plugin\"");
+        std::fs::write(&out, old).unwrap();
+        let config = BatchConfig::read(&out).unwrap();
+        assert_eq!(
+            config.pairs[0].postprocess,
+            Some(vec![Step::StripReasoning, Step::DropPlugin])
+        );
         let (path, got) = config
             .template_text(&out, &config.pairs[0])
             .unwrap()

@@ -9,6 +9,7 @@ use super::{
 };
 use crate::data::{InstanceId, Pair};
 use crate::llm::{Reply, Usage};
+use crate::postprocess::Step;
 use crate::task::outputs::OutputEntry;
 use crate::task::record::{InstanceRecord, Report};
 use crate::task::scorer::Scorer;
@@ -16,7 +17,9 @@ use std::collections::HashMap;
 use std::time::Duration;
 
 /// Saves a scored outputs file as session `name`: one record per entry with
-/// its reply and score, and the summary (with flagged exclusions).
+/// its reply and score, and the summary (with flagged exclusions). `entries`
+/// are the file's raw outputs; with `steps`, each record also holds their
+/// post-processing, and `report` must score the post-processed outputs.
 pub fn import(
     store: &Store,
     scorer: &Scorer<'_>,
@@ -24,6 +27,7 @@ pub fn import(
     pair: Pair,
     file: &std::path::Path,
     entries: &[OutputEntry],
+    steps: &[Step],
     report: &Report,
 ) -> Result<Session, SessionError> {
     let mut meta = SessionMeta::new(
@@ -36,6 +40,7 @@ pub fn import(
     );
     let challenge = |id: &str| InstanceId::parse(pair.env, id).to_string();
     meta.instances = entries.iter().map(|e| challenge(&e.identifier)).collect();
+    meta.postprocess = steps.to_vec();
     let mut writer = store.create(meta)?;
     let scored: HashMap<&str, &InstanceRecord> = report
         .instances
@@ -72,6 +77,11 @@ pub fn import(
             started_ms: None,
             finished_ms: now,
             scaffold: None,
+            postprocess: e
+                .llm_output
+                .as_ref()
+                .filter(|_| !steps.is_empty())
+                .map(|text| crate::postprocess::apply(steps, pair, text)),
         };
         writer.append(&record)?;
     }

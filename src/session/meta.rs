@@ -44,7 +44,8 @@ pub struct TemplateInfo {
     pub text: Option<String>,
     /// The file it was read from.
     pub file: Option<String>,
-    /// The template's declared post-processing steps (front matter `postprocess`).
+    /// The template's post-processing steps as its front matter names them
+    /// (`postprocess`); what a run applied is `SessionMeta::postprocess`.
     #[serde(default)]
     pub postprocess: Vec<String>,
 }
@@ -210,6 +211,10 @@ pub struct SessionMeta {
     /// A scaffold run's finishing path and post-filters (absent otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaffold: Option<crate::scaffold::Settings>,
+    /// The post-processing steps applied to each reply before scoring, in
+    /// order (the template's `postprocess:` default or `--postprocess`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub postprocess: Vec<crate::postprocess::Step>,
 }
 
 impl SessionMeta {
@@ -233,6 +238,7 @@ impl SessionMeta {
             usage: RunUsage::default(),
             summary: None,
             scaffold: None,
+            postprocess: Vec::new(),
         }
     }
 

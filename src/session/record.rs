@@ -1,9 +1,11 @@
 //! One line of `records.jsonl`: a finished instance — the prompt's hash, the
 //! raw reply with usage, cost, latency and whether it was cached, the official
 //! parse and score (`task::record::InstanceRecord`), errors, timestamps, and
-//! for a scaffold run the `scaffold::ScaffoldResult` of the reply.
+//! for a scaffold run the `scaffold::ScaffoldResult` of the reply, and for a
+//! run with post-processing what each step changed and the text scored.
 
 use crate::llm::Reply;
+use crate::postprocess::PostProcessed;
 use crate::scaffold::ScaffoldResult;
 use crate::task::record::InstanceRecord;
 use serde::{Deserialize, Serialize};
@@ -32,6 +34,11 @@ pub struct SessionRecord {
     /// conversion, filters); its `output` is what was scored.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scaffold: Option<Box<ScaffoldResult>>,
+    /// The post-processing of the reply (or of the scaffold's output): each
+    /// step with what it changed, and `output`, the `llm_output` that was
+    /// scored. `reply` keeps the raw text. Absent when no step ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub postprocess: Option<PostProcessed>,
 }
 
 impl SessionRecord {
@@ -50,13 +57,15 @@ impl SessionRecord {
         self.reply.as_ref().map(|r| r.text.as_str())
     }
 
-    /// The `llm_output` that was scored: the scaffold's converted EAI output
-    /// for a scaffold run, else the reply text.
+    /// The `llm_output` that was scored: the post-processed text when steps
+    /// ran, else the scaffold's converted EAI output for a scaffold run, else
+    /// the reply text.
     pub fn scored_output(&self) -> Option<&str> {
         self.reply.as_ref()?;
-        match &self.scaffold {
-            Some(s) => Some(s.output.as_str()),
-            None => self.reply_text(),
+        match (&self.postprocess, &self.scaffold) {
+            (Some(p), _) => Some(p.output.as_str()),
+            (None, Some(s)) => Some(s.output.as_str()),
+            (None, None) => self.reply_text(),
         }
     }
 }

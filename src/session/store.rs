@@ -387,6 +387,7 @@ mod tests {
             started_ms: None,
             finished_ms: 1,
             scaffold: None,
+            postprocess: None,
         }
     }
 

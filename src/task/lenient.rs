@@ -1,44 +1,16 @@
-//! The lenient diagnostic parse: what the model probably meant. Reasoning
-//! blocks are dropped first (their braces fool every repairer), then a code
-//! fence or the outermost `{…}` is taken, Python literals and trailing commas
-//! are fixed and a truncated object is closed. The result is only shown
+//! The lenient diagnostic parse: what the model probably meant. The
+//! post-processing steps `strip_reasoning` (reasoning braces fool every
+//! repairer), `extract_json` and `repair_json` run first, then a truncated
+//! value is closed. The result is only shown
 //! ("would score X if well-formed"); it never changes the official score.
 
 use super::bh_goal::DemoResult;
 use super::record::{InstanceRecord, LenientNote, Verdict};
 use super::vh_goal::Counts;
+use crate::postprocess::Change;
+use crate::postprocess::json::{extract_json, repair_json as post_repair};
+use crate::postprocess::reasoning::strip_reasoning;
 use serde_json::Value;
-
-fn drop_reasoning(s: &str, repairs: &mut Vec<String>) -> String {
-    let mut out = s.to_string();
-    for (open, close) in [("<think>", "</think>"), ("<reasoning>", "</reasoning>")] {
-        while let Some(a) = out.find(open) {
-            let end = out[a..]
-                .find(close)
-                .map(|b| a + b + close.len())
-                .unwrap_or(out.len());
-            out.replace_range(a..end, "");
-            repairs.push("reasoning block removed".into());
-        }
-    }
-    out
-}
-
-fn fenced(s: &str) -> Option<&str> {
-    let a = s.find("```")?;
-    let body = &s[a + 3..];
-    let body = body
-        .split_once('\n')
-        .map(|(first, rest)| {
-            if first.trim().chars().all(|c| c.is_alphanumeric()) {
-                rest
-            } else {
-                body
-            }
-        })
-        .unwrap_or(body);
-    Some(body.split("```").next().unwrap_or(body))
-}
 
 fn close_truncated(s: &str) -> String {
     let mut stack = Vec::new();
@@ -73,58 +45,25 @@ fn close_truncated(s: &str) -> String {
     out
 }
 
-fn strip_trailing_commas(s: &str) -> String {
-    let chars: Vec<char> = s.chars().collect();
-    let mut out = String::with_capacity(s.len());
-    for (i, &c) in chars.iter().enumerate() {
-        if c == ',' {
-            let next = chars[i + 1..].iter().find(|c| !c.is_whitespace());
-            if matches!(next, Some('}') | Some(']')) {
-                continue;
-            }
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// Repairs a reply into a JSON value, with the list of repairs made.
+/// Repairs a reply into a JSON value, with the list of repairs made: the
+/// post-processing steps `strip_reasoning`, `extract_json` and `repair_json`,
+/// then a truncated value closed.
 pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
     let mut repairs = Vec::new();
-    let text = drop_reasoning(reply, &mut repairs);
-    let mut body = match fenced(&text) {
-        Some(b) => {
-            repairs.push("code fence".into());
-            b.to_string()
-        }
-        None => text.clone(),
-    };
-    if let Some(a) = body.find('{') {
-        let end = body
-            .rfind('}')
-            .filter(|&e| e > a)
-            .map(|e| e + 1)
-            .unwrap_or(body.len());
-        if a > 0 || end < body.len() {
-            repairs.push("prose around the object".into());
-        }
-        body = body[a..end].to_string();
+    let mut text = reply.to_string();
+    let steps: [fn(&str) -> Change; 3] = [strip_reasoning, extract_json, post_repair];
+    for step in steps {
+        let c = step(&text);
+        repairs.extend(c.note);
+        text = c.text;
     }
-    if let Ok(v) = serde_json::from_str::<Value>(&body) {
+    if let Ok(v) = serde_json::from_str::<Value>(&text) {
         return Some((v, repairs));
     }
-    let mut fixed = body.replace('\'', "\"");
-    for (py, js) in [("True", "true"), ("False", "false"), ("None", "null")] {
-        fixed = fixed.replace(py, js);
-    }
-    fixed = strip_trailing_commas(&fixed);
-    repairs.push("Python literals / trailing commas".into());
-    if let Ok(v) = serde_json::from_str::<Value>(&fixed) {
-        return Some((v, repairs));
-    }
-    let closed = close_truncated(&fixed);
+    let closed = post_repair(&close_truncated(&text));
     repairs.push("truncation closed".into());
-    serde_json::from_str::<Value>(&closed)
+    repairs.extend(closed.note);
+    serde_json::from_str::<Value>(&closed.text)
         .ok()
         .map(|v| (v, repairs))
 }
@@ -212,7 +151,9 @@ mod tests {
             repair_json("<think>{not this}</think>Here:\n```json\n{'a': [1, 2,], 'b': True}\n```")
                 .unwrap();
         assert_eq!(v, json!({"a": [1, 2], "b": true}));
-        assert!(r.iter().any(|x| x.contains("reasoning")));
+        assert!(r.iter().any(|x| x.contains("<think> block")), "{r:?}");
+        let (v, _) = repair_json("{'d': \"don't\", 'ok': True}").unwrap();
+        assert_eq!(v, json!({"d": "don't", "ok": true}));
         let (v, _) = repair_json(r#"{"a": [1, 2"#).unwrap();
         assert_eq!(v, json!({"a": [1, 2]}));
     }

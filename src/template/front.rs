@@ -2,10 +2,10 @@
 //!
 //! Keys: `name`, `env`, `task`, `description`, `parent`, `dialect`
 //! (`format` or `markers`), `markers` (comma-separated variable names, each
-//! written `<name>` in the body), `postprocess` (comma-separated named steps
-//! the reply expects), `response_schema` (a JSON Schema file, relative to the
+//! written `<name>` in the body), `postprocess` (the comma-separated
+//! post-processing steps a run applies: `strip_reasoning, extract_json`), `response_schema` (a JSON Schema file, relative to the
 //! template), `scaffold` (a scaffold run's finishing path, then its
-//! post-filters: `fd:astar-hmax, drop-plugin`). `env` and `task` default to the folders of
+//! post-filters: `fd:astar-hmax, drop_plugin`). `env` and `task` default to the folders of
 //! `templates/<env>/<task>/<name>.md`; `name` defaults to the file stem.
 
 use super::error::{ErrorKind, Location, TemplateError};

@@ -53,7 +53,9 @@ pub struct Meta {
     pub pair: Pair,
     pub description: String,
     pub parent: Option<String>,
-    pub postprocess: Vec<String>,
+    /// The post-processing steps a run of this template applies by default
+    /// (front matter `postprocess: STEP, STEP, ...`).
+    pub postprocess: Vec<crate::postprocess::Step>,
     /// The JSON Schema the reply should follow, where the template names one.
     pub response_schema: Option<serde_json::Value>,
     /// The scaffold finishing a run of this template gets by default
@@ -195,6 +197,11 @@ impl Template {
                 )
             }
         };
+        let postprocess = match fm.get("postprocess") {
+            None => Vec::new(),
+            Some((v, o)) => crate::postprocess::Step::parse_list(&list("postprocess"))
+                .map_err(|why| bad("postprocess", v, o, why))?,
+        };
         let response_schema = match fm.get("response_schema") {
             None => None,
             Some((v, o)) => {
@@ -259,7 +266,7 @@ impl Template {
                     .map(|(v, _)| v.to_string())
                     .unwrap_or_default(),
                 parent: fm.get("parent").map(|(v, _)| v.to_string()),
-                postprocess: list("postprocess"),
+                postprocess,
                 response_schema,
                 scaffold,
             },
@@ -395,7 +402,7 @@ mod tests {
     fn scaffold_front_matter_sets_the_finishing_path_and_filters() {
         use crate::scaffold::{Filter, Finish};
         let path = "templates/virtualhome/action_sequencing/t.md";
-        let t = parse(path, "---\nscaffold: fd:lama-first, drop-plugin\n---\nx\n").unwrap();
+        let t = parse(path, "---\nscaffold: fd:lama-first, drop_plugin\n---\nx\n").unwrap();
         let s = t.meta.scaffold.unwrap();
         assert_eq!(
             s.finish,

@@ -724,7 +724,14 @@ impl App {
             let name = name.clone();
             self.scoring.with(move |scorer| {
                 crate::session::import::import(
-                    &store, scorer, &name, pair, &file, &entries, &report,
+                    &store,
+                    scorer,
+                    &name,
+                    pair,
+                    &file,
+                    &entries,
+                    &[],
+                    &report,
                 )
                 .map(|s| s.records.len())
                 .map_err(|e| e.to_string())

@@ -244,10 +244,10 @@ mod tests {
             Duration::from_secs(1),
         );
         let t = plain(&lines(&r));
-        assert!(t.contains("finish llm-pddl · filters drop-plugin"), "{t}");
+        assert!(t.contains("finish llm-pddl · filters drop_plugin"), "{t}");
         assert!(t.contains("1 ✓ (switchon tv_410)"), "{t}");
         assert!(t.contains("(walk tv_410) → [WALK] <tv> (410)"), "{t}");
-        assert!(t.contains("drop-plugin removed nothing"), "{t}");
+        assert!(t.contains("drop_plugin removed nothing"), "{t}");
         assert!(
             t.contains("── domain: draft → corrected ──\nunchanged"),
             "{t}"

@@ -1,0 +1,343 @@
+//! Post-processing end to end: the real `eaiw` binary against the loopback
+//! server. A reply with a `<think>` block, a code fence and trailing commas
+//! scores as its cleaned JSON would in a `run` session (steps recorded, raw
+//! reply kept) and in a `batch` outputs file; with post-processing off it
+//! scores as the official parse scores the raw text (a format error);
+//! `eval --postprocess` on the raw outputs gives the batch's metrics; a
+//! template's `postprocess:` front matter is applied and exported.
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::postprocess::Step;
+use eaiw::session::Store;
+use eaiw::task::outputs::OutputEntry;
+use eaiw::task::record::Verdict;
+use eaiw::task::scorer::Scorer;
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+const PAIR: Pair = Pair {
+    env: Env::VirtualHome,
+    task: Task::GoalInterpretation,
+};
+
+const STEPS: &str = "strip_reasoning,extract_json,repair_json";
+
+const CLEAN: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [{"from_name": "soap", "relation": "ON", "to_name": "washing_machine"}], "action goals": []}"#;
+
+/// What a reasoning model sends back: its thinking (with braces), prose, a
+/// fence, trailing commas.
+const MESSY: &str = "<think>\nThe soap goes {in} the machine, and it must be [ON].\n</think>\n\nHere are the goals:\n```json\n{\"node goals\": [{\"name\": \"washing_machine\", \"state\": \"ON\"},],\n \"edge goals\": [{\"from_name\": \"soap\", \"relation\": \"ON\", \"to_name\": \"washing_machine\"},],\n \"action goals\": [],}\n```\nLet me know if you need more.";
+
+fn completion(content: &str) -> Behavior {
+    Behavior::Body(
+        serde_json::json!({
+            "id": "mock", "object": "chat.completion", "created": 0, "model": "mock-model",
+            "choices": [{"index": 0, "message": {"role": "assistant", "content": content,
+                                                 "reasoning_content": "hidden reasoning"},
+                         "finish_reason": "stop"}],
+            "usage": {"prompt_tokens": 10, "completion_tokens": 50, "total_tokens": 60,
+                      "completion_tokens_details": {"reasoning_tokens": 30}}
+        })
+        .to_string(),
+    )
+}
+
+fn eaiw(dir: &Path, args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args(args)
+        .current_dir(dir)
+        .env("EAIW_SESSIONS", dir.join("sessions"))
+        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "eaiw {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The official parse and score of `text` for each instance, by output id.
+fn scores(data: &EaiData, ids: &[String], text: &str) -> Vec<Value> {
+    let entries: Vec<OutputEntry> = ids
+        .iter()
+        .map(|id| OutputEntry {
+            identifier: id.clone(),
+            llm_output: Some(text.to_string()),
+        })
+        .collect();
+    let report = Scorer::new(data, None).score(PAIR, &entries).unwrap();
+    report
+        .instances
+        .iter()
+        .map(|r| serde_json::to_value(r).unwrap())
+        .collect()
+}
+
+fn metrics(data: &EaiData, ids: &[String], text: &str) -> Value {
+    let entries: Vec<OutputEntry> = ids
+        .iter()
+        .map(|id| OutputEntry {
+            identifier: id.clone(),
+            llm_output: Some(text.to_string()),
+        })
+        .collect();
+    Scorer::new(data, None)
+        .score(PAIR, &entries)
+        .unwrap()
+        .metrics
+}
+
+#[test]
+fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_when_not() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let set = data.pair(PAIR).unwrap();
+    let insts: Vec<_> = set.iter().take(2).collect();
+    let ids: Vec<String> = insts.iter().map(|i| i.id.to_string()).collect();
+    let output_ids: Vec<String> = insts.iter().map(|i| i.id.package_form(PAIR.task)).collect();
+    let clean_scores = scores(&data, &output_ids, CLEAN);
+    let raw_scores = scores(&data, &output_ids, MESSY);
+    assert!(
+        raw_scores
+            .iter()
+            .all(|s| s["verdict"] == serde_json::json!(Verdict::FormatError)),
+        "{raw_scores:?}"
+    );
+    assert_ne!(clean_scores, raw_scores);
+
+    let server = MockServer::start();
+    let work = tempfile::tempdir().unwrap();
+    let dir = work.path();
+    std::fs::write(
+        dir.join("eaiw.toml"),
+        format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 0\n",
+            server.base_url()
+        ),
+    )
+    .unwrap();
+    let id_list = ids.join(",");
+    let run = |session: &str, extra: &[&str]| {
+        for _ in 0..ids.len() {
+            server.push(completion(MESSY));
+        }
+        let mut args = vec![
+            "run",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "official",
+            "--provider",
+            "mock",
+            "--no-cache",
+            "--ids",
+            &id_list,
+            "--session",
+            session,
+        ];
+        args.extend_from_slice(extra);
+        eaiw(dir, &args);
+    };
+    let store = Store::new(dir.join("sessions"));
+
+    // run, post-processed: the cleaned JSON's score, the raw reply and each step kept.
+    run("pp", &["--postprocess", STEPS]);
+    let s = store.load("pp").unwrap();
+    let steps = vec![Step::StripReasoning, Step::ExtractJson, Step::RepairJson];
+    assert_eq!(s.meta.postprocess, steps);
+    assert_eq!(s.records.len(), 2);
+    for (r, want) in s.records.iter().zip(&clean_scores) {
+        assert_eq!(
+            &serde_json::to_value(r.score.as_ref().unwrap()).unwrap(),
+            want
+        );
+        let reply = r.reply.as_ref().unwrap();
+        assert_eq!(reply.text, MESSY, "the raw reply is kept");
+        assert_eq!(reply.reasoning.as_deref(), Some("hidden reasoning"));
+        assert_eq!(reply.usage.reasoning_tokens, Some(30));
+        let p = r.postprocess.as_ref().unwrap();
+        let recorded: Vec<Step> = p.steps.iter().map(|s| s.step).collect();
+        assert_eq!(recorded, steps);
+        assert!(p.steps.iter().all(|s| s.change.is_some()), "{p:?}");
+        let scored: Value = serde_json::from_str(r.scored_output().unwrap()).unwrap();
+        assert_eq!(scored, serde_json::from_str::<Value>(CLEAN).unwrap());
+    }
+    assert_eq!(s.meta.usage.reasoning_tokens, 60);
+
+    // run, no post-processing: scored as the official parse scores the raw text.
+    run("off", &[]);
+    let s = store.load("off").unwrap();
+    assert!(s.meta.postprocess.is_empty());
+    for (r, want) in s.records.iter().zip(&raw_scores) {
+        assert_eq!(
+            &serde_json::to_value(r.score.as_ref().unwrap()).unwrap(),
+            want
+        );
+        assert!(r.postprocess.is_none());
+        assert_eq!(r.scored_output(), Some(MESSY));
+    }
+
+    // batch: the outputs file holds the cleaned JSON, the metrics are the clean ones.
+    for _ in 0..ids.len() {
+        server.push(completion(MESSY));
+    }
+    eaiw(
+        dir,
+        &[
+            "batch",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "official",
+            "--provider",
+            "mock",
+            "--no-cache",
+            "--ids",
+            &id_list,
+            "--out",
+            "out",
+            "--postprocess",
+            STEPS,
+        ],
+    );
+    let outputs: Vec<Value> = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("out/virtualhome_goal_interpretation_outputs.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(outputs.len(), 2);
+    for o in &outputs {
+        let text = o["llm_output"].as_str().unwrap();
+        assert!(!text.contains("hidden reasoning") && !text.contains("<think>"));
+        assert_eq!(
+            serde_json::from_str::<Value>(text).unwrap(),
+            serde_json::from_str::<Value>(CLEAN).unwrap()
+        );
+    }
+    let batch_metrics: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("out/virtualhome_goal_interpretation_metrics.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let clean_metrics = metrics(&data, &output_ids, CLEAN);
+    assert_eq!(batch_metrics["summary"]["metrics"], clean_metrics);
+
+    // eval on the raw replies: the raw score, and with --postprocess the batch's.
+    let raw: Vec<Value> = output_ids
+        .iter()
+        .map(|id| serde_json::json!({"identifier": id, "llm_output": MESSY}))
+        .collect();
+    std::fs::write(dir.join("raw.json"), serde_json::to_string(&raw).unwrap()).unwrap();
+    let eval = |extra: &[&str]| -> Value {
+        let mut args = vec![
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--outputs",
+            "raw.json",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        serde_json::from_str(&eaiw(dir, &args)).unwrap()
+    };
+    assert_eq!(eval(&[])["metrics"], metrics(&data, &output_ids, MESSY));
+    assert_eq!(eval(&["--postprocess", STEPS])["metrics"], clean_metrics);
+}
+
+#[test]
+fn a_template_names_its_steps_and_the_export_pins_them() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let id = data
+        .pair(PAIR)
+        .unwrap()
+        .iter()
+        .next()
+        .unwrap()
+        .id
+        .to_string();
+    let server = MockServer::start();
+    let work = tempfile::tempdir().unwrap();
+    let dir = work.path();
+    std::fs::write(
+        dir.join("eaiw.toml"),
+        format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nmax_retries = 0\n",
+            server.base_url()
+        ),
+    )
+    .unwrap();
+    let tdir = dir.join("templates/virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&tdir).unwrap();
+    std::fs::write(
+        tdir.join("pp.md"),
+        "---\ndescription: goals as JSON\npostprocess: strip_reasoning, extract_json, repair_json\n---\nList the goals as JSON.\n",
+    )
+    .unwrap();
+    server.push(completion(MESSY));
+    eaiw(
+        dir,
+        &[
+            "run",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "pp",
+            "--provider",
+            "mock",
+            "--no-cache",
+            "--ids",
+            &id,
+            "--session",
+            "t",
+        ],
+    );
+    let s = Store::new(dir.join("sessions")).load("t").unwrap();
+    let steps = vec![Step::StripReasoning, Step::ExtractJson, Step::RepairJson];
+    assert_eq!(s.meta.postprocess, steps);
+    assert!(s.records[0].postprocess.is_some());
+    eaiw(dir, &["export", "t", "--out", "t.toml"]);
+    let config = eaiw::session::export::BatchConfig::read(&dir.join("t.toml")).unwrap();
+    assert_eq!(config.pairs[0].postprocess, Some(steps));
+
+    // An unknown step in the front matter is named with its place.
+    std::fs::write(
+        tdir.join("pp.md"),
+        "---\ndescription: d\npostprocess: strip_reasoning, strip\n---\nx\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "run",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "pp",
+            "--provider",
+            "mock",
+            "--ids",
+            &id,
+        ])
+        .current_dir(dir)
+        .env("EAIW_SESSIONS", dir.join("sessions"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("pp.md:3") && err.contains("`strip`"), "{err}");
+}
