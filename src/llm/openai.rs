@@ -7,7 +7,7 @@ use super::error::LlmError;
 use super::limiter::Limiter;
 use super::provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
 use super::reply::{BodyParse, Reply, parse_body};
-use super::request::{ChatRequest, MaxTokensField};
+use super::request::{ChatRequest, MaxTokensField, is_openai_reasoning_model};
 use super::retry::{retry_after, retryable_status};
 use super::secret::ApiKey;
 use reqwest::header::{AUTHORIZATION, CONTENT_TYPE, HeaderMap, HeaderValue};
@@ -90,10 +90,12 @@ impl OpenAiCompatible {
         if let Some(v) = &p.reasoning_effort {
             body.insert("reasoning_effort".into(), json!(v));
         }
-        if let Some(v) = p.temperature {
+        // OpenAI's reasoning models refuse sampling parameters.
+        let sampling = !is_openai_reasoning_model(&self.config.model);
+        if let Some(v) = p.temperature.filter(|_| sampling) {
             body.insert("temperature".into(), json!(v));
         }
-        if let Some(v) = p.top_p {
+        if let Some(v) = p.top_p.filter(|_| sampling) {
             body.insert("top_p".into(), json!(v));
         }
         if let Some(v) = p.seed {
@@ -434,6 +436,8 @@ mod tests {
             Params {
                 max_tokens: Some(128000),
                 reasoning_effort: Some("medium".into()),
+                temperature: Some(0.0),
+                top_p: Some(0.9),
                 ..Params::default()
             },
         );

@@ -1,7 +1,9 @@
 //! A provider's answer and the lenient parse of a chat-completion body.
 //!
 //! Compatible servers differ: content may be a string or a list of parts,
-//! reasoning may come as `reasoning_content`, `reasoning` or `thinking`, usage
+//! reasoning may come as `reasoning_content`, `reasoning`, `thinking`,
+//! `reasoning_details` or reasoning parts of the content list (never in
+//! `text`), usage
 //! may be missing or carry `completion_tokens_details.reasoning_tokens`. Unknown
 //! and missing fields never fail the parse; the raw body is always kept.
 
@@ -110,7 +112,7 @@ pub fn parse_body(body: &str) -> Result<BodyParse, String> {
     let message = choice.get("message").or_else(|| choice.get("delta"));
     let text = message
         .and_then(|m| m.get("content"))
-        .map(content_text)
+        .map(|c| content_text(c, Parts::Answer))
         .or_else(|| {
             choice
                 .get("text")
@@ -119,11 +121,17 @@ pub fn parse_body(body: &str) -> Result<BodyParse, String> {
         })
         .unwrap_or_default();
     let reasoning = message.and_then(|m| {
-        ["reasoning_content", "reasoning", "thinking"]
-            .iter()
-            .filter_map(|k| m.get(*k))
-            .map(content_text)
-            .find(|s| !s.is_empty())
+        [
+            "reasoning_content",
+            "reasoning",
+            "thinking",
+            "reasoning_details",
+        ]
+        .iter()
+        .filter_map(|k| m.get(*k))
+        .map(|v| content_text(v, Parts::All))
+        .chain(m.get("content").map(|c| content_text(c, Parts::Reasoning)))
+        .find(|s| !s.is_empty())
     });
     Ok(BodyParse::Completion(ParsedBody {
         text,
@@ -137,16 +145,44 @@ pub fn parse_body(body: &str) -> Result<BodyParse, String> {
     }))
 }
 
-/// Text of a content value: a string, or the `text` of a list of parts.
-fn content_text(v: &Value) -> String {
+/// Whether a content part is reasoning: `{"type": "thinking" | "reasoning" |
+/// "reasoning.text" | "reasoning.summary", …}` (Anthropic-style thinking
+/// parts, OpenRouter's `reasoning_details`).
+fn is_reasoning_part(p: &Value) -> bool {
+    matches!(
+        p.get("type").and_then(Value::as_str),
+        Some("thinking" | "reasoning" | "reasoning.text" | "reasoning.summary")
+    )
+}
+
+/// Which parts of a list [`content_text`] reads.
+#[derive(Clone, Copy, PartialEq)]
+enum Parts {
+    /// The content's answer parts (every part that is not reasoning).
+    Answer,
+    /// The content's reasoning parts.
+    Reasoning,
+    /// Every part (a field that holds reasoning only).
+    All,
+}
+
+/// Text of a value: a string (answer or all), or the text of a list's `parts`.
+fn content_text(v: &Value, parts: Parts) -> String {
     match v {
-        Value::String(s) => s.clone(),
-        Value::Array(parts) => parts
+        Value::String(s) if parts != Parts::Reasoning => s.clone(),
+        Value::Array(list) => list
             .iter()
+            .filter(|p| match parts {
+                Parts::Answer => !is_reasoning_part(p),
+                Parts::Reasoning => is_reasoning_part(p),
+                Parts::All => true,
+            })
             .filter_map(|p| {
                 p.as_str()
                     .or_else(|| p.get("text").and_then(Value::as_str))
                     .or_else(|| p.get("content").and_then(Value::as_str))
+                    .or_else(|| p.get("thinking").and_then(Value::as_str))
+                    .or_else(|| p.get("summary").and_then(Value::as_str))
             })
             .collect::<Vec<_>>()
             .join(""),
@@ -210,6 +246,24 @@ mod tests {
         );
         assert_eq!(p.text, "ab");
         assert_eq!(p.reasoning.as_deref(), Some("r"));
+    }
+
+    #[test]
+    fn thinking_parts_and_reasoning_details_are_reasoning_not_content() {
+        // Anthropic-style thinking parts in the content list (OpenRouter, LiteLLM).
+        let p = completion(
+            r#"{"choices":[{"message":{"content":[{"type":"thinking","thinking":"let me see {"},{"type":"text","text":"{\"a\": 1}"}]}}]}"#,
+        );
+        assert_eq!(p.text, "{\"a\": 1}");
+        assert_eq!(p.reasoning.as_deref(), Some("let me see {"));
+        // OpenRouter's structured reasoning without the `reasoning` string.
+        let p = completion(
+            r#"{"choices":[{"message":{"content":"ok","reasoning_details":[{"type":"reasoning.text","text":"step 1"}]}}]}"#,
+        );
+        assert_eq!(
+            (p.text.as_str(), p.reasoning.as_deref()),
+            ("ok", Some("step 1"))
+        );
     }
 
     #[test]

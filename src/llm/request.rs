@@ -60,13 +60,20 @@ impl MaxTokensField {
     /// The default for a model: `max_completion_tokens` for OpenAI's reasoning
     /// families (gpt-5*, o1*, o3*, o4*), `max_tokens` otherwise.
     pub fn default_for(model: &str) -> Self {
-        let m = model.rsplit('/').next().unwrap_or(model);
-        if ["gpt-5", "o1", "o3", "o4"].iter().any(|p| m.starts_with(p)) {
+        if is_openai_reasoning_model(model) {
             MaxTokensField::MaxCompletionTokens
         } else {
             MaxTokensField::MaxTokens
         }
     }
+}
+
+/// OpenAI's reasoning families (gpt-5*, o1*, o3*, o4*; a `vendor/` prefix is
+/// ignored): they take `max_completion_tokens` and refuse `temperature` and
+/// `top_p`, so neither is sent to them.
+pub fn is_openai_reasoning_model(model: &str) -> bool {
+    let m = model.rsplit('/').next().unwrap_or(model);
+    ["gpt-5", "o1", "o3", "o4"].iter().any(|p| m.starts_with(p))
 }
 
 /// Request parameters; every field is optional and absent ones are not sent.

@@ -202,8 +202,8 @@ fn template_scaffold(choice: &Choice) -> Option<Settings> {
     }
 }
 
-/// The template's post-processing default.
-fn template_postprocess(choice: &Choice) -> Vec<Step> {
+/// The template's post-processing default (what a run of it applies).
+pub fn template_postprocess(choice: &Choice) -> Vec<Step> {
     match choice {
         Choice::Library(t) => t.meta.postprocess.clone(),
         Choice::Official(_) => Vec::new(),

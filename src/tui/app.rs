@@ -759,7 +759,8 @@ impl App {
     }
 
     /// With a provider and a cache: renders every instance's prompt and
-    /// scores the replies the cache holds for them, as a run. Returns the
+    /// scores the replies the cache holds for them, post-processed as the
+    /// template says (as a run would), as a run. Returns the
     /// number of cached replies found.
     pub fn rescore_from_cache(&mut self) -> usize {
         if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
@@ -779,14 +780,16 @@ impl App {
         let Ok(choice) = &self.choice else {
             return 0;
         };
-        let task = self.pair.task;
+        let (pair, task) = (self.pair, self.pair.task);
+        let steps = crate::run::plan::template_postprocess(choice);
         let replies: Vec<(String, String)> = (0..self.set.len())
             .filter_map(|i| {
                 let prompt = self.render_at(&table, i).ok()?;
                 let inst = self.set.at(i)?;
                 let request = runner::request(choice, &inst.id.package_form(task), &prompt);
                 let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
-                Some((inst.id.to_string(), reply))
+                let scored = crate::postprocess::apply(&steps, pair, &reply).output;
+                Some((inst.id.to_string(), scored))
             })
             .collect();
         let n = replies.len();
