@@ -4,7 +4,8 @@
 //! reply kept) and in a `batch` outputs file; with post-processing off it
 //! scores as the official parse scores the raw text (a format error);
 //! `eval --postprocess` on the raw outputs gives the batch's metrics; a
-//! template's `postprocess:` front matter is applied and exported.
+//! template's `postprocess:` front matter is applied and exported; the TUI's
+//! reply tab shows reasoning, raw reply, each step and the scored text.
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
@@ -13,6 +14,8 @@ use eaiw::session::Store;
 use eaiw::task::outputs::OutputEntry;
 use eaiw::task::record::Verdict;
 use eaiw::task::scorer::Scorer;
+use eaiw::template::Library;
+use eaiw::tui::app::{App, DetailTab};
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -170,6 +173,35 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
         assert_eq!(scored, serde_json::from_str::<Value>(CLEAN).unwrap());
     }
     assert_eq!(s.meta.usage.reasoning_tokens, 60);
+
+    // The TUI's reply tab of the reopened session: reasoning, raw → each step → scored.
+    let mut app = App::new(
+        std::sync::Arc::new(EaiData::fetch_and_open().unwrap()),
+        PAIR,
+        None,
+        None,
+        Library::default(),
+    )
+    .unwrap();
+    app.store = Some(Store::new(dir.join("sessions")));
+    app.open_session("pp");
+    assert_eq!(app.selected().unwrap().id.to_string(), ids[0]);
+    app.tab = DetailTab::Reply;
+    let tab = app.detail_text();
+    let order = [
+        "Reasoning (returned apart from the answer, never scored, 30 tokens)",
+        "hidden reasoning",
+        "Raw reply",
+        "→ strip_reasoning: removed a <think> block",
+        "→ extract_json: took the code fence's body",
+        "→ repair_json: removed 3 trailing comma(s)",
+        "Scored reply (llm_output)",
+    ];
+    let at: Vec<usize> = order
+        .iter()
+        .map(|s| tab.find(s).unwrap_or_else(|| panic!("no `{s}` in:\n{tab}")))
+        .collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "{tab}");
 
     // run, no post-processing: scored as the official parse scores the raw text.
     run("off", &[]);

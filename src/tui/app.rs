@@ -12,7 +12,7 @@ use super::prepared::VarsTable;
 use super::runner::{self, Running};
 use super::scores::{self, Run, Source};
 use super::scoring::ScoringService;
-use super::{inspect, metrics, scaffold_view};
+use super::{inspect, metrics, reply_view, scaffold_view};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
@@ -1374,16 +1374,23 @@ impl App {
                 Some(rec) => inspect::diff_lines(rec),
                 None => not_run(),
             },
-            DetailTab::Reply => match self.current_run().and_then(|r| r.replies.get(&id)) {
-                Some(reply) => {
+            DetailTab::Reply => match self.current_run() {
+                Some(run) if run.replies.contains_key(&id) => {
                     let earlier = self.baseline_run().and_then(|(n, b)| {
                         b.replies
                             .get(&id)
                             .map(|r| (format!("run {}", n + 1), r.as_str()))
                     });
-                    inspect::reply_lines(reply, earlier.as_ref().map(|(l, r)| (l.as_str(), *r)))
+                    let mut lines = reply_view::record(self.store.as_ref(), &run.source, &id)
+                        .map(|(pair, record)| reply_view::lines(pair, &record))
+                        .unwrap_or_default();
+                    lines.extend(inspect::reply_lines(
+                        &run.replies[&id],
+                        earlier.as_ref().map(|(l, r)| (l.as_str(), *r)),
+                    ));
+                    lines
                 }
-                None => not_run(),
+                _ => not_run(),
             },
             DetailTab::Metrics => metrics::lines(self),
             DetailTab::Scaffold => match self.current_run() {

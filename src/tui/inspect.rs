@@ -141,9 +141,10 @@ fn trace_lines(trace: &Value, failing: Option<usize>, out: &mut Vec<Line<'static
     }
 }
 
-/// The reply tab: the raw reply, then what changed against `earlier`.
+/// The reply tab: the scored reply (the raw reply unless it was
+/// post-processed), then what changed against `earlier`.
 pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'static>> {
-    let mut out = vec![heading("Raw reply")];
+    let mut out = vec![heading("Scored reply (llm_output)")];
     out.extend(reply.lines().map(|l| Line::raw(l.to_string())));
     let Some((label, before)) = earlier else {
         return out;

@@ -1,6 +1,6 @@
 //! The ratatui front end: state and updates (`app`), keys (`keys`), drawing
 //! (`draw`), the template editor (`editor`), scored runs (`scores`) and their
-//! views (`inspect`, `metrics`), background runs (`runner`), and here the
+//! views (`inspect`, `reply_view`, `metrics`), background runs (`runner`), and here the
 //! terminal lifecycle and the event loop. The loop is generic over the ratatui
 //! `Backend`, so tests draw the real app into `TestBackend`; input and
 //! background work arrive on one channel, and only the last frame of a burst
@@ -14,6 +14,7 @@ pub mod keys;
 pub mod metrics;
 pub mod picker;
 pub mod prepared;
+pub mod reply_view;
 pub mod runner;
 pub mod scaffold_view;
 pub mod scores;
