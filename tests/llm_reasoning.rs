@@ -17,7 +17,7 @@ fn documented(server: &MockServer) -> Config {
     let start = doc
         .find("<!-- reasoning providers -->\n```toml\n")
         .expect("the snippet marker in docs/CLI.md");
-    let body = &doc[start..].splitn(3, "```").nth(1).unwrap()["toml\n".len()..];
+    let body = &doc[start..].split("```").nth(1).unwrap()["toml\n".len()..];
     let text: String = body
         .lines()
         .map(|l| {

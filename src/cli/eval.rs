@@ -83,9 +83,11 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             &scorer,
             name,
             pair,
-            &args.outputs,
-            &raw,
-            &steps,
+            crate::session::import::OutputsFile {
+                path: &args.outputs,
+                entries: &raw,
+                steps: &steps,
+            },
             &report,
         )?;
         eprintln!(

@@ -85,7 +85,7 @@ fn vh_args(name: &str, v: &PyVal) -> Result<Vec<(String, i64)>, String> {
             other => vec![other],
         })
         .collect();
-    if flat.len() % 2 != 0 {
+    if !flat.len().is_multiple_of(2) {
         return Err(format!(
             "{name}: {} arguments, not name/id pairs",
             flat.len()

@@ -189,8 +189,10 @@ async fn drive(
     let (jobs, scorer) = scoring::spawn(
         data,
         plan.pair,
-        plan.scaffold.clone(),
-        plan.postprocess.clone(),
+        scoring::Finishing {
+            scaffold: plan.scaffold.clone(),
+            postprocess: plan.postprocess.clone(),
+        },
         options,
         tx.clone(),
         Arc::clone(&progress),

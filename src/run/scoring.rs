@@ -38,11 +38,16 @@ pub(super) enum Job {
     },
 }
 
+/// How replies are finished before they are scored.
+pub(super) struct Finishing {
+    pub scaffold: Option<Settings>,
+    pub postprocess: Vec<Step>,
+}
+
 pub(super) fn spawn(
     data: Arc<EaiData>,
     pair: Pair,
-    scaffold: Option<Settings>,
-    postprocess: Vec<Step>,
+    finishing: Finishing,
     options: RunOptions,
     tx: UnboundedSender<RunEvent>,
     progress: Arc<Mutex<Progress>>,
@@ -51,6 +56,10 @@ pub(super) fn spawn(
     let (jobs, rx) = channel();
     let handle = std::thread::spawn(move || {
         let scorer = Scorer::new(&data, options.planner.clone());
+        let Finishing {
+            scaffold,
+            postprocess,
+        } = finishing;
         let scaffold = scaffold.map(|settings| Scaffold {
             drafter: Drafter::new(&data, pair.env).map_err(|e| e.to_string()),
             settings,

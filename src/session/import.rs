@@ -16,20 +16,32 @@ use crate::task::scorer::Scorer;
 use std::collections::HashMap;
 use std::time::Duration;
 
+/// An outputs file to import: its path, its raw entries, and the
+/// post-processing steps its outputs were scored after (none: as they are).
+#[derive(Debug, Clone, Copy)]
+pub struct OutputsFile<'a> {
+    pub path: &'a std::path::Path,
+    pub entries: &'a [OutputEntry],
+    pub steps: &'a [Step],
+}
+
 /// Saves a scored outputs file as session `name`: one record per entry with
-/// its reply and score, and the summary (with flagged exclusions). `entries`
-/// are the file's raw outputs; with `steps`, each record also holds their
-/// post-processing, and `report` must score the post-processed outputs.
+/// its reply and score, and the summary (with flagged exclusions). With
+/// steps, each record also holds their post-processing of the raw output,
+/// and `report` must score the post-processed outputs.
 pub fn import(
     store: &Store,
     scorer: &Scorer<'_>,
     name: &str,
     pair: Pair,
-    file: &std::path::Path,
-    entries: &[OutputEntry],
-    steps: &[Step],
+    file: OutputsFile<'_>,
     report: &Report,
 ) -> Result<Session, SessionError> {
+    let OutputsFile {
+        path: file,
+        entries,
+        steps,
+    } = file;
     let mut meta = SessionMeta::new(
         name,
         pair,

@@ -723,18 +723,14 @@ impl App {
         let saved = {
             let name = name.clone();
             self.scoring.with(move |scorer| {
-                crate::session::import::import(
-                    &store,
-                    scorer,
-                    &name,
-                    pair,
-                    &file,
-                    &entries,
-                    &[],
-                    &report,
-                )
-                .map(|s| s.records.len())
-                .map_err(|e| e.to_string())
+                let file = crate::session::import::OutputsFile {
+                    path: &file,
+                    entries: &entries,
+                    steps: &[],
+                };
+                crate::session::import::import(&store, scorer, &name, pair, file, &report)
+                    .map(|s| s.records.len())
+                    .map_err(|e| e.to_string())
             })
         };
         match saved.and_then(|r| r) {
