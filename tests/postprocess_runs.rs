@@ -203,6 +203,13 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
         .collect();
     assert!(at.windows(2).all(|w| w[0] < w[1]), "{tab}");
 
+    let show = eaiw(dir, &["sessions", "show", "pp"]);
+    assert!(
+        show.contains("post-processing: strip_reasoning, extract_json, repair_json")
+            && show.contains("(60 reasoning)"),
+        "{show}"
+    );
+
     // run, no post-processing: scored as the official parse scores the raw text.
     run("off", &[]);
     let s = store.load("off").unwrap();
@@ -215,6 +222,29 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
         assert!(r.postprocess.is_none());
         assert_eq!(r.scored_output(), Some(MESSY));
     }
+
+    let list = eaiw(
+        dir,
+        &[
+            "sessions",
+            "list",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+        ],
+    );
+    let label = |name: &str| {
+        list.lines()
+            .find(|l| l.starts_with(&format!("{name}\t")))
+            .unwrap_or_else(|| panic!("no {name} in {list}"))
+            .to_string()
+    };
+    assert!(
+        label("pp").contains("official {strip_reasoning, extract_json, repair_json}"),
+        "{list}"
+    );
+    assert!(!label("off").contains('{'), "{list}");
 
     // batch: the outputs file holds the cleaned JSON, the metrics are the clean ones.
     for _ in 0..ids.len() {

@@ -284,15 +284,23 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
             serde_json::to_string(&p.params).unwrap_or_default()
         )?;
     }
+    if !m.postprocess.is_empty() {
+        writeln!(
+            out,
+            "post-processing: {}",
+            crate::postprocess::describe(&m.postprocess)
+        )?;
+    }
     if m.provider.is_some() {
         writeln!(
             out,
-            "usage: {} replies ({} cached), {} failed, tokens {} in / {} out, cost ${:.4}",
+            "usage: {} replies ({} cached), {} failed, tokens {} in / {} out ({} reasoning), cost ${:.4}",
             m.usage.succeeded,
             m.usage.cached,
             m.usage.failed,
             m.usage.prompt_tokens,
             m.usage.completion_tokens,
+            m.usage.reasoning_tokens,
             m.usage.cost_usd
         )?;
     }

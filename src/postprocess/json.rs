@@ -4,8 +4,11 @@
 //! `extract_json` takes the first code fence holding a JSON value, then the
 //! outermost balanced `{…}` / `[…]` in it (brackets inside strings, single-
 //! or double-quoted, do not count): the first such value that reads as JSON
-//! or as a Python literal, else the longest, else (a truncated reply) the
-//! text from the first opening bracket to the end.
+//! or as a Python literal when exactly one does, else (a truncated reply) the
+//! text from the first unclosed bracket to the end, else the longest. Several
+//! values that read, or a value right after a `:` (VirtualHome's
+//! `"WALK": […], "FIND": […]` pairs, which the official pattern reads), are
+//! left as they are.
 //!
 //! `repair_json` leaves valid JSON as it is, except that `' [ ] { }` inside
 //! strings are written as `\u0027` … escapes: the official parsers turn every
@@ -93,10 +96,13 @@ fn fence_body(text: &str) -> Option<(usize, usize)> {
     None
 }
 
-/// The span of the JSON value in `text[lo..hi]` (see the module doc).
+/// The span of the JSON value in `text[lo..hi]` (see the module doc); `None`
+/// when the region holds several values that read, or the value is that of a
+/// key outside it (`"WALK": […], "FIND": […]` pairs: not one value in prose).
 fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
     let region = &text[..hi];
     let mut balanced: Vec<(usize, usize)> = Vec::new();
+    let mut tail = None;
     let mut at = lo;
     while let Some(i) = region[at..].find(['{', '[']) {
         let start = at + i;
@@ -106,18 +112,26 @@ fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
                 at = end;
             }
             None => {
-                if balanced.is_empty() {
-                    return Some((start, hi));
-                }
-                at = start + 1;
+                tail = Some((start, hi));
+                break;
             }
         }
     }
-    balanced
+    let len = |(a, b): (usize, usize)| b - a;
+    let readable: Vec<(usize, usize)> = balanced
         .iter()
-        .find(|&&(a, b)| reads(&text[a..b]))
-        .or_else(|| balanced.iter().max_by_key(|&&(a, b)| b - a))
         .copied()
+        .filter(|&(a, b)| reads(&text[a..b]))
+        .collect();
+    let span = match (readable.as_slice(), tail) {
+        ([one], Some(t)) if len(t) > len(*one) => t,
+        ([one], _) => *one,
+        ([], Some(t)) => t,
+        ([], None) => balanced.into_iter().max_by_key(|&s| len(s))?,
+        _ => return None,
+    };
+    let keyed = text[lo..span.0].trim_end().ends_with(':');
+    (!keyed).then_some(span)
 }
 
 pub fn extract_json(text: &str) -> Change {
@@ -342,6 +356,17 @@ mod tests {
         // A bracket in prose before the value does not win; brackets in strings do not count.
         let c = extract_json("I [carefully] checked: {\"output\": [\"GRAB(a]\", \"it's {x\"]}");
         assert_eq!(c.text, "{\"output\": [\"GRAB(a]\", \"it's {x\"]}");
+    }
+
+    #[test]
+    fn several_values_or_keyed_values_are_not_cut_out() {
+        // The official VirtualHome pattern reads these pairs without braces.
+        let pairs = "Plan:\n\"WALK\": [\"kitchen\", 205],\n\"FIND\": [\"cup\", 3]";
+        assert_eq!(extract_json(pairs), Change::none(pairs));
+        let one = "\"WALK\": [\"kitchen\", 205]";
+        assert_eq!(extract_json(one), Change::none(one));
+        let two = "first {\"a\": 1} then {\"a\": 2}";
+        assert_eq!(extract_json(two), Change::none(two));
     }
 
     #[test]

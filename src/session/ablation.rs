@@ -18,6 +18,9 @@ pub struct AblationRow {
     /// A scaffold run's finishing path and filters (`fd:astar-hmax + drop_plugin`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scaffold: Option<String>,
+    /// The post-processing steps applied before scoring (`strip_reasoning, extract_json`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub postprocess: Option<String>,
     pub model: String,
     pub created_ms: u64,
     pub status: SessionStatus,
@@ -30,12 +33,17 @@ pub struct AblationRow {
 }
 
 impl AblationRow {
-    /// The template, with the scaffold's finishing in brackets for a scaffold run.
+    /// The template, with the scaffold's finishing in brackets for a scaffold
+    /// run and the post-processing steps in braces when any ran.
     pub fn template_label(&self) -> String {
-        match &self.scaffold {
-            Some(s) => format!("{} [{s}]", self.template),
-            None => self.template.clone(),
+        let mut label = self.template.clone();
+        if let Some(s) = &self.scaffold {
+            label.push_str(&format!(" [{s}]"));
         }
+        if let Some(p) = &self.postprocess {
+            label.push_str(&format!(" {{{p}}}"));
+        }
+        label
     }
 }
 
@@ -86,6 +94,8 @@ impl Ablation {
                     template: m.template.name.clone(),
                     template_sha256: m.template.sha256.clone(),
                     scaffold: m.scaffold.as_ref().map(|s| s.describe()),
+                    postprocess: (!m.postprocess.is_empty())
+                        .then(|| crate::postprocess::describe(&m.postprocess)),
                     model: m.model().to_string(),
                     created_ms: m.created_ms,
                     status: m.status,
