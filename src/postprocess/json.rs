@@ -3,10 +3,10 @@
 //!
 //! `extract_json` takes the first code fence holding a JSON value, then the
 //! outermost balanced `{…}` / `[…]` in it (brackets inside strings, single-
-//! or double-quoted, do not count): the first such value that reads as JSON
-//! or as a Python literal when exactly one does, else (a truncated reply) the
-//! text from the first unclosed bracket to the end, else the longest. Several
-//! values that read, or a value right after a `:` (VirtualHome's
+//! or double-quoted, do not count): the one value that reads as JSON or as a
+//! Python literal (a truncated tail from the first unclosed bracket to the
+//! end when that is longer), else that tail, else the longest balanced one.
+//! Several values that read, or a value right after a quoted key (VirtualHome's
 //! `"WALK": […], "FIND": […]` pairs, which the official pattern reads), are
 //! left as they are.
 //!
@@ -98,7 +98,7 @@ fn fence_body(text: &str) -> Option<(usize, usize)> {
 
 /// The span of the JSON value in `text[lo..hi]` (see the module doc); `None`
 /// when the region holds several values that read, or the value is that of a
-/// key outside it (`"WALK": […], "FIND": […]` pairs: not one value in prose).
+/// quoted key outside it (`"WALK": […], "FIND": […]` pairs: not one value in prose).
 fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
     let region = &text[..hi];
     let mut balanced: Vec<(usize, usize)> = Vec::new();
@@ -130,7 +130,10 @@ fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
         ([], None) => balanced.into_iter().max_by_key(|&s| len(s))?,
         _ => return None,
     };
-    let keyed = text[lo..span.0].trim_end().ends_with(':');
+    let before = text[lo..span.0].trim_end();
+    let keyed = before
+        .strip_suffix(':')
+        .is_some_and(|k| k.trim_end().ends_with(['"', '\'']));
     (!keyed).then_some(span)
 }
 
