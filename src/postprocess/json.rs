@@ -5,10 +5,10 @@
 //! outermost balanced `{…}` / `[…]` in it (brackets inside strings, single-
 //! or double-quoted, do not count): the one value that reads as JSON or as a
 //! Python literal (a truncated tail from the first unclosed bracket to the
-//! end when that is longer), else that tail, else the longest balanced one.
-//! Several values that read, or a value right after a quoted key (VirtualHome's
-//! `"WALK": […], "FIND": […]` pairs, which the official pattern reads), are
-//! left as they are.
+//! end when that is longer), else that tail. No value that reads (script
+//! lines `[WALK] <sink> (1)`), several that read, or a value right after a
+//! quoted key (VirtualHome's `"WALK": […], "FIND": […]` pairs, which the
+//! official pattern reads): the text is left as it is.
 //!
 //! `repair_json` leaves valid JSON as it is, except that `' [ ] { }` inside
 //! strings are written as `\u0027` … escapes: the official parsers turn every
@@ -97,8 +97,8 @@ fn fence_body(text: &str) -> Option<(usize, usize)> {
 }
 
 /// The span of the JSON value in `text[lo..hi]` (see the module doc); `None`
-/// when the region holds several values that read, or the value is that of a
-/// quoted key outside it (`"WALK": […], "FIND": […]` pairs: not one value in prose).
+/// when the region holds no value that reads and no truncated one, several
+/// that read, or the value is that of a quoted key outside it (`"WALK": […], "FIND": […]` pairs: not one value in prose).
 fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
     let region = &text[..hi];
     let mut balanced: Vec<(usize, usize)> = Vec::new();
@@ -127,7 +127,6 @@ fn value_span(text: &str, lo: usize, hi: usize) -> Option<(usize, usize)> {
         ([one], Some(t)) if len(t) > len(*one) => t,
         ([one], _) => *one,
         ([], Some(t)) => t,
-        ([], None) => balanced.into_iter().max_by_key(|&s| len(s))?,
         _ => return None,
     };
     let before = text[lo..span.0].trim_end();
@@ -370,6 +369,9 @@ mod tests {
         assert_eq!(extract_json(one), Change::none(one));
         let two = "first {\"a\": 1} then {\"a\": 2}";
         assert_eq!(extract_json(two), Change::none(two));
+        // Script lines (the parity corpus' malformed action sequences): `[WALK]` is no value.
+        let script = "[WALK] <home_office> (319)\n[FIND] <light> (411)";
+        assert_eq!(extract_json(script), Change::none(script));
     }
 
     #[test]
