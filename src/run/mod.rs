@@ -126,6 +126,7 @@ impl RunPlan {
         meta.cache_mode = cache_mode.map(|m| cache_mode_name(m).to_string());
         meta.instances = self.instance_ids();
         meta.scaffold = self.scaffold.clone();
+        meta.postprocess = self.postprocess.clone();
         meta
     }
 
@@ -188,7 +189,10 @@ async fn drive(
     let (jobs, scorer) = scoring::spawn(
         data,
         plan.pair,
-        plan.scaffold.clone(),
+        scoring::Finishing {
+            scaffold: plan.scaffold.clone(),
+            postprocess: plan.postprocess.clone(),
+        },
         options,
         tx.clone(),
         Arc::clone(&progress),

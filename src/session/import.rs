@@ -9,23 +9,39 @@ use super::{
 };
 use crate::data::{InstanceId, Pair};
 use crate::llm::{Reply, Usage};
+use crate::postprocess::Step;
 use crate::task::outputs::OutputEntry;
 use crate::task::record::{InstanceRecord, Report};
 use crate::task::scorer::Scorer;
 use std::collections::HashMap;
 use std::time::Duration;
 
+/// An outputs file to import: its path, its raw entries, and the
+/// post-processing steps its outputs were scored after (none: as they are).
+#[derive(Debug, Clone, Copy)]
+pub struct OutputsFile<'a> {
+    pub path: &'a std::path::Path,
+    pub entries: &'a [OutputEntry],
+    pub steps: &'a [Step],
+}
+
 /// Saves a scored outputs file as session `name`: one record per entry with
-/// its reply and score, and the summary (with flagged exclusions).
+/// its reply and score, and the summary (with flagged exclusions). With
+/// steps, each record also holds their post-processing of the raw output,
+/// and `report` must score the post-processed outputs.
 pub fn import(
     store: &Store,
     scorer: &Scorer<'_>,
     name: &str,
     pair: Pair,
-    file: &std::path::Path,
-    entries: &[OutputEntry],
+    file: OutputsFile<'_>,
     report: &Report,
 ) -> Result<Session, SessionError> {
+    let OutputsFile {
+        path: file,
+        entries,
+        steps,
+    } = file;
     let mut meta = SessionMeta::new(
         name,
         pair,
@@ -36,6 +52,7 @@ pub fn import(
     );
     let challenge = |id: &str| InstanceId::parse(pair.env, id).to_string();
     meta.instances = entries.iter().map(|e| challenge(&e.identifier)).collect();
+    meta.postprocess = steps.to_vec();
     let mut writer = store.create(meta)?;
     let scored: HashMap<&str, &InstanceRecord> = report
         .instances
@@ -72,6 +89,11 @@ pub fn import(
             started_ms: None,
             finished_ms: now,
             scaffold: None,
+            postprocess: e
+                .llm_output
+                .as_ref()
+                .filter(|_| !steps.is_empty())
+                .map(|text| crate::postprocess::apply(steps, pair, text)),
         };
         writer.append(&record)?;
     }

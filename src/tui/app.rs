@@ -12,7 +12,7 @@ use super::prepared::VarsTable;
 use super::runner::{self, Running};
 use super::scores::{self, Run, Source};
 use super::scoring::ScoringService;
-use super::{inspect, metrics, scaffold_view};
+use super::{inspect, metrics, reply_view, scaffold_view};
 use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
@@ -723,11 +723,14 @@ impl App {
         let saved = {
             let name = name.clone();
             self.scoring.with(move |scorer| {
-                crate::session::import::import(
-                    &store, scorer, &name, pair, &file, &entries, &report,
-                )
-                .map(|s| s.records.len())
-                .map_err(|e| e.to_string())
+                let file = crate::session::import::OutputsFile {
+                    path: &file,
+                    entries: &entries,
+                    steps: &[],
+                };
+                crate::session::import::import(&store, scorer, &name, pair, file, &report)
+                    .map(|s| s.records.len())
+                    .map_err(|e| e.to_string())
             })
         };
         match saved.and_then(|r| r) {
@@ -752,7 +755,8 @@ impl App {
     }
 
     /// With a provider and a cache: renders every instance's prompt and
-    /// scores the replies the cache holds for them, as a run. Returns the
+    /// scores the replies the cache holds for them, post-processed as the
+    /// template says (as a run would), as a run. Returns the
     /// number of cached replies found.
     pub fn rescore_from_cache(&mut self) -> usize {
         if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
@@ -772,14 +776,16 @@ impl App {
         let Ok(choice) = &self.choice else {
             return 0;
         };
-        let task = self.pair.task;
+        let (pair, task) = (self.pair, self.pair.task);
+        let steps = crate::run::plan::template_postprocess(choice);
         let replies: Vec<(String, String)> = (0..self.set.len())
             .filter_map(|i| {
                 let prompt = self.render_at(&table, i).ok()?;
                 let inst = self.set.at(i)?;
                 let request = runner::request(choice, &inst.id.package_form(task), &prompt);
                 let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
-                Some((inst.id.to_string(), reply))
+                let scored = crate::postprocess::apply(&steps, pair, &reply).output;
+                Some((inst.id.to_string(), scored))
             })
             .collect();
         let n = replies.len();
@@ -1364,16 +1370,23 @@ impl App {
                 Some(rec) => inspect::diff_lines(rec),
                 None => not_run(),
             },
-            DetailTab::Reply => match self.current_run().and_then(|r| r.replies.get(&id)) {
-                Some(reply) => {
+            DetailTab::Reply => match self.current_run() {
+                Some(run) if run.replies.contains_key(&id) => {
                     let earlier = self.baseline_run().and_then(|(n, b)| {
                         b.replies
                             .get(&id)
                             .map(|r| (format!("run {}", n + 1), r.as_str()))
                     });
-                    inspect::reply_lines(reply, earlier.as_ref().map(|(l, r)| (l.as_str(), *r)))
+                    let mut lines = reply_view::record(self.store.as_ref(), &run.source, &id)
+                        .map(|(pair, record)| reply_view::lines(pair, &record))
+                        .unwrap_or_default();
+                    lines.extend(inspect::reply_lines(
+                        &run.replies[&id],
+                        earlier.as_ref().map(|(l, r)| (l.as_str(), *r)),
+                    ));
+                    lines
                 }
-                None => not_run(),
+                _ => not_run(),
             },
             DetailTab::Metrics => metrics::lines(self),
             DetailTab::Scaffold => match self.current_run() {
