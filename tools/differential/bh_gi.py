@@ -11,8 +11,8 @@ removed and flattened (a format error officially); wrong arity; conditions
 moved between node and edge goals; and format slips (prose, fences, single
 quotes, truncation, nesting, empty). Then runs the official scorer
 (`behavior_eval ... goal_interpretation ... evaluate_results`, unchanged,
-with the inert iGibson import stub of ../shared/parity/behavior/tools) on all
-rounds at once, one model file per round, and writes JSONL.gz
+with the inert iGibson import stub of ../shared/parity/behavior/tools) on
+all rounds at once, one model file per round, and writes JSONL.gz
 {"identifier", "llm_output", "gen", "official": {overall counts}}.
 """
 import argparse
@@ -131,26 +131,29 @@ def render(rng, conds):
 
 
 def official(rounds, stub_dir):
-    """Runs the official scorer on every round; returns the per-demo `overall` of each."""
+    """Runs the official scorer once over all rounds, one model file per round,
+    and returns the per-demo results of each. Model names have one length: the
+    official scorer opens the first file whose name *contains* the model name,
+    so `r1` would read `r10_outputs.json`."""
     sys.path.insert(0, stub_dir)
     import igibson_stub
 
     igibson_stub.install()
     from behavior_eval.evaluation.goal_interpretation.scripts.evaluate_results import evaluate_results
 
+    names = [f"round{k:04d}" for k in range(len(rounds))]
     with tempfile.TemporaryDirectory() as tmp:
         resp = os.path.join(tmp, "resp")
         out = os.path.join(tmp, "out")
         os.makedirs(resp)
-        for k, items in enumerate(rounds):
-            with open(os.path.join(resp, f"r{k}_outputs.json"), "w") as f:
+        for name, items in zip(names, rounds):
+            with open(os.path.join(resp, f"{name}_outputs.json"), "w") as f:
                 json.dump(items, f)
         evaluate_results(resp, out)
-        result = []
-        for k in range(len(rounds)):
-            path = os.path.join(out, "log", "detailed_analyses", f"r{k}_detailed_analysis.json")
-            result.append(json.load(open(path)))
-        return result
+        return [
+            json.load(open(os.path.join(out, "log", "detailed_analyses", f"{name}_detailed_analysis.json")))
+            for name in names
+        ]
 
 
 def main():
