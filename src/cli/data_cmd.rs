@@ -1,7 +1,9 @@
-//! `eaiw data fetch` and `eaiw data path`.
+//! `eaiw data fetch` (the wheel, then the pinned Fast Downward releases) and
+//! `eaiw data path`.
 
 use super::Failure;
 use crate::data::{self, FetchStep};
+use crate::pddl::{fast_downward, install};
 use std::io::Write;
 
 pub fn fetch() -> Result<(), Failure> {
@@ -28,7 +30,25 @@ pub fn fetch() -> Result<(), Failure> {
             path.display()
         ),
     })?;
+    let drivers = fast_downward::install_pinned(announce_install)
+        .map_err(|e| Failure::other(e.to_string()))?;
+    for (release, driver) in install::RELEASES.iter().zip(drivers) {
+        eprintln!(
+            "Fast Downward {} (up-fast-downward {}) is installed: {}",
+            release.fast_downward,
+            release.version,
+            driver.display()
+        );
+    }
     Ok(())
+}
+
+/// Tells the user an install of Fast Downward is starting (pip's progress bar follows).
+pub fn announce_install(release: &install::Release) {
+    eprintln!(
+        "installing Fast Downward {} (up-fast-downward {}, a ~50 MB download, 180 MB on disk) with pip into the eaiw cache…",
+        release.fast_downward, release.version
+    );
 }
 
 pub fn path(out: &mut impl Write) -> Result<(), Failure> {

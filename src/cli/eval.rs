@@ -5,7 +5,6 @@
 
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
-use crate::pddl::fast_downward::FastDownward;
 use crate::task::outputs::read_outputs;
 use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
@@ -26,11 +25,9 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     }
     let entries = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
     let data = EaiData::open_cached()?;
-    let planner = match pair.task {
-        Task::TransitionModeling => {
-            Some(FastDownward::from_env().map_err(|e| Failure::other(e.to_string()))?)
-        }
-        _ => None,
+    let planner = match args.no_planner {
+        true => None,
+        false => super::runner::planner(pair)?,
     };
     let scorer = Scorer::new(&data, planner);
     let report = scorer.score(pair, &entries).map_err(|e| match e {
@@ -80,6 +77,12 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             out,
             "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson){goals} \
              (docs/ARCHITECTURE.md lists the deviations)"
+        )?;
+    }
+    if args.no_planner && pair.task == Task::TransitionModeling {
+        writeln!(
+            out,
+            "note: --no-planner: the planner success rates are missing (null); the logic-form metrics are complete"
         )?;
     }
     if let Some(c) = &report.official_crash {

@@ -4,6 +4,7 @@
 mod batch;
 mod cache_cmd;
 mod data_cmd;
+mod doctor;
 mod eval;
 mod export;
 mod instances;
@@ -57,6 +58,13 @@ pub enum Command {
     /// The LLM response cache: what it holds, or clear it.
     #[command(subcommand)]
     Cache(CacheCommand),
+    /// What is installed and found: data, derived caches, Fast Downward,
+    /// the official evaluator, tmux, Python (versions and paths).
+    Doctor {
+        /// Print JSON instead of the readable layout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -99,7 +107,8 @@ pub struct TuiArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum DataCommand {
-    /// Fetch and verify the pinned eai-eval wheel into the cache (no-op when cached).
+    /// Fetch and verify the pinned eai-eval wheel, and install the pinned Fast
+    /// Downward releases, into the cache (no-op when there).
     Fetch,
     /// Print where the cached wheel is (or would be).
     Path,
@@ -166,6 +175,10 @@ pub struct EvalArgs {
     pub session: Option<String>,
     #[command(flatten)]
     pub store: StoreArgs,
+    /// Transition modeling without Fast Downward: the logic-form metrics only
+    /// (the planner success rates are null)
+    #[arg(long)]
+    pub no_planner: bool,
 }
 
 /// Where sessions live.
@@ -450,5 +463,6 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Export(args)) => export::run(&args, &mut out),
         Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
         Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),
+        Some(Command::Doctor { json }) => doctor::run(json, &mut out),
     }
 }

@@ -79,14 +79,22 @@ pub fn choose(data: &EaiData, pair: Pair, name: &str) -> Result<Choice, Failure>
     })
 }
 
-/// The planner transition modeling needs; `None` for the other tasks.
+/// The planner transition modeling needs; `None` for the other tasks. The
+/// first use installs the pinned Fast Downward into the eaiw cache.
 pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
     match pair.task {
-        Task::TransitionModeling => FastDownward::from_env()
+        Task::TransitionModeling => FastDownward::provision(super::data_cmd::announce_install)
             .map(Some)
             .map_err(|e| Failure::other(e.to_string())),
         _ => Ok(None),
     }
+}
+
+/// The planner transition modeling needs when one is already there (no install).
+pub fn installed_planner(pair: Pair) -> Option<FastDownward> {
+    (pair.task == Task::TransitionModeling)
+        .then(|| FastDownward::from_env().ok())
+        .flatten()
 }
 
 /// The planner a run needs: transition modeling's scoring, or a scaffold
@@ -96,9 +104,11 @@ pub fn planner_for(
     scaffold: Option<&crate::scaffold::Settings>,
 ) -> Result<Option<FastDownward>, Failure> {
     match scaffold.map(|s| s.finish) {
-        Some(crate::scaffold::Finish::FastDownward(_)) => FastDownward::from_env()
-            .map(Some)
-            .map_err(|e| Failure::other(format!("--scaffold-finish fd: {e}"))),
+        Some(crate::scaffold::Finish::FastDownward(_)) => {
+            FastDownward::provision(super::data_cmd::announce_install)
+                .map(Some)
+                .map_err(|e| Failure::other(format!("--scaffold-finish fd: {e}")))
+        }
         _ => planner(pair),
     }
 }

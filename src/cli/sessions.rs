@@ -4,7 +4,7 @@
 //! flags. Summaries are recomputed first where the flags changed since, so
 //! every number shown says what it excludes.
 
-use super::runner::{planner, record_line};
+use super::runner::{installed_planner, record_line};
 use super::{Failure, SessionsCommand, StoreArgs};
 use crate::data::{EaiData, Pair};
 use crate::session::ablation::Ablation;
@@ -78,7 +78,7 @@ fn load_fresh(store: &Store, names: &[String]) -> Result<Vec<Session>, Failure> 
         }
         let scorer = Scorer::new(
             data.as_ref().expect("data opened"),
-            planner(pair).ok().flatten(),
+            installed_planner(pair),
         );
         for i in stale {
             refresh(store, &scorer, &mut sessions[i], &excluded)?;

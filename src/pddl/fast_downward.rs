@@ -3,16 +3,19 @@
 //! says `Solution found!` within the time limit), as a subprocess only (Fast
 //! Downward is GPL; it is never linked or vendored).
 //!
-//! Where it is: `$EAIW_FAST_DOWNWARD` (the `fast-downward.py` driver or its
-//! directory), e.g. from `pip install up-fast-downward`. Version skew: FD ≥
-//! 24.06 rejects one BEHAVIOR problem (`cleaning_floors`, an object declared
-//! only in `:init`) that the official results count as solvable; the older
-//! driver in `$EAIW_FAST_DOWNWARD_FALLBACK` (up-fast-downward 0.4.2, FD 23.06)
-//! is then asked, as the parity corpus did. Verdicts are cached on disk by a
+//! Where it is ([`locate`]): `$EAIW_FAST_DOWNWARD` (the `fast-downward.py`
+//! driver or its directory) when set, else the pinned up-fast-downward 0.5.2
+//! in the eaiw cache (`<cache>/fd/0.5.2`, installed by `eaiw data fetch` or
+//! [`FastDownward::provision`] on first use; see [`super::install`]). Version
+//! skew: FD ≥ 24.06 rejects one BEHAVIOR problem (`cleaning_floors`, an object
+//! declared only in `:init`) that the official results count as solvable; the
+//! older driver (`$EAIW_FAST_DOWNWARD_FALLBACK`, else the cached
+//! up-fast-downward 0.4.2, FD 23.06) is then asked, as the parity corpus did. Verdicts are cached on disk by a
 //! hash of (planner, domain, problem); calls run in parallel up to the cores.
 //! [`FastDownward::search`] returns the plan itself under a chosen search
 //! ([`Search`]), with every exit code mapped to a typed [`FdError`].
 
+use super::install::{FALLBACK, InstallError, PRIMARY, RELEASES, Release};
 use sha2::{Digest, Sha256};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -26,11 +29,75 @@ pub const PYTHON_ENV: &str = "EAIW_PYTHON";
 #[derive(Debug, thiserror::Error)]
 pub enum PlannerError {
     #[error(
-        "Fast Downward not found: set {FD_ENV} to its `fast-downward.py` (e.g. `python3 -m pip install --target DIR up-fast-downward==0.5.2`, then {FD_ENV}=DIR/up_fast_downward/downward/fast-downward.py); transition modeling's planner success rate needs it"
+        "Fast Downward not found: run `eaiw data fetch` (installs up-fast-downward {} and {} into the eaiw cache), or set {FD_ENV} to a `fast-downward.py`; transition modeling's planner success rate needs it",
+        PRIMARY.version, FALLBACK.version
     )]
     Missing,
     #[error("{FD_ENV}={0}: no fast-downward.py there")]
     BadPath(String),
+    #[error("installing Fast Downward into the eaiw cache: {0}")]
+    Install(#[from] InstallError),
+    #[error("{0}")]
+    NoCache(String),
+}
+
+/// Why a driver is the one used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// Named by `$EAIW_FAST_DOWNWARD` / `$EAIW_FAST_DOWNWARD_FALLBACK`.
+    Env,
+    /// A pinned release installed in the eaiw cache.
+    Cache,
+}
+
+/// The drivers [`locate`] picked, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Located {
+    pub driver: PathBuf,
+    pub driver_source: Source,
+    pub fallback: Option<(PathBuf, Source)>,
+}
+
+/// Finds the planner: `$EAIW_FAST_DOWNWARD` when set, else the cached 0.5.2;
+/// the fallback is `$EAIW_FAST_DOWNWARD_FALLBACK` when set, else the cached 0.4.2.
+pub fn locate() -> Result<Located, PlannerError> {
+    let cache = crate::data::cache_dir().ok();
+    locate_in(
+        std::env::var_os(FD_ENV).filter(|v| !v.is_empty()),
+        std::env::var_os(FD_FALLBACK_ENV).filter(|v| !v.is_empty()),
+        cache.as_deref(),
+    )
+}
+
+fn locate_in(
+    env: Option<std::ffi::OsString>,
+    fallback_env: Option<std::ffi::OsString>,
+    cache: Option<&Path>,
+) -> Result<Located, PlannerError> {
+    let cached = |r: &Release| cache.and_then(|c| r.installed(c));
+    let (driver, driver_source) = match env {
+        Some(raw) => (
+            driver_at(Path::new(&raw))
+                .ok_or_else(|| PlannerError::BadPath(raw.to_string_lossy().into_owned()))?,
+            Source::Env,
+        ),
+        None => (cached(&PRIMARY).ok_or(PlannerError::Missing)?, Source::Cache),
+    };
+    let fallback = match fallback_env.and_then(|p| driver_at(Path::new(&p))) {
+        Some(p) => Some((p, Source::Env)),
+        None => cached(&FALLBACK).map(|p| (p, Source::Cache)),
+    };
+    Ok(Located {
+        driver,
+        driver_source,
+        fallback,
+    })
+}
+
+/// The Python interpreter that runs the drivers and pip (`$EAIW_PYTHON`, else `python3`).
+pub fn python() -> String {
+    std::env::var(PYTHON_ENV).unwrap_or_else(|_| "python3".to_string())
 }
 
 /// A planner verdict.
@@ -74,12 +141,22 @@ impl FastDownward {
     /// From the environment (see the module doc); the cache goes under the
     /// eaiw cache directory.
     pub fn from_env() -> Result<Self, PlannerError> {
-        let raw = std::env::var_os(FD_ENV).ok_or(PlannerError::Missing)?;
-        let driver = driver_at(Path::new(&raw))
-            .ok_or_else(|| PlannerError::BadPath(raw.to_string_lossy().into_owned()))?;
-        let fallback = std::env::var_os(FD_FALLBACK_ENV).and_then(|p| driver_at(Path::new(&p)));
+        let found = locate()?;
         let cache = crate::data::cache_dir().ok().map(|d| d.join("planner"));
-        Ok(Self::new(driver, fallback, cache))
+        Ok(Self::new(found.driver, found.fallback.map(|f| f.0), cache))
+    }
+
+    /// Like [`from_env`](Self::from_env), but when no planner is found the
+    /// pinned releases are installed into the eaiw cache first (`report` is
+    /// told before each; pip shows its progress on stderr).
+    pub fn provision(report: impl FnMut(&Release)) -> Result<Self, PlannerError> {
+        match Self::from_env() {
+            Err(PlannerError::Missing) => {
+                install_pinned(report)?;
+                Self::from_env()
+            }
+            other => other,
+        }
     }
 
     pub fn new(driver: PathBuf, fallback: Option<PathBuf>, cache: Option<PathBuf>) -> Self {
@@ -315,6 +392,22 @@ impl FastDownward {
     }
 }
 
+/// Installs every pinned release missing from the eaiw cache (`report` is
+/// told before each install); returns their drivers.
+pub fn install_pinned(mut report: impl FnMut(&Release)) -> Result<Vec<PathBuf>, PlannerError> {
+    let root = crate::data::cache_dir().map_err(|e| PlannerError::NoCache(e.to_string()))?;
+    let python = python();
+    RELEASES
+        .iter()
+        .map(|r| {
+            if r.installed(&root).is_none() {
+                report(r);
+            }
+            Ok(r.install(&root, &python)?)
+        })
+        .collect()
+}
+
 /// Kills the child's whole process group (the child leads it).
 fn kill_group(child: &mut std::process::Child) {
     #[cfg(unix)]
@@ -489,6 +582,46 @@ fn write_atomic(path: &Path, text: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A fake installed release under `root`.
+    fn fake_install(root: &Path, r: &Release) -> PathBuf {
+        let driver = r.dir(root).join("up_fast_downward/downward/fast-downward.py");
+        std::fs::create_dir_all(driver.parent().unwrap()).unwrap();
+        std::fs::write(&driver, "").unwrap();
+        driver
+    }
+
+    #[test]
+    fn the_environment_overrides_the_cache_and_the_cache_needs_no_setup() {
+        let root = tempfile::tempdir().unwrap();
+        assert!(matches!(
+            locate_in(None, None, Some(root.path())),
+            Err(PlannerError::Missing)
+        ));
+        let primary = fake_install(root.path(), &PRIMARY);
+        let found = locate_in(None, None, Some(root.path())).unwrap();
+        assert_eq!((found.driver, found.driver_source), (primary, Source::Cache));
+        assert_eq!(found.fallback, None);
+        let fallback = fake_install(root.path(), &FALLBACK);
+        let own = root.path().join("own-fd.py");
+        std::fs::write(&own, "").unwrap();
+        let found = locate_in(Some(own.clone().into()), None, Some(root.path())).unwrap();
+        assert_eq!((found.driver, found.driver_source), (own.clone(), Source::Env));
+        assert_eq!(found.fallback, Some((fallback, Source::Cache)));
+        let found = locate_in(None, Some(own.clone().into()), Some(root.path())).unwrap();
+        assert_eq!(found.fallback, Some((own, Source::Env)));
+        assert!(matches!(
+            locate_in(Some("/nonexistent/fd".into()), None, Some(root.path())),
+            Err(PlannerError::BadPath(_))
+        ));
+    }
+
+    #[test]
+    fn a_missing_planner_says_how_to_get_one() {
+        let msg = PlannerError::Missing.to_string();
+        assert!(msg.contains("eaiw data fetch"), "{msg}");
+        assert!(msg.contains(FD_ENV), "{msg}");
+    }
 
     fn exec(code: Option<i32>, text: &str, plan: Option<&str>) -> Exec {
         Exec {

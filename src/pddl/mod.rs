@@ -1,12 +1,14 @@
 //! PDDL: the action-block extractor the official transition-modeling scorer
 //! uses and domain completion; a tolerant reader (`sexp`, `ast`), a printer,
 //! checks of a problem against its domain, plan validation by simulation, and
-//! the Fast Downward adapter.
+//! the Fast Downward adapter and its provisioning (pinned releases installed
+//! into the eaiw cache).
 
 pub mod actions;
 pub mod ast;
 pub mod check;
 pub mod fast_downward;
+pub mod install;
 pub mod print;
 pub mod sexp;
 pub mod validate;

@@ -43,6 +43,7 @@ pub mod vh_action_sequencing;
 mod vh_as_reply;
 pub mod vh_goal;
 pub mod vh_names;
+pub mod vh_scene_cache;
 pub mod vh_simulated;
 pub mod vh_subgoal;
 pub mod vh_tl;

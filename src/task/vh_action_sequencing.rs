@@ -23,6 +23,7 @@
 //!   0.0 and listed in [`Metrics::zero_denominators`].
 
 use super::vh_as_reply::{Parsed, ReplyAction, parse_reply, py_str, to_json};
+use super::vh_scene_cache::ScoringScene;
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
@@ -86,7 +87,20 @@ fn dedup<T: PartialEq + Clone>(items: &[T]) -> Vec<T> {
 }
 
 impl AsInstance {
+    /// Prepares an instance from its parsed scene file.
     pub fn new(instance: &Instance, vh: &VhScene) -> Result<AsInstance, ScoreError> {
+        let scene = ScoringScene::from_scene(vh).map_err(|source| ScoreError::Scene {
+            id: instance
+                .id
+                .package_form(crate::data::Task::ActionSequencing),
+            source,
+        })?;
+        AsInstance::from_scoring(instance, &scene)
+    }
+
+    /// Prepares an instance from what the scorer reads of its scene (the
+    /// derived scene cache holds these).
+    pub fn from_scoring(instance: &Instance, vh: &ScoringScene) -> Result<AsInstance, ScoreError> {
         let id = instance
             .id
             .package_form(crate::data::Task::ActionSequencing);
@@ -94,29 +108,27 @@ impl AsInstance {
             .data
             .vh_script()
             .ok_or_else(|| ScoreError::NotVirtualHome(id.clone()))?;
-        let scene = Scene::new(&vh.initial).map_err(|source| ScoreError::Scene {
+        let scene = Scene::from_compact(&vh.initial).map_err(|source| ScoreError::Scene {
             id: id.clone(),
             source,
         })?;
         let relevant = vh
-            .relevant_ids()
-            .into_iter()
-            .filter_map(|i| scene.class_name(i).map(|c| (format!("{c}_{i}"), i)))
+            .relevant
+            .iter()
+            .filter_map(|&i| scene.class_name(i).map(|c| (format!("{c}_{i}"), i)))
             .collect();
         let node_goals = dedup(&script.goal.nodes);
         let edge_goals = dedup(&script.goal.edges);
         let action_goals = python_set_order(&script.goal.actions);
-        let fin = &vh.final_state;
         let nodes_ok = node_goals.iter().all(|g| {
-            fin.nodes
+            vh.final_nodes
                 .iter()
                 .find(|n| n.id == g.id)
                 .is_some_and(|n| n.states.contains(&g.state))
         });
         let edge_counted = edge_goals.iter().any(|g| {
-            fin.edges.iter().any(|e| {
-                e.from_id == g.from_id && e.to_id == g.to_id && e.relation_type == g.relation_type
-            })
+            vh.final_edges()
+                .any(|(from, rel, to)| from == g.from_id && to == g.to_id && rel == g.relation_type)
         }) as usize;
         Ok(AsInstance {
             id,

@@ -6,12 +6,32 @@
 
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
 use super::scorer::ScoreError;
+use super::vh_scene_cache::{self as scene_cache, ScoringScene};
 use super::{outputs::OutputEntry, vh_action_sequencing as vas, vh_subgoal as vsg};
 use crate::data::{EaiData, Pair, Task};
 use serde_json::{Value, json};
 
 fn scene_err(id: &str, e: impl std::fmt::Display) -> ScoreError {
     ScoreError::Scene(id.to_string(), e.to_string())
+}
+
+/// The scoring scene of a script from the derived scene cache.
+fn cached_scene(data: &EaiData, file_id: &str) -> Result<ScoringScene, ScoreError> {
+    scene_cache::load(data, file_id).map_err(|e| match e {
+        scene_cache::LoadError::Data(d) => ScoreError::Data(d),
+        scene_cache::LoadError::Scene(id, err) => scene_err(&id, err),
+    })
+}
+
+/// The script files an outputs file's VirtualHome entries need (for
+/// [`scene_cache::prefetch`] before scoring).
+pub fn scene_files(data: &EaiData, pair: Pair, entries: &[OutputEntry]) -> Result<Vec<String>, ScoreError> {
+    let set = data.pair(pair)?;
+    Ok(entries
+        .iter()
+        .filter_map(|e| set.get(&e.identifier))
+        .filter_map(|i| i.data.vh_script().map(|s| s.file_id.clone()))
+        .collect())
 }
 
 /// A goal check as a diff item: met goals are true positives, unmet ones false negatives.
@@ -53,10 +73,10 @@ pub fn action_sequencing(
         let key = inst.id.to_string();
         if !prepared.contains_key(&key) {
             let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
-            let scene = data.vh_scene(file_id)?;
+            let scene = cached_scene(data, file_id)?;
             prepared.insert(
                 key.clone(),
-                vas::AsInstance::new(inst, &scene).map_err(|err| scene_err(&key, err))?,
+                vas::AsInstance::from_scoring(inst, &scene).map_err(|err| scene_err(&key, err))?,
             );
         }
         let r = vas::score(&prepared[&key], reply);
@@ -155,8 +175,9 @@ pub fn subgoal_decomposition(
             continue;
         };
         let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
-        let scene = data.vh_scene(file_id)?;
-        let sg = vsg::SgInstance::new(inst, &scene).map_err(|err| scene_err(&e.identifier, err))?;
+        let scene = cached_scene(data, file_id)?;
+        let sg = vsg::SgInstance::from_scoring(inst, &scene)
+            .map_err(|err| scene_err(&e.identifier, err))?;
         let r = vsg::score(&sg, &vocab, reply);
         records.push(sg_record(&e.identifier, &r));
         results.push(r);

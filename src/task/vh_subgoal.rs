@@ -13,6 +13,7 @@
 //! Every Python exception the official code catches is `NotParseable` here too.
 
 use super::vh_action_sequencing::{GoalCheck, GoalChecks};
+use super::vh_scene_cache::ScoringScene;
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::{
@@ -114,21 +115,31 @@ pub struct SgInstance {
 }
 
 impl SgInstance {
+    /// Prepares an instance from its parsed scene file.
     pub fn new(instance: &Instance, vh: &VhScene) -> Result<SgInstance, ScoreError> {
+        let scene = ScoringScene::from_scene(vh).map_err(|source| ScoreError::Scene {
+            id: instance.id.to_string(),
+            source,
+        })?;
+        SgInstance::from_scoring(instance, &scene)
+    }
+
+    /// Prepares an instance from what the scorer reads of its scene (the
+    /// derived scene cache holds these).
+    pub fn from_scoring(instance: &Instance, vh: &ScoringScene) -> Result<SgInstance, ScoreError> {
         let id = instance.id.to_string();
         let script = instance
             .data
             .vh_script()
             .ok_or_else(|| ScoreError::NotVirtualHome(id.clone()))?;
-        let scene = Scene::new(&vh.initial).map_err(|source| ScoreError::Scene {
+        let scene = Scene::from_compact(&vh.initial).map_err(|source| ScoreError::Scene {
             id: id.clone(),
             source,
         })?;
         let mut id_to_name = HashMap::new();
         let mut objects = Vec::new();
         let finals = vh
-            .final_state
-            .nodes
+            .final_nodes
             .iter()
             .map(|n| (n.id, n.class_name.as_str()));
         let initial = scene

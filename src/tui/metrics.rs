@@ -178,7 +178,7 @@ pub fn score_note(pair: Pair, planner: bool) -> Option<&'static str> {
             "these scores come from eaiw's symbolic BEHAVIOR simulator, not an official iGibson run (README, docs/ARCHITECTURE.md)",
         ),
         (_, Task::TransitionModeling) if !planner => Some(
-            "planner success is not computed: no Fast Downward found (set EAIW_FAST_DOWNWARD; .ci/run installs one under target/fd)",
+            "planner success is not computed: no Fast Downward found (`eaiw data fetch` installs it, or set EAIW_FAST_DOWNWARD)",
         ),
         _ => None,
     }

@@ -13,7 +13,7 @@ mod types;
 pub use checker::{History, relabel_temporal_order, relabel_temporal_order_in};
 pub use exec::{Connective, ErrorCode, Failure, Precond, execute};
 pub use script::{Action, ScriptLine, ScriptParseError, parse_script_line};
-pub use state::{EdgeChange, NodeChange, Scene, SceneError, StepChange, VhState};
+pub use state::{CompactGraph, EdgeChange, NodeChange, Scene, SceneError, StepChange, VhState};
 pub use types::{Prop, Rel, St};
 
 #[cfg(test)]

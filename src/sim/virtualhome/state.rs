@@ -7,7 +7,7 @@
 
 use super::types::{Prop, Rel, St};
 use crate::data::SceneGraph;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use thiserror::Error;
 
@@ -97,34 +97,46 @@ pub struct StepChange {
     pub nodes: Vec<NodeChange>,
 }
 
-impl Scene {
-    /// Builds the scene from an initial graph like `EnvironmentGraph(init_graph)`:
-    /// the last node per id wins, duplicate edges collapse.
-    pub fn new(graph: &SceneGraph) -> Result<Scene, SceneError> {
+/// What [`Scene::new`] keeps of a graph, names parsed: the last node per id
+/// (in first-appearance order), edges in file order with their relation's
+/// index in [`Rel::ALL`]. Small and serializable, so the derived scene cache
+/// can store it instead of the graph's JSON.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CompactGraph {
+    nodes: Vec<CompactNode>,
+    edges: Vec<(u32, u8, u32)>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+struct CompactNode {
+    id: u32,
+    class: String,
+    room: bool,
+    props: u32,
+    states: u32,
+}
+
+impl CompactGraph {
+    /// Reads a graph like `EnvironmentGraph(init_graph)`: the last node per id
+    /// wins; unknown names and edges to no node are the loader's `KeyError`s.
+    pub fn from_graph(graph: &SceneGraph) -> Result<CompactGraph, SceneError> {
         let mut index = HashMap::new();
-        let mut ids = Vec::new();
         let mut slot: Vec<usize> = Vec::new();
         for (i, n) in graph.nodes.iter().enumerate() {
             match index.get(&n.id) {
                 Some(&k) => slot[k] = i,
                 None => {
-                    index.insert(n.id, ids.len());
-                    ids.push(n.id);
+                    index.insert(n.id, slot.len());
                     slot.push(i);
                 }
             }
         }
-        let mut class = Vec::new();
-        let mut rooms = Vec::new();
-        let mut props = Vec::new();
-        let mut states = Vec::new();
+        let mut nodes = Vec::with_capacity(slot.len());
         for &i in &slot {
             let n = &graph.nodes[i];
-            class.push(n.class_name.clone());
-            rooms.push(n.category.as_deref() == Some("Rooms"));
-            let mut p = 0;
+            let mut props = 0;
             for name in &n.properties {
-                p |= Prop::parse(name)
+                props |= Prop::parse(name)
                     .ok_or_else(|| SceneError::UnknownName {
                         id: n.id,
                         what: "property",
@@ -132,10 +144,9 @@ impl Scene {
                     })?
                     .bit();
             }
-            props.push(p);
-            let mut s = 0;
+            let mut states = 0;
             for name in &n.states {
-                s |= St::parse(name)
+                states |= St::parse(name)
                     .ok_or_else(|| SceneError::UnknownName {
                         id: n.id,
                         what: "state",
@@ -143,15 +154,15 @@ impl Scene {
                     })?
                     .bit();
             }
-            states.push(s);
+            nodes.push(CompactNode {
+                id: n.id,
+                class: n.class_name.clone(),
+                room: n.category.as_deref() == Some("Rooms"),
+                props,
+                states,
+            });
         }
-        let mut initial = VhState {
-            states,
-            out: HashMap::new(),
-            inc: HashMap::new(),
-            grabbed_from: BTreeMap::new(),
-            log: Vec::new(),
-        };
+        let mut edges = Vec::with_capacity(graph.edges.len());
         for e in &graph.edges {
             let bad = |problem| SceneError::BadEdge {
                 from: e.from_id,
@@ -163,7 +174,54 @@ impl Scene {
             if !index.contains_key(&e.to_id) {
                 return Err(bad("target is not a node"));
             }
-            initial.insert_raw(e.from_id, rel, e.to_id);
+            edges.push((e.from_id, rel as u8, e.to_id));
+        }
+        Ok(CompactGraph { nodes, edges })
+    }
+}
+
+impl Scene {
+    /// Builds the scene from an initial graph like `EnvironmentGraph(init_graph)`:
+    /// the last node per id wins, duplicate edges collapse.
+    pub fn new(graph: &SceneGraph) -> Result<Scene, SceneError> {
+        Scene::from_compact(&CompactGraph::from_graph(graph)?)
+    }
+
+    /// Builds the scene from a graph [`CompactGraph::from_graph`] read.
+    pub fn from_compact(graph: &CompactGraph) -> Result<Scene, SceneError> {
+        let n = graph.nodes.len();
+        let (mut ids, mut index) = (Vec::with_capacity(n), HashMap::with_capacity(n));
+        let (mut class, mut rooms) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut props, mut states) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for node in &graph.nodes {
+            index.insert(node.id, ids.len());
+            ids.push(node.id);
+            class.push(node.class.clone());
+            rooms.push(node.room);
+            props.push(node.props);
+            states.push(node.states);
+        }
+        let mut initial = VhState {
+            states,
+            out: HashMap::new(),
+            inc: HashMap::new(),
+            grabbed_from: BTreeMap::new(),
+            log: Vec::new(),
+        };
+        for &(from, rel, to) in &graph.edges {
+            let bad = |rel: String, problem| SceneError::BadEdge {
+                from,
+                rel,
+                to,
+                problem,
+            };
+            let rel = *Rel::ALL
+                .get(usize::from(rel))
+                .ok_or_else(|| bad(format!("#{rel}"), "unknown relation"))?;
+            if !index.contains_key(&to) {
+                return Err(bad(rel.name().to_string(), "target is not a node"));
+            }
+            initial.insert_raw(from, rel, to);
         }
         let char_id = ids
             .iter()
