@@ -145,7 +145,7 @@ fn planner() -> Vec<Finding> {
     if let Ok(root) = data::cache_dir() {
         for r in RELEASES {
             let mut f = Finding::new(
-                format!("up-fast-downward {} (Fast Downward {})", r.version, r.fast_downward),
+                format!("up-fast-downward (Fast Downward {})", r.fast_downward),
                 Some(r.installed(&root).unwrap_or_else(|| r.dir(&root))),
             );
             f.found = r.installed(&root).is_some();

@@ -6,9 +6,33 @@
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
 use crate::task::outputs::read_outputs;
+use crate::task::{vh_scene_cache, vh_simulated};
+use indicatif::{ProgressBar, ProgressStyle};
 use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
 use std::io::Write;
+
+/// Fills the derived scene cache for `ids` (the first use only), with a bar on stderr.
+fn build_scene_cache(data: &EaiData, ids: &[&str]) {
+    let bar = std::sync::OnceLock::new();
+    vh_scene_cache::prefetch(data, ids, |done, total| {
+        let b = bar.get_or_init(|| {
+            let b = ProgressBar::new(total as u64);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "building the VirtualHome scene cache (once) [{bar:30}] {pos}/{len} {elapsed_precise}",
+                )
+                .expect("progress template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        b.set_position(done as u64);
+        if done == total {
+            b.finish_and_clear();
+        }
+    });
+}
 
 pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
@@ -29,6 +53,19 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         true => None,
         false => super::runner::planner(pair)?,
     };
+    if pair.env == Env::VirtualHome
+        && matches!(
+            pair.task,
+            Task::ActionSequencing | Task::SubgoalDecomposition
+        )
+    {
+        let files = vh_simulated::scene_files(&data, pair, &entries).map_err(|e| match e {
+            ScoreError::Data(d) => Failure::from(d),
+            other => Failure::other(other.to_string()),
+        })?;
+        let ids: Vec<&str> = files.iter().map(String::as_str).collect();
+        build_scene_cache(&data, &ids);
+    }
     let scorer = Scorer::new(&data, planner);
     let report = scorer.score(pair, &entries).map_err(|e| match e {
         ScoreError::Data(d) => Failure::from(d),
