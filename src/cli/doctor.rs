@@ -59,7 +59,11 @@ pub fn run(json: bool, out: &mut impl Write) -> Result<(), Failure> {
     writeln!(out, "eaiw cache: {}", dir.display())?;
     for f in &found {
         let mark = if f.found { "ok     " } else { "missing" };
-        let version = f.version.as_deref().map(|v| format!(" {v}")).unwrap_or_default();
+        let version = f
+            .version
+            .as_deref()
+            .map(|v| format!(" {v}"))
+            .unwrap_or_default();
         let path = f
             .path
             .as_ref()
@@ -94,7 +98,12 @@ fn wheel(dir: &Path) -> Finding {
 /// Each kind of derived cache under `<cache>/derived/`, and the planner's verdicts.
 fn derived(dir: &Path) -> Vec<Finding> {
     let mut kinds: Vec<PathBuf> = std::fs::read_dir(dir.join("derived"))
-        .map(|rd| rd.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect())
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_dir())
+                .collect()
+        })
         .unwrap_or_default();
     kinds.sort();
     kinds.push(dir.join("planner"));
@@ -176,7 +185,9 @@ fn planner() -> Vec<Finding> {
                 f.path = Some(p);
                 f.note = why(s, FD_FALLBACK_ENV);
             } else {
-                f.note = "none: the one BEHAVIOR problem FD ≥ 24.06 rejects counts as a planner failure".into();
+                f.note =
+                    "none: the one BEHAVIOR problem FD ≥ 24.06 rejects counts as a planner failure"
+                        .into();
             }
             found.push(f);
         }
@@ -191,13 +202,19 @@ fn planner() -> Vec<Finding> {
 
 /// `fast-downward.py --version`'s first line (`Fast Downward 24.06+`).
 fn driver_version(driver: &Path) -> Option<String> {
-    first_line(&fast_downward::python(), &[driver.as_os_str().to_str()?, "--version"])
+    first_line(
+        &fast_downward::python(),
+        &[driver.as_os_str().to_str()?, "--version"],
+    )
 }
 
 fn official_evaluator() -> Finding {
     let (path, source) = match std::env::var_os(EAI_EVAL_ENV).filter(|v| !v.is_empty()) {
         Some(p) => (PathBuf::from(p), format!("${EAI_EVAL_ENV}")),
-        None => (PathBuf::from(EAI_EVAL_VENV), "the venv `.ci/run` builds".to_string()),
+        None => (
+            PathBuf::from(EAI_EVAL_VENV),
+            "the venv `.ci/run` builds".to_string(),
+        ),
     };
     let mut f = Finding::new("official evaluator (eai-eval)", Some(path.clone()));
     f.found = path.is_file();
@@ -212,7 +229,8 @@ fn official_evaluator() -> Finding {
         );
         f.note = source;
     } else {
-        f.note = format!("not found ({source}); only the benchmarks against the official code need it");
+        f.note =
+            format!("not found ({source}); only the benchmarks against the official code need it");
     }
     f
 }
@@ -234,7 +252,12 @@ fn first_line(program: &str, args: &[&str]) -> Option<String> {
         .filter(|o| o.status.success())?;
     [out.stdout, out.stderr]
         .iter()
-        .flat_map(|b| String::from_utf8_lossy(b).lines().map(str::to_string).collect::<Vec<_>>())
+        .flat_map(|b| {
+            String::from_utf8_lossy(b)
+                .lines()
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        })
         .map(|l| l.trim().to_string())
         .find(|l| !l.is_empty())
 }
@@ -275,4 +298,3 @@ mod tests {
         assert!(!found[1].found, "no planner verdicts yet");
     }
 }
-

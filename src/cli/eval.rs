@@ -6,10 +6,10 @@
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
 use crate::task::outputs::read_outputs;
-use crate::task::{vh_scene_cache, vh_simulated};
-use indicatif::{ProgressBar, ProgressStyle};
 use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
+use crate::task::{vh_scene_cache, vh_simulated};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 
 /// Fills the derived scene cache for `ids` (the first use only), with a bar on stderr.

@@ -76,10 +76,7 @@ fn load_fresh(store: &Store, names: &[String]) -> Result<Vec<Session>, Failure> 
         if data.is_none() {
             data = Some(EaiData::open_cached()?);
         }
-        let scorer = Scorer::new(
-            data.as_ref().expect("data opened"),
-            installed_planner(pair),
-        );
+        let scorer = Scorer::new(data.as_ref().expect("data opened"), installed_planner(pair));
         for i in stale {
             refresh(store, &scorer, &mut sessions[i], &excluded)?;
         }

@@ -152,17 +152,23 @@ mod tests {
     fn a_binary_value_of_another_wheel_is_rebuilt() {
         let dir = tempfile::tempdir().unwrap();
         let d = Derived::beside(Some(&dir.path().join("x.whl")));
-        let v: Vec<u32> = d.get_or_binary("b-v1", "a", "sha-1", || Ok::<_, ()>(vec![1])).unwrap();
+        let v: Vec<u32> = d
+            .get_or_binary("b-v1", "a", "sha-1", || Ok::<_, ()>(vec![1]))
+            .unwrap();
         assert_eq!(v, vec![1]);
         assert!(d.has_binary("b-v1", "a", "sha-1"));
         assert!(!d.has_binary("b-v1", "a", "sha-2"));
         let again: Vec<u32> = d.get_or_binary("b-v1", "a", "sha-1", || Err(())).unwrap();
         assert_eq!(again, vec![1]);
-        let other: Vec<u32> = d.get_or_binary("b-v1", "a", "sha-2", || Ok::<_, ()>(vec![2])).unwrap();
+        let other: Vec<u32> = d
+            .get_or_binary("b-v1", "a", "sha-2", || Ok::<_, ()>(vec![2]))
+            .unwrap();
         assert_eq!(other, vec![2], "another wheel's value is recomputed");
         let file = dir.path().join("derived/b-v1/a.bin");
         std::fs::write(&file, b"\x05sha").unwrap();
-        let fixed: Vec<u32> = d.get_or_binary("b-v1", "a", "sha-2", || Ok::<_, ()>(vec![3])).unwrap();
+        let fixed: Vec<u32> = d
+            .get_or_binary("b-v1", "a", "sha-2", || Ok::<_, ()>(vec![3]))
+            .unwrap();
         assert_eq!(fixed, vec![3], "a truncated file is rebuilt");
         assert!(d.has_binary("b-v1", "a", "sha-2"));
     }

@@ -82,7 +82,10 @@ fn locate_in(
                 .ok_or_else(|| PlannerError::BadPath(raw.to_string_lossy().into_owned()))?,
             Source::Env,
         ),
-        None => (cached(&PRIMARY).ok_or(PlannerError::Missing)?, Source::Cache),
+        None => (
+            cached(&PRIMARY).ok_or(PlannerError::Missing)?,
+            Source::Cache,
+        ),
     };
     let fallback = match fallback_env.and_then(|p| driver_at(Path::new(&p))) {
         Some(p) => Some((p, Source::Env)),
@@ -585,7 +588,9 @@ mod tests {
 
     /// A fake installed release under `root`.
     fn fake_install(root: &Path, r: &Release) -> PathBuf {
-        let driver = r.dir(root).join("up_fast_downward/downward/fast-downward.py");
+        let driver = r
+            .dir(root)
+            .join("up_fast_downward/downward/fast-downward.py");
         std::fs::create_dir_all(driver.parent().unwrap()).unwrap();
         std::fs::write(&driver, "").unwrap();
         driver
@@ -600,13 +605,19 @@ mod tests {
         ));
         let primary = fake_install(root.path(), &PRIMARY);
         let found = locate_in(None, None, Some(root.path())).unwrap();
-        assert_eq!((found.driver, found.driver_source), (primary, Source::Cache));
+        assert_eq!(
+            (found.driver, found.driver_source),
+            (primary, Source::Cache)
+        );
         assert_eq!(found.fallback, None);
         let fallback = fake_install(root.path(), &FALLBACK);
         let own = root.path().join("own-fd.py");
         std::fs::write(&own, "").unwrap();
         let found = locate_in(Some(own.clone().into()), None, Some(root.path())).unwrap();
-        assert_eq!((found.driver, found.driver_source), (own.clone(), Source::Env));
+        assert_eq!(
+            (found.driver, found.driver_source),
+            (own.clone(), Source::Env)
+        );
         assert_eq!(found.fallback, Some((fallback, Source::Cache)));
         let found = locate_in(None, Some(own.clone().into()), Some(root.path())).unwrap();
         assert_eq!(found.fallback, Some((own, Source::Env)));

@@ -199,7 +199,10 @@ mod tests {
         std::fs::create_dir_all(driver.parent().unwrap()).unwrap();
         std::fs::write(&driver, "").unwrap();
         assert_eq!(PRIMARY.installed(root.path()), Some(driver.clone()));
-        assert_eq!(PRIMARY.install(root.path(), "/nonexistent").unwrap(), driver);
+        assert_eq!(
+            PRIMARY.install(root.path(), "/nonexistent").unwrap(),
+            driver
+        );
         assert_eq!(FALLBACK.installed(root.path()), None);
     }
 
@@ -213,9 +216,7 @@ mod tests {
         assert!(err.to_string().contains("/nonexistent/python3"), "{err}");
         assert!(err.to_string().contains("EAIW_FAST_DOWNWARD"), "{err}");
         assert_eq!(FALLBACK.installed(root.path()), None);
-        let left: Vec<_> = std::fs::read_dir(root.path().join("fd"))
-            .unwrap()
-            .collect();
+        let left: Vec<_> = std::fs::read_dir(root.path().join("fd")).unwrap().collect();
         assert!(left.is_empty(), "the staging directory is removed");
     }
 }

@@ -79,7 +79,10 @@ impl ScoringScene {
     /// The final graph's edges as (from, relation, to).
     pub fn final_edges(&self) -> impl Iterator<Item = (u32, &str, u32)> + '_ {
         self.final_edges.iter().map(|&(f, r, t)| {
-            let rel = self.relations.get(usize::from(r)).map_or("", String::as_str);
+            let rel = self
+                .relations
+                .get(usize::from(r))
+                .map_or("", String::as_str);
             (f, rel, t)
         })
     }

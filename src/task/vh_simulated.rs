@@ -25,7 +25,11 @@ fn cached_scene(data: &EaiData, file_id: &str) -> Result<ScoringScene, ScoreErro
 
 /// The script files an outputs file's VirtualHome entries need (for
 /// [`scene_cache::prefetch`] before scoring).
-pub fn scene_files(data: &EaiData, pair: Pair, entries: &[OutputEntry]) -> Result<Vec<String>, ScoreError> {
+pub fn scene_files(
+    data: &EaiData,
+    pair: Pair,
+    entries: &[OutputEntry],
+) -> Result<Vec<String>, ScoreError> {
     let set = data.pair(pair)?;
     Ok(entries
         .iter()

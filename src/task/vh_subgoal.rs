@@ -138,10 +138,7 @@ impl SgInstance {
         })?;
         let mut id_to_name = HashMap::new();
         let mut objects = Vec::new();
-        let finals = vh
-            .final_nodes
-            .iter()
-            .map(|n| (n.id, n.class_name.as_str()));
+        let finals = vh.final_nodes.iter().map(|n| (n.id, n.class_name.as_str()));
         let initial = scene
             .node_ids()
             .iter()
