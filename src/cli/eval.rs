@@ -12,6 +12,8 @@ use crate::postprocess::Step;
 use crate::task::outputs::{OutputEntry, read_outputs};
 use crate::task::record::Verdict;
 use crate::task::scorer::{ScoreError, Scorer};
+use crate::task::{vh_scene_cache, vh_simulated};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 
 /// The entries with `steps` applied to each `llm_output` (a note on stderr
@@ -47,6 +49,28 @@ fn postprocessed(pair: Pair, steps: &[Step], raw: &[OutputEntry]) -> Vec<OutputE
     entries
 }
 
+/// Fills the derived scene cache for `ids` (the first use only), with a bar on stderr.
+fn build_scene_cache(data: &EaiData, ids: &[&str]) {
+    let bar = std::sync::OnceLock::new();
+    vh_scene_cache::prefetch(data, ids, |done, total| {
+        let b = bar.get_or_init(|| {
+            let b = ProgressBar::new(total as u64);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "building the VirtualHome scene cache (once) [{bar:30}] {pos}/{len} {elapsed_precise}",
+                )
+                .expect("progress template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        b.set_position(done as u64);
+        if done == total {
+            b.finish_and_clear();
+        }
+    });
+}
+
 pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
     if let Some(name) = &args.session {
@@ -65,12 +89,23 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let raw = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
     let entries = postprocessed(pair, &steps, &raw);
     let data = EaiData::open_cached()?;
-    let planner = match pair.task {
-        Task::TransitionModeling => {
-            Some(FastDownward::from_env().map_err(|e| Failure::other(e.to_string()))?)
-        }
-        _ => None,
+    let planner = match args.no_planner {
+        true => None,
+        false => super::runner::planner(pair)?,
     };
+    if pair.env == Env::VirtualHome
+        && matches!(
+            pair.task,
+            Task::ActionSequencing | Task::SubgoalDecomposition
+        )
+    {
+        let files = vh_simulated::scene_files(&data, pair, &entries).map_err(|e| match e {
+            ScoreError::Data(d) => Failure::from(d),
+            other => Failure::other(other.to_string()),
+        })?;
+        let ids: Vec<&str> = files.iter().map(String::as_str).collect();
+        build_scene_cache(&data, &ids);
+    }
     let scorer = Scorer::new(&data, planner);
     let report = scorer.score(pair, &entries).map_err(|e| match e {
         ScoreError::Data(d) => Failure::from(d),
@@ -122,6 +157,12 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             out,
             "note: scored by eaiw's symbolic BEHAVIOR simulator (no iGibson){goals} \
              (docs/ARCHITECTURE.md lists the deviations)"
+        )?;
+    }
+    if args.no_planner && pair.task == Task::TransitionModeling {
+        writeln!(
+            out,
+            "note: --no-planner: the planner success rates are missing (null); the logic-form metrics are complete"
         )?;
     }
     if let Some(c) = &report.official_crash {
