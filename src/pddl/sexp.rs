@@ -2,8 +2,13 @@
 //! any case, names with dots, dashes and `?` (BDDL's `jar.n.01_1`). Every
 //! node keeps its line and column so checks can point at it; an unbalanced
 //! parenthesis is reported where it opens or where the stray one closes.
+//! Nesting deeper than [`MAX_DEPTH`] is refused where it passes the limit,
+//! so the recursive readers, printers and checkers above stay bounded.
 
 use serde::Serialize;
+
+/// The deepest parenthesis nesting read (real domains and problems nest a few levels).
+pub const MAX_DEPTH: usize = 500;
 
 /// A place in the source text, 1-based.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -58,6 +63,8 @@ pub enum SyntaxError {
     Unclosed { pos: Pos, depth: usize },
     #[error("{pos}: `)` without a matching `(`")]
     StrayClose { pos: Pos },
+    #[error("{pos}: parentheses nested more than {MAX_DEPTH} deep")]
+    TooDeep { pos: Pos },
     #[error("empty text: no `(define …)` found")]
     Empty,
 }
@@ -91,6 +98,9 @@ pub fn parse_all(text: &str) -> Result<Vec<Sexp>, SyntaxError> {
             }
             '(' => {
                 flush(&mut word, word_pos, &mut stack);
+                if stack.len() > MAX_DEPTH {
+                    return Err(SyntaxError::TooDeep { pos: here });
+                }
                 stack.push((Vec::new(), here));
             }
             ')' => {
@@ -167,6 +177,18 @@ mod tests {
             parse_all("(a))").unwrap_err(),
             SyntaxError::StrayClose {
                 pos: Pos { line: 1, col: 4 }
+            }
+        );
+        let deep = "(".repeat(MAX_DEPTH) + &")".repeat(MAX_DEPTH);
+        assert_eq!(parse_all(&deep).unwrap().len(), 1);
+        let hostile = "(not ".repeat(50_000) + &")".repeat(50_000);
+        assert_eq!(
+            parse_all(&hostile).unwrap_err(),
+            SyntaxError::TooDeep {
+                pos: Pos {
+                    line: 1,
+                    col: 5 * MAX_DEPTH + 1
+                }
             }
         );
         assert!(

@@ -5,6 +5,18 @@
 //! Anything else (names such as JSON's `true`, calls, operators) is refused,
 //! as `eval` refuses it with a `NameError` or `SyntaxError`; arithmetic that
 //! `eval` would compute is refused too (a documented deviation).
+//!
+//! Hostile nesting is refused as CPython refuses it, without recursion
+//! depth growing with the input: more than [`MAX_BRACKETS`] open brackets is
+//! CPython's "too many nested parentheses" `SyntaxError`; a run of more than
+//! [`MAX_UNARY`] signs is its `RecursionError` / `MemoryError` (measured on
+//! CPython 3.11 for a run at the top of a list; with brackets around it CPython
+//! gives up a little sooner).
+
+/// CPython's tokenizer limit on open brackets (`MAXLEVEL`).
+pub const MAX_BRACKETS: usize = 200;
+/// The longest run of unary signs CPython 3.11 compiles inside `[...]`.
+pub const MAX_UNARY: usize = 2992;
 
 /// A Python value of a literal display.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,16 +89,32 @@ impl PyVal {
     }
 }
 
+/// Why `eval` refuses a text.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LiteralError {
+    /// Not a literal display (`SyntaxError`, `NameError`, …).
+    #[error("not a Python literal")]
+    Invalid,
+    /// Nested past CPython's limits.
+    #[error("{0}")]
+    TooDeep(String),
+}
+
 /// Evaluates `src` as one Python literal expression.
-pub fn eval_literal(src: &str) -> Option<PyVal> {
+pub fn eval_literal(src: &str) -> Result<PyVal, LiteralError> {
     let mut p = Parser {
         s: src.chars().collect(),
         i: 0,
         depth: 0,
+        too_deep: None,
     };
-    let v = p.expr()?;
+    let v = p.expr();
+    if let Some(why) = p.too_deep {
+        return Err(LiteralError::TooDeep(why));
+    }
+    let v = v.ok_or(LiteralError::Invalid)?;
     p.skip();
-    (p.i == p.s.len()).then_some(v)
+    (p.i == p.s.len()).then_some(v).ok_or(LiteralError::Invalid)
 }
 
 struct Parser {
@@ -94,6 +122,8 @@ struct Parser {
     i: usize,
     /// Bracket nesting: newlines are whitespace only inside brackets.
     depth: usize,
+    /// Set when a nesting limit stopped the parse.
+    too_deep: Option<String>,
 }
 
 impl Parser {
@@ -129,7 +159,7 @@ impl Parser {
 
     /// Comma-separated items up to `close`; `true` when a trailing or separating comma was seen.
     fn items(&mut self, close: char) -> Option<(Vec<PyVal>, bool)> {
-        self.depth += 1;
+        self.open()?;
         let mut out = Vec::new();
         let mut comma = false;
         loop {
@@ -171,24 +201,56 @@ impl Parser {
                 self.i += 1;
                 self.dict_or_set()
             }
-            '-' | '+' => {
-                self.i += 1;
-                match self.expr()? {
-                    PyVal::Int(n) => Some(PyVal::Int(if c == '-' { -n } else { n })),
-                    PyVal::Float(f) => Some(PyVal::Float(if c == '-' { -f } else { f })),
-                    PyVal::Bool(b) => {
-                        Some(PyVal::Int(if c == '-' { -(b as i64) } else { b as i64 }))
-                    }
-                    _ => None,
-                }
-            }
+            '-' | '+' => self.signed(),
             '0'..='9' | '.' => self.number(),
             _ => self.word_or_string(),
         }
     }
 
-    fn dict_or_set(&mut self) -> Option<PyVal> {
+    /// One more open bracket, refused past CPython's limit.
+    fn open(&mut self) -> Option<()> {
         self.depth += 1;
+        if self.depth > MAX_BRACKETS {
+            self.too_deep = Some(format!(
+                "SyntaxError: too many nested parentheses (more than {MAX_BRACKETS})"
+            ));
+            return None;
+        }
+        Some(())
+    }
+
+    /// A run of unary signs and its operand, read without recursing per sign.
+    fn signed(&mut self) -> Option<PyVal> {
+        let mut negate = false;
+        let mut signs = 0usize;
+        loop {
+            self.skip();
+            match self.peek() {
+                Some(c @ ('-' | '+')) => {
+                    self.i += 1;
+                    signs += 1;
+                    negate ^= c == '-';
+                    if signs > MAX_UNARY {
+                        self.too_deep = Some(format!(
+                            "RecursionError: more than {MAX_UNARY} unary signs in a row"
+                        ));
+                        return None;
+                    }
+                }
+                _ => break,
+            }
+        }
+        // `-True` is `-1`; every sign applies to a number (a bool becomes an int).
+        match self.expr()? {
+            PyVal::Int(n) => Some(PyVal::Int(if negate { n.wrapping_neg() } else { n })),
+            PyVal::Float(f) => Some(PyVal::Float(if negate { -f } else { f })),
+            PyVal::Bool(b) => Some(PyVal::Int(if negate { -(b as i64) } else { b as i64 })),
+            _ => None,
+        }
+    }
+
+    fn dict_or_set(&mut self) -> Option<PyVal> {
+        self.open()?;
         if self.eat('}') {
             self.depth -= 1;
             return Some(PyVal::Dict(Vec::new()));
@@ -408,11 +470,40 @@ mod tests {
             "[{[1]: 2}]",
             "[1]x",
         ] {
-            assert_eq!(eval_literal(s), None, "{s}");
+            assert_eq!(eval_literal(s), Err(LiteralError::Invalid), "{s}");
         }
         assert_eq!(
             eval_literal("[(1,), (2), -3.5, {1, 1}]").unwrap().repr(),
             "[(1,), 2, -3.5, {1}]"
         );
+    }
+
+    // CPython 3.11: 200 open brackets parse, 201 are a SyntaxError; 2,992
+    // signs in a row compile, 2,993 do not. Deeper input must not recurse.
+    #[test]
+    fn nesting_stops_where_cpython_stops() {
+        let nest = |n: usize| format!("{}{}", "[".repeat(n), "]".repeat(n));
+        assert!(eval_literal(&nest(MAX_BRACKETS)).is_ok());
+        assert!(matches!(
+            eval_literal(&nest(MAX_BRACKETS + 1)),
+            Err(LiteralError::TooDeep(_))
+        ));
+        for open in ["[", "(", "{"] {
+            let hostile = open.repeat(20_000) + "]";
+            assert!(matches!(
+                eval_literal(&hostile),
+                Err(LiteralError::TooDeep(_))
+            ));
+        }
+        let signs = |n: usize| format!("[{}1]", "-".repeat(n));
+        assert_eq!(
+            eval_literal(&signs(MAX_UNARY)).unwrap(),
+            PyVal::List(vec![PyVal::Int(1)])
+        );
+        assert!(matches!(
+            eval_literal(&signs(100_000)),
+            Err(LiteralError::TooDeep(_))
+        ));
+        assert_eq!(eval_literal("[- -+ True]").unwrap().repr(), "[1]");
     }
 }

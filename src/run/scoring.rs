@@ -3,7 +3,8 @@
 //! counts, and at the end scores the session's latest replies as a whole and
 //! writes the final metadata. One thread, so records are written in one place.
 //! In a scaffold run each reply is first finished by `scaffold::Drafter::finish`
-//! and its converted EAI output is what gets scored.
+//! and its converted EAI output is what gets scored. A panic while finishing
+//! or scoring one reply becomes that record's error; the run goes on.
 
 use super::plan::{PlannedItem, RenderFailure};
 use super::{Progress, RunEvent, RunOptions, RunSummary};
@@ -196,8 +197,9 @@ impl Worker<'_> {
         let drafter = s.drafter.as_ref().map_err(|e| format!("scaffold: {e}"))?;
         let set = self.data.pair(self.pair).map_err(|e| e.to_string())?;
         let inst = set.find(identifier).map_err(|e| e.to_string())?;
-        drafter
-            .finish(
+        // A panic here is a bug in eaiw; it costs this record, not the run.
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            drafter.finish(
                 inst,
                 text,
                 s.settings.finish,
@@ -205,7 +207,9 @@ impl Worker<'_> {
                 self.options.planner.as_ref(),
                 s.settings.timeout(),
             )
-            .map_err(|e| format!("scaffold: {e}"))
+        }))
+        .map_err(|_| "scaffold: eaiw panicked finishing this reply (a bug in eaiw)".to_string())?
+        .map_err(|e| format!("scaffold: {e}"))
     }
 
     fn finish(&mut self, record: SessionRecord) {

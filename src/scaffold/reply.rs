@@ -27,6 +27,8 @@ pub enum ReplyError {
         "the reply's JSON is a {0}, not an object with corrected_domain, corrected_problem and action_plan"
     )]
     NotObject(&'static str),
+    #[error("{0}")]
+    TooLarge(String),
 }
 
 fn strict(text: &str) -> Option<Value> {
@@ -53,6 +55,9 @@ fn step_text(v: &Value) -> Option<String> {
 }
 
 pub fn parse_reply(text: &str) -> Result<Reply, ReplyError> {
+    if let Some(why) = crate::task::limits::reply_too_large(text) {
+        return Err(ReplyError::TooLarge(why));
+    }
     let mut notes = Vec::new();
     let value = match strict(text) {
         Some(v) => v,

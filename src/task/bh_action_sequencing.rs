@@ -8,7 +8,7 @@
 //! available: `all_goal_satisfied_ig` and the state / relation / total goal
 //! rates are the full BDDL goal evaluated on the final symbolic state.
 
-use crate::py::literal::{PyVal, eval_literal};
+use crate::py::literal::{LiteralError, PyVal, eval_literal};
 use crate::py::{round, strip};
 use crate::sim::behavior::{Action, Scene, World};
 use serde::Serialize;
@@ -67,6 +67,11 @@ pub struct AsResult {
     pub goal: GoalRst,
     pub steps: Vec<Step>,
     pub parsed_actions: usize,
+    /// Why the reply gave no actions when a limit did it: the list nests past
+    /// CPython's limits (the official `parse_response` catches the error), or
+    /// the reply is over eaiw's size limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parse_note: Option<String>,
     /// The official evaluator raises outside its guards: the worker dies and
     /// the demo is missing from the official log and summary.
     pub crash: Option<String>,
@@ -74,32 +79,49 @@ pub struct AsResult {
 
 impl AsResult {
     pub fn format_error(&self) -> Option<String> {
-        ["parsing", "hullucination", "arguments"]
+        let found = ["parsing", "hullucination", "arguments"]
             .iter()
             .find_map(|k| {
                 self.error_type
                     .get(*k)
                     .and_then(Value::as_str)
                     .map(|s| format!("{k}: {s}"))
-            })
+            })?;
+        Some(match &self.parse_note {
+            Some(why) => format!("{found} ({why})"),
+            None => found,
+        })
     }
 }
 
-/// `parse_response`: dict items of the first `[...]` with `action` and `object`.
-fn parse(reply: Option<&str>) -> Vec<PyVal> {
-    let Some(r) = reply else { return Vec::new() };
+/// `parse_response`: dict items of the first `[...]` with `action` and
+/// `object`, and why `eval` gave up when the list nests too deeply.
+fn parse(reply: Option<&str>) -> (Vec<PyVal>, Option<String>) {
+    let Some(r) = reply else {
+        return (Vec::new(), None);
+    };
+    if let Some(why) = super::limits::reply_too_large(r) {
+        return (Vec::new(), Some(why));
+    }
     let (Some(start), Some(end)) = (r.find('['), r.find(']')) else {
-        return Vec::new();
+        return (Vec::new(), None);
     };
     if end < start {
-        return Vec::new();
+        return (Vec::new(), None);
     }
     match eval_literal(&r[start..=end]) {
-        Some(PyVal::List(items)) => items
-            .into_iter()
-            .filter(|i| i.get("action").is_some() && i.get("object").is_some())
-            .collect(),
-        _ => Vec::new(),
+        Ok(PyVal::List(items)) => (
+            items
+                .into_iter()
+                .filter(|i| i.get("action").is_some() && i.get("object").is_some())
+                .collect(),
+            None,
+        ),
+        Err(LiteralError::TooDeep(why)) => (
+            Vec::new(),
+            Some(format!("eval of the reply's list raised {why}")),
+        ),
+        _ => (Vec::new(), None),
     }
 }
 
@@ -191,7 +213,7 @@ fn goal_rst(scene: &Scene, state: &crate::sim::behavior::GraphState) -> GoalRst 
 
 /// Scores one reply on `scene`.
 pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
-    let parsed = parse(reply);
+    let (parsed, parse_note) = parse(reply);
     let mut error_type = Map::new();
     for k in ["parsing", "hullucination", "arguments"] {
         error_type.insert(k.into(), Value::Null);
@@ -203,6 +225,7 @@ pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
         goal: GoalRst::default(),
         steps: Vec::new(),
         parsed_actions: parsed.len(),
+        parse_note,
         crash: None,
     };
     let actions = match check_format(scene, &parsed) {

@@ -29,11 +29,14 @@ const EDGE_STATES: [&str; 6] = ["inside", "nextto", "onfloor", "ontop", "touchin
 
 /// The official parse: the prediction and, on failure, the official message.
 pub fn official_parse(reply: &str) -> (Value, Option<String>) {
+    let empty = json!({"node goals": [], "edge goals": []});
+    if let Some(why) = super::limits::reply_too_large(reply) {
+        return (empty, Some(why));
+    }
     let s = reply
         .to_lowercase()
         .replace('\'', "\"")
         .replace("toggledon", "toggled_on");
-    let empty = json!({"node goals": [], "edge goals": []});
     match first_brace_free_object(&s) {
         None => (
             empty,

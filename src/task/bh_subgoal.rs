@@ -110,6 +110,9 @@ pub fn tl_name(name: &str) -> String {
 
 /// `SubgoalPlanHalfJson`: the plan's lines after the official preprocessing.
 fn plan_lines(reply: &str, nondet: &mut bool) -> Result<Vec<String>, String> {
+    if let Some(why) = super::limits::reply_too_large(reply) {
+        return Err(why);
+    }
     let text = crate::py::strip(reply)
         .replace("}}", "}")
         .replace("toggled.on", "toggledon")
@@ -448,6 +451,9 @@ pub fn score(scene: &Scene, vocab: &SdVocab, identifier: &str, reply: Option<&st
         Ok(l) => l,
         Err(e) => return not_parseable(e),
     };
+    if let Some(why) = super::limits::too_many_subgoals(lines.len()) {
+        return not_parseable(why);
+    }
     let formula = lines.join(" then ");
     let mut predicates = vocab.states.clone();
     let mut relevant = Vec::new();
@@ -483,6 +489,9 @@ pub fn score(scene: &Scene, vocab: &SdVocab, identifier: &str, reply: Option<&st
     };
     // Semantic check: arity (a KeyError for names without an arity), then objects.
     let (props, acts) = tl.primitives();
+    if let Some(why) = super::limits::too_many_subgoals(props.len() + acts.len()) {
+        return not_parseable(why);
+    }
     let mut param_ok = true;
     let mut message = String::new();
     for (p, table) in props
@@ -531,6 +540,7 @@ pub fn score(scene: &Scene, vocab: &SdVocab, identifier: &str, reply: Option<&st
     if let Err(e) = path(&tl, &mut nondet, &mut literals) {
         return not_parseable(e);
     }
+
     let mut r = match runtime(scene, identifier, &literals) {
         Ok(r) => r,
         Err(e) => not_parseable(e),

@@ -3,23 +3,29 @@
 //! fence or the outermost `{…}` is taken, Python literals and trailing commas
 //! are fixed and a truncated object is closed. The result is only shown
 //! ("would score X if well-formed"); it never changes the official score.
+//! Every step is linear in the reply, and replies over the size limit get no note.
 
 use super::bh_goal::DemoResult;
 use super::record::{InstanceRecord, LenientNote, Verdict};
 use super::vh_goal::Counts;
 use serde_json::Value;
 
+/// Removes each `open … close` block (an unclosed one to the end), one pass per tag.
 fn drop_reasoning(s: &str, repairs: &mut Vec<String>) -> String {
     let mut out = s.to_string();
     for (open, close) in [("<think>", "</think>"), ("<reasoning>", "</reasoning>")] {
-        while let Some(a) = out.find(open) {
-            let end = out[a..]
-                .find(close)
-                .map(|b| a + b + close.len())
-                .unwrap_or(out.len());
-            out.replace_range(a..end, "");
+        let mut kept = String::with_capacity(out.len());
+        let mut rest = out.as_str();
+        while let Some(a) = rest.find(open) {
+            kept.push_str(&rest[..a]);
             repairs.push("reasoning block removed".into());
+            rest = match rest[a..].find(close) {
+                Some(b) => &rest[a + b + close.len()..],
+                None => "",
+            };
         }
+        kept.push_str(rest);
+        out = kept;
     }
     out
 }
@@ -73,23 +79,27 @@ fn close_truncated(s: &str) -> String {
     out
 }
 
+/// Drops each comma whose next non-whitespace character closes a list or object.
 fn strip_trailing_commas(s: &str) -> String {
-    let chars: Vec<char> = s.chars().collect();
-    let mut out = String::with_capacity(s.len());
-    for (i, &c) in chars.iter().enumerate() {
-        if c == ',' {
-            let next = chars[i + 1..].iter().find(|c| !c.is_whitespace());
-            if matches!(next, Some('}') | Some(']')) {
-                continue;
-            }
+    let mut kept: Vec<char> = Vec::with_capacity(s.len());
+    let mut next_non_space = None;
+    for c in s.chars().rev() {
+        let drop = c == ',' && matches!(next_non_space, Some('}' | ']'));
+        if !c.is_whitespace() {
+            next_non_space = Some(c);
         }
-        out.push(c);
+        if !drop {
+            kept.push(c);
+        }
     }
-    out
+    kept.into_iter().rev().collect()
 }
 
 /// Repairs a reply into a JSON value, with the list of repairs made.
 pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
+    if super::limits::reply_too_large(reply).is_some() {
+        return None;
+    }
     let mut repairs = Vec::new();
     let text = drop_reasoning(reply, &mut repairs);
     let mut body = match fenced(&text) {
@@ -215,5 +225,12 @@ mod tests {
         assert!(r.iter().any(|x| x.contains("reasoning")));
         let (v, _) = repair_json(r#"{"a": [1, 2"#).unwrap();
         assert_eq!(v, json!({"a": [1, 2]}));
+        assert_eq!(strip_trailing_commas("[1,, ]{2 ,\n}"), "[1,]{2 \n}");
+        let mut repairs = Vec::new();
+        assert_eq!(
+            drop_reasoning("a<think>b</think>c<think>d", &mut repairs),
+            "ac"
+        );
+        assert_eq!(repairs.len(), 2);
     }
 }

@@ -9,8 +9,20 @@
 //! counts as unmatched when its index is not among the matched *column*
 //! indices.
 
+//!
+//! The official functions recurse once per nesting level, so CPython's
+//! recursion limit (1,000 frames) makes them raise on text nested about
+//! [`MAX_NESTING`] parentheses deep; the failure is caught like any other
+//! (three empty sets). The reader here refuses the same depth before
+//! building anything, so its own recursion stays bounded too.
+
 use crate::py::{is_space, strip};
 use std::collections::BTreeSet;
+
+/// The parenthesis depth past which the official functions hit CPython's
+/// recursion limit (measured: 991 levels of `not` score, 996 raise; the
+/// evaluator's own frames make the exact level shift by a few).
+pub const MAX_NESTING: usize = 992;
 
 /// A parsed PDDL piece: an atom text (`next_to ?char ?obj`, `()`) or a tuple
 /// whose first element is the operator.
@@ -37,6 +49,9 @@ pub struct LogicMatch {
     pub matched: BTreeSet<String>,
     pub unmatched_pred: BTreeSet<String>,
     pub unmatched_gold: BTreeSet<String>,
+    /// Set when the text nests past [`MAX_NESTING`] (the official recursion
+    /// limit): the comparison failed, so the three sets are empty.
+    pub too_deep: Option<String>,
 }
 
 fn tokenize(s: &str) -> Vec<String> {
@@ -70,10 +85,18 @@ enum Item {
 
 fn parse_pddl(s: &str) -> Result<Node, String> {
     let mut stack: Vec<Item> = Vec::new();
+    let mut depth = 0usize;
     for t in tokenize(s) {
         if t == "(" {
+            depth += 1;
+            if depth > MAX_NESTING {
+                return Err(format!(
+                    "RecursionError: nested more than {MAX_NESTING} parentheses deep"
+                ));
+            }
             stack.push(Item::Open);
         } else if t == ")" {
+            depth = depth.saturating_sub(1);
             match stack.last() {
                 None => return Err("IndexError: unbalanced ')'".into()),
                 Some(Item::Open) => {
@@ -399,8 +422,12 @@ pub fn logic_match(pred: &str, gold: &str) -> LogicMatch {
             matched: name_set(&m),
             unmatched_pred: name_set(&u1),
             unmatched_gold: name_set(&u2),
+            too_deep: None,
         },
-        Err(_) => LogicMatch::default(),
+        Err(e) => LogicMatch {
+            too_deep: e.starts_with("RecursionError").then_some(e),
+            ..LogicMatch::default()
+        },
     }
 }
 
@@ -451,6 +478,28 @@ mod tests {
             "(forall (?x - object) (not (inside ?x ?obj)))",
         );
         assert_eq!(m.matched, set(&["inside"]));
+    }
+
+    // Checked against the official function: 990 levels of `not` are
+    // compared, 995 raise RecursionError (empty sets); 50,000 must not recurse.
+    #[test]
+    fn deep_nesting_fails_like_the_recursion_limit() {
+        let gold = "(and (next_to ?char ?obj) (grabbable ?obj))";
+        let nots = |n: usize| format!("({}next_to ?char ?obj{})", "not (".repeat(n), ")".repeat(n));
+        let m = logic_match(&nots(990), gold);
+        assert_eq!(m.unmatched_pred, set(&["next_to"]));
+        assert_eq!(m.unmatched_gold, set(&["grabbable", "next_to"]));
+        let refused = |m: LogicMatch| {
+            assert!(m.too_deep.is_some());
+            assert!(
+                m.matched.is_empty() && m.unmatched_pred.is_empty() && m.unmatched_gold.is_empty()
+            );
+        };
+        refused(logic_match(&nots(995), gold));
+        refused(logic_match(
+            &format!("{}(a){}", "(not ".repeat(50_000), ")".repeat(50_000)),
+            gold,
+        ));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! leniently (extra keys ignored) with errors that name the file and entry.
 
 use serde_json::Value;
+use std::io::Read;
 use std::path::Path;
 
 /// One entry of an outputs file.
@@ -26,17 +27,33 @@ pub enum OutputsError {
         column: usize,
         message: String,
     },
+    #[error(
+        "{path}: larger than eaiw's limit of {} MiB for an outputs file",
+        super::limits::MAX_OUTPUTS_BYTES >> 20
+    )]
+    TooLarge { path: String },
     #[error("{path}: {message} (expected a list of {{\"identifier\", \"llm_output\"}} objects)")]
     Shape { path: String, message: String },
 }
 
-/// Reads an outputs file.
+/// Reads an outputs file, refusing one over
+/// [`MAX_OUTPUTS_BYTES`](super::limits::MAX_OUTPUTS_BYTES) without reading past it.
 pub fn read_outputs(path: &Path) -> Result<Vec<OutputEntry>, OutputsError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| OutputsError::Read {
+    let read = |source| OutputsError::Read {
         path: shown.clone(),
         source,
-    })?;
+    };
+    let limit = super::limits::MAX_OUTPUTS_BYTES;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(read)?;
+    if bytes.len() as u64 > limit {
+        return Err(OutputsError::TooLarge { path: shown });
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
     parse_outputs(&text, &shown)
 }
 

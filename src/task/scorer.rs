@@ -2,6 +2,10 @@
 //! applies the pair's official parse and scorer, plans transition-modeling
 //! domains, and aggregates the official summary. Holds the caches a session
 //! reuses across runs (name maps, loaded tables).
+//!
+//! A panic while scoring (a bug in eaiw) never takes the run with it: the
+//! file is scored again entry by entry, each entry that panics gets a
+//! `scorer_panic` record out of the metrics, and the rest are scored together.
 
 use super::outputs::OutputEntry;
 use super::record::{InstanceRecord, Report, Verdict};
@@ -11,7 +15,8 @@ use crate::pddl::fast_downward::{FastDownward, PlannerError};
 use crate::sim::behavior::InitRules;
 use serde_json::{Value, json};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::panic::AssertUnwindSafe;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 #[derive(Debug, thiserror::Error)]
@@ -22,6 +27,16 @@ pub enum ScoreError {
     Planner(#[from] PlannerError),
     #[error("scene graph of {0}: {1}")]
     Scene(String, String),
+    #[error("eaiw's scorer panicked (a bug in eaiw): {0}")]
+    Panic(String),
+}
+
+/// The message of a caught panic.
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// The official planner time limits (seconds): 100 VirtualHome, 200 BEHAVIOR.
@@ -60,7 +75,12 @@ impl<'a> Scorer<'a> {
     }
 
     fn name_map(&self, file_id: &str) -> Result<Arc<Vec<(String, i64)>>, ScoreError> {
-        if let Some(m) = self.names.lock().expect("name cache").get(file_id) {
+        if let Some(m) = self
+            .names
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(file_id)
+        {
             return Ok(m.clone());
         }
         let map = Arc::new(self.data.derived().get_or(
@@ -74,13 +94,44 @@ impl<'a> Scorer<'a> {
         )?);
         self.names
             .lock()
-            .expect("name cache")
+            .unwrap_or_else(PoisonError::into_inner)
             .insert(file_id.to_string(), map.clone());
         Ok(map)
     }
 
     /// Scores the entries of an outputs file for `pair`.
     pub fn score(&self, pair: Pair, entries: &[OutputEntry]) -> Result<Report, ScoreError> {
+        let attempt = |entries: &[OutputEntry]| {
+            std::panic::catch_unwind(AssertUnwindSafe(|| self.score_unguarded(pair, entries)))
+        };
+        let first = match attempt(entries) {
+            Ok(report) => return report,
+            Err(p) => p,
+        };
+        let mut kept = Vec::new();
+        let mut panicked = Vec::new();
+        for e in entries {
+            match attempt(std::slice::from_ref(e)) {
+                Ok(_) => kept.push(e.clone()),
+                Err(p) => panicked.push((e.identifier.clone(), panic_text(&*p))),
+            }
+        }
+        if panicked.is_empty() {
+            return Err(ScoreError::Panic(panic_text(&*first)));
+        }
+        let mut report = attempt(&kept).map_err(|p| ScoreError::Panic(panic_text(&*p)))??;
+        for (id, why) in panicked {
+            let mut rec = crash_record(
+                &id,
+                &format!("eaiw's scorer panicked on this instance (a bug in eaiw): {why}"),
+            );
+            rec.errors = vec!["scorer_panic".into()];
+            report.instances.push(rec);
+        }
+        Ok(report)
+    }
+
+    fn score_unguarded(&self, pair: Pair, entries: &[OutputEntry]) -> Result<Report, ScoreError> {
         match (pair.env, pair.task) {
             (Env::VirtualHome, Task::GoalInterpretation) => self.vh_goal(pair, entries),
             (Env::Behavior, Task::GoalInterpretation) => self.bh_goal(pair, entries),
@@ -179,7 +230,7 @@ impl<'a> Scorer<'a> {
 
     fn prefetch_names(&self, ids: &[String]) -> Result<(), ScoreError> {
         let todo: Vec<&String> = {
-            let cache = self.names.lock().expect("name cache");
+            let cache = self.names.lock().unwrap_or_else(PoisonError::into_inner);
             ids.iter().filter(|i| !cache.contains_key(*i)).collect()
         };
         let workers = std::thread::available_parallelism()

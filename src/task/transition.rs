@@ -37,6 +37,9 @@ pub struct TmTables {
 
 /// The official parse: the extracted actions or the format-error reason.
 pub fn official_parse(reply: &str) -> Result<Vec<ActionText>, String> {
+    if let Some(why) = super::limits::reply_too_large(reply) {
+        return Err(why);
+    }
     let mut s = reply.to_string();
     if let Some(rest) = s.strip_prefix("```json") {
         s = strip_chars(rest, "`").to_string();
@@ -145,6 +148,11 @@ pub fn score(identifier: &str, gold_names: &[String], tables: &TmTables, reply: 
         ] {
             let m = logic_match(pred, gold);
             let kind = format!("{part}:{}", a.name);
+            if let Some(why) = &m.too_deep {
+                record.detail = Some(format!(
+                    "{kind}: {why}; the official comparison raises there and counts nothing"
+                ));
+            }
             for (names, slot, status) in [
                 (&m.matched, 0, MatchStatus::TruePositive),
                 (&m.unmatched_pred, 1, MatchStatus::FalsePositive),

@@ -318,6 +318,12 @@ pub fn score(inst: &AsInstance, llm_output: &str) -> InstanceResult {
         return InstanceResult::new(inst, Verdict::Excluded);
     }
     let mut r = InstanceResult::new(inst, Verdict::ParsingError);
+    if let Some(why) = super::limits::reply_too_large(llm_output) {
+        r.parsing_count = 2;
+        r.error_type = Some("parsing error".into());
+        r.error_action = Some(why);
+        return r;
+    }
     let actions = match parse_reply(llm_output) {
         Parsed::Exception(_) => {
             r.parsing_count = 2;

@@ -58,6 +58,9 @@ impl Counts {
 
 /// The official parse: `Ok(json)` or `Err(message)` for a format error.
 pub fn official_parse(reply: &str) -> Result<Value, String> {
+    if let Some(why) = super::limits::reply_too_large(reply) {
+        return Err(why);
+    }
     let mut s = reply.replace("<|eot_id|>", "");
     if let Some(rest) = s.strip_prefix("```json") {
         s = strip_chars(rest, "`").to_string();

@@ -12,6 +12,7 @@
 //! the first and sets `nondeterministic` when the alternatives differ.
 //! Every Python exception the official code catches is `NotParseable` here too.
 
+use super::limits::MAX_SEARCH_NODES;
 use super::vh_action_sequencing::{GoalCheck, GoalChecks};
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
@@ -272,6 +273,9 @@ fn call_re() -> &'static Regex {
 
 /// `SubgoalPlanHalfJson`: the subgoal lines and whether an `or` was ambiguous.
 fn read_plan(reply: &str) -> Result<(Vec<String>, bool), String> {
+    if let Some(why) = super::limits::reply_too_large(reply) {
+        return Err(why);
+    }
     let s = reply.trim_matches(py_space).replace("}}", "}");
     let fail = || format!("Failed to extract json object from the plan string: {reply}");
     let m = object_re().find(&s).ok_or_else(fail)?;
@@ -555,6 +559,7 @@ fn search(inst: &SgInstance, subgoals: &[Tl], goal: &Tl) -> Result<Search, Strin
         history: vec![Rc::new(scene.initial_state())],
         errors: Vec::new(),
     });
+    let mut nodes = 1usize;
     while let Some(mut node) = queue.pop_front() {
         if node.next == subgoals.len() {
             out.executable = true;
@@ -631,6 +636,12 @@ fn search(inst: &SgInstance, subgoals: &[Tl], goal: &Tl) -> Result<Search, Strin
                 }
             }
             if ok {
+                nodes += 1;
+                if nodes > MAX_SEARCH_NODES {
+                    return Err(format!(
+                        "the subgoal search passed eaiw's limit of {MAX_SEARCH_NODES} nodes: scored as unparseable"
+                    ));
+                }
                 let mut actions = node.actions.clone();
                 actions.extend(done);
                 let mut history = node.history.clone();
@@ -754,6 +765,9 @@ fn run(
     let (plan, nondet) = read_plan(llm_output)?;
     r.subgoals = plan.clone();
     r.nondeterministic = nondet;
+    if let Some(why) = super::limits::too_many_subgoals(plan.len()) {
+        return Err(why);
+    }
     let formula = plan.join(" then ");
     let tl = match parse_tl(&formula, &vocab.tl()) {
         Ok(t) => t,
@@ -767,6 +781,9 @@ fn run(
     };
     // Semantic checks: argument counts (first mismatch), then objects.
     let (props, acts) = tl.primitives();
+    if let Some(why) = super::limits::too_many_subgoals(props.len() + acts.len()) {
+        return Err(why);
+    }
     for p in props.iter().chain(acts.iter()) {
         let want = if p.is_action {
             vocab.action_arity.get(&p.name)

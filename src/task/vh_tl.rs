@@ -3,6 +3,13 @@
 //! grammar (`then` < `or` < `and` < `not` / primitive / parentheses /
 //! quantifiers), the classification of primitives by the vocabulary, and the
 //! "eventually" semantics on a trajectory of states and actions.
+//!
+//! Nesting: the official Lark transformer recurses about 8 Python frames per
+//! parenthesis and 2 per `not`, so past CPython's recursion limit it raises
+//! `RecursionError` (a parse error). The reader here charges the same costs
+//! against [`NESTING_BUDGET`] and refuses the formula at the same depth
+//! (measured: 121 parentheses, 487 `not`, 97 `(not …)` still parse), so
+//! its own recursion stays bounded.
 
 use std::fmt;
 
@@ -61,9 +68,17 @@ enum Raw {
     ForN(u64, String, Box<Raw>),
 }
 
+/// The Python frames the official parser may use on nesting (of 1,000).
+pub const NESTING_BUDGET: usize = 975;
+/// Frames per parenthesis and per `not` in the official parser.
+const PAREN_COST: usize = 8;
+const NOT_COST: usize = 2;
+
 struct P<'s> {
     s: &'s [u8],
     i: usize,
+    /// The nesting cost of the current path (see [`NESTING_BUDGET`]).
+    cost: usize,
 }
 
 fn word_char(c: u8) -> bool {
@@ -80,6 +95,21 @@ impl P<'_> {
 
     fn err<T>(&self, what: &str) -> Result<T, TlError> {
         Err(TlError::Syntax(format!("{what} at position {}", self.i)))
+    }
+
+    /// Reads `inner` one nesting level deeper, refused past the budget.
+    fn nested(
+        &mut self,
+        cost: usize,
+        inner: impl FnOnce(&mut Self) -> Result<Raw, TlError>,
+    ) -> Result<Raw, TlError> {
+        self.cost += cost;
+        if self.cost > NESTING_BUDGET {
+            return self.err("RecursionError: formula nested too deeply");
+        }
+        let r = inner(self);
+        self.cost -= cost;
+        r
     }
 
     fn lit(&mut self, l: &str) -> bool {
@@ -180,17 +210,17 @@ impl P<'_> {
     fn body(&mut self) -> Result<Raw, TlError> {
         self.expect(".")?;
         self.expect("(")?;
-        let inner = self.then()?;
+        let inner = self.nested(PAREN_COST, Self::then)?;
         self.expect(")")?;
         Ok(inner)
     }
 
     fn unary(&mut self) -> Result<Raw, TlError> {
         if self.keyword("not") {
-            return Ok(Raw::Not(Box::new(self.unary()?)));
+            return self.nested(NOT_COST, |p| Ok(Raw::Not(Box::new(p.unary()?))));
         }
         if self.lit("(") {
-            let inner = self.then()?;
+            let inner = self.nested(PAREN_COST, Self::then)?;
             self.expect(")")?;
             return Ok(inner);
         }
@@ -290,6 +320,7 @@ pub fn parse_tl(text: &str, v: &TlVocab) -> Result<Tl, TlError> {
     let mut p = P {
         s: text.as_bytes(),
         i: 0,
+        cost: 0,
     };
     let raw = p.then()?;
     p.ws();
@@ -522,5 +553,30 @@ mod tests {
             parse_tl("ON(a.1) ON(b.2)", &v),
             Err(TlError::Syntax(_))
         ));
+    }
+
+    // The depths measured on the official parser: the last that parses, and one more.
+    #[test]
+    fn nesting_fails_where_the_official_parser_recurses_too_deep() {
+        let (p, a) = vocab();
+        let v = TlVocab {
+            predicates: &p,
+            actions: &a,
+        };
+        let parens = |n: usize| format!("{}ON(a.1){}", "(".repeat(n), ")".repeat(n));
+        let nots = |n: usize| format!("{}ON(a.1)", "not ".repeat(n));
+        let both = |n: usize| format!("{}ON(a.1){}", "(not ".repeat(n), ")".repeat(n));
+        for (f, last) in [
+            (&parens as &dyn Fn(usize) -> String, 121),
+            (&nots, 487),
+            (&both, 97),
+        ] {
+            assert!(parse_tl(&f(last), &v).is_ok(), "{last}");
+            assert!(matches!(
+                parse_tl(&f(last + 1), &v),
+                Err(TlError::Syntax(_))
+            ));
+            assert!(matches!(parse_tl(&f(50_000), &v), Err(TlError::Syntax(_))));
+        }
     }
 }

@@ -43,7 +43,12 @@ pub enum BddlError {
     Uncontrolled(String),
     #[error("unknown predicate `{0}`")]
     UnknownPredicate(String),
+    #[error("parentheses nested more than {MAX_DEPTH} deep")]
+    TooDeep,
 }
+
+/// The deepest nesting read; the recursive compilers above stay bounded.
+pub const MAX_DEPTH: usize = crate::pddl::sexp::MAX_DEPTH;
 
 /// `scan_tokens`: strips `;` comments, lower-cases, nests parentheses.
 pub fn scan_tokens(text: &str) -> Result<Sexp, BddlError> {
@@ -61,6 +66,9 @@ pub fn scan_tokens(text: &str) -> Result<Sexp, BddlError> {
             match c {
                 '(' => {
                     flush(&mut word, &mut tokens);
+                    if stack.len() >= MAX_DEPTH {
+                        return Err(BddlError::TooDeep);
+                    }
                     stack.push(std::mem::take(&mut tokens));
                 }
                 ')' => {
@@ -672,6 +680,14 @@ pub fn evaluate(c: &Cond, atom: &dyn Fn(&Lit) -> bool) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn deep_nesting_is_refused() {
+        let ok = "(".repeat(MAX_DEPTH) + &")".repeat(MAX_DEPTH);
+        assert!(scan_tokens(&ok).is_ok());
+        let hostile = "(not ".repeat(50_000) + &")".repeat(50_000);
+        assert_eq!(scan_tokens(&hostile), Err(BddlError::TooDeep));
+    }
 
     #[test]
     fn product_is_breadth_first_and_counts_misses() {
