@@ -427,4 +427,17 @@ mod tests {
         assert!(e.to_string().contains("positive ground atoms"), "{e}");
         assert!(e.to_string().starts_with("1:28"), "{e}");
     }
+
+    // The deepest text the reader accepts goes through the recursive
+    // conversion, printing and checks; one level more is refused.
+    #[test]
+    fn nesting_at_the_reader_limit_is_handled() {
+        let body = |n: usize| format!("{}(held ?i){}", "(not ".repeat(n), ")".repeat(n));
+        let domain = |n: usize| DOMAIN.replace("(held ?i) (or", &format!("{} (or", body(n)));
+        let deep = super::super::sexp::MAX_DEPTH - 5;
+        let d = Domain::parse(&domain(deep)).unwrap();
+        assert!(d.to_string().contains("(not (not"));
+        let _ = super::super::check::check_domain(&d);
+        assert!(Domain::parse(&domain(50_000)).is_err());
+    }
 }

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 /// The deepest parenthesis nesting read (real domains and problems nest a few levels).
-pub const MAX_DEPTH: usize = 500;
+pub const MAX_DEPTH: usize = 100;
 
 /// A place in the source text, 1-based.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]

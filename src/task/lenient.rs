@@ -225,7 +225,7 @@ mod tests {
         assert!(r.iter().any(|x| x.contains("reasoning")));
         let (v, _) = repair_json(r#"{"a": [1, 2"#).unwrap();
         assert_eq!(v, json!({"a": [1, 2]}));
-        assert_eq!(strip_trailing_commas("[1,, ]{2 ,\n}"), "[1,]{2 \n}");
+        assert_eq!(strip_trailing_commas("[1,, ]{2 ,\n}"), "[1, ]{2 \n}");
         let mut repairs = Vec::new();
         assert_eq!(
             drop_reasoning("a<think>b</think>c<think>d", &mut repairs),

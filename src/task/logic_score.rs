@@ -413,23 +413,44 @@ fn name_set(es: &[Expr]) -> BTreeSet<String> {
 /// `calculate_logic_score(pred, gold)` reduced to predicate-name sets; any
 /// failure (unbalanced or ill-formed text) yields three empty sets.
 pub fn logic_match(pred: &str, gold: &str) -> LogicMatch {
-    let run = || -> Result<Matched, String> {
+    let run = || -> Result<LogicMatch, String> {
         let (a, b) = align(parse_pddl(pred)?, parse_pddl(gold)?)?;
-        Ok(match_exprs(&to_expr(&a)?, &to_expr(&b)?))
-    };
-    match run() {
-        Ok((_, m, u1, u2)) => LogicMatch {
+        let (_, m, u1, u2) = match_exprs(&to_expr(&a)?, &to_expr(&b)?);
+        let found = LogicMatch {
             matched: name_set(&m),
             unmatched_pred: name_set(&u1),
             unmatched_gold: name_set(&u2),
             too_deep: None,
-        },
-        Err(e) => LogicMatch {
-            too_deep: e.starts_with("RecursionError").then_some(e),
-            ..LogicMatch::default()
-        },
-    }
+        };
+        Ok(found)
+    };
+    // The recursive steps take a few KB of stack per level in a debug build:
+    // nesting near the limit is compared on a thread with room for it.
+    let deep = [pred, gold]
+        .iter()
+        .any(|t| t.matches('(').count() > SHALLOW);
+    let result = if deep {
+        std::thread::scope(|s| {
+            std::thread::Builder::new()
+                .stack_size(DEEP_STACK)
+                .spawn_scoped(s, run)
+                .map_err(|e| format!("cannot start a thread for a deep comparison: {e}"))?
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p))
+        })
+    } else {
+        run()
+    };
+    result.unwrap_or_else(|e| LogicMatch {
+        too_deep: e.starts_with("RecursionError").then_some(e),
+        ..LogicMatch::default()
+    })
 }
+
+/// Texts with more parentheses than this are compared on a [`DEEP_STACK`] thread.
+const SHALLOW: usize = 64;
+/// Room for [`MAX_NESTING`] levels of the recursive steps.
+const DEEP_STACK: usize = 64 * 1024 * 1024;
 
 #[cfg(test)]
 mod tests {
