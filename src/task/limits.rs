@@ -14,7 +14,7 @@
 pub const MAX_REPLY_BYTES: usize = 256 * 1024;
 /// The most subgoals a subgoal-decomposition reply may have: plan lines, and
 /// primitives of the formula they form (each `and` conjunct is one).
-pub const MAX_SUBGOALS: usize = 300;
+pub const MAX_SUBGOALS: usize = 100;
 /// The most search nodes of the subgoal search (each `or` of candidate
 /// action sets branches it).
 pub const MAX_SEARCH_NODES: usize = 20_000;
