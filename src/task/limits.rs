@@ -15,9 +15,9 @@ pub const MAX_REPLY_BYTES: usize = 256 * 1024;
 /// The most subgoals a subgoal-decomposition reply may have: plan lines, and
 /// primitives of the formula they form (each `and` conjunct is one).
 pub const MAX_SUBGOALS: usize = 100;
-/// The most search nodes of the subgoal search (each `or` of candidate
-/// action sets branches it).
-pub const MAX_SEARCH_NODES: usize = 20_000;
+/// The most search nodes of the VirtualHome subgoal search (each `or` of
+/// candidate action sets branches it; a node holds a full state, ~150 KB).
+pub const MAX_SEARCH_NODES: usize = 1_000;
 /// The largest outputs file read (64 MiB; 342 real replies take under 2 MB).
 pub const MAX_OUTPUTS_BYTES: u64 = 64 * 1024 * 1024;
 
