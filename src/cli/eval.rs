@@ -7,7 +7,6 @@
 
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
-use crate::pddl::fast_downward::FastDownward;
 use crate::postprocess::Step;
 use crate::task::outputs::{OutputEntry, read_outputs};
 use crate::task::record::Verdict;

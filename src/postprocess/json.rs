@@ -63,7 +63,7 @@ fn balanced_end(text: &str, start: usize) -> Option<usize> {
 fn reads(text: &str) -> bool {
     serde_json::from_str::<Value>(text).is_ok()
         || serde_json::from_str::<Value>(&strip_trailing_commas(text).0).is_ok()
-        || eval_literal(text).is_some()
+        || eval_literal(text).is_ok()
 }
 
 /// The body of the first ``` fence that holds a `{` or `[` (to the end when unclosed).
@@ -268,6 +268,7 @@ pub fn write_json(v: &PyVal, out: &mut String) {
 pub fn read_value(text: &str) -> Option<PyVal> {
     let text = text.trim();
     eval_literal(text)
+        .ok()
         .or_else(|| {
             serde_json::from_str::<Value>(text)
                 .ok()
@@ -325,7 +326,7 @@ pub fn repair_json(text: &str) -> Change {
         );
     }
     match eval_literal(trimmed) {
-        Some(v) => {
+        Ok(v) => {
             let mut out = String::new();
             write_json(&v, &mut out);
             Change::to(
@@ -333,7 +334,7 @@ pub fn repair_json(text: &str) -> Change {
                 "read as a Python literal (single quotes, True/False/None, trailing commas) and written as JSON",
             )
         }
-        None => Change::none(text),
+        Err(_) => Change::none(text),
     }
 }
 

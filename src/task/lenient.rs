@@ -3,6 +3,7 @@
 //! repairer), `extract_json` and `repair_json` run first, then a truncated
 //! value is closed. The result is only shown
 //! ("would score X if well-formed"); it never changes the official score.
+//! Every step is linear in the reply, and replies over the size limit get no note.
 
 use super::bh_goal::DemoResult;
 use super::record::{InstanceRecord, LenientNote, Verdict};
@@ -49,6 +50,9 @@ fn close_truncated(s: &str) -> String {
 /// post-processing steps `strip_reasoning`, `extract_json` and `repair_json`,
 /// then a truncated value closed.
 pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
+    if super::limits::reply_too_large(reply).is_some() {
+        return None;
+    }
     let mut repairs = Vec::new();
     let mut text = reply.to_string();
     let steps: [fn(&str) -> Change; 3] = [strip_reasoning, extract_json, post_repair];
@@ -156,5 +160,12 @@ mod tests {
         assert_eq!(v, json!({"d": "don't", "ok": true}));
         let (v, _) = repair_json(r#"{"a": [1, 2"#).unwrap();
         assert_eq!(v, json!({"a": [1, 2]}));
+        assert_eq!(strip_trailing_commas("[1,, ]{2 ,\n}"), "[1, ]{2 \n}");
+        let mut repairs = Vec::new();
+        assert_eq!(
+            drop_reasoning("a<think>b</think>c<think>d", &mut repairs),
+            "ac"
+        );
+        assert_eq!(repairs.len(), 2);
     }
 }
