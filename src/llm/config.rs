@@ -22,9 +22,13 @@
 //! price_output = 10.0
 //! ```
 //!
-//! `api_key`, `key`, `token`, `secret` and `authorization` are refused: keys
-//! live in the environment only.
+//! Keys live in the environment only: a key or value that looks like a
+//! secret (`api_key`, `headers`, `Authorization`, `"Bearer …"`, see
+//! [`config_keys`]) is refused, and so is an unknown key near a known one
+//! (`concurency`: "did you mean `concurrency`?"), and any key of the file
+//! outside `[providers.*]` and `[prices.*]`.
 
+use super::config_keys;
 use super::error::ConfigError;
 use super::request::{MaxTokensField, Params};
 use super::retry::RetryPolicy;
@@ -165,6 +169,20 @@ impl Config {
             message: e.to_string(),
         })?;
         let at = Locator { src, file };
+        for (k, v) in &table {
+            if k == "prices" || k == "providers" {
+                continue;
+            }
+            if let Some(why) = config_keys::secret_in(k, k, &toml_to_json(v)) {
+                let why = why.split_once(": ").map_or(why.as_str(), |(_, m)| m);
+                return Err(at.error(k, None, why));
+            }
+            return Err(at.error(
+                k,
+                None,
+                &config_keys::unknown_key_message(k, ["providers", "prices"]),
+            ));
+        }
         let mut config = Config::default();
         if let Some(prices) = table.get("prices") {
             let prices = prices
@@ -175,6 +193,13 @@ impl Config {
                 let t = v.as_table().ok_or_else(|| {
                     at.error(&section, None, "must be a table with `input` and `output`")
                 })?;
+                if let Some(k) = t.keys().find(|k| !["input", "output"].contains(&k.as_str())) {
+                    return Err(at.error(
+                        &section,
+                        Some(k),
+                        &config_keys::unknown_key_message(k, ["input", "output"]),
+                    ));
+                }
                 let num = |k: &str| -> Result<f64, ConfigError> {
                     t.get(k).and_then(as_f64).ok_or_else(|| {
                         at.error(
@@ -243,7 +268,13 @@ impl Config {
     ) -> Result<ProviderConfig, ConfigError> {
         let mut p = match (name, base_url, model) {
             (Some(name), _, _) => self.provider(name)?.clone(),
-            (None, Some(url), Some(model)) => self.ad_hoc(url, model, None),
+            (None, Some(url), Some(model)) => {
+                check_base_url(url).map_err(|message| ConfigError::BaseUrl {
+                    url: url.to_string(),
+                    message,
+                })?;
+                self.ad_hoc(url, model, None)
+            }
             _ => return Err(ConfigError::NoProvider),
         };
         if let Some(var) = api_key_env {
@@ -293,17 +324,10 @@ fn parse_provider(
             .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
             .transpose()
     };
-    if let Some(k) = t
-        .keys()
-        .find(|k| SECRET_KEYS.contains(&k.to_ascii_lowercase().as_str()))
-    {
-        return Err(at.error(
-            k,
-            "an API key must not be written in a file: export it in an environment variable and name that variable in `api_key_env`",
-        ));
-    }
+    check_keys(t, at)?;
     let base_url = string("base_url")?
         .ok_or_else(|| at.error("base_url", "is missing (e.g. `https://api.openai.com/v1`)"))?;
+    check_base_url(&base_url).map_err(|m| at.error("base_url", &m))?;
     let model = string("model")?.ok_or_else(|| at.error("model", "is missing"))?;
     let max_tokens_field = match string("max_tokens_field")?.as_deref() {
         None => None,
@@ -417,16 +441,58 @@ fn parse_provider(
     })
 }
 
-/// Keys refused in a provider table: they would put a secret in a file (and,
-/// passed through, in the request body and the cache).
-const SECRET_KEYS: &[&str] = &[
-    "api_key",
-    "apikey",
-    "key",
-    "authorization",
-    "token",
-    "secret",
-];
+/// An endpoint must be an `http://` or `https://` URL with a host, checked
+/// before any request (a bad one would otherwise be retried for a minute).
+pub fn check_base_url(url: &str) -> Result<(), String> {
+    let parsed = reqwest::Url::parse(url).map_err(|e| {
+        format!("is not a URL ({e}); give the endpoint up to and including /v1, e.g. http://127.0.0.1:8000/v1")
+    })?;
+    if !matches!(parsed.scheme(), "http" | "https") {
+        return Err(format!(
+            "scheme `{}` is not supported: use http:// or https://",
+            parsed.scheme()
+        ));
+    }
+    if parsed.host_str().is_none_or(str::is_empty) {
+        return Err("has no host".into());
+    }
+    if !parsed.username().is_empty() || parsed.password().is_some() {
+        return Err("must not carry a user name or password: keys come from `--api-key-env`".into());
+    }
+    Ok(())
+}
+
+/// Refuses, in a provider table, a secret in any key outside [`KNOWN_KEYS`]
+/// and a key that is near a known one (a typo) unless it is a body field
+/// servers are known to take ([`PASS_THROUGH`]).
+fn check_keys(t: &toml::Table, at: &SectionLocator<'_>) -> Result<(), ConfigError> {
+    for (k, v) in t {
+        if KNOWN_KEYS.contains(&k.as_str()) {
+            continue;
+        }
+        let path = format!("{}.{k}", at.section);
+        if let Some(why) = config_keys::secret_in(&path, k, &toml_to_json(v)) {
+            let why = why.split_once(": ").map_or(why.as_str(), |(_, m)| m);
+            return Err(at.error(k, why));
+        }
+        if PASS_THROUGH.contains(&k.as_str()) {
+            continue;
+        }
+        if let Some(near) = config_keys::did_you_mean(k, KNOWN_KEYS.iter().copied()) {
+            return Err(at.error(
+                k,
+                &format!(
+                    "unknown key; did you mean `{near}`? (keys eaiw does not read go into the request body)"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Request-body fields of OpenAI-compatible servers that are passed through
+/// although they are near a known key (`top_k` / `top_p`).
+const PASS_THROUGH: &[&str] = &["top_k", "min_p", "stop", "n", "user", "store"];
 
 /// Provider keys eaiw reads itself; all others go into the request body.
 const KNOWN_KEYS: &[&str] = &[
@@ -611,7 +677,7 @@ price_output = 10.0
 
     #[test]
     fn errors_name_file_line_and_key() {
-        let src = "[providers.a]\nbase_url = \"u\"\nmodel = \"m\"\nconcurrency = \"lots\"\n";
+        let src = "[providers.a]\nbase_url = \"http://u/v1\"\nmodel = \"m\"\nconcurrency = \"lots\"\n";
         let e = Config::parse(src, Path::new("conf/eaiw.toml"))
             .unwrap_err()
             .to_string();
@@ -626,12 +692,12 @@ price_output = 10.0
             e.starts_with("x.toml:1: `providers.b.base_url`: is missing"),
             "{e}"
         );
-        let src = "[providers.c]\nbase_url = \"u\"\nmodel = \"m\"\napi_key = \"sk-1\"\n";
+        let src = "[providers.c]\nbase_url = \"http://u/v1\"\nmodel = \"m\"\napi_key = \"sk-1\"\n";
         let e = Config::parse(src, Path::new("x.toml"))
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("x.toml:4: `providers.c.api_key`: an API key must not be written"),
+            e.starts_with("x.toml:4: `providers.c.api_key`: an API key or other secret must not be written"),
             "{e}"
         );
         assert!(!e.contains("sk-1"));
@@ -639,5 +705,63 @@ price_output = 10.0
             .unwrap_err()
             .to_string();
         assert!(e.contains("x.toml") && e.contains("line 1"), "{e}");
+    }
+
+    fn err(src: &str) -> String {
+        Config::parse(src, Path::new("x.toml"))
+            .unwrap_err()
+            .to_string()
+    }
+
+    const HEAD: &str = "[providers.p]\nbase_url = \"http://u/v1\"\nmodel = \"m\"\n";
+
+    #[test]
+    fn secrets_in_pass_through_keys_are_refused_without_showing_them() {
+        for (line, key) in [
+            ("headers = { Authorization = \"Bearer sk-live-123\" }", "headers"),
+            ("x_api_key = \"k-123\"", "x_api_key"),
+            ("extra_body = { auth = { token = \"sk-live-123\" } }", "extra_body"),
+            ("user = \"sk-proj-abcdefgh1234\"", "user"),
+            ("apiKey = \"abc\"", "apiKey"),
+        ] {
+            let e = err(&format!("{HEAD}{line}\n"));
+            assert!(
+                e.starts_with(&format!("x.toml:4: `providers.p.{key}`")),
+                "{line}: {e}"
+            );
+            assert!(!e.contains("sk-live") && !e.contains("abcdefgh"), "{e}");
+            assert!(e.contains("api_key_env") || e.contains("HTTP headers"), "{e}");
+        }
+    }
+
+    #[test]
+    fn typos_of_known_keys_are_refused_with_the_known_key() {
+        let e = err(&format!("{HEAD}concurency = 4\n"));
+        assert_eq!(
+            e,
+            "x.toml:4: `providers.p.concurency`: unknown key; did you mean `concurrency`? (keys eaiw does not read go into the request body)"
+        );
+        assert!(err(&format!("{HEAD}temprature = 1\n")).contains("`temperature`"));
+        assert!(err("[provider.p]\nmodel = \"m\"\n").contains("did you mean `providers`"));
+        assert!(err("[prices.m]\ninput = 1\noutptu = 2\n").contains("did you mean `output`"));
+        // Pass-through fields far from any known key, or listed, still go through.
+        let c = Config::parse(&format!("{HEAD}top_k = 5\nmin_p = 0.1\nverbosity = \"low\"\n"), Path::new("x.toml")).unwrap();
+        assert_eq!(c.providers["p"].params.extra.len(), 3);
+    }
+
+    #[test]
+    fn base_urls_are_checked_before_any_request() {
+        let c = Config::default();
+        for (url, want) in [
+            ("not a url", "is not a URL"),
+            ("ftp://host/v1", "scheme `ftp`"),
+            ("http://user:pw@host/v1", "user name or password"),
+        ] {
+            let e = c.resolve(None, Some(url), Some("m"), None).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--base-url `{url}`")) && e.contains(want), "{e}");
+        }
+        assert!(c.resolve(None, Some("http://127.0.0.1:9/v1"), Some("m"), None).is_ok());
+        let e = err("[providers.p]\nbase_url = \"ftp://h/v1\"\nmodel = \"m\"\n");
+        assert!(e.starts_with("x.toml:2: `providers.p.base_url`: scheme `ftp`"), "{e}");
     }
 }

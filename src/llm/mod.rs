@@ -10,6 +10,7 @@ pub mod batch;
 pub mod cache;
 pub mod cached;
 pub mod config;
+pub mod config_keys;
 pub mod error;
 pub mod limiter;
 pub mod mock_server;

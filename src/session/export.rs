@@ -20,6 +20,7 @@
 use super::error::SessionError;
 use super::meta::{ProviderInfo, SessionMeta, sha256_hex};
 use crate::data::{Env, Pair, Task};
+use crate::llm::config_keys;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -75,10 +76,16 @@ impl BatchConfig {
     /// Reads a config file; errors name the file (and line for TOML errors).
     pub fn read(path: &Path) -> Result<BatchConfig, SessionError> {
         let text = std::fs::read_to_string(path).map_err(SessionError::io(path))?;
-        let config: BatchConfig = toml::from_str(&text).map_err(|e| SessionError::Config {
+        let syntax = |e: toml::de::Error| SessionError::Config {
             path: path.to_path_buf(),
             message: e.to_string(),
+        };
+        let table: toml::Table = toml::from_str(&text).map_err(syntax)?;
+        check_keys(&table).map_err(|message| SessionError::Config {
+            path: path.to_path_buf(),
+            message,
         })?;
+        let config: BatchConfig = toml::from_str(&text).map_err(syntax)?;
         if config.pairs.is_empty() {
             return Err(SessionError::Config {
                 path: path.to_path_buf(),
@@ -126,6 +133,77 @@ impl BatchConfig {
     }
 }
 
+/// Refuses what `BatchConfig`'s reader would silently drop: an unknown key
+/// (with the nearest known one) and a secret anywhere in `[provider]`.
+fn check_keys(table: &toml::Table) -> Result<(), String> {
+    let json = |v: &toml::Value| crate::llm::config::toml_to_json(v);
+    check_table(table, "", &["out", "cache", "provider", "pair"])?;
+    if let Some(toml::Value::Table(p)) = table.get("provider") {
+        let known = field_names(&ProviderInfo::from_config(
+            &crate::llm::ProviderConfig::ad_hoc("u", "m", None),
+        ));
+        for (k, v) in p {
+            if let Some(why) = config_keys::secret_in(&format!("provider.{k}"), k, &json(v))
+                && !known.contains(k)
+            {
+                return Err(why);
+            }
+        }
+        check_table(p, "provider.", &known.iter().map(String::as_str).collect::<Vec<_>>())?;
+        if let Some(toml::Value::Table(params)) = p.get("params") {
+            let known = field_names(&crate::llm::Params::default());
+            check_table(params, "provider.params.", &known.iter().map(String::as_str).collect::<Vec<_>>())?;
+            if let Some(extra) = params.get("extra") {
+                if let Some(why) = config_keys::secret_in("provider.params.extra", "extra", &json(extra)) {
+                    return Err(why);
+                }
+            }
+        }
+    }
+    if let Some(toml::Value::Array(pairs)) = table.get("pair") {
+        let known = [
+            "env",
+            "task",
+            "template",
+            "template_file",
+            "template_sha256",
+            "postprocess",
+            "ids",
+            "session",
+            "scaffold",
+        ];
+        for (i, job) in pairs.iter().enumerate() {
+            if let toml::Value::Table(job) = job {
+                check_table(job, &format!("pair[{i}]."), &known)?;
+                if let Some(toml::Value::Table(s)) = job.get("scaffold") {
+                    let scaffold = ["finish", "filters", "timeout_secs"];
+                    check_table(s, &format!("pair[{i}].scaffold."), &scaffold)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// An error for the first key of `table` outside `known`.
+fn check_table(table: &toml::Table, place: &str, known: &[&str]) -> Result<(), String> {
+    match table.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => Err(format!(
+            "`{place}{k}`: {}",
+            config_keys::unknown_key_message(k, known.iter().copied())
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The field names `value` serializes with (every field: none is skipped).
+fn field_names(value: &impl Serialize) -> Vec<String> {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Writes the batch config of session `meta` to `out` and, for a template
 /// file, its pinned copy under `<out stem>.templates/<env>/<task>/`.
 /// Returns the files written.
@@ -141,6 +219,19 @@ pub fn export(
             meta.name
         ),
     })?;
+    if let Some(why) = config_keys::secret_in(
+        "provider.params.extra",
+        "extra",
+        &serde_json::Value::Object(provider.params.extra.clone()),
+    ) {
+        return Err(SessionError::Config {
+            path: out.to_path_buf(),
+            message: format!(
+                "session `{}` was run with a secret in its provider's parameters ({why}); it is not copied into a config",
+                meta.name
+            ),
+        });
+    }
     let mut written = Vec::new();
     let mut job = PairJob {
         env: meta.env,
@@ -305,5 +396,45 @@ mod tests {
         std::fs::remove_file(lib.join("t5.schema.json")).unwrap();
         let e = export(&meta, &out, "runs/x").unwrap_err().to_string();
         assert!(e.contains("t5.schema.json"), "{e}");
+    }
+
+    #[test]
+    fn batch_config_refuses_unknown_keys_and_secrets() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut meta = SessionMeta::new(
+            "s",
+            Pair::new(Env::VirtualHome, Task::GoalInterpretation),
+            Source::Run,
+            TemplateInfo::from_text("t", None, "x".into(), Vec::new()),
+        );
+        meta.provider = Some(ProviderInfo::from_config(&ProviderConfig::ad_hoc(
+            "http://127.0.0.1:9/v1",
+            "m",
+            None,
+        )));
+        let out = dir.path().join("run.toml");
+        export(&meta, &out, "runs/x").unwrap();
+        let good = std::fs::read_to_string(&out).unwrap();
+        assert!(BatchConfig::read(&out).is_ok());
+        let read_with = |edit: &dyn Fn(&str) -> String| {
+            std::fs::write(&out, edit(&good)).unwrap();
+            BatchConfig::read(&out).unwrap_err().to_string()
+        };
+        let e = read_with(&|t| t.replacen("out = ", "cach = \"off\"\nout = ", 1));
+        assert!(e.contains("`cach`: unknown key; did you mean `cache`?"), "{e}");
+        let e = read_with(&|t| t.replace("[provider]\n", "[provider]\napi_key = \"sk-live-1234567890\"\n"));
+        assert!(e.contains("`provider.api_key`: an API key") && !e.contains("sk-live"), "{e}");
+        let e = read_with(&|t| t.replace("[provider]\n", "[provider]\nconcurency = 3\n"));
+        assert!(e.contains("did you mean `concurrency`"), "{e}");
+        let e = read_with(&|t| {
+            format!("{t}\n[provider.params.extra.headers]\nAuthorization = \"Bearer sk-live-1234567890\"\n")
+        });
+        assert!(e.contains("no custom HTTP headers") && !e.contains("sk-live"), "{e}");
+        // A session saved with a secret among its parameters is not exported.
+        let mut p = meta.provider.clone().unwrap();
+        p.params.extra.insert("x_api_key".into(), serde_json::json!("k"));
+        meta.provider = Some(p);
+        let e = export(&meta, &out, "runs/x").unwrap_err().to_string();
+        assert!(e.contains("provider.params.extra.x_api_key"), "{e}");
     }
 }
