@@ -6,8 +6,8 @@
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
 use super::runner::{
-    Display, choose, connect, execute, parse_cache_mode, planner_for, provider_config,
-    summary_lines,
+    Display, Executed, choose, connect, ending, execute, open_session, parse_cache_mode,
+    planner_for, provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
 use crate::data::{EaiData, Pair};
@@ -15,7 +15,7 @@ use crate::llm::{CacheMode, ProviderConfig};
 use crate::run::{RunOptions, RunPlan};
 use crate::session::export::{BatchConfig, PairJob};
 use crate::session::meta::sha256_hex;
-use crate::session::{SessionWriter, Store};
+use crate::session::{Session, Store};
 use crate::template::Template;
 use crate::template::select::{Choice, OFFICIAL};
 use std::io::Write;
@@ -42,20 +42,19 @@ pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
     };
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::other(format!("creating {}: {e}", dir.display())))?;
-    let mut unfinished = Vec::new();
+    let mut ran = Vec::new();
     for job in jobs {
-        let left = run_job(&data, &store, &config, mode, &dir, job, out)?;
-        unfinished.extend(left);
+        let one = run_job(&data, &store, &config, mode, &dir, job, out)?;
+        let stop = one.0.signal.is_some();
+        ran.push(one);
+        if stop {
+            break;
+        }
     }
-    if !unfinished.is_empty() {
-        return Err(Failure::other(format!(
-            "{}: no reply for {} instance(s) after retries ({}); run the same command again to retry only those",
-            dir.display(),
-            unfinished.len(),
-            unfinished.join(", ")
-        )));
-    }
-    Ok(())
+    ending(
+        &ran,
+        "run the same command again to ask only for those (the sessions resume)",
+    )
 }
 
 type Resolved = (ProviderConfig, CacheMode, PathBuf, Vec<Job>);
@@ -107,9 +106,14 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
         parse_cache_mode(config.cache.as_deref())?
     };
     let mut provider = config.provider.to_config();
-    if let Some(n) = args.provider.concurrency {
-        provider.limits.concurrency = n.max(1);
-    }
+    crate::llm::config::check_base_url(&provider.base_url).map_err(|m| {
+        Failure::input(format!(
+            "{}: `provider.base_url` `{}`: {m}",
+            path.display(),
+            provider.base_url
+        ))
+    })?;
+    args.provider.apply(&mut provider);
     let mut jobs = Vec::new();
     for job in &config.pairs {
         let mut resolved = resolve_job(data, path, &config, job)?;
@@ -186,7 +190,7 @@ fn default_name(plan: &RunPlan, dir: &Path) -> String {
 }
 
 /// Runs one pair (resuming its session) and writes its files; returns the
-/// instances still without a reply.
+/// run and the session as it ended.
 fn run_job(
     data: &Arc<EaiData>,
     store: &Store,
@@ -195,7 +199,7 @@ fn run_job(
     dir: &Path,
     job: Job,
     out: &mut impl Write,
-) -> Result<Vec<String>, Failure> {
+) -> Result<(Executed, Session), Failure> {
     let mut plan = RunPlan::build(data, job.pair, &job.template, &job.choice, config, &job.ids)?;
     if job.scaffold.is_some() {
         plan = plan.with_scaffold(job.scaffold.clone())?;
@@ -204,30 +208,17 @@ fn run_job(
         .session
         .clone()
         .unwrap_or_else(|| default_name(&plan, dir));
-    let writer: SessionWriter = if store.exists(&name) {
-        let (writer, session) = store.reopen(&name)?;
-        check_same(&session.meta, &plan, &name)?;
-        let done = session.done();
-        let before = plan.len();
-        plan.skip(&done);
-        writeln!(
-            out,
-            "{}: resuming session {name}: {} of {before} instances already have a reply",
-            job.pair,
-            before - plan.len()
-        )?;
-        writer
-    } else {
-        store.create(plan.session_meta(&name, Some(mode)))?
-    };
+    let planner = planner_for(job.pair, plan.scaffold.as_ref())?;
+    let excluded = store.flags(job.pair)?.excluded();
+    let provider = connect(config.clone(), mode)?;
+    let writer = open_session(store, &mut plan, &name, mode, true, out)?;
     let options = RunOptions {
         session: Some(writer),
-        planner: planner_for(job.pair, plan.scaffold.as_ref())?,
-        excluded: store.flags(job.pair)?.excluded(),
+        planner,
+        excluded,
         cache_mode: Some(mode),
     };
-    let provider = connect(config.clone(), mode)?;
-    let summary = execute(
+    let ran = execute(
         Arc::clone(data),
         plan,
         provider,
@@ -235,7 +226,7 @@ fn run_job(
         Display::Bar,
         &job.pair.to_string(),
     )?;
-    for line in summary_lines(&summary) {
+    for line in summary_lines(&ran.summary) {
         writeln!(out, "{line}")?;
     }
     let session = store.load(&name)?;
@@ -265,41 +256,5 @@ fn run_job(
         outputs.len(),
         metrics_file.display()
     )?;
-    let done = session.done();
-    Ok(session
-        .meta
-        .instances
-        .iter()
-        .filter(|id| !done.contains(*id))
-        .cloned()
-        .collect())
-}
-
-/// A resumed session must be the same run: template text, endpoint, model.
-fn check_same(
-    meta: &crate::session::SessionMeta,
-    plan: &RunPlan,
-    name: &str,
-) -> Result<(), Failure> {
-    let same_provider = meta
-        .provider
-        .as_ref()
-        .is_some_and(|p| p.base_url == plan.provider.base_url && p.model == plan.provider.model);
-    if meta.template.sha256 != plan.template.sha256 || !same_provider || meta.pair() != plan.pair {
-        return Err(Failure::input(format!(
-            "session {name} exists but ran another template, pair or provider; name a new one with --session (or `session =` in the config)"
-        )));
-    }
-    if meta.scaffold != plan.scaffold {
-        return Err(Failure::input(format!(
-            "session {name} exists but finished its replies another way (scaffold {} there, {} now); name a new one with --session (or `session =` in the config)",
-            meta.scaffold
-                .as_ref()
-                .map_or("none".into(), |s| s.describe()),
-            plan.scaffold
-                .as_ref()
-                .map_or("none".into(), |s| s.describe()),
-        )));
-    }
-    Ok(())
+    Ok((ran, session))
 }

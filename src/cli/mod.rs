@@ -100,7 +100,11 @@ pub struct TuiArgs {
 #[derive(Debug, Subcommand)]
 pub enum DataCommand {
     /// Fetch and verify the pinned eai-eval wheel into the cache (no-op when cached).
-    Fetch,
+    Fetch {
+        /// Hash the cached wheel again (it is trusted by size and time otherwise); a damaged one is downloaded anew
+        #[arg(long)]
+        verify: bool,
+    },
     /// Print where the cached wheel is (or would be).
     Path,
 }
@@ -205,6 +209,18 @@ pub struct ProviderArgs {
     /// Requests in flight at once (overrides the provider's `concurrency`)
     #[arg(long)]
     pub concurrency: Option<usize>,
+    /// Seconds per request attempt, send to end of body (overrides the provider's `timeout_secs`; default 600)
+    #[arg(long, value_name = "SECS", value_parser = parse_timeout)]
+    pub timeout: Option<std::time::Duration>,
+}
+
+/// `--timeout`: a positive number of seconds.
+fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
+    s.parse::<f64>()
+        .ok()
+        .and_then(|secs| std::time::Duration::try_from_secs_f64(secs).ok())
+        .filter(|d| !d.is_zero())
+        .ok_or_else(|| format!("`{s}` is not a positive number of seconds"))
 }
 
 #[derive(Debug, Args)]
@@ -364,6 +380,22 @@ impl Failure {
         }
     }
 
+    /// A run that ended with planned instances without a reply (exit 3).
+    pub fn incomplete(message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            code: 3,
+        }
+    }
+
+    /// A run stopped by a signal: 128 + its number (130 SIGINT, 143 SIGTERM).
+    pub fn interrupted(signal: i32, message: impl Into<String>) -> Self {
+        Failure {
+            message: message.into(),
+            code: 128 + signal,
+        }
+    }
+
     /// Anything else (exit 1).
     pub fn other(message: impl Into<String>) -> Self {
         Failure {
@@ -437,7 +469,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         None => tui(&TuiArgs::default()),
         Some(Command::Tui(args)) => tui(&args),
-        Some(Command::Data(DataCommand::Fetch)) => data_cmd::fetch(),
+        Some(Command::Data(DataCommand::Fetch { verify })) => data_cmd::fetch(verify),
         Some(Command::Data(DataCommand::Path)) => data_cmd::path(&mut out),
         Some(Command::Instances(args)) => instances::run(&args, &mut out),
         Some(Command::Show(args)) => show::run(&args, &mut out),

@@ -2,7 +2,8 @@
 //! finished instance, saved as a session.
 
 use super::runner::{
-    Display, choose, connect, execute, planner_for, provider_config, summary_lines,
+    Display, choose, connect, ending, execute, open_session, planner_for, provider_config,
+    summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
@@ -51,15 +52,18 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         .session
         .clone()
         .unwrap_or_else(|| plan.default_session_name());
-    let writer = store.create(plan.session_meta(&name, Some(mode)))?;
+    // Everything that can fail at start is checked before the session exists.
+    let planner = planner_for(pair, plan.scaffold.as_ref())?;
+    let excluded = store.flags(pair)?.excluded();
+    let provider = connect(config, mode)?;
+    let writer = open_session(&store, &mut plan, &name, mode, false, out)?;
     let options = RunOptions {
         session: Some(writer),
-        planner: planner_for(pair, plan.scaffold.as_ref())?,
-        excluded: store.flags(pair)?.excluded(),
+        planner,
+        excluded,
         cache_mode: Some(mode),
     };
-    let provider = connect(config, mode)?;
-    let summary = execute(
+    let ran = execute(
         data,
         plan,
         provider,
@@ -67,8 +71,10 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         Display::Lines,
         &pair.to_string(),
     )?;
-    for line in summary_lines(&summary) {
+    for line in summary_lines(&ran.summary) {
         writeln!(out, "{line}")?;
     }
-    Ok(())
+    let session = store.load(&name)?;
+    let resume = format!("run the same command with --session {name} to ask only for those");
+    ending(&[(ran, session)], &resume)
 }

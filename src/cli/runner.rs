@@ -8,7 +8,7 @@ use crate::data::{EaiData, Pair, Task};
 use crate::llm::{Cache, CacheMode, Config, Provider, ProviderConfig};
 use crate::pddl::fast_downward::FastDownward;
 use crate::run::{RunEvent, RunOptions, RunPlan, RunSummary, start};
-use crate::session::SessionRecord;
+use crate::session::{Session, SessionMeta, SessionRecord, SessionStatus, SessionWriter, Store};
 use crate::template::select::{Choice, OFFICIAL};
 use crate::template::{Library, library::DEFAULT_DIR};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,10 +26,20 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
             args.api_key_env.as_deref(),
         )
         .map_err(|e| Failure::input(e.to_string()))?;
-    if let Some(n) = args.concurrency {
-        p.limits.concurrency = n.max(1);
-    }
+    args.apply(&mut p);
     Ok(p)
+}
+
+impl ProviderArgs {
+    /// The overrides of `--concurrency` and `--timeout`.
+    pub fn apply(&self, p: &mut ProviderConfig) {
+        if let Some(n) = self.concurrency {
+            p.limits.concurrency = n.max(1);
+        }
+        if let Some(t) = self.timeout {
+            p.timeout = t;
+        }
+    }
 }
 
 impl CacheArgs {
@@ -112,8 +122,16 @@ pub enum Display {
     Lines,
 }
 
+/// A run that reached its end, and the signal that stopped it, if one did.
+pub struct Executed {
+    pub summary: RunSummary,
+    /// `(number, name)`: (2, "SIGINT") or (15, "SIGTERM").
+    pub signal: Option<(i32, &'static str)>,
+}
+
 /// Runs `plan` to its end on a new runtime, showing progress on stderr.
-/// Ctrl-C cancels it: requests in flight are dropped, finished ones saved.
+/// Ctrl-C (SIGINT) or SIGTERM cancels it: requests in flight are dropped,
+/// finished ones saved, the session marked cancelled.
 pub fn execute(
     data: Arc<EaiData>,
     plan: RunPlan,
@@ -121,7 +139,7 @@ pub fn execute(
     options: RunOptions,
     display: Display,
     label: &str,
-) -> Result<RunSummary, Failure> {
+) -> Result<Executed, Failure> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -145,9 +163,12 @@ pub fn execute(
         };
         let mut summary = None;
         let cancel = handle.cancel_token();
+        let signal = Arc::new(std::sync::Mutex::new(None));
+        let caught = Arc::clone(&signal);
         tokio::spawn(async move {
-            if tokio::signal::ctrl_c().await.is_ok() {
-                eprintln!("\ninterrupted: stopping; finished instances are saved");
+            if let Some(sig) = stop_signal().await {
+                eprintln!("\n{}: stopping; finished instances are saved", sig.1);
+                *caught.lock().expect("signal lock") = Some(sig);
                 cancel.cancel();
             }
         });
@@ -194,7 +215,176 @@ pub fn execute(
         if let Some(b) = &bar {
             b.finish();
         }
-        summary.ok_or_else(|| Failure::other("the run ended without a summary"))
+        let summary = summary.ok_or_else(|| Failure::other("the run ended without a summary"))?;
+        let signal = *signal.lock().expect("signal lock");
+        Ok(Executed { summary, signal })
+    })
+}
+
+/// The first SIGINT or SIGTERM (`None` if neither can be listened for).
+async fn stop_signal() -> Option<(i32, &'static str)> {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        let mut term = signal(SignalKind::terminate()).ok()?;
+        tokio::select! {
+            r = tokio::signal::ctrl_c() => r.ok().map(|_| (2, "SIGINT")),
+            _ = term.recv() => Some((15, "SIGTERM")),
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        tokio::signal::ctrl_c().await.ok().map(|_| (2, "SIGINT"))
+    }
+}
+
+/// The writer of session `name`: a new one, or — when it exists and is
+/// not `Finished` (or `resume_finished`) — the same run resumed, asking only
+/// for the instances without a reply. A live writer elsewhere is refused.
+pub fn open_session(
+    store: &Store,
+    plan: &mut RunPlan,
+    name: &str,
+    mode: CacheMode,
+    resume_finished: bool,
+    out: &mut impl std::io::Write,
+) -> Result<SessionWriter, Failure> {
+    if !store.exists(name) {
+        return Ok(store.create(plan.session_meta(name, Some(mode)))?);
+    }
+    let (writer, session) = store.reopen(name)?;
+    if session.meta.status == SessionStatus::Finished && !resume_finished {
+        return Err(crate::session::SessionError::Exists {
+            name: name.to_string(),
+            dir: store.dir().to_path_buf(),
+        }
+        .into());
+    }
+    check_same(&session.meta, plan, name)?;
+    let before = plan.len();
+    plan.skip(&session.done());
+    writeln!(
+        out,
+        "{}: resuming session {name} ({}): {} of {before} instances already have a reply",
+        plan.pair,
+        session.meta.status.shown(false),
+        before - plan.len()
+    )?;
+    Ok(writer)
+}
+
+/// A resumed session must be the same run: template text, endpoint, model.
+fn check_same(meta: &SessionMeta, plan: &RunPlan, name: &str) -> Result<(), Failure> {
+    let same_provider = meta
+        .provider
+        .as_ref()
+        .is_some_and(|p| p.base_url == plan.provider.base_url && p.model == plan.provider.model);
+    if meta.template.sha256 != plan.template.sha256 || !same_provider || meta.pair() != plan.pair {
+        return Err(Failure::input(format!(
+            "session {name} exists but ran another template, pair or provider; name a new one with --session (or `session =` in the config)"
+        )));
+    }
+    if meta.scaffold != plan.scaffold {
+        return Err(Failure::input(format!(
+            "session {name} exists but finished its replies another way (scaffold {} there, {} now); name a new one with --session (or `session =` in the config)",
+            meta.scaffold
+                .as_ref()
+                .map_or("none".into(), |s| s.describe()),
+            plan.scaffold
+                .as_ref()
+                .map_or("none".into(), |s| s.describe()),
+        )));
+    }
+    Ok(())
+}
+
+/// The planned instances of `session` without a reply, in plan order.
+pub fn missing(session: &Session) -> Vec<String> {
+    let done = session.done();
+    session
+        .meta
+        .instances
+        .iter()
+        .filter(|id| !done.contains(*id))
+        .cloned()
+        .collect()
+}
+
+/// What really happened to the `missing` instances, in one line: the signal
+/// that stopped the run, records that could not be saved, and the errors of
+/// the latest records grouped (most frequent first).
+pub fn missing_reasons(session: &Session, missing: &[String], ran: &Executed) -> String {
+    let latest: std::collections::HashMap<&str, &SessionRecord> = session
+        .latest()
+        .into_iter()
+        .map(|r| (r.identifier.as_str(), r))
+        .collect();
+    let mut groups: Vec<(String, usize)> = Vec::new();
+    for id in missing {
+        let why = match latest.get(id.as_str()).and_then(|r| r.error.as_deref()) {
+            Some(e) => e.chars().take(120).collect(),
+            None => match (&ran.summary.unsaved, ran.signal) {
+                (Some((_, e)), _) => format!("reply not saved ({e})"),
+                (None, Some((_, sig))) => format!("not answered before {sig}"),
+                (None, None) => "no record".to_string(),
+            },
+        };
+        match groups.iter_mut().find(|(w, _)| *w == why) {
+            Some(g) => g.1 += 1,
+            None => groups.push((why, 1)),
+        }
+    }
+    groups.sort_by(|a, b| b.1.cmp(&a.1));
+    let shown: Vec<String> = groups
+        .iter()
+        .take(3)
+        .map(|(w, n)| format!("{n} × {w}"))
+        .collect();
+    let more = groups.len().saturating_sub(3);
+    format!(
+        "{}{}",
+        shown.join("; "),
+        if more > 0 {
+            format!("; {more} other reason(s)")
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// The exit of a run or batch over `sessions` (name, session): 0 when every
+/// planned instance has a reply; 128 + the signal when one stopped it; 3
+/// when instances are missing. The message is one line.
+pub fn ending(ran: &[(Executed, Session)], resume: &str) -> Result<(), Failure> {
+    let planned: usize = ran.iter().map(|(_, s)| s.meta.instances.len()).sum();
+    let mut parts = Vec::new();
+    let mut total = 0;
+    for (e, s) in ran {
+        let m = missing(s);
+        if !m.is_empty() {
+            total += m.len();
+            parts.push(format!("{}: {}", s.meta.name, missing_reasons(s, &m, e)));
+        }
+    }
+    let signal = ran.iter().find_map(|(e, _)| e.signal);
+    let unsaved = ran.iter().find_map(|(e, _)| e.summary.unsaved.clone());
+    if total == 0 && signal.is_none() {
+        return Ok(());
+    }
+    let head = match (signal, &unsaved) {
+        (Some((_, sig)), _) => format!("interrupted by {sig}: "),
+        (None, Some((n, _))) => format!("{n} record(s) could not be saved: "),
+        (None, None) => "incomplete: ".to_string(),
+    };
+    let detail = if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join("; "))
+    };
+    let message = format!("{head}{total} of {planned} instance(s) have no reply{detail}; {resume}");
+    Err(match signal {
+        Some((n, _)) => Failure::interrupted(n, message),
+        None => Failure::incomplete(message),
     })
 }
 

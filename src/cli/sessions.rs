@@ -229,13 +229,13 @@ fn list(
         };
         writeln!(
             out,
-            "{}\t{}\t{}\t{}\t{}\t{:?}\t{ok}\t{head}\t${:.4}",
+            "{}\t{}\t{}\t{}\t{}\t{}\t{ok}\t{head}\t${:.4}",
             m.name,
             m.pair(),
             m.template.name,
             m.model(),
             format_utc(m.created_ms),
-            m.status,
+            m.status.shown(store.held(&m.name)),
             m.usage.cost_usd
         )?;
     }
@@ -257,7 +257,13 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
         return Ok(());
     }
     let m = &session.meta;
-    writeln!(out, "session {} ({}, {:?})", m.name, m.pair(), m.status)?;
+    writeln!(
+        out,
+        "session {} ({}, {})",
+        m.name,
+        m.pair(),
+        m.status.shown(store.held(&m.name))
+    )?;
     writeln!(
         out,
         "created {} UTC, updated {} UTC, eaiw {}",
@@ -296,10 +302,20 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
             m.usage.cost_usd
         )?;
     }
-    if let Some(s) = &m.summary {
-        for line in summary_text(s) {
-            writeln!(out, "{line}")?;
+    match &m.summary {
+        Some(_) if session.records.is_empty() => writeln!(
+            out,
+            "warning: {} holds no record, so the summary saved in meta.json describes nothing that is here and is not shown; `eaiw run`/`batch` with --session {} asks for the instances again",
+            store.session_dir(&m.name).join("records.jsonl").display(),
+            m.name
+        )?,
+        Some(s) => {
+            for line in summary_text(s) {
+                writeln!(out, "{line}")?;
+            }
         }
+        None if session.records.is_empty() => writeln!(out, "no records yet")?,
+        None => {}
     }
     if let Some(l) = session.truncated_line {
         writeln!(
@@ -331,6 +347,14 @@ fn compare_cmd(
     let excluded = store.flags(sessions[0].meta.pair())?.excluded();
     let c = compare(&sessions[0], &sessions[1], &excluded)
         .map_err(|e| Failure::input(e.to_string()))?;
+    if c.paired == 0 {
+        let scored = |s: &Session| s.records.iter().filter(|r| r.score.is_some()).count();
+        return Err(Failure::input(format!(
+            "sessions {a} ({} scored records) and {b} ({} scored records) have no scored instance in common: there is nothing to compare",
+            scored(&sessions[0]),
+            scored(&sessions[1])
+        )));
+    }
     if json {
         serde_json::to_writer_pretty(&mut *out, &c)?;
         writeln!(out)?;

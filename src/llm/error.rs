@@ -25,7 +25,7 @@ pub enum LlmError {
         attempts: u32,
     },
     #[error(
-        "provider `{provider}`: no reply within {after:?} (the per-request timeout) after {attempts} attempt(s); raise `timeout_secs` or check the server"
+        "provider `{provider}`: no reply within {after:?} (the per-request timeout) after {attempts} attempt(s); raise `timeout_secs` (or `--timeout`) or check the server"
     )]
     Timeout {
         provider: String,
@@ -84,6 +84,8 @@ pub enum ConfigError {
     },
     #[error("{}: cannot read it: {message}", file.display())]
     Read { file: PathBuf, message: String },
+    #[error("--base-url `{url}`: {message}")]
+    BaseUrl { url: String, message: String },
     #[error(
         "no provider given: use --provider NAME, or --base-url URL --model MODEL [--api-key-env VAR]"
     )]

@@ -10,7 +10,8 @@ pub struct RetryPolicy {
     pub max_retries: u32,
     /// The first back-off; doubled each retry.
     pub base: Duration,
-    /// No single wait is longer (a server's `Retry-After` is capped at 10 minutes instead).
+    /// No single wait is longer, a server's `Retry-After` included
+    /// (`retry_max_secs` in the provider config).
     pub max_delay: Duration,
 }
 
@@ -24,9 +25,6 @@ impl Default for RetryPolicy {
     }
 }
 
-/// The longest `Retry-After` honoured.
-const MAX_RETRY_AFTER: Duration = Duration::from_secs(600);
-
 impl RetryPolicy {
     /// The wait before retry number `retry` (1-based): `base * 2^(retry-1)`,
     /// capped, times a random factor in [0.5, 1).
@@ -38,10 +36,11 @@ impl RetryPolicy {
         exp.mul_f64(0.5 + fastrand::f64() * 0.5)
     }
 
-    /// The wait before retry `retry`, preferring the server's hint when it gave one.
+    /// The wait before retry `retry`, preferring the server's hint when it
+    /// gave one; either is capped at `max_delay`.
     pub fn delay(&self, retry: u32, server_hint: Option<Duration>) -> Duration {
         match server_hint {
-            Some(d) => d.min(MAX_RETRY_AFTER),
+            Some(d) => d.min(self.max_delay),
             None => self.backoff(retry),
         }
     }
@@ -129,10 +128,14 @@ mod tests {
             assert!(d5 >= Duration::from_millis(175) && d5 < Duration::from_millis(350));
         }
         assert_eq!(
-            p.delay(1, Some(Duration::from_secs(3))),
-            Duration::from_secs(3)
+            p.delay(1, Some(Duration::from_millis(300))),
+            Duration::from_millis(300)
         );
-        assert_eq!(p.delay(1, Some(Duration::from_secs(9999))), MAX_RETRY_AFTER);
+        // A server's Retry-After is capped by the configured `retry_max_secs` too.
+        assert_eq!(
+            p.delay(1, Some(Duration::from_secs(9999))),
+            Duration::from_millis(350)
+        );
     }
 
     #[test]

@@ -59,6 +59,8 @@ pub struct RunSummary {
     pub summary: Option<Summary>,
     /// The session written, if any.
     pub session: Option<String>,
+    /// Records the session could not save (e.g. a full disk): how many, and the first error.
+    pub unsaved: Option<(usize, String)>,
 }
 
 /// One step of a run, in order: `Planned` first, `Finished` last.
@@ -250,6 +252,7 @@ async fn drive(
             progress: snapshot(&progress),
             summary: None,
             session: None,
+            unsaved: None,
         });
     let _ = tx.send(RunEvent::Finished(Box::new(summary.clone())));
     summary

@@ -62,6 +62,7 @@ pub(super) fn spawn(
             started,
             records: Vec::new(),
             usage: RunUsage::default(),
+            unsaved: None,
         }
         .run(rx)
     });
@@ -86,6 +87,8 @@ struct Worker<'a> {
     /// This run's records (the summary's input when there is no session).
     records: Vec<SessionRecord>,
     usage: RunUsage,
+    /// Records the session could not save: how many, and the first error.
+    unsaved: Option<(usize, String)>,
 }
 
 impl Worker<'_> {
@@ -212,6 +215,8 @@ impl Worker<'_> {
         if let Some(w) = &mut self.options.session
             && let Err(e) = w.append(&record)
         {
+            let u = self.unsaved.get_or_insert_with(|| (0, e.to_string()));
+            u.0 += 1;
             let _ = self.tx.send(RunEvent::Warning(e.to_string()));
         }
         let snapshot = {
@@ -258,15 +263,19 @@ impl Worker<'_> {
         });
         let summary =
             (!session.records.is_empty()).then(|| summarize(&self.scorer, &session, &excluded));
+        let done = session.done();
+        let answered = session
+            .meta
+            .instances
+            .iter()
+            .filter(|id| done.contains(*id))
+            .count();
+        let status = SessionStatus::ended(cancelled, answered, session.meta.instances.len());
         let usage = self.usage.clone();
         let name = self.options.session.as_ref().map(|w| w.name().to_string());
         if let Some(w) = &mut self.options.session {
             let r = w.update_meta(|m| {
-                m.status = if cancelled {
-                    SessionStatus::Cancelled
-                } else {
-                    SessionStatus::Finished
-                };
+                m.status = status;
                 m.summary = summary.clone();
                 crate::session::meta::add_usage(&mut m.usage, &usage);
             });
@@ -282,6 +291,7 @@ impl Worker<'_> {
             progress,
             summary,
             session: name,
+            unsaved: self.unsaved.take(),
         }
     }
 }

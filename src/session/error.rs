@@ -17,6 +17,8 @@ pub enum SessionError {
     },
     #[error("{}: corrupt session file ({message}); fix it or delete the session directory", path.display())]
     CorruptMeta { path: PathBuf, message: String },
+    #[error("{}: corrupt flags file ({message}); fix it, or delete this file to drop the flags of this pair (no session is touched; `eaiw sessions flag` writes it again)", path.display())]
+    CorruptFlags { path: PathBuf, message: String },
     #[error("no session `{name}` in {}; `eaiw sessions list` shows the saved ones", dir.display())]
     NotFound { name: String, dir: PathBuf },
     #[error("session `{name}` already exists in {}; choose another --session name or delete it", dir.display())]
@@ -27,6 +29,17 @@ pub enum SessionError {
     BadName(String),
     #[error("{}: {message}", path.display())]
     Config { path: PathBuf, message: String },
+    #[error(
+        "session `{name}` is being written by pid {pid} on {host} since {since}; wait for it to end, or, if that process is gone, delete {}",
+        lock.display()
+    )]
+    Locked {
+        name: String,
+        pid: u32,
+        host: String,
+        since: String,
+        lock: PathBuf,
+    },
 }
 
 impl SessionError {

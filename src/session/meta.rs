@@ -28,10 +28,45 @@ pub enum Source {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SessionStatus {
-    /// Started and not finished: still running, or killed (a batch resumes it).
+    /// Started and not ended: still running (its lock is held), or killed
+    /// (shown as interrupted; `run` / `batch` with its name resume it).
     Running,
+    /// Every planned instance has a reply.
     Finished,
+    /// Stopped by Ctrl-C / SIGINT / SIGTERM (or the TUI's cancel).
     Cancelled,
+    /// Ended with some planned instances without a reply (errors after retries).
+    Partial,
+    /// Ended with no planned instance answered.
+    Failed,
+}
+
+impl SessionStatus {
+    /// The status after a run ended: `done` of `planned` instances have a reply.
+    pub fn ended(cancelled: bool, done: usize, planned: usize) -> SessionStatus {
+        if cancelled {
+            SessionStatus::Cancelled
+        } else if done >= planned {
+            SessionStatus::Finished
+        } else if done == 0 {
+            SessionStatus::Failed
+        } else {
+            SessionStatus::Partial
+        }
+    }
+
+    /// The word shown in listings: `interrupted` for a `Running` session
+    /// that no live process holds.
+    pub fn shown(self, held: bool) -> &'static str {
+        match self {
+            SessionStatus::Running if held => "running",
+            SessionStatus::Running => "interrupted",
+            SessionStatus::Finished => "finished",
+            SessionStatus::Cancelled => "cancelled",
+            SessionStatus::Partial => "partial",
+            SessionStatus::Failed => "failed",
+        }
+    }
 }
 
 /// The template a session ran.

@@ -11,6 +11,7 @@ pub mod error;
 pub mod export;
 pub mod flags;
 pub mod import;
+pub mod lock;
 pub mod meta;
 pub mod record;
 pub mod stats;

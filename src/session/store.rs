@@ -5,6 +5,7 @@
 //! corrupt; reopening a session for a resume first cuts such a partial line.
 
 use super::error::SessionError;
+use super::lock::SessionLock;
 use super::meta::SessionMeta;
 use super::record::SessionRecord;
 use crate::task::outputs::OutputEntry;
@@ -93,6 +94,8 @@ pub struct SessionWriter {
     dir: PathBuf,
     meta: SessionMeta,
     records: File,
+    /// Held while this writer lives: a second process is refused.
+    _lock: SessionLock,
 }
 
 impl SessionWriter {
@@ -189,6 +192,11 @@ impl Store {
         self.session_dir(name).join(META).is_file()
     }
 
+    /// Whether a live process is writing session `name` (holds its lock).
+    pub fn held(&self, name: &str) -> bool {
+        super::lock::held(&self.session_dir(name))
+    }
+
     /// Creates session `meta.name` (an error if it exists) and opens it for appending.
     pub fn create(&self, meta: SessionMeta) -> Result<SessionWriter, SessionError> {
         check_name(&meta.name)?;
@@ -207,16 +215,31 @@ impl Store {
                 }
             });
         }
+        let lock = SessionLock::acquire(&dir, &meta.name)?;
         let records = open_append(&dir.join(RECORDS))?;
         write_meta(&dir, &meta)?;
-        Ok(SessionWriter { dir, meta, records })
+        Ok(SessionWriter {
+            dir,
+            meta,
+            records,
+            _lock: lock,
+        })
     }
 
-    /// Opens an existing session to add records (a resume): loads it, cuts a
+    /// Opens an existing session to add records (a resume): takes its lock
+    /// (refused while another live process holds it), loads it, cuts a
     /// truncated last line so the next record starts on a line of its own.
     pub fn reopen(&self, name: &str) -> Result<(SessionWriter, Session), SessionError> {
-        let session = self.load(name)?;
+        check_name(name)?;
         let dir = self.session_dir(name);
+        if !dir.join(META).is_file() {
+            return Err(SessionError::NotFound {
+                name: name.to_string(),
+                dir: self.dir.clone(),
+            });
+        }
+        let lock = SessionLock::acquire(&dir, name)?;
+        let session = self.load(name)?;
         let path = dir.join(RECORDS);
         let bytes = std::fs::read(&path).map_err(SessionError::io(&path))?;
         let keep = if session.truncated_line.is_some() {
@@ -241,6 +264,7 @@ impl Store {
                 dir,
                 meta: session.meta.clone(),
                 records,
+                _lock: lock,
             },
             session,
         ))
@@ -313,12 +337,23 @@ fn open_append(path: &Path) -> Result<File, SessionError> {
         .map_err(SessionError::io(path))
 }
 
+/// Reads `meta.json`. A session is named by its directory: a copied
+/// directory whose file still says the old name gets the directory's name.
 fn read_meta(path: &Path) -> Result<SessionMeta, SessionError> {
     let text = std::fs::read_to_string(path).map_err(SessionError::io(path))?;
-    serde_json::from_str(&text).map_err(|e| SessionError::CorruptMeta {
-        path: path.to_path_buf(),
-        message: format!("line {}, column {}: {e}", e.line(), e.column()),
-    })
+    let mut meta: SessionMeta =
+        serde_json::from_str(&text).map_err(|e| SessionError::CorruptMeta {
+            path: path.to_path_buf(),
+            message: format!("line {}, column {}: {e}", e.line(), e.column()),
+        })?;
+    if let Some(dir) = path
+        .parent()
+        .and_then(Path::file_name)
+        .and_then(|n| n.to_str())
+    {
+        meta.name = dir.to_string();
+    }
+    Ok(meta)
 }
 
 /// Parses `records.jsonl`: every complete line must be a record; a last line
@@ -468,5 +503,36 @@ mod tests {
         let listed = store.list().unwrap();
         assert_eq!(listed.len(), 1);
         assert_eq!(listed[0].as_ref().unwrap().name, "s");
+    }
+
+    #[test]
+    fn a_copied_session_directory_is_named_by_the_directory() {
+        let (_d, store) = store_with(&[]);
+        let from = store.session_dir("s");
+        let to = store.session_dir("copy");
+        std::fs::create_dir_all(&to).unwrap();
+        for f in [META, RECORDS] {
+            std::fs::copy(from.join(f), to.join(f)).unwrap();
+        }
+        let names: Vec<String> = store
+            .list()
+            .unwrap()
+            .into_iter()
+            .map(|m| m.unwrap().name)
+            .collect();
+        assert!(names.contains(&"copy".to_string()) && names.contains(&"s".to_string()), "{names:?}");
+        assert_eq!(store.load("copy").unwrap().meta.name, "copy");
+    }
+
+    #[test]
+    fn a_writer_locks_its_session_until_dropped() {
+        let (_d, store) = store_with(&[]);
+        let (w, _) = store.reopen("s").unwrap();
+        assert!(store.held("s"));
+        let e = store.reopen("s").unwrap_err().to_string();
+        assert!(e.contains("is being written by pid"), "{e}");
+        drop(w);
+        assert!(!store.held("s"));
+        assert!(store.reopen("s").is_ok());
     }
 }
