@@ -11,7 +11,23 @@ pub fn write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    if !dir.is_dir() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("the directory {} does not exist", dir.display()),
+        ));
+    }
+    // The temporary file's own name would mean nothing to the reader.
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| {
+        std::io::Error::new(
+            e.kind(),
+            format!(
+                "cannot create a file in {}: {}",
+                dir.display(),
+                std::io::Error::from(e.kind())
+            ),
+        )
+    })?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
@@ -34,7 +50,10 @@ mod tests {
     fn a_missing_directory_is_an_error_not_a_partial_file() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("no/such/dir/out.json");
-        assert!(super::write(&p, b"x").is_err());
+        let e = super::write(&p, b"x").unwrap_err().to_string();
         assert!(!p.exists());
+        // The message names the real directory, not a temporary file in it.
+        let tail = e.replace(&dir.path().display().to_string(), "DIR");
+        assert_eq!(tail, "the directory DIR/no/such/dir does not exist");
     }
 }

@@ -2,6 +2,7 @@
 //! code run on the symbolic shim (`../shared/parity/behavior/action_sequencing`):
 //! every variant's summary, and per demo the error types, goal results and steps.
 
+mod common;
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
@@ -95,7 +96,7 @@ fn official_log(e: &Value) -> Value {
 
 #[test]
 fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
-    let Some(root) = parity_common::shared("parity/behavior/action_sequencing") else {
+    let Some(root) = common::require_shared("parity/behavior/action_sequencing") else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
@@ -132,6 +133,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
             }
         }
         let report = scorer.score(pair(), &entries).unwrap();
+        common::assert_compared(entries.len(), &format!("{v} replies"));
         assert_eq!(report.scored, entries.len(), "{v}: every reply scored");
         if v == "human_annotations" {
             // The regression set: 88/100 annotations reach the goal in the graph.
@@ -210,7 +212,7 @@ fn init_rules_ablation_on_the_human_annotations() {
 #[test]
 fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     let Some(input) =
-        parity_common::shared("peer-outputs/v2/behavior_action_sequencing_outputs.json")
+        common::require_shared("peer-outputs/v2/behavior_action_sequencing_outputs.json")
     else {
         return;
     };

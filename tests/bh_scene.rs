@@ -1,6 +1,7 @@
 //! Scene building against the reference export `../shared/parity/behavior/symbolic_scenes.json`
 //! (objects, initial state, official truncated goal options, initial goal check) for all 100 demos.
 
+mod common;
 mod parity_common;
 
 use eaiw::data::EaiData;
@@ -20,13 +21,15 @@ fn kind(k: Kind) -> &'static str {
 
 #[test]
 fn scenes_match_the_reference_export() {
-    let Some(path) = parity_common::shared("parity/behavior/symbolic_scenes.json") else {
+    let Some(path) = common::require_shared("parity/behavior/symbolic_scenes.json") else {
         return;
     };
     let want: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let data = EaiData::fetch_and_open().unwrap();
     let mut diffs = Vec::new();
-    for (demo, w) in want.as_object().unwrap() {
+    let demos = want.as_object().unwrap();
+    assert_eq!(demos.len(), 100, "the reference export covers every demo");
+    for (demo, w) in demos {
         let scene = bh_scene::scene(&data, demo, InitRules::default()).unwrap();
         let objects: Vec<Value> = scene
             .objects

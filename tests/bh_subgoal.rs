@@ -3,6 +3,7 @@
 //! every variant's summary, and per demo the category, success, goal check
 //! and runtime error types.
 
+mod common;
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
@@ -36,12 +37,13 @@ fn official_info(info: &str) -> (String, Vec<String>) {
 
 #[test]
 fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
-    let Some(root) = parity_common::shared("parity/behavior/subgoal_decomposition") else {
+    let Some(root) = common::require_shared("parity/behavior/subgoal_decomposition") else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let mut diffs = Vec::new();
+    let mut compared = 0;
     for v in VARIANTS {
         let dir = root.join(v);
         let entries = read_outputs(&dir.join(format!("responses/{v}_outputs.json"))).unwrap();
@@ -54,6 +56,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
         let log = parity_common::read_json(
             &dir.join(format!("official_code_symbolic_output/log/{v}.json")),
         );
+        compared += report.instances.len();
         for rec in &report.instances {
             let want = &log[&rec.identifier];
             let (kind, types) = official_info(want["info"].as_str().unwrap_or(""));
@@ -87,6 +90,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
         let s = summary.get("summary").cloned().unwrap_or(summary);
         parity_common::compare(&s, &report.metrics, v, &mut diffs);
     }
+    common::assert_compared(compared, "per-demo records");
     assert!(
         diffs.is_empty(),
         "{} differences:\n{}",
@@ -99,7 +103,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
 #[test]
 fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     let Some(input) =
-        parity_common::shared("peer-outputs/v2/behavior_subgoal_decomposition_outputs.json")
+        common::require_shared("peer-outputs/v2/behavior_subgoal_decomposition_outputs.json")
     else {
         return;
     };

@@ -6,16 +6,10 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 fn corpus(task: &str) -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/parity/virtualhome")
-        .join(task);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("skipped: ../shared/parity/virtualhome/{task} absent");
-        None
-    }
+    common::require_shared(&format!("parity/virtualhome/{task}"))
 }
 
 fn only_file(dir: &Path) -> Option<PathBuf> {
@@ -68,8 +62,9 @@ fn assert_same(official: &Value, ours: &Value, at: &str) {
     }
 }
 
-fn check(task: &str, variants: Option<&[&str]>) -> usize {
-    let Some(dir) = corpus(task) else { return 0 };
+/// The variants checked; `None` without the corpus (a skip outside strict mode).
+fn check(task: &str, variants: Option<&[&str]>) -> Option<usize> {
+    let dir = corpus(task)?;
     eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
     let mut checked = 0;
     let mut names: Vec<_> = std::fs::read_dir(&dir)
@@ -102,13 +97,12 @@ fn check(task: &str, variants: Option<&[&str]>) -> usize {
         );
         checked += 1;
     }
-    checked
+    Some(checked)
 }
 
 #[test]
 fn action_sequencing_matches_every_official_summary() {
-    let n = check("action_sequencing", None);
-    if corpus("action_sequencing").is_some() {
+    if let Some(n) = check("action_sequencing", None) {
         assert_eq!(n, 11, "every variant with an official summary");
     }
 }
@@ -123,8 +117,7 @@ fn subgoal_decomposition_matches_the_official_summaries() {
         "missing_last",
         "wrong_order",
     ];
-    let n = check("subgoal_decomposition", Some(&small));
-    if corpus("subgoal_decomposition").is_some() {
+    if let Some(n) = check("subgoal_decomposition", Some(&small)) {
         assert_eq!(n, small.len());
     }
 }

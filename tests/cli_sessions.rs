@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
 /// A working directory with an `eaiw.toml` naming the mock server, its own
 /// sessions dir and response cache.
 struct Work {
@@ -194,23 +196,6 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     assert_eq!(s["meta"]["status"], "finished");
 }
 
-/// The official evaluator: `$EAIW_EAI_EVAL`, else the venv `.ci/run` makes.
-fn eai_eval() -> Option<PathBuf> {
-    let p = std::env::var_os("EAIW_EAI_EVAL")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/eai-eval/venv/bin/eai-eval")
-        });
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "skipped: the official evaluator check (no {}; .ci/run installs it, or set EAIW_EAI_EVAL)",
-            p.display()
-        );
-        None
-    }
-}
 
 #[test]
 fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessions_work() {
@@ -228,13 +213,14 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
     }
     let work = Work::new(&server, 3);
     // A malformed 200 body is not retried (llm's policy): that instance ends
-    // without a reply, the batch says so and exits 1; rerunning retries it alone.
+    // without a reply, the batch says so and exits 3; rerunning retries it alone.
     let out = work
         .cmd(&batch_args(&ids, "out", "faults"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains(&format!("incomplete: 1 of {n} instance(s) have no reply")), "{stderr}");
     assert!(stderr.contains("run the same command again"), "{stderr}");
     assert!(stderr.contains("retrying"), "{stderr}");
     let before = server.requests();
@@ -259,7 +245,7 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
         "{metrics}"
     );
 
-    if let Some(eai) = eai_eval() {
+    if let Some(eai) = common::require_eai_eval() {
         let r = work.path().join("R/virtualhome/goal_interpretation");
         std::fs::create_dir_all(&r).unwrap();
         std::fs::copy(&file, r.join("mock-model_outputs.json")).unwrap();
@@ -548,9 +534,10 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
     );
 }
 
+/// A batch stopped by `signal` exits 128 + its number, says so, marks the
+/// session cancelled and keeps what finished; the same command resumes it.
 #[cfg(unix)]
-#[test]
-fn ctrl_c_stops_a_batch_and_saves_what_finished() {
+fn a_signal_stops_a_batch_and_saves_what_finished(signal: i32, name: &str) {
     let n = 24;
     let ids = ids(n);
     let server = MockServer::start();
@@ -572,11 +559,12 @@ fn ctrl_c_stops_a_batch_and_saves_what_finished() {
         std::thread::sleep(Duration::from_millis(20));
     }
     // SAFETY: signalling our own child process by its id.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert_eq!(out.status.code(), Some(128 + signal), "{stderr}");
+    assert!(stderr.contains(&format!("interrupted by {name}")), "{stderr}");
+    assert!(!stderr.contains("after retries"), "{stderr}");
     let s = work.json(&["sessions", "show", "int", "--json"]);
     assert_eq!(s["meta"]["status"], "cancelled");
     let saved = outputs(
@@ -586,4 +574,178 @@ fn ctrl_c_stops_a_batch_and_saves_what_finished() {
     );
     assert_eq!(saved.len(), records_with_reply(&records));
     assert!(saved.len() < n);
+    assert!(!work.path().join("sessions/int/lock").exists());
+    work.ok(&batch_args(&ids, "out-int", "int"));
+    assert_eq!(work.json(&["sessions", "show", "int", "--json"])["meta"]["status"], "finished");
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_batch_and_saves_what_finished() {
+    a_signal_stops_a_batch_and_saves_what_finished(libc::SIGINT, "SIGINT");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_stops_a_batch_like_ctrl_c() {
+    a_signal_stops_a_batch_and_saves_what_finished(libc::SIGTERM, "SIGTERM");
+}
+
+/// `eaiw.toml` providers that fail: a closed port, a key variable that is
+/// not set, and the mock server with no retries (for time-outs).
+fn failing_providers(work: &Work, server: &MockServer) {
+    let mut text = std::fs::read_to_string(work.path().join("eaiw.toml")).unwrap();
+    text.push_str(&format!(
+        "[providers.dead]\nbase_url = \"http://127.0.0.1:1/v1\"\nmodel = \"m\"\nmax_retries = 0\n\
+         [providers.keyed]\nbase_url = \"{url}\"\nmodel = \"mock-model\"\napi_key_env = \"EAIW_TEST_UNSET_KEY\"\n\
+         [providers.once]\nbase_url = \"{url}\"\nmodel = \"mock-model\"\nmax_retries = 0\n",
+        url = server.base_url()
+    ));
+    std::fs::write(work.path().join("eaiw.toml"), text).unwrap();
+}
+
+fn run_args<'a>(provider: &'a str, ids: &'a str, session: &'a str) -> Vec<&'a str> {
+    vec![
+        "run", "--env", "virtualhome", "--task", "goal_interpretation", "--template", "official",
+        "--provider", provider, "--no-cache", "--ids", ids, "--session", session,
+    ]
+}
+
+#[test]
+fn run_fails_loudly_when_nothing_answers_and_the_same_name_resumes() {
+    let ids = ids(2);
+    let server = MockServer::start();
+    let work = Work::new(&server, 2);
+    failing_providers(&work, &server);
+
+    // Every instance fails: exit 3, one line naming what happened; status failed.
+    let out = work.cmd(&run_args("dead", &ids, "dead")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(last.starts_with("error: incomplete: 2 of 2 instance(s) have no reply (dead: 2 × "), "{stderr}");
+    assert!(last.contains("--session dead"), "{last}");
+    assert_eq!(work.json(&["sessions", "show", "dead", "--json"])["meta"]["status"], "failed");
+    // The same name is resumed, not refused.
+    let out = work.cmd(&run_args("dead", &ids, "dead")).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("resuming session dead (failed): 0 of 2"), "{text}");
+
+    // A failure at start (the key variable unset) leaves no session behind,
+    // and the retry with the variable set runs under the same name.
+    let out = work.cmd(&run_args("keyed", &ids, "keyed")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("EAIW_TEST_UNSET_KEY"), "{stderr}");
+    assert!(!work.path().join("sessions/keyed").exists());
+    let out = work
+        .cmd(&run_args("keyed", &ids, "keyed"))
+        .env("EAIW_TEST_UNSET_KEY", "k-test")
+        .output()
+        .unwrap();
+    assert_ok(&out, &["run", "keyed"]);
+    assert_eq!(work.json(&["sessions", "show", "keyed", "--json"])["meta"]["status"], "finished");
+    // A finished session is not run again under its name.
+    let out = work
+        .cmd(&run_args("keyed", &ids, "keyed"))
+        .env("EAIW_TEST_UNSET_KEY", "k-test")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("already exists"));
+}
+
+#[test]
+fn bad_base_urls_are_refused_before_any_request_and_timeout_bounds_an_attempt() {
+    let ids = ids(1);
+    let server = MockServer::start();
+    let work = Work::new(&server, 1);
+    failing_providers(&work, &server);
+    for (url, want) in [("not a url", "is not a URL"), ("ftp://127.0.0.1/v1", "scheme `ftp`")] {
+        let out = work
+            .cmd(&[
+                "run", "--env", "virtualhome", "--task", "goal_interpretation", "--template",
+                "official", "--base-url", url, "--model", "m", "--ids", &ids,
+            ])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(want) && !stderr.contains("retrying"), "{stderr}");
+    }
+    assert!(!work.path().join("sessions").exists(), "no session was made");
+    // --timeout: a server that never answers costs one short attempt.
+    server.push(Behavior::Hang);
+    let mut args = run_args("once", &ids, "hang");
+    args.extend(["--timeout", "0.5"]);
+    let out = work.cmd(&args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("no reply within 500ms"), "{stderr}");
+    assert_eq!(server.requests(), 1, "one attempt (max_retries = 0)");
+}
+
+#[test]
+fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
+    let n = 12;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_latency(Duration::from_millis(150));
+    let work = Work::new(&server, 1);
+    let records = work.path().join("sessions/locked/records.jsonl");
+    let mut first = work
+        .cmd(&batch_args(&ids, "out", "locked"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while records_with_reply(&records) < 2 {
+        assert!(t0.elapsed() < Duration::from_secs(120), "batch made no progress");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let list = work.ok(&["sessions", "list"]);
+    assert!(list.contains("\trunning\t"), "{list}");
+    let out = work.cmd(&batch_args(&ids, "out", "locked")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("is being written by pid {}", first.id())),
+        "{stderr}"
+    );
+    first.kill().unwrap(); // SIGKILL: the lock stays, its process is gone
+    first.wait().unwrap();
+    assert!(work.path().join("sessions/locked/lock").exists());
+    let list = work.ok(&["sessions", "list"]);
+    assert!(list.contains("\tinterrupted\t"), "{list}");
+    let settle = Instant::now();
+    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let text = work.ok(&batch_args(&ids, "out", "locked"));
+    assert!(text.contains("resuming session locked (interrupted)"), "{text}");
+    assert_eq!(outputs(&work.path().join("out/virtualhome_goal_interpretation_outputs.json")).len(), n);
+}
+
+#[test]
+fn empty_records_are_warned_about_and_not_compared() {
+    let ids = ids(2);
+    let server = MockServer::start();
+    let work = Work::new(&server, 2);
+    work.ok(&batch_args(&ids, "out-a", "a"));
+    work.ok(&batch_args(&ids, "out-b", "b"));
+    std::fs::write(work.path().join("sessions/b/records.jsonl"), "").unwrap();
+    let text = work.ok(&["sessions", "show", "b"]);
+    assert!(text.contains("holds no record"), "{text}");
+    assert!(!text.contains("task_success_rate") && !text.contains("f1"), "{text}");
+    let out = work.cmd(&["sessions", "compare", "a", "b"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no scored instance in common"), "{stderr}");
+    // export into a directory that does not exist names that directory.
+    let out = work.cmd(&["export", "a", "--out", "no/such/dir/a.toml"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("no/such/dir") && !stderr.contains(".tmp"), "{stderr}");
 }

@@ -104,9 +104,11 @@ fn templates_list_shows_official_and_ours_and_check_reports_locations() {
     std::fs::write(&bad, "---\ndescription: x\n---\nTask: {task_nam}\n").unwrap();
     let out = eaiw(&["templates", "check", dir.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
-    let text = String::from_utf8_lossy(&out.stdout);
+    // Errors go to stderr; stdout keeps only the report of what rendered.
+    let text = String::from_utf8_lossy(&out.stderr);
     assert!(text.contains("bad.md:4:8"), "{text}");
     assert!(text.contains("did you mean `task_name`?"), "{text}");
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("error:"));
 }
 
 #[test]

@@ -57,3 +57,19 @@ async fn stats_and_clear() {
     assert!(text.contains("Cleared 3 cached replies"), "{text}");
     assert_eq!(Cache::open(&file).unwrap().stats().unwrap().entries, 0);
 }
+
+#[test]
+fn clear_removes_a_corrupt_cache_file_that_the_error_sends_you_to_clear() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("llm.sqlite3");
+    std::fs::write(&file, vec![0x5a_u8; 8192]).unwrap();
+    let (code, text) = eaiw(&file, &["cache", "stats"]);
+    assert_ne!(code, 0);
+    assert!(text.contains("eaiw cache clear"), "{text}");
+    let (code, text) = eaiw(&file, &["cache", "clear"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("could not be read") && text.contains("removed"), "{text}");
+    assert!(!file.exists());
+    let (code, text) = eaiw(&file, &["cache", "stats"]);
+    assert_eq!(code, 0, "{text}");
+}

@@ -3,17 +3,16 @@
 //! answered through the batch executor, byte for byte.
 
 use eaiw::llm::{ChatRequest, Provider, Replay, run_batch};
-use std::path::Path;
 use std::sync::Arc;
 use tokio_util::sync::CancellationToken;
 
+mod common;
+
 #[tokio::test]
 async fn replays_every_peer_outputs_file() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/peer-outputs/v2");
-    if !dir.is_dir() {
-        println!("skipped: ../shared/peer-outputs/v2 absent");
+    let Some(dir) = common::require_shared("peer-outputs/v2") else {
         return;
-    }
+    };
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

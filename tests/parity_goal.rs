@@ -2,12 +2,14 @@
 //! own outputs on every variant of the parity corpus (1e-9 on every metric;
 //! BEHAVIOR also per demo against the detailed analysis).
 
+mod common;
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
-use parity_common::{compare, find_file, read_json, shared};
+use parity_common::{compare, find_file, read_json};
+use common::require_shared;
 
 fn variants(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     let mut v: Vec<_> = std::fs::read_dir(dir)
@@ -22,7 +24,7 @@ fn variants(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
 
 #[test]
 fn virtualhome_goal_interpretation_matches_every_variant() {
-    let Some(root) = shared("parity/virtualhome/goal_interpretation") else {
+    let Some(root) = require_shared("parity/virtualhome/goal_interpretation") else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
@@ -57,18 +59,20 @@ fn virtualhome_goal_interpretation_matches_every_variant() {
         }
     }
     println!("virtualhome goal_interpretation parity: {matched}/{total} variants");
+    common::assert_compared(total, "goal-interpretation variants");
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]
 fn behavior_goal_interpretation_matches_every_variant_and_demo() {
-    let Some(root) = shared("parity/behavior/goal_interpretation") else {
+    let Some(root) = require_shared("parity/behavior/goal_interpretation") else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(Env::Behavior, Task::GoalInterpretation);
     let (mut matched, mut total, mut failures) = (0, 0, Vec::new());
+    let mut demos = 0;
     for v in variants(&root) {
         let name = v.file_name().unwrap().to_string_lossy().to_string();
         let input = find_file(&v.join("responses"), "_outputs.json").unwrap();
@@ -80,6 +84,7 @@ fn behavior_goal_interpretation_matches_every_variant_and_demo() {
         let detailed = read_json(
             &find_file(&v.join("official_output/log/detailed_analyses"), ".json").unwrap(),
         );
+        demos += report.instances.len();
         for rec in &report.instances {
             let want = &detailed[&rec.identifier]["overall"];
             for key in [
@@ -103,5 +108,7 @@ fn behavior_goal_interpretation_matches_every_variant_and_demo() {
         }
     }
     println!("behavior goal_interpretation parity: {matched}/{total} variants");
+    common::assert_compared(total, "goal-interpretation variants");
+    common::assert_compared(demos, "per-demo records");
     assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -2,12 +2,14 @@
 //! evaluator's summaries of them, committed as numbers in
 //! `tests/expected/peer_outputs_v2.json` with the commands that produced them.
 
+mod common;
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
-use parity_common::{compare, shared};
+use parity_common::compare;
+use common::require_shared;
 use serde_json::Value;
 
 fn expected() -> Value {
@@ -18,7 +20,7 @@ fn expected() -> Value {
 
 fn check(env: Env, task: Task, planner_fields: bool) {
     let pair = Pair::new(env, task);
-    let Some(file) = shared(&format!(
+    let Some(file) = require_shared(&format!(
         "peer-outputs/v2/{}_outputs.json",
         pair.file_stem()
     )) else {
@@ -29,21 +31,22 @@ fn check(env: Env, task: Task, planner_fields: bool) {
         panic!("no official summary recorded for {pair}");
     }
     let data = EaiData::fetch_and_open().unwrap();
-    let planner = planner_fields.then(|| {
-        let fd = |v: &str| {
-            let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!(
-                "target/fd/{v}/up_fast_downward/downward/fast-downward.py"
-            ));
-            p.exists().then_some(p)
-        };
-        let cache =
-            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
-        eaiw::pddl::fast_downward::FastDownward::new(
-            fd("0.5.2").expect("target/fd/0.5.2"),
-            fd("0.4.2"),
-            Some(cache),
-        )
-    });
+    let planner = match planner_fields {
+        false => None,
+        true => {
+            let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2"))
+            else {
+                return;
+            };
+            let cache =
+                std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
+            Some(eaiw::pddl::fast_downward::FastDownward::new(
+                new,
+                Some(old),
+                Some(cache),
+            ))
+        }
+    };
     let report = Scorer::new(&data, planner)
         .score(pair, &read_outputs(&file).unwrap())
         .unwrap();

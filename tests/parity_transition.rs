@@ -3,13 +3,15 @@
 //! sets, no planner needed), and planner verdicts per demo on a BEHAVIOR subset
 //! with Fast Downward installed under `target/fd` (see `.ci/run`).
 
+mod common;
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::pddl::fast_downward::FastDownward;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
-use parity_common::{find_file, read_json, shared};
+use parity_common::{find_file, read_json};
+use common::require_shared;
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -74,12 +76,13 @@ fn run_variants(env: Env, root: &std::path::Path, input_dir: &str, output_dir: &
         }
     }
     println!("{env} transition_modeling predicate parity: {matched}/{total} variants");
+    common::assert_compared(total, "transition-modeling variants");
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]
 fn virtualhome_predicate_metrics_match_every_variant() {
-    let Some(root) = shared("parity/virtualhome/transition_modeling") else {
+    let Some(root) = require_shared("parity/virtualhome/transition_modeling") else {
         return;
     };
     run_variants(Env::VirtualHome, &root, "input", "output");
@@ -87,32 +90,23 @@ fn virtualhome_predicate_metrics_match_every_variant() {
 
 #[test]
 fn behavior_predicate_metrics_match_every_variant() {
-    let Some(root) = shared("parity/behavior/transition_modeling") else {
+    let Some(root) = require_shared("parity/behavior/transition_modeling") else {
         return;
     };
     run_variants(Env::Behavior, &root, "responses", "official_output");
 }
 
-fn fd(version: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target/fd")
-        .join(version)
-        .join("up_fast_downward/downward/fast-downward.py");
-    p.exists().then_some(p)
-}
-
 #[test]
 fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
-    let Some(root) = shared("parity/behavior/transition_modeling") else {
+    let Some(root) = require_shared("parity/behavior/transition_modeling") else {
         return;
     };
-    let (Some(new), old) = (fd("0.5.2"), fd("0.4.2")) else {
-        println!("skipped: target/fd/0.5.2 absent (.ci/run installs up-fast-downward there)");
+    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
         return;
     };
     let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, old, Some(cache))));
+    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
     let pair = Pair::new(Env::Behavior, Task::TransitionModeling);
     let mut mismatches = Vec::new();
     let mut checked = 0;
@@ -146,6 +140,7 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
         "behavior planner verdicts checked: {checked}, mismatches {}",
         mismatches.len()
     );
+    common::assert_compared(checked, "planner verdicts");
     assert!(mismatches.is_empty(), "{mismatches:#?}");
 }
 
@@ -155,13 +150,12 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
 #[test]
 #[ignore]
 fn full_summaries_match_with_the_planner() {
-    let (Some(new), old) = (fd("0.5.2"), fd("0.4.2")) else {
-        println!("skipped: target/fd/0.5.2 absent");
+    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
         return;
     };
     let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, old, Some(cache))));
+    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
     let mut failures = Vec::new();
     let mut counts = Vec::new();
     for (env, rel, input_dir, output_dir) in [
@@ -178,7 +172,7 @@ fn full_summaries_match_with_the_planner() {
             "output",
         ),
     ] {
-        let Some(root) = shared(rel) else { return };
+        let Some(root) = require_shared(rel) else { return };
         let mut dirs: Vec<_> = std::fs::read_dir(&root)
             .unwrap()
             .flatten()
@@ -213,6 +207,7 @@ fn full_summaries_match_with_the_planner() {
                 failures.extend(diffs);
             }
         }
+        common::assert_compared(total, "variants with an official summary");
         counts.push(format!("{env}: {matched}/{total}"));
     }
     println!(

@@ -5,6 +5,8 @@ use eaiw::data::EaiData;
 use eaiw::template::pysrc::string_constant;
 use std::process::Command;
 
+mod common;
+
 const CONSTANTS: &[(&str, &str)] = &[
     (
         "virtualhome_eval/evaluation/goal_interpretation/prompts/one_shot.py",
@@ -50,8 +52,7 @@ const CONSTANTS: &[(&str, &str)] = &[
 
 #[test]
 fn extracted_constants_equal_what_python_evaluates() {
-    if Command::new("python3").arg("--version").output().is_err() {
-        println!("skipped: python3 absent");
+    if common::require_python().is_none() {
         return;
     }
     let data = EaiData::fetch_and_open().expect("EAI data");

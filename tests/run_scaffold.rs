@@ -6,6 +6,7 @@
 //! its exported batch config carry the finishing path and filters. The Fast
 //! Downward path runs when `target/fd/0.5.2` (or `EAIW_FAST_DOWNWARD`) is there.
 
+mod common;
 mod llm_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
@@ -30,13 +31,13 @@ const PAIR: Pair = Pair {
     task: Task::ActionSequencing,
 };
 
+/// `EAIW_FAST_DOWNWARD`, else Fast Downward 24.06 under `target/fd`
+/// (`None`: neither, a skip outside strict mode).
 fn fd() -> Option<FastDownward> {
     if let Ok(fd) = FastDownward::from_env() {
         return Some(fd);
     }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target/fd/0.5.2/up_fast_downward/downward/fast-downward.py");
-    p.exists().then(|| FastDownward::new(p, None, None))
+    Some(FastDownward::new(common::require_fd("0.5.2")?, None, None))
 }
 
 /// A chat completion whose content is `content`.
@@ -234,9 +235,6 @@ async fn llm_pddl_run_scores_the_converted_plan_and_records_the_scaffold() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn fast_downward_run_plans_the_corrected_files_and_scores_its_plan() {
     let Some(planner) = fd() else {
-        println!(
-            "skipped: target/fd/0.5.2 absent and EAIW_FAST_DOWNWARD unset (.ci/run installs up-fast-downward there)"
-        );
         return;
     };
     let data = Arc::new(EaiData::fetch_and_open().unwrap());

@@ -19,12 +19,14 @@ use eaiw::task::vh_action_sequencing::{AsInstance, score, summarize};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+mod common;
+
+/// Fast Downward 24.06 (`None`: absent, a skip outside strict mode).
 fn fd(cache: bool) -> Option<FastDownward> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target/fd/0.5.2/up_fast_downward/downward/fast-downward.py");
+    let p = common::require_fd("0.5.2")?;
     let cache =
         cache.then(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache"));
-    p.exists().then(|| FastDownward::new(p, None, cache))
+    Some(FastDownward::new(p, None, cache))
 }
 
 #[test]
@@ -179,7 +181,6 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
 #[test]
 fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
     let Some(planner) = fd(true) else {
-        println!("skipped: target/fd/0.5.2 absent (.ci/run installs up-fast-downward there)");
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
@@ -432,7 +433,6 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
 #[ignore = "minutes: Fast Downward on every VirtualHome and BEHAVIOR dev draft"]
 fn fast_downward_on_every_dev_problem() {
     if fd(false).is_none() {
-        println!("skipped: target/fd/0.5.2 absent (.ci/run installs up-fast-downward there)");
         return;
     }
     let data = EaiData::fetch_and_open().unwrap();

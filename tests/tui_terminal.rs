@@ -4,6 +4,8 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+mod common;
+
 struct Tmux {
     socket: String,
 }
@@ -57,14 +59,6 @@ impl Drop for Tmux {
     }
 }
 
-fn tmux_missing() -> bool {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("skipped: tmux is not installed (.ci/run installs it)");
-        return true;
-    }
-    false
-}
-
 /// Waits until the session is gone (eaiw quit).
 fn wait_quit(tmux: &Tmux) {
     let start = Instant::now();
@@ -80,7 +74,7 @@ fn wait_quit(tmux: &Tmux) {
 
 #[test]
 fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
-    if tmux_missing() {
+    if common::require_tmux().is_none() {
         return;
     }
     eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
@@ -164,7 +158,7 @@ fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
 
 #[test]
 fn the_binary_browses_and_quits_in_a_real_terminal() {
-    if tmux_missing() {
+    if common::require_tmux().is_none() {
         return;
     }
     eaiw::data::EaiData::fetch_and_open().expect("the EAI package");

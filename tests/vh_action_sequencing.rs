@@ -14,17 +14,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-fn shared(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipped: ../shared/{rel} absent");
-        None
-    }
-}
+mod common;
+use common::require_shared as shared;
 
 struct Prepared {
     /// Package order.
@@ -369,6 +360,7 @@ fn corpus_variants_match_the_official_evaluator() {
         diffs.extend(inst_diffs);
     }
     println!("variants matched: {matched}/{total}");
+    common::assert_compared(total, "scored corpus variants");
     assert!(
         diffs.is_empty(),
         "{} differences:\n{}",

@@ -13,6 +13,8 @@ use eaiw::template::official::organizers_template;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 const GENERATE: &str = r#"
 import sys, types
 root = sys.argv[1] + "/virtualhome_eval"
@@ -106,8 +108,11 @@ fn official_goal_interpretation_prompts_match_the_organizers_generator() {
     let path = match reference(&wheel) {
         Ok(p) => p,
         Err(e) => {
-            println!("skipped: cannot run the organizers' generator (python3 venv + numpy): {e}");
-            return;
+            return common::missing(
+                &format!("the organizers' generator ({e})"),
+                "python3 with venv, and numpy from PyPI once",
+            )
+            .unwrap_or(());
         }
     };
     #[derive(serde::Deserialize)]

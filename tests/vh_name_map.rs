@@ -5,26 +5,27 @@ use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::py::repr_str;
 use eaiw::task::vh_names::name_to_id;
 use std::io::Read;
-use std::path::PathBuf;
 
+mod common;
+
+/// The `gt` run's evaluator log; `None` without the corpus (a skip outside strict mode).
 fn corpus_log() -> Option<String> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/parity/virtualhome/goal_interpretation/gt/run");
+    let dir = common::require_shared("parity/virtualhome/goal_interpretation/gt/run")?;
     let entry = std::fs::read_dir(&dir)
-        .ok()?
+        .expect("the run directory")
         .flatten()
-        .find(|e| e.file_name().to_string_lossy().ends_with(".log.gz"))?;
+        .find(|e| e.file_name().to_string_lossy().ends_with(".log.gz"))
+        .expect("a .log.gz in the gt run");
     let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(entry.path()).ok()?)
+    flate2::read::GzDecoder::new(std::fs::File::open(entry.path()).unwrap())
         .read_to_string(&mut text)
-        .ok()?;
+        .expect("the log inflates");
     Some(text)
 }
 
 #[test]
 fn name_map_matches_the_official_log_for_every_instance() {
     let Some(log) = corpus_log() else {
-        println!("skipped: ../shared/parity/virtualhome/goal_interpretation/gt/run absent");
         return;
     };
     let mut expected = std::collections::HashMap::new();

@@ -12,19 +12,10 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-const SUBSET: usize = 12;
+mod common;
+use common::require_shared as shared;
 
-fn shared(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipped: ../shared/{rel} absent");
-        None
-    }
-}
+const SUBSET: usize = 12;
 
 fn prepared() -> &'static (SgVocab, HashMap<String, SgInstance>) {
     static P: OnceLock<(SgVocab, HashMap<String, SgInstance>)> = OnceLock::new();
@@ -82,11 +73,10 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
     }
 }
 
-/// Scores the first `limit` responses of every variant; returns the differences.
-fn run(limit: Option<usize>) -> Vec<String> {
-    let Some(root) = shared("parity/virtualhome/subgoal_decomposition") else {
-        return Vec::new();
-    };
+/// Scores the first `limit` responses of every variant; returns the
+/// differences (`None`: no corpus, a skip outside strict mode).
+fn run(limit: Option<usize>) -> Option<Vec<String>> {
+    let root = shared("parity/virtualhome/subgoal_decomposition")?;
     let (vocab, insts) = prepared();
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
         .expect("corpus")
@@ -95,6 +85,7 @@ fn run(limit: Option<usize>) -> Vec<String> {
         .collect();
     dirs.sort();
     let mut diffs = Vec::new();
+    let mut compared = 0;
     for dir in &dirs {
         let name = dir.file_name().unwrap().to_str().unwrap().to_string();
         let input = dir.join(format!(
@@ -119,6 +110,7 @@ fn run(limit: Option<usize>) -> Vec<String> {
             .collect();
         let info = read_json(&out.join("error_info.json"));
         let mut agree = 0;
+        compared += results.len();
         for r in &results {
             let o = &info[&r.id];
             let kind = o["info"]
@@ -164,12 +156,15 @@ fn run(limit: Option<usize>) -> Vec<String> {
         }
         println!("{line}");
     }
-    diffs
+    common::assert_compared(compared, "corpus responses");
+    Some(diffs)
 }
 
 #[test]
 fn corpus_subsets_match_per_instance() {
-    let diffs = run(Some(SUBSET));
+    let Some(diffs) = run(Some(SUBSET)) else {
+        return;
+    };
     assert!(
         diffs.is_empty(),
         "{} differences:\n{}",
@@ -181,7 +176,9 @@ fn corpus_subsets_match_per_instance() {
 #[test]
 #[ignore = "scores all 1,033 corpus responses (the SG search is the slow part); run with --ignored"]
 fn corpus_full_matches_the_official_evaluator() {
-    let diffs = run(None);
+    let Some(diffs) = run(None) else {
+        return;
+    };
     assert!(
         diffs.is_empty(),
         "{} differences:\n{}",

@@ -61,9 +61,36 @@ pub fn clear(out: &mut impl Write) -> Result<(), Failure> {
         writeln!(out, "Nothing to clear: {} does not exist.", file.display())?;
         return Ok(());
     }
-    let n = Cache::open(&file)
-        .and_then(|c| c.clear())
-        .map_err(|e| Failure::other(e.to_string()))?;
-    writeln!(out, "Cleared {n} cached replies from {}.", file.display())?;
+    match Cache::open(&file).and_then(|c| c.clear()) {
+        Ok(n) => writeln!(out, "Cleared {n} cached replies from {}.", file.display())?,
+        Err(e) => {
+            // A file SQLite cannot read as a cache holds nothing usable:
+            // remove it with its journal files (a fresh one is made on use).
+            for f in [file.clone(), sibling(&file, "-wal"), sibling(&file, "-shm")] {
+                match std::fs::remove_file(&f) {
+                    Ok(()) => {}
+                    Err(r) if r.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(r) => {
+                        return Err(Failure::other(format!(
+                            "{e}; removing {} failed too: {r}",
+                            f.display()
+                        )));
+                    }
+                }
+            }
+            writeln!(
+                out,
+                "The cache file could not be read ({e}); removed {} and its -wal/-shm files.",
+                file.display()
+            )?;
+        }
+    }
     Ok(())
+}
+
+/// `file` with `suffix` appended to its name (SQLite's `-wal` / `-shm`).
+fn sibling(file: &std::path::Path, suffix: &str) -> PathBuf {
+    let mut name = file.as_os_str().to_os_string();
+    name.push(suffix);
+    PathBuf::from(name)
 }

@@ -4,14 +4,20 @@ use super::Failure;
 use crate::data::{self, FetchStep};
 use std::io::Write;
 
-pub fn fetch() -> Result<(), Failure> {
+pub fn fetch(verify: bool) -> Result<(), Failure> {
     let dir = data::cache_dir()?;
     let started = std::time::Instant::now();
-    data::fetch(&dir, |step| match step {
+    let fetch = if verify {
+        data::fetch_verified
+    } else {
+        data::fetch
+    };
+    fetch(&dir, |step| match step {
         FetchStep::AlreadyCached(path) => {
             eprintln!(
-                "eai-eval {} is cached and verified: {}",
+                "eai-eval {} is cached and verified{}: {}",
                 data::EAI_EVAL_VERSION,
+                if verify { " (hashed again)" } else { "" },
                 path.display()
             )
         }

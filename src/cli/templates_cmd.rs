@@ -93,7 +93,7 @@ fn check(paths: &[PathBuf], out: &mut impl Write) -> Result<(), Failure> {
         }
     }
     for p in &problems {
-        writeln!(out, "error: {p}")?;
+        eprintln!("error: {p}");
     }
     if problems.is_empty() {
         Ok(())

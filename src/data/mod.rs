@@ -22,7 +22,7 @@ pub use ids::InstanceId;
 pub use instance::*;
 pub use package::{
     DATA_DIR_ENV, EAI_EVAL_VERSION, FetchStep, PYTHON_ENV, Package, WHEEL_FILE, WHEEL_SHA256,
-    cache_dir, fetch, wheel_path,
+    cache_dir, fetch, fetch_verified, wheel_path,
 };
 pub use pair::{Env, Pair, Task, UnknownName};
 pub use scene::{GraphEdge, GraphNode, SceneDiff, SceneGraph, VhScene};

@@ -51,7 +51,7 @@ impl Store {
     pub fn flags(&self, pair: Pair) -> Result<Flags, SessionError> {
         let path = self.flags_file(pair);
         match std::fs::read_to_string(&path) {
-            Ok(text) => serde_json::from_str(&text).map_err(|e| SessionError::CorruptMeta {
+            Ok(text) => serde_json::from_str(&text).map_err(|e| SessionError::CorruptFlags {
                 path,
                 message: format!("line {}, column {}: {e}", e.line(), e.column()),
             }),
@@ -84,5 +84,26 @@ impl Store {
         let text = serde_json::to_string_pretty(&flags).expect("flags serialize");
         crate::atomic::write(&path, (text + "\n").as_bytes()).map_err(SessionError::io(&path))?;
         Ok(flags)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::{Env, Task};
+
+    #[test]
+    fn a_corrupt_flags_file_is_named_and_deleting_it_is_the_remedy() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::new(dir.path());
+        let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
+        let file = store.flags_file(pair);
+        std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+        std::fs::write(&file, "{not json").unwrap();
+        let e = store.flags(pair).unwrap_err().to_string();
+        assert!(e.starts_with(&file.display().to_string()), "{e}");
+        assert!(e.contains("delete this file") && !e.contains("session directory"), "{e}");
+        std::fs::remove_file(&file).unwrap();
+        assert!(store.flags(pair).unwrap().flags.is_empty());
     }
 }

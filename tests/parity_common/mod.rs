@@ -4,17 +4,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-pub fn shared(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!("skipped: ../shared/{rel} absent");
-        None
-    }
-}
+// Corpus paths: `common::require_shared` (`tests/common/mod.rs`).
 
 /// The single file under `dir` whose name ends with `suffix` (recursively).
 pub fn find_file(dir: &Path, suffix: &str) -> Option<PathBuf> {
