@@ -196,7 +196,6 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     assert_eq!(s["meta"]["status"], "finished");
 }
 
-
 #[test]
 fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessions_work() {
     let n = 8;
@@ -220,7 +219,10 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains(&format!("incomplete: 1 of {n} instance(s) have no reply")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("incomplete: 1 of {n} instance(s) have no reply")),
+        "{stderr}"
+    );
     assert!(stderr.contains("run the same command again"), "{stderr}");
     assert!(stderr.contains("retrying"), "{stderr}");
     let before = server.requests();
@@ -414,7 +416,7 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
         toml + "api_key_env = \"EAIW_TEST_KEY\"\n",
     )
     .unwrap();
-    let run = |extra: &[&str]| {
+    let run = |extra: &[&str], code: i32| {
         let mut args = vec![
             "run",
             "--env",
@@ -432,13 +434,21 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
             .env("EAIW_TEST_KEY", secret)
             .output()
             .unwrap();
-        assert_ok(&out, &args);
-        (
+        let text = (
             String::from_utf8(out.stdout).unwrap(),
             String::from_utf8(out.stderr).unwrap(),
-        )
+        );
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {text:?}");
+        text
     };
-    let (stdout, stderr) = run(&["--ids", &ids, "--session", "r1"]);
+    // One instance without a reply: exit 3, naming why.
+    let (stdout, stderr) = run(&["--ids", &ids, "--session", "r1"], 3);
+    assert!(
+        stderr.contains(
+            "incomplete: 1 of 3 instance(s) have no reply (r1: 1 × provider `mock`: HTTP 400"
+        ),
+        "{stderr}"
+    );
     assert!(stdout.contains("3 done (1 failed"), "{stdout}");
     assert!(stdout.contains("session: r1"), "{stdout}");
     assert!(
@@ -451,7 +461,7 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
         "the key was sent"
     );
     // Echo replies never succeed: all three are rerun, the cache answers the two that had replies.
-    let (stdout, _) = run(&["--failed-from", "r1", "--session", "r2"]);
+    let (stdout, _) = run(&["--failed-from", "r1", "--session", "r2"], 0);
     assert!(stdout.contains("3 done (0 failed, 2 cached)"), "{stdout}");
     let s = work.json(&["sessions", "show", "r2", "--json"]);
     assert_eq!(s["instances"].as_array().unwrap().len(), 3);
@@ -563,7 +573,10 @@ fn a_signal_stops_a_batch_and_saves_what_finished(signal: i32, name: &str) {
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(128 + signal), "{stderr}");
-    assert!(stderr.contains(&format!("interrupted by {name}")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("interrupted by {name}")),
+        "{stderr}"
+    );
     assert!(!stderr.contains("after retries"), "{stderr}");
     let s = work.json(&["sessions", "show", "int", "--json"]);
     assert_eq!(s["meta"]["status"], "cancelled");
@@ -576,7 +589,10 @@ fn a_signal_stops_a_batch_and_saves_what_finished(signal: i32, name: &str) {
     assert!(saved.len() < n);
     assert!(!work.path().join("sessions/int/lock").exists());
     work.ok(&batch_args(&ids, "out-int", "int"));
-    assert_eq!(work.json(&["sessions", "show", "int", "--json"])["meta"]["status"], "finished");
+    assert_eq!(
+        work.json(&["sessions", "show", "int", "--json"])["meta"]["status"],
+        "finished"
+    );
 }
 
 #[cfg(unix)]
@@ -606,8 +622,20 @@ fn failing_providers(work: &Work, server: &MockServer) {
 
 fn run_args<'a>(provider: &'a str, ids: &'a str, session: &'a str) -> Vec<&'a str> {
     vec![
-        "run", "--env", "virtualhome", "--task", "goal_interpretation", "--template", "official",
-        "--provider", provider, "--no-cache", "--ids", ids, "--session", session,
+        "run",
+        "--env",
+        "virtualhome",
+        "--task",
+        "goal_interpretation",
+        "--template",
+        "official",
+        "--provider",
+        provider,
+        "--no-cache",
+        "--ids",
+        ids,
+        "--session",
+        session,
     ]
 }
 
@@ -623,18 +651,35 @@ fn run_fails_loudly_when_nothing_answers_and_the_same_name_resumes() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
     let last = stderr.lines().last().unwrap_or_default();
-    assert!(last.starts_with("error: incomplete: 2 of 2 instance(s) have no reply (dead: 2 × "), "{stderr}");
+    assert!(
+        last.starts_with("error: incomplete: 2 of 2 instance(s) have no reply (dead: 2 × "),
+        "{stderr}"
+    );
     assert!(last.contains("--session dead"), "{last}");
-    assert_eq!(work.json(&["sessions", "show", "dead", "--json"])["meta"]["status"], "failed");
+    assert_eq!(
+        work.json(&["sessions", "show", "dead", "--json"])["meta"]["status"],
+        "failed"
+    );
     // The same name is resumed, not refused.
     let out = work.cmd(&run_args("dead", &ids, "dead")).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("resuming session dead (failed): 0 of 2"), "{text}");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("resuming session dead (failed): 0 of 2"),
+        "{text}"
+    );
 
     // A failure at start (the key variable unset) leaves no session behind,
     // and the retry with the variable set runs under the same name.
-    let out = work.cmd(&run_args("keyed", &ids, "keyed")).output().unwrap();
+    let out = work
+        .cmd(&run_args("keyed", &ids, "keyed"))
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("EAIW_TEST_UNSET_KEY"), "{stderr}");
@@ -645,7 +690,10 @@ fn run_fails_loudly_when_nothing_answers_and_the_same_name_resumes() {
         .output()
         .unwrap();
     assert_ok(&out, &["run", "keyed"]);
-    assert_eq!(work.json(&["sessions", "show", "keyed", "--json"])["meta"]["status"], "finished");
+    assert_eq!(
+        work.json(&["sessions", "show", "keyed", "--json"])["meta"]["status"],
+        "finished"
+    );
     // A finished session is not run again under its name.
     let out = work
         .cmd(&run_args("keyed", &ids, "keyed"))
@@ -662,19 +710,39 @@ fn bad_base_urls_are_refused_before_any_request_and_timeout_bounds_an_attempt() 
     let server = MockServer::start();
     let work = Work::new(&server, 1);
     failing_providers(&work, &server);
-    for (url, want) in [("not a url", "is not a URL"), ("ftp://127.0.0.1/v1", "scheme `ftp`")] {
+    for (url, want) in [
+        ("not a url", "is not a URL"),
+        ("ftp://127.0.0.1/v1", "scheme `ftp`"),
+    ] {
         let out = work
             .cmd(&[
-                "run", "--env", "virtualhome", "--task", "goal_interpretation", "--template",
-                "official", "--base-url", url, "--model", "m", "--ids", &ids,
+                "run",
+                "--env",
+                "virtualhome",
+                "--task",
+                "goal_interpretation",
+                "--template",
+                "official",
+                "--base-url",
+                url,
+                "--model",
+                "m",
+                "--ids",
+                &ids,
             ])
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{stderr}");
-        assert!(stderr.contains(want) && !stderr.contains("retrying"), "{stderr}");
+        assert!(
+            stderr.contains(want) && !stderr.contains("retrying"),
+            "{stderr}"
+        );
     }
-    assert!(!work.path().join("sessions").exists(), "no session was made");
+    assert!(
+        !work.path().join("sessions").exists(),
+        "no session was made"
+    );
     // --timeout: a server that never answers costs one short attempt.
     server.push(Behavior::Hang);
     let mut args = run_args("once", &ids, "hang");
@@ -688,10 +756,11 @@ fn bad_base_urls_are_refused_before_any_request_and_timeout_bounds_an_attempt() 
 
 #[test]
 fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
-    let n = 12;
+    let n = 40;
     let ids = ids(n);
     let server = MockServer::start();
-    server.set_latency(Duration::from_millis(150));
+    // Slow enough that the first batch is still writing, however loaded the machine.
+    server.set_latency(Duration::from_millis(2000));
     let work = Work::new(&server, 1);
     let records = work.path().join("sessions/locked/records.jsonl");
     let mut first = work
@@ -702,18 +771,25 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
         .unwrap();
     let t0 = Instant::now();
     while records_with_reply(&records) < 2 {
-        assert!(t0.elapsed() < Duration::from_secs(120), "batch made no progress");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "batch made no progress"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
-    let list = work.ok(&["sessions", "list"]);
-    assert!(list.contains("\trunning\t"), "{list}");
-    let out = work.cmd(&batch_args(&ids, "out", "locked")).output().unwrap();
+    let out = work
+        .cmd(&batch_args(&ids, "out", "locked"))
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains(&format!("is being written by pid {}", first.id())),
         "{stderr}"
     );
+    let list = work.ok(&["sessions", "list"]);
+    assert!(list.contains("\trunning\t"), "{list}");
+    assert!(records_with_reply(&records) < n, "still running");
     first.kill().unwrap(); // SIGKILL: the lock stays, its process is gone
     first.wait().unwrap();
     assert!(work.path().join("sessions/locked/lock").exists());
@@ -723,9 +799,21 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
     while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
         std::thread::sleep(Duration::from_millis(20));
     }
+    server.set_latency(Duration::ZERO);
     let text = work.ok(&batch_args(&ids, "out", "locked"));
-    assert!(text.contains("resuming session locked (interrupted)"), "{text}");
-    assert_eq!(outputs(&work.path().join("out/virtualhome_goal_interpretation_outputs.json")).len(), n);
+    assert!(
+        text.contains("resuming session locked (interrupted)"),
+        "{text}"
+    );
+    assert_eq!(
+        outputs(
+            &work
+                .path()
+                .join("out/virtualhome_goal_interpretation_outputs.json")
+        )
+        .len(),
+        n
+    );
 }
 
 #[test]
@@ -738,14 +826,26 @@ fn empty_records_are_warned_about_and_not_compared() {
     std::fs::write(work.path().join("sessions/b/records.jsonl"), "").unwrap();
     let text = work.ok(&["sessions", "show", "b"]);
     assert!(text.contains("holds no record"), "{text}");
-    assert!(!text.contains("task_success_rate") && !text.contains("f1"), "{text}");
-    let out = work.cmd(&["sessions", "compare", "a", "b"]).output().unwrap();
+    assert!(
+        !text.contains("task_success_rate") && !text.contains("f1"),
+        "{text}"
+    );
+    let out = work
+        .cmd(&["sessions", "compare", "a", "b"])
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("no scored instance in common"), "{stderr}");
     // export into a directory that does not exist names that directory.
-    let out = work.cmd(&["export", "a", "--out", "no/such/dir/a.toml"]).output().unwrap();
+    let out = work
+        .cmd(&["export", "a", "--out", "no/such/dir/a.toml"])
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_ne!(out.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("no/such/dir") && !stderr.contains(".tmp"), "{stderr}");
+    assert!(
+        stderr.contains("no/such/dir") && !stderr.contains(".tmp"),
+        "{stderr}"
+    );
 }

@@ -68,7 +68,10 @@ fn clear_removes_a_corrupt_cache_file_that_the_error_sends_you_to_clear() {
     assert!(text.contains("eaiw cache clear"), "{text}");
     let (code, text) = eaiw(&file, &["cache", "clear"]);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("could not be read") && text.contains("removed"), "{text}");
+    assert!(
+        text.contains("could not be read") && text.contains("removed"),
+        "{text}"
+    );
     assert!(!file.exists());
     let (code, text) = eaiw(&file, &["cache", "stats"]);
     assert_eq!(code, 0, "{text}");

@@ -155,7 +155,9 @@ async fn client_errors_are_not_retried() {
 #[tokio::test]
 async fn rate_limit_honours_retry_after() {
     let server = MockServer::start();
-    let p = provider(config(&server));
+    let mut c = config(&server);
+    c.retry.max_delay = Duration::from_secs(5);
+    let p = provider(c);
     server.push(Behavior::rate_limited("1"));
     let start = Instant::now();
     let r = p.complete(&ChatRequest::user("hi")).await.unwrap();
@@ -172,7 +174,9 @@ async fn rate_limit_honours_retry_after() {
 #[tokio::test]
 async fn rate_limit_pauses_the_whole_provider() {
     let server = MockServer::start();
-    let p = provider(config(&server));
+    let mut c = config(&server);
+    c.retry.max_delay = Duration::from_secs(5);
+    let p = provider(c);
     server.push(Behavior::rate_limited("2"));
     let first_req = ChatRequest::user("first");
     let first = p.complete(&first_req);
@@ -193,6 +197,22 @@ async fn rate_limit_pauses_the_whole_provider() {
         waited >= Duration::from_millis(1000),
         "second request waited {waited:?}"
     );
+}
+
+#[tokio::test]
+async fn retry_after_is_capped_by_the_configured_max_delay() {
+    let server = MockServer::start();
+    // config(): back-off capped at 40 ms; the server asks for 600 s.
+    let p = provider(config(&server));
+    server.push(Behavior::rate_limited("600"));
+    let r = tokio::time::timeout(
+        Duration::from_secs(30),
+        p.complete(&ChatRequest::user("hi")),
+    )
+    .await
+    .expect("the 600 s Retry-After is capped at retry_max_secs")
+    .unwrap();
+    assert_eq!(r.attempts, 2);
 }
 
 #[tokio::test]

@@ -5,11 +5,11 @@
 mod common;
 mod parity_common;
 
+use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::{compare, find_file, read_json};
-use common::require_shared;
 
 fn variants(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     let mut v: Vec<_> = std::fs::read_dir(dir)

@@ -5,11 +5,11 @@
 mod common;
 mod parity_common;
 
+use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::compare;
-use common::require_shared;
 use serde_json::Value;
 
 fn expected() -> Value {

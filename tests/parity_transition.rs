@@ -6,12 +6,12 @@
 mod common;
 mod parity_common;
 
+use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::pddl::fast_downward::FastDownward;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::{find_file, read_json};
-use common::require_shared;
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -172,7 +172,9 @@ fn full_summaries_match_with_the_planner() {
             "output",
         ),
     ] {
-        let Some(root) = require_shared(rel) else { return };
+        let Some(root) = require_shared(rel) else {
+            return;
+        };
         let mut dirs: Vec<_> = std::fs::read_dir(&root)
             .unwrap()
             .flatten()

@@ -115,7 +115,8 @@ async fn a_run_streams_scored_records_into_a_session_and_a_resume_asks_only_for_
 
     let session = store.load("first").unwrap();
     assert_eq!(session.records.len(), 4);
-    assert_eq!(session.meta.status, SessionStatus::Finished);
+    // One of the four planned instances has no reply.
+    assert_eq!(session.meta.status, SessionStatus::Partial);
     assert_eq!(session.meta.instances, ids);
     assert_eq!(session.meta.template.name, "official");
     assert_eq!(session.meta.provider.as_ref().unwrap().model, "mock-model");
@@ -152,6 +153,7 @@ async fn a_run_streams_scored_records_into_a_session_and_a_resume_asks_only_for_
         "every instance has its reply, once"
     );
     assert_eq!(session.meta.usage.succeeded, 4);
+    assert_eq!(session.meta.status, SessionStatus::Finished);
     assert_eq!(summary.summary.unwrap().scored, 4);
 }
 

@@ -352,9 +352,10 @@ pub fn missing_reasons(session: &Session, missing: &[String], ran: &Executed) ->
     )
 }
 
-/// The exit of a run or batch over `sessions` (name, session): 0 when every
-/// planned instance has a reply; 128 + the signal when one stopped it; 3
-/// when instances are missing. The message is one line.
+/// How a `run` or `batch` exits after its runs (each with its session as it
+/// ended): `Ok` when every planned instance has a reply; 128 + the signal
+/// when one stopped it; 3 when instances are missing. The message is one
+/// line ending with `resume`, how to ask again for what is missing.
 pub fn ending(ran: &[(Executed, Session)], resume: &str) -> Result<(), Failure> {
     let planned: usize = ran.iter().map(|(_, s)| s.meta.instances.len()).sum();
     let mut parts = Vec::new();
@@ -460,4 +461,76 @@ pub fn summary_lines(s: &RunSummary) -> Vec<String> {
         out.push(format!("session: {name}"));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::{Env, Pair, Task};
+    use crate::session::{Source, TemplateInfo};
+
+    fn failed(id: &str, error: &str) -> SessionRecord {
+        SessionRecord {
+            identifier: id.to_string(),
+            output_id: id.to_string(),
+            prompt_sha256: None,
+            reply: None,
+            error: Some(error.to_string()),
+            score: None,
+            score_error: None,
+            started_ms: None,
+            finished_ms: 1,
+            scaffold: None,
+        }
+    }
+
+    fn ran(unsaved: Option<(usize, String)>, signal: Option<(i32, &'static str)>) -> Executed {
+        Executed {
+            summary: RunSummary {
+                cancelled: signal.is_some(),
+                progress: Default::default(),
+                summary: None,
+                session: None,
+                unsaved,
+            },
+            signal,
+        }
+    }
+
+    fn session() -> Session {
+        let mut meta = SessionMeta::new(
+            "s",
+            Pair::new(Env::VirtualHome, Task::GoalInterpretation),
+            Source::Run,
+            TemplateInfo::imported(),
+        );
+        meta.instances = ["a", "b", "c"].map(String::from).to_vec();
+        Session {
+            meta,
+            records: vec![failed("a", "HTTP 500"), failed("b", "HTTP 500")],
+            truncated_line: None,
+        }
+    }
+
+    #[test]
+    fn the_end_of_a_run_says_what_happened_to_each_missing_instance() {
+        let full_disk = Some((1, "No space left on device (os error 28)".to_string()));
+        let e = ending(&[(ran(full_disk, None), session())], "resume").unwrap_err();
+        assert_eq!(e.code, 3);
+        assert_eq!(
+            e.message,
+            "1 record(s) could not be saved: 3 of 3 instance(s) have no reply (s: 2 × HTTP 500; 1 × reply not saved (No space left on device (os error 28))); resume"
+        );
+        let e = ending(&[(ran(None, Some((2, "SIGINT"))), session())], "resume").unwrap_err();
+        assert_eq!(e.code, 130);
+        assert!(
+            e.message.starts_with("interrupted by SIGINT: 3 of 3")
+                && e.message.contains("1 × not answered before SIGINT"),
+            "{}",
+            e.message
+        );
+        let mut done = session();
+        done.meta.instances.clear();
+        assert!(ending(&[(ran(None, None), done)], "resume").is_ok());
+    }
 }

@@ -193,7 +193,10 @@ impl Config {
                 let t = v.as_table().ok_or_else(|| {
                     at.error(&section, None, "must be a table with `input` and `output`")
                 })?;
-                if let Some(k) = t.keys().find(|k| !["input", "output"].contains(&k.as_str())) {
+                if let Some(k) = t
+                    .keys()
+                    .find(|k| !["input", "output"].contains(&k.as_str()))
+                {
                     return Err(at.error(
                         &section,
                         Some(k),
@@ -457,7 +460,9 @@ pub fn check_base_url(url: &str) -> Result<(), String> {
         return Err("has no host".into());
     }
     if !parsed.username().is_empty() || parsed.password().is_some() {
-        return Err("must not carry a user name or password: keys come from `--api-key-env`".into());
+        return Err(
+            "must not carry a user name or password: keys come from `--api-key-env`".into(),
+        );
     }
     Ok(())
 }
@@ -490,9 +495,19 @@ fn check_keys(t: &toml::Table, at: &SectionLocator<'_>) -> Result<(), ConfigErro
     Ok(())
 }
 
-/// Request-body fields of OpenAI-compatible servers that are passed through
-/// although they are near a known key (`top_k` / `top_p`).
-const PASS_THROUGH: &[&str] = &["top_k", "min_p", "stop", "n", "user", "store"];
+/// Request-body fields of OpenAI-compatible servers (OpenAI, vLLM,
+/// OpenRouter) that are passed through although they are near a known key
+/// (`top_k` / `top_p`, `min_tokens` / `max_tokens`).
+const PASS_THROUGH: &[&str] = &[
+    "top_k",
+    "top_a",
+    "min_p",
+    "min_tokens",
+    "stop",
+    "n",
+    "user",
+    "store",
+];
 
 /// Provider keys eaiw reads itself; all others go into the request body.
 const KNOWN_KEYS: &[&str] = &[
@@ -677,7 +692,8 @@ price_output = 10.0
 
     #[test]
     fn errors_name_file_line_and_key() {
-        let src = "[providers.a]\nbase_url = \"http://u/v1\"\nmodel = \"m\"\nconcurrency = \"lots\"\n";
+        let src =
+            "[providers.a]\nbase_url = \"http://u/v1\"\nmodel = \"m\"\nconcurrency = \"lots\"\n";
         let e = Config::parse(src, Path::new("conf/eaiw.toml"))
             .unwrap_err()
             .to_string();
@@ -697,7 +713,9 @@ price_output = 10.0
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("x.toml:4: `providers.c.api_key`: an API key or other secret must not be written"),
+            e.starts_with(
+                "x.toml:4: `providers.c.api_key`: an API key or other secret must not be written"
+            ),
             "{e}"
         );
         assert!(!e.contains("sk-1"));
@@ -718,9 +736,15 @@ price_output = 10.0
     #[test]
     fn secrets_in_pass_through_keys_are_refused_without_showing_them() {
         for (line, key) in [
-            ("headers = { Authorization = \"Bearer sk-live-123\" }", "headers"),
+            (
+                "headers = { Authorization = \"Bearer sk-live-123\" }",
+                "headers",
+            ),
             ("x_api_key = \"k-123\"", "x_api_key"),
-            ("extra_body = { auth = { token = \"sk-live-123\" } }", "extra_body"),
+            (
+                "extra_body = { auth = { token = \"sk-live-123\" } }",
+                "extra_body",
+            ),
             ("user = \"sk-proj-abcdefgh1234\"", "user"),
             ("apiKey = \"abc\"", "apiKey"),
         ] {
@@ -730,7 +754,10 @@ price_output = 10.0
                 "{line}: {e}"
             );
             assert!(!e.contains("sk-live") && !e.contains("abcdefgh"), "{e}");
-            assert!(e.contains("api_key_env") || e.contains("HTTP headers"), "{e}");
+            assert!(
+                e.contains("api_key_env") || e.contains("HTTP headers"),
+                "{e}"
+            );
         }
     }
 
@@ -745,7 +772,11 @@ price_output = 10.0
         assert!(err("[provider.p]\nmodel = \"m\"\n").contains("did you mean `providers`"));
         assert!(err("[prices.m]\ninput = 1\noutptu = 2\n").contains("did you mean `output`"));
         // Pass-through fields far from any known key, or listed, still go through.
-        let c = Config::parse(&format!("{HEAD}top_k = 5\nmin_p = 0.1\nverbosity = \"low\"\n"), Path::new("x.toml")).unwrap();
+        let c = Config::parse(
+            &format!("{HEAD}top_k = 5\nmin_tokens = 1\nverbosity = \"low\"\n"),
+            Path::new("x.toml"),
+        )
+        .unwrap();
         assert_eq!(c.providers["p"].params.extra.len(), 3);
     }
 
@@ -757,11 +788,23 @@ price_output = 10.0
             ("ftp://host/v1", "scheme `ftp`"),
             ("http://user:pw@host/v1", "user name or password"),
         ] {
-            let e = c.resolve(None, Some(url), Some("m"), None).unwrap_err().to_string();
-            assert!(e.starts_with(&format!("--base-url `{url}`")) && e.contains(want), "{e}");
+            let e = c
+                .resolve(None, Some(url), Some("m"), None)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(&format!("--base-url `{url}`")) && e.contains(want),
+                "{e}"
+            );
         }
-        assert!(c.resolve(None, Some("http://127.0.0.1:9/v1"), Some("m"), None).is_ok());
+        assert!(
+            c.resolve(None, Some("http://127.0.0.1:9/v1"), Some("m"), None)
+                .is_ok()
+        );
         let e = err("[providers.p]\nbase_url = \"ftp://h/v1\"\nmodel = \"m\"\n");
-        assert!(e.starts_with("x.toml:2: `providers.p.base_url`: scheme `ftp`"), "{e}");
+        assert!(
+            e.starts_with("x.toml:2: `providers.p.base_url`: scheme `ftp`"),
+            "{e}"
+        );
     }
 }

@@ -105,7 +105,12 @@ pub fn did_you_mean<'a>(key: &str, known: impl IntoIterator<Item = &'a str>) -> 
     let key = key.to_ascii_lowercase();
     known
         .into_iter()
-        .map(|k| (k, strsim::damerau_levenshtein(&key, &k.to_ascii_lowercase())))
+        .map(|k| {
+            (
+                k,
+                strsim::damerau_levenshtein(&key, &k.to_ascii_lowercase()),
+            )
+        })
         .filter(|(k, d)| *d <= typo_distance(k.len().min(key.len())))
         .min_by_key(|(_, d)| *d)
         .map(|(k, _)| k)
@@ -139,11 +144,23 @@ mod tests {
         let s = |k: &str, v: Value| secret_in(k, k, &v);
         assert!(s("api_key", json!("x")).is_some());
         assert!(s("apiKey", json!("x")).is_some());
-        assert!(s("headers", json!({"X-Org": "acme"})).unwrap().contains("no custom HTTP headers"));
-        assert!(s("extra_body", json!({"auth": {"token": "t"}})).unwrap().contains("extra_body.auth"));
+        assert!(
+            s("headers", json!({"X-Org": "acme"}))
+                .unwrap()
+                .contains("no custom HTTP headers")
+        );
+        assert!(
+            s("extra_body", json!({"auth": {"token": "t"}}))
+                .unwrap()
+                .contains("extra_body.auth")
+        );
         assert!(s("user", json!("Bearer abc")).is_some());
         assert!(s("user", json!("sk-proj-0123456789")).is_some());
-        assert!(s("stop", json!(["x", "sk-ant-0123456789abc"])).unwrap().contains("stop[1]"));
+        assert!(
+            s("stop", json!(["x", "sk-ant-0123456789abc"]))
+                .unwrap()
+                .contains("stop[1]")
+        );
         // Ordinary pass-through keys and values are not secrets.
         assert!(s("max_output_tokens", json!(10)).is_none());
         assert!(s("top_k", json!(5)).is_none());

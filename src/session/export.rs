@@ -149,12 +149,22 @@ fn check_keys(table: &toml::Table) -> Result<(), String> {
                 return Err(why);
             }
         }
-        check_table(p, "provider.", &known.iter().map(String::as_str).collect::<Vec<_>>())?;
+        check_table(
+            p,
+            "provider.",
+            &known.iter().map(String::as_str).collect::<Vec<_>>(),
+        )?;
         if let Some(toml::Value::Table(params)) = p.get("params") {
             let known = field_names(&crate::llm::Params::default());
-            check_table(params, "provider.params.", &known.iter().map(String::as_str).collect::<Vec<_>>())?;
+            check_table(
+                params,
+                "provider.params.",
+                &known.iter().map(String::as_str).collect::<Vec<_>>(),
+            )?;
             if let Some(extra) = params.get("extra") {
-                if let Some(why) = config_keys::secret_in("provider.params.extra", "extra", &json(extra)) {
+                if let Some(why) =
+                    config_keys::secret_in("provider.params.extra", "extra", &json(extra))
+                {
                     return Err(why);
                 }
             }
@@ -421,18 +431,36 @@ mod tests {
             BatchConfig::read(&out).unwrap_err().to_string()
         };
         let e = read_with(&|t| t.replacen("out = ", "cach = \"off\"\nout = ", 1));
-        assert!(e.contains("`cach`: unknown key; did you mean `cache`?"), "{e}");
-        let e = read_with(&|t| t.replace("[provider]\n", "[provider]\napi_key = \"sk-live-1234567890\"\n"));
-        assert!(e.contains("`provider.api_key`: an API key") && !e.contains("sk-live"), "{e}");
+        assert!(
+            e.contains("`cach`: unknown key; did you mean `cache`?"),
+            "{e}"
+        );
+        let e = read_with(&|t| {
+            t.replace(
+                "[provider]\n",
+                "[provider]\napi_key = \"sk-live-1234567890\"\n",
+            )
+        });
+        assert!(
+            e.contains("`provider.api_key`: an API key") && !e.contains("sk-live"),
+            "{e}"
+        );
         let e = read_with(&|t| t.replace("[provider]\n", "[provider]\nconcurency = 3\n"));
         assert!(e.contains("did you mean `concurrency`"), "{e}");
         let e = read_with(&|t| {
-            format!("{t}\n[provider.params.extra.headers]\nAuthorization = \"Bearer sk-live-1234567890\"\n")
+            format!(
+                "{t}\n[provider.params.extra.headers]\nAuthorization = \"Bearer sk-live-1234567890\"\n"
+            )
         });
-        assert!(e.contains("no custom HTTP headers") && !e.contains("sk-live"), "{e}");
+        assert!(
+            e.contains("no custom HTTP headers") && !e.contains("sk-live"),
+            "{e}"
+        );
         // A session saved with a secret among its parameters is not exported.
         let mut p = meta.provider.clone().unwrap();
-        p.params.extra.insert("x_api_key".into(), serde_json::json!("k"));
+        p.params
+            .extra
+            .insert("x_api_key".into(), serde_json::json!("k"));
         meta.provider = Some(p);
         let e = export(&meta, &out, "runs/x").unwrap_err().to_string();
         assert!(e.contains("provider.params.extra.x_api_key"), "{e}");

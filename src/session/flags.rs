@@ -102,7 +102,10 @@ mod tests {
         std::fs::write(&file, "{not json").unwrap();
         let e = store.flags(pair).unwrap_err().to_string();
         assert!(e.starts_with(&file.display().to_string()), "{e}");
-        assert!(e.contains("delete this file") && !e.contains("session directory"), "{e}");
+        assert!(
+            e.contains("delete this file") && !e.contains("session directory"),
+            "{e}"
+        );
         std::fs::remove_file(&file).unwrap();
         assert!(store.flags(pair).unwrap().flags.is_empty());
     }

@@ -133,7 +133,9 @@ mod tests {
     fn a_second_writer_is_refused_with_the_holder_and_a_stale_lock_is_taken_over() {
         let dir = tempfile::tempdir().unwrap();
         let lock = SessionLock::acquire(dir.path(), "s").unwrap();
-        let e = SessionLock::acquire(dir.path(), "s").unwrap_err().to_string();
+        let e = SessionLock::acquire(dir.path(), "s")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains(&format!("pid {}", std::process::id())) && e.contains(&host_name()),
             "{e}"

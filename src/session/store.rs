@@ -520,7 +520,10 @@ mod tests {
             .into_iter()
             .map(|m| m.unwrap().name)
             .collect();
-        assert!(names.contains(&"copy".to_string()) && names.contains(&"s".to_string()), "{names:?}");
+        assert!(
+            names.contains(&"copy".to_string()) && names.contains(&"s".to_string()),
+            "{names:?}"
+        );
         assert_eq!(store.load("copy").unwrap().meta.name, "copy");
     }
 

@@ -114,6 +114,15 @@ pub fn run(
     ratatui::restore();
     if let Some(p) = &app.progress {
         p.cancel();
+        // Quitting mid-run: let the run save what finished and mark its
+        // session cancelled before the process ends (bounded).
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
+            match rx.recv_timeout(left) {
+                Ok(AppEvent::Run(crate::run::RunEvent::Finished(_))) | Err(_) => break,
+                Ok(_) => {}
+            }
+        }
     }
     result.map_err(TuiError::from)
 }

@@ -25,7 +25,9 @@ pub fn strict() -> bool {
 /// `what` is missing: panics in strict mode, else says SKIPPED and gives `None`.
 pub fn missing<T>(what: &str, remedy: &str) -> Option<T> {
     if strict() {
-        panic!("missing: {what} ({remedy}); strict mode (EAIW_STRICT / CI) fails a test that cannot run");
+        panic!(
+            "missing: {what} ({remedy}); strict mode (EAIW_STRICT / CI) fails a test that cannot run"
+        );
     }
     // Straight to the process's stderr: libtest would swallow eprintln!.
     let _ = writeln!(
