@@ -334,7 +334,7 @@ pub fn missing_reasons(session: &Session, missing: &[String], ran: &Executed) ->
             None => groups.push((why, 1)),
         }
     }
-    groups.sort_by(|a, b| b.1.cmp(&a.1));
+    groups.sort_by_key(|g| std::cmp::Reverse(g.1));
     let shown: Vec<String> = groups
         .iter()
         .take(3)

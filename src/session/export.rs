@@ -161,12 +161,11 @@ fn check_keys(table: &toml::Table) -> Result<(), String> {
                 "provider.params.",
                 &known.iter().map(String::as_str).collect::<Vec<_>>(),
             )?;
-            if let Some(extra) = params.get("extra") {
-                if let Some(why) =
+            if let Some(extra) = params.get("extra")
+                && let Some(why) =
                     config_keys::secret_in("provider.params.extra", "extra", &json(extra))
-                {
-                    return Err(why);
-                }
+            {
+                return Err(why);
             }
         }
     }
