@@ -27,11 +27,16 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let entries = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
     let data = EaiData::open_cached()?;
     let planner = match pair.task {
+        // Against the official folder, the other metrics are still compared without a planner.
+        Task::TransitionModeling if args.against_official.is_some() => {
+            FastDownward::from_env().ok()
+        }
         Task::TransitionModeling => {
             Some(FastDownward::from_env().map_err(|e| Failure::other(e.to_string()))?)
         }
         _ => None,
     };
+    let planned = planner.is_some();
     let scorer = Scorer::new(&data, planner);
     let report = scorer.score(pair, &entries).map_err(|e| match e {
         ScoreError::Data(d) => Failure::from(d),
@@ -53,6 +58,9 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             store.dir().display(),
             session.records.len()
         );
+    }
+    if let Some(dir) = &args.against_official {
+        return super::against::run(&report, &args.outputs, dir, planned, args.json, out);
     }
     if args.json {
         serde_json::to_writer_pretty(&mut *out, &report)?;

@@ -1,6 +1,7 @@
 //! The `eaiw` command line (clap): each command is a few lines over the library.
 //! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
 
+mod against;
 mod batch;
 mod cache_cmd;
 mod data_cmd;
@@ -166,6 +167,10 @@ pub struct EvalArgs {
     pub session: Option<String>,
     #[command(flatten)]
     pub store: StoreArgs,
+    /// Compare with the official evaluator's output folder for this file
+    /// instead of printing the report; exit 1 on any disagreement
+    #[arg(long, value_name = "DIR")]
+    pub against_official: Option<PathBuf>,
 }
 
 /// Where sessions live.

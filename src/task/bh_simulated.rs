@@ -115,6 +115,7 @@ fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
             "executed_steps": r.steps.len(),
             "parsed_actions": r.parsed_actions,
             "all_goal_satisfied_ig": r.goal.all_goal_satisfied_ig,
+            "all_goal_satisfied_graph": r.goal.all_goal_satisfied_graph,
             "symbolic_physical_check": r.goal.satisfied,
         }),
         lenient: None,

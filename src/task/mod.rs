@@ -27,6 +27,7 @@
 //!   verdicts are wall-clock bounded (100 s / 200 s as officially), so a
 //!   problem near the limit can differ between machines.
 
+pub mod against_official;
 pub mod bh_action_sequencing;
 pub mod bh_goal;
 pub mod bh_scene;
