@@ -86,6 +86,99 @@ fn virtualhome_subgoal_decomposition_agrees_per_instance() {
     );
 }
 
+#[test]
+fn virtualhome_goal_interpretation_agrees_on_the_summary() {
+    let Some((outputs, dir)) = vh("goal_interpretation", "missing_half") else {
+        return;
+    };
+    let c = assert_agrees("virtualhome", "goal_interpretation", &outputs, &dir, 12, 0);
+    assert!(
+        c["notes"][0]
+            .as_str()
+            .unwrap()
+            .contains("per-instance results not compared")
+    );
+}
+
+/// Without a planner: every metric but `planner_success_rate`, and a note saying so.
+#[test]
+fn virtualhome_transition_modeling_agrees_without_the_planner() {
+    let Some((outputs, dir)) = vh("transition_modeling", "missing_predicates") else {
+        return;
+    };
+    // 24 numbers in the official summary, 6 of them planner success rates.
+    let c = assert_agrees("virtualhome", "transition_modeling", &outputs, &dir, 18, 0);
+    let notes = c["notes"].to_string();
+    assert!(
+        notes.contains("planner_success_rate not compared"),
+        "{notes}"
+    );
+}
+
+/// `../shared/parity/behavior/<task>/<variant>`: (outputs file, official folder).
+fn bh(task: &str, variant: &str, outputs: &str, official: &str) -> Option<(PathBuf, PathBuf)> {
+    let v = parity(&format!("behavior/{task}/{variant}"))?;
+    Some((v.join(outputs), v.join(official)))
+}
+
+#[test]
+fn behavior_goal_interpretation_agrees_per_demo() {
+    let Some((outputs, dir)) = bh(
+        "goal_interpretation",
+        "missing_predicates",
+        "responses/behavior/goal_interpretation/missing_predicates_outputs.json",
+        "official_output",
+    ) else {
+        return;
+    };
+    assert_agrees("behavior", "goal_interpretation", &outputs, &dir, 32, 100);
+}
+
+#[test]
+fn behavior_action_sequencing_agrees_per_demo() {
+    let Some((outputs, dir)) = bh(
+        "action_sequencing",
+        "missing_step",
+        "responses/missing_step.json",
+        "official_code_symbolic_output",
+    ) else {
+        return;
+    };
+    assert_agrees("behavior", "action_sequencing", &outputs, &dir, 13, 100);
+}
+
+#[test]
+fn behavior_subgoal_decomposition_agrees_per_demo() {
+    let Some((outputs, dir)) = bh(
+        "subgoal_decomposition",
+        "missing_subgoal",
+        "responses/missing_subgoal_outputs.json",
+        "official_code_symbolic_output",
+    ) else {
+        return;
+    };
+    assert_agrees("behavior", "subgoal_decomposition", &outputs, &dir, 13, 100);
+}
+
+#[test]
+fn behavior_transition_modeling_agrees_without_the_planner() {
+    let Some((outputs, dir)) = bh(
+        "transition_modeling",
+        "missing_predicates",
+        "responses/behavior/transition_modeling/missing_predicates_outputs.json",
+        "official_output",
+    ) else {
+        return;
+    };
+    // 16 numbers in the official summary, 4 of them planner success rates.
+    let c = assert_agrees("behavior", "transition_modeling", &outputs, &dir, 12, 0);
+    assert!(
+        c["notes"]
+            .to_string()
+            .contains("planner_success_rate not compared")
+    );
+}
+
 /// Copies `from` (a tree of small files) to `to`.
 fn copy_tree(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
