@@ -6,9 +6,15 @@
 mod parity_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::task::against_official;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use serde_json::{Value, json};
+use std::path::Path;
+
+fn pair() -> Pair {
+    Pair::new(Env::Behavior, Task::SubgoalDecomposition)
+}
 
 const VARIANTS: [&str; 8] = [
     "human_derived",
@@ -21,19 +27,6 @@ const VARIANTS: [&str; 8] = [
     "with_quantifier",
 ];
 
-/// The category and the runtime error types of an official `info` string.
-fn official_info(info: &str) -> (String, Vec<String>) {
-    let kind = info
-        .trim_start_matches("('")
-        .split('\'')
-        .next()
-        .unwrap_or("")
-        .to_string();
-    let re = regex::Regex::new(r"'error_type': \['([A-Za-z_.]+)'\]").unwrap();
-    let types = re.captures_iter(info).map(|c| c[1].to_string()).collect();
-    (kind, types)
-}
-
 #[test]
 fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
     let Some(root) = parity_common::shared("parity/behavior/subgoal_decomposition") else {
@@ -45,47 +38,24 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
     for v in VARIANTS {
         let dir = root.join(v);
         let entries = read_outputs(&dir.join(format!("responses/{v}_outputs.json"))).unwrap();
-        let report = scorer
-            .score(
-                Pair::new(Env::Behavior, Task::SubgoalDecomposition),
-                &entries,
-            )
-            .unwrap();
-        let log = parity_common::read_json(
-            &dir.join(format!("official_code_symbolic_output/log/{v}.json")),
-        );
-        for rec in &report.instances {
-            let want = &log[&rec.identifier];
-            let (kind, types) = official_info(want["info"].as_str().unwrap_or(""));
-            let trace = rec.trace.clone().unwrap_or(Value::Null);
-            let got_types: Vec<String> = trace["runtime_report"]
-                .as_array()
-                .map(|a| a.as_slice())
-                .unwrap_or(&[])
+        let report = scorer.score(pair(), &entries).unwrap();
+        // Per demo (category, success, goal check, runtime error types) and
+        // the summary, through the comparison `eval --against-official` uses.
+        let c = against_official::compare(
+            pair(),
+            Path::new(&format!("{v}_outputs.json")),
+            &dir.join("official_code_symbolic_output"),
+            &report,
+            false,
+        )
+        .unwrap();
+        assert_eq!(c.instances_compared, 100, "{v}");
+        assert_eq!(c.metrics_compared, 13, "{v}");
+        diffs.extend(
+            c.disagreements
                 .iter()
-                .flat_map(|e| e["error_type"].as_array().cloned().unwrap_or_default())
-                .map(|t| t.as_str().unwrap().to_string())
-                .collect();
-            let got_goal: Vec<bool> = rec
-                .items
-                .iter()
-                .map(|i| i.status == eaiw::task::record::MatchStatus::TruePositive)
-                .collect();
-            let want_goal: Vec<bool> = match want["goal_info"]["subgoal_success"].as_array() {
-                Some(a) => a.iter().map(|b| b.as_bool().unwrap()).collect(),
-                None => vec![false; got_goal.len()],
-            };
-            let got = json!([rec.errors[0], rec.success, got_goal, got_types]);
-            let want = json!([kind, want["success"], want_goal, types]);
-            if got != want {
-                diffs.push(format!("{v} {}: got {got} want {want}", rec.identifier));
-            }
-        }
-        let summary = parity_common::read_json(
-            &dir.join(format!("official_code_symbolic_output/summary/{v}.json")),
+                .map(|d| format!("{v} {}: official {} ours {}", d.at, d.official, d.eaiw)),
         );
-        let s = summary.get("summary").cloned().unwrap_or(summary);
-        parity_common::compare(&s, &report.metrics, v, &mut diffs);
     }
     assert!(
         diffs.is_empty(),

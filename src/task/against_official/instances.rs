@@ -38,31 +38,16 @@ pub fn compare(
             .collect::<Result<_, _>>()?,
         _ => return Err("neither an object nor a list of entries".into()),
     };
-    let fields: fn(&Value) -> Result<Value, String>;
-    let mine: fn(&InstanceRecord) -> Value;
-    match (pair.env, pair.task) {
-        (Env::VirtualHome, Task::ActionSequencing) => {
-            fields = vh_as_official;
-            mine = vh_as_ours;
-        }
-        (Env::VirtualHome, Task::SubgoalDecomposition) => {
-            fields = sd_official;
-            mine = vh_sd_ours;
-        }
-        (Env::Behavior, Task::GoalInterpretation) => {
-            fields = bh_gi_official;
-            mine = bh_gi_ours;
-        }
-        (Env::Behavior, Task::ActionSequencing) => {
-            fields = bh_as_official;
-            mine = bh_as_ours;
-        }
-        (Env::Behavior, Task::SubgoalDecomposition) => {
-            fields = sd_official;
-            mine = bh_sd_ours;
-        }
+    type Official = fn(&Value) -> Result<Value, String>;
+    type Ours = fn(&InstanceRecord) -> Value;
+    let (fields, mine): (Official, Ours) = match (pair.env, pair.task) {
+        (Env::VirtualHome, Task::ActionSequencing) => (vh_as_official, vh_as_ours),
+        (Env::VirtualHome, Task::SubgoalDecomposition) => (sd_official, vh_sd_ours),
+        (Env::Behavior, Task::GoalInterpretation) => (bh_gi_official, bh_gi_ours),
+        (Env::Behavior, Task::ActionSequencing) => (bh_as_official, bh_as_ours),
+        (Env::Behavior, Task::SubgoalDecomposition) => (sd_official, bh_sd_ours),
         _ => return Ok(0),
-    }
+    };
     let mut seen = std::collections::HashSet::new();
     for (id, entry) in &entries {
         seen.insert(id.as_str());
