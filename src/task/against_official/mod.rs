@@ -210,7 +210,9 @@ pub fn compare_metrics(
                 a.as_f64().unwrap_or(f64::NAN),
                 b.as_f64().unwrap_or(f64::NAN),
             );
-            if !((x - y).abs() <= TOLERANCE) {
+            // NaN (a number serde cannot read as f64) never agrees.
+            let close = (x - y).abs() <= TOLERANCE;
+            if !close {
                 differ(out);
             }
             1
