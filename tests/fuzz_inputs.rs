@@ -447,6 +447,7 @@ fn sessions(cases: u32) {
             started_ms: Some(1),
             finished_ms: 2,
             scaffold: None,
+            postprocess: None,
         })
         .unwrap();
     }

@@ -88,10 +88,15 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     let raw = read_outputs(&args.outputs).map_err(|e| Failure::input(e.to_string()))?;
     let entries = postprocessed(pair, &steps, &raw);
     let data = EaiData::open_cached()?;
-    let planner = match args.no_planner {
-        true => None,
-        false => super::runner::planner(pair)?,
+    let planner = if args.no_planner {
+        None
+    } else if args.against_official.is_some() {
+        // Against the official folder, the other metrics are still compared without a planner.
+        super::runner::installed_planner(pair)
+    } else {
+        super::runner::planner(pair)?
     };
+    let planned = planner.is_some();
     if pair.env == Env::VirtualHome
         && matches!(
             pair.task,
@@ -129,6 +134,9 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
             store.dir().display(),
             session.records.len()
         );
+    }
+    if let Some(dir) = &args.against_official {
+        return super::against::run(&report, &args.outputs, dir, planned, args.json, out);
     }
     if args.json {
         serde_json::to_writer_pretty(&mut *out, &report)?;

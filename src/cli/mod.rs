@@ -1,6 +1,7 @@
 //! The `eaiw` command line (clap): each command is a few lines over the library.
 //! The contract (names, flags, JSON shapes, exit codes) is `docs/CLI.md`.
 
+mod against;
 mod batch;
 mod cache_cmd;
 mod data_cmd;
@@ -188,6 +189,11 @@ pub struct EvalArgs {
     /// (the planner success rates are null)
     #[arg(long)]
     pub no_planner: bool,
+
+    /// Compare with the official evaluator's output folder for this file
+    /// instead of printing the report; exit 1 on any disagreement
+    #[arg(long, value_name = "DIR")]
+    pub against_official: Option<PathBuf>,
 }
 
 /// Where sessions live.

@@ -509,6 +509,7 @@ mod tests {
             started_ms: None,
             finished_ms: 1,
             scaffold: None,
+            postprocess: None,
         }
     }
 
