@@ -30,8 +30,12 @@ fn fixture(name: &str) -> Vec<Case> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/differential")
         .join(format!("{name}.jsonl.gz"));
-    let file = std::fs::File::open(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (made by tools/differential/run.sh)", path.display()));
+    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (made by tools/differential/run.sh)",
+            path.display()
+        )
+    });
     BufReader::new(GzDecoder::new(file))
         .lines()
         .enumerate()
@@ -101,13 +105,23 @@ fn report(pair: &str, cases: usize, min: usize, crashes: usize, disagreements: &
         disagreements.len(),
         disagreements[..disagreements.len().min(10)].join("\n")
     );
-    println!("{pair}: {cases} replies agree with the official evaluator ({crashes} on which it raises)");
-    assert!(cases >= min, "{pair}: only {cases} replies in the fixture (expected {min} or more)");
+    println!(
+        "{pair}: {cases} replies agree with the official evaluator ({crashes} on which it raises)"
+    );
+    assert!(
+        cases >= min,
+        "{pair}: only {cases} replies in the fixture (expected {min} or more)"
+    );
 }
 
 /// One line per disagreeing case.
 fn describe(i: usize, case: &Case, diffs: &[String]) -> String {
-    format!("#{i} {} {:?}\n  {}", case.identifier, case.llm_output, diffs.join("\n  "))
+    format!(
+        "#{i} {} {:?}\n  {}",
+        case.identifier,
+        case.llm_output,
+        diffs.join("\n  ")
+    )
 }
 
 #[test]
@@ -131,8 +145,13 @@ fn virtualhome_goal_interpretation_agrees_with_the_official_evaluator() {
                 crashes += 1;
                 Vec::new()
             }
-            (Some(c), false) => vec![format!("the official evaluator raises ({c}); eaiw does not")],
-            (None, true) => vec![format!("eaiw expects the official evaluator to raise ({:?}); it does not", rec.detail)],
+            (Some(c), false) => vec![format!(
+                "the official evaluator raises ({c}); eaiw does not"
+            )],
+            (None, true) => vec![format!(
+                "eaiw expects the official evaluator to raise ({:?}); it does not",
+                rec.detail
+            )],
             (None, false) => {
                 let c = &rec.counts;
                 let n = |k: &str| c[k].as_i64().unwrap_or(0);
@@ -151,7 +170,13 @@ fn virtualhome_goal_interpretation_agrees_with_the_official_evaluator() {
             disagreements.push(describe(i, case, &diffs));
         }
     }
-    report("virtualhome goal_interpretation", cases.len(), 3000, crashes, &disagreements);
+    report(
+        "virtualhome goal_interpretation",
+        cases.len(),
+        3000,
+        crashes,
+        &disagreements,
+    );
 }
 
 #[test]
@@ -173,7 +198,13 @@ fn behavior_goal_interpretation_agrees_with_the_official_evaluator() {
             disagreements.push(describe(i, case, &diffs));
         }
     }
-    report("behavior goal_interpretation", cases.len(), 3000, 0, &disagreements);
+    report(
+        "behavior goal_interpretation",
+        cases.len(),
+        3000,
+        0,
+        &disagreements,
+    );
 }
 
 #[test]
@@ -203,13 +234,23 @@ fn virtualhome_action_sequencing_agrees_with_the_official_evaluator() {
                 crashes += 1;
                 Vec::new()
             }
-            (Some(c), None) => vec![format!("the official evaluator raises ({c}); eaiw does not")],
-            (None, Some(c)) => vec![format!("eaiw expects the official evaluator to raise ({c}); it does not")],
+            (Some(c), None) => vec![format!(
+                "the official evaluator raises ({c}); eaiw does not"
+            )],
+            (None, Some(c)) => vec![format!(
+                "eaiw expects the official evaluator to raise ({c}); it does not"
+            )],
             (None, None) => differences(&case.official, &vh_as_decision(&r)),
         };
         if !diffs.is_empty() {
             disagreements.push(describe(i, case, &diffs));
         }
     }
-    report("virtualhome action_sequencing", cases.len(), 1000, crashes, &disagreements);
+    report(
+        "virtualhome action_sequencing",
+        cases.len(),
+        1000,
+        crashes,
+        &disagreements,
+    );
 }

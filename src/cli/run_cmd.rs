@@ -3,8 +3,7 @@
 
 use super::runner::{
     Display, choose, connect, ending, execute, open_session, planner_for, postprocess_steps,
-    provider_config,
-    summary_lines,
+    provider_config, summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};

@@ -415,7 +415,7 @@ fn simulate(inst: &AsInstance, lines: &[String], r: &mut InstanceResult) {
                 history.push(change);
                 // The official loop records `env_state.to_dict()` after each
                 // executed step, which changes the sets' iteration order.
-                state.to_dict_py();
+                state.refresh_py_order();
             }
             Err((code, messages)) => {
                 r.steps.push(Step {

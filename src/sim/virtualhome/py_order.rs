@@ -20,7 +20,7 @@
 //! ones ([`PyOrder::nodes_from`]); `change_state` deep-copies every set
 //! (`set(list(s))`, [`PyOrder::deep_copy`]); the evaluation loop's
 //! `to_dict()` after each executed step runs `get_node_ids_from` on every key
-//! ([`PyOrder::to_dict`]). The content of the sets is kept by `VhState`; this
+//! ([`PyOrder::refresh_all`]). The content of the sets is kept by `VhState`; this
 //! module only answers "in which order".
 
 use super::types::Rel;
@@ -142,7 +142,7 @@ impl PyOrder {
     }
 
     /// `to_dict()`: `get_node_ids_from` on every stored key.
-    pub fn to_dict(&mut self) {
+    pub fn refresh_all(&mut self) {
         let base = Arc::clone(&self.base);
         for (key, set) in self.new.iter_mut() {
             refresh(set, base.targets(*key), self.removed.get(key));

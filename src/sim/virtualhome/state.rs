@@ -439,8 +439,8 @@ impl VhState {
 
     /// `state.to_dict()`, which the official evaluation loop calls after
     /// every executed step (it refreshes every stored set's order).
-    pub fn to_dict_py(&mut self) {
-        self.order.to_dict();
+    pub fn refresh_py_order(&mut self) {
+        self.order.refresh_all();
     }
 
     pub(crate) fn grabbed_from(&self, id: u32) -> Option<(u32, Rel)> {
