@@ -114,6 +114,16 @@ fn report(pair: &str, cases: usize, min: usize, crashes: usize, disagreements: &
     );
 }
 
+/// The whole-file scorer's record of one reply (as `eaiw eval` scores it).
+fn score_one(scorer: &Scorer, pair: Pair, case: &Case) -> record::InstanceRecord {
+    let entry = OutputEntry {
+        identifier: case.identifier.clone(),
+        llm_output: Some(case.llm_output.clone()),
+    };
+    let mut report = scorer.score(pair, &[entry]).expect("score");
+    report.instances.remove(0)
+}
+
 /// One line per disagreeing case.
 fn describe(i: usize, case: &Case, diffs: &[String]) -> String {
     format!(
@@ -133,12 +143,7 @@ fn virtualhome_goal_interpretation_agrees_with_the_official_evaluator() {
     let mut disagreements = Vec::new();
     let mut crashes = 0;
     for (i, case) in cases.iter().enumerate() {
-        let entry = OutputEntry {
-            identifier: case.identifier.clone(),
-            llm_output: Some(case.llm_output.clone()),
-        };
-        let report = scorer.score(pair, &[entry]).expect("score");
-        let rec = &report.instances[0];
+        let rec = score_one(&scorer, pair, case);
         let official_crash = case.official["crash"].as_str();
         let diffs = match (official_crash, rec.verdict == record::Verdict::Crash) {
             (Some(_), true) => {
@@ -187,12 +192,7 @@ fn behavior_goal_interpretation_agrees_with_the_official_evaluator() {
     let pair = Pair::new(Env::Behavior, Task::GoalInterpretation);
     let mut disagreements = Vec::new();
     for (i, case) in cases.iter().enumerate() {
-        let entry = OutputEntry {
-            identifier: case.identifier.clone(),
-            llm_output: Some(case.llm_output.clone()),
-        };
-        let report = scorer.score(pair, &[entry]).expect("score");
-        let rec = &report.instances[0];
+        let rec = score_one(&scorer, pair, case);
         let diffs = differences(&case.official, &rec.counts);
         if !diffs.is_empty() {
             disagreements.push(describe(i, case, &diffs));

@@ -91,10 +91,6 @@ def parse_gi_log(messages, items):
                 if m.startswith(f"TP_{kind}_goals: "):
                     nums = dict(p.strip().split(": ") for p in m.split(","))
                     d[kind] = [int(nums[f"{x}_{kind}_goals"]) for x in ("TP", "FP", "FN")]
-    for c in out:
-        # a reply json.loads rejects logs "format wrong num" but no per-goal line
-        if c["official"]["json_error"]:
-            c["official"]["format_wrong_goals"] += 1
     return out
 
 
@@ -209,6 +205,7 @@ def run_chunk(task, items, workdir):
         resource_dir=os.path.join(PKG, "resources"),
         dataset_dir=os.path.join(PKG, "dataset"),
         output_dir=os.path.join(workdir, "out"),
+        scene_id=1,
     )
     cap = Capture()
     log = logging.getLogger(MODULES[task])
@@ -262,6 +259,8 @@ def main():
             chunk = items[k:k + a.chunk]
             decisions, crash = run_chunk(a.task, chunk, os.path.join(tmp, str(k)))
             if crash is not None:
+                if not decisions:
+                    sys.exit(f"the official evaluator raised before the first reply: {crash}")
                 # the last started reply raised: its decision is the crash alone
                 decisions[-1]["official"] = {"crash": crash}
             for d in decisions:
