@@ -33,9 +33,10 @@ dicts (plain dicts and lists of ints and strings). By default the harness
 gives `evaluate_results` a `copy` whose `deepcopy` round-trips such values
 through `marshal` (same values, same order) and hands everything else (the
 `EnvironmentState` objects, whose set layout matters) to `copy.deepcopy`.
-It also keeps each instance's parsed scene-graph file in memory, and (action
-sequencing) each instance's planner: the loop only reassigns the planner's
-`env_state` (reset to the untouched `init_state` before every simulation).
+It also keeps each instance's parsed scene-graph file in memory, and each
+instance's planner: action sequencing only reassigns the planner's
+`env_state` (reset to the untouched `init_state` before every simulation),
+goal interpretation only reads its relevant nodes.
 `--exact-copies` turns both off; `run.sh` checks on a sample that both ways
 give byte-identical decisions before a long run.
 """
@@ -179,7 +180,7 @@ PARSERS = {"action_sequencing": parse_as_log, "goal_interpretation": parse_gi_lo
 
 
 def cache_planners(module):
-    """One `construct_planner` result per instance for action sequencing."""
+    """One `construct_planner` result per instance."""
     build = module.construct_planner
     cache = {}
 
@@ -246,8 +247,7 @@ def main():
     if not a.exact_copies:
         module.copy = FastCopy
         cache_scene_files()
-        if a.task == "action_sequencing":
-            cache_planners(module)
+        cache_planners(module)
 
     items = [json.loads(l) for l in open(a.replies) if l.strip()]
     done = 0
