@@ -25,14 +25,16 @@ fn parity(rel: &str) -> Option<PathBuf> {
 
 /// Runs `eaiw eval --against-official` (JSON), without a planner.
 fn against(env: &str, task: &str, outputs: &Path, dir: &Path) -> (i32, Value, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args(["eval", "--env", env, "--task", task, "--json", "--outputs"])
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+    cmd.args(["eval", "--env", env, "--task", task, "--json", "--outputs"])
         .arg(outputs)
         .arg("--against-official")
-        .arg(dir)
-        .env_remove("EAIW_FAST_DOWNWARD")
-        .output()
-        .unwrap();
+        .arg(dir);
+    if task == "transition_modeling" {
+        // A planner may be installed in the cache; these tests compare without one.
+        cmd.arg("--no-planner");
+    }
+    let out = cmd.output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     let json = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
     (out.status.code().unwrap_or(-1), json, stderr)
