@@ -46,13 +46,7 @@ impl Derived {
         }
         let v = compute()?;
         if let Ok(bytes) = serde_json::to_vec(&v) {
-            // A cache that cannot be written (read-only or full disk) only
-            // costs the recomputation next time.
-            let _ = path
-                .parent()
-                .map(std::fs::create_dir_all)
-                .transpose()
-                .and_then(|_| crate::atomic::write(&path, &bytes));
+            store(&path, &bytes);
         }
         Ok(v)
     }
@@ -82,11 +76,7 @@ impl Derived {
         }
         let v = compute()?;
         if let Ok(bytes) = postcard::to_allocvec(&(wheel_sha256, &v)) {
-            let _ = path
-                .parent()
-                .map(std::fs::create_dir_all)
-                .transpose()
-                .and_then(|_| crate::atomic::write(&path, &bytes));
+            store(&path, &bytes);
         }
         Ok(v)
     }
@@ -119,6 +109,16 @@ impl Derived {
             .as_ref()
             .map(|r| r.join(kind).join(format!("{key}.json")))
     }
+}
+
+/// Writes a cache file atomically. A cache that cannot be written (read-only
+/// or full disk) only costs the recomputation next time.
+fn store(path: &std::path::Path, bytes: &[u8]) {
+    let _ = path
+        .parent()
+        .map(std::fs::create_dir_all)
+        .transpose()
+        .and_then(|_| crate::atomic::write(path, bytes));
 }
 
 #[cfg(test)]
