@@ -249,7 +249,7 @@ fn virtualhome_action_sequencing_agrees_with_the_official_evaluator() {
     report(
         "virtualhome action_sequencing",
         cases.len(),
-        4000,
+        6000,
         crashes,
         &disagreements,
     );
