@@ -20,7 +20,8 @@ import json
 import os
 import random
 import re
-import sys
+
+from vh_instances import planners
 
 ACTIONS = {
     "DRINK": 1, "EAT": 1, "CUT": 1, "TOUCH": 1, "LOOKAT": 1, "WATCH": 1, "READ": 1,
@@ -57,25 +58,14 @@ ACTIONS["PLUGOUT"] = 1
 
 
 def load(pkg):
-    sys.path.insert(0, os.path.dirname(pkg))
-    from virtualhome_eval.simulation.evolving_graph import utils
-    from virtualhome_eval.simulation.evolving_graph.eval_utils import construct_planner
-
-    data = os.path.join(pkg, "dataset", "programs_processed_precond_nograb_morepreconds")
-    res = os.path.join(pkg, "resources", "virtualhome")
-    tasks = json.load(open(os.path.join(res, "task_state_LTL_formula_accurate.json")))["scene_1"]
-    eq, props, placing = utils.load_name_equivalence(), utils.load_properties_data(), utils.load_object_placing()
     out = {}
-    for task in tasks.values():
-        for fid, entry in task.items():
-            mp, _, gd_actions, _, _ = construct_planner(eq, props, placing, 1, fid, data)
-            goals = entry["vh_goal"]
-            nodes = [g for g in goals["goal"] if "state" in g]
-            edges = [g for g in goals["goal"] if "relation_type" in g]
-            relevant = mp.get_symbolic_goal_nl(nodes, edges, action_goals=goals["actions"])[5]
-            graph = mp.env_graph
-            objs = {n.id: (n.class_name, n.category, sorted(p.name for p in n.properties)) for n in graph.get_nodes()}
-            out[fid] = {"gold": [parse_line(a) for a in gd_actions], "relevant": relevant, "objs": objs}
+    for fid, entry, mp, gd_actions in planners(pkg):
+        goals = entry["vh_goal"]
+        nodes = [g for g in goals["goal"] if "state" in g]
+        edges = [g for g in goals["goal"] if "relation_type" in g]
+        relevant = mp.get_symbolic_goal_nl(nodes, edges, action_goals=goals["actions"])[5]
+        objs = {n.id: (n.class_name, n.category, sorted(p.name for p in n.properties)) for n in mp.env_graph.get_nodes()}
+        out[fid] = {"gold": [parse_line(a) for a in gd_actions], "relevant": relevant, "objs": objs}
     return out
 
 

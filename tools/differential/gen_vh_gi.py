@@ -17,35 +17,28 @@ import os
 import random
 import re
 
+from vh_instances import planners
+
 STATES = ["ON", "OFF", "OPEN", "CLOSED", "PLUGGED_IN", "PLUGGED_OUT", "SITTING", "LYING", "CLEAN", "DIRTY"]
 RELATIONS = ["ON", "INSIDE", "CLOSE", "FACING", "HOLDS_RH", "HOLDS_LH", "BETWEEN"]
 ACTIONS = ["TOUCH", "WATCH", "DRINK", "EAT", "TYPE", "READ", "LOOKAT", "PUSH", "GREET", "SLEEP", "WASH"]
 
 
 def load(pkg):
-    from virtualhome_eval.simulation.evolving_graph import utils
-    from virtualhome_eval.simulation.evolving_graph.eval_utils import construct_planner
-
-    data = os.path.join(pkg, "dataset", "programs_processed_precond_nograb_morepreconds")
-    res = os.path.join(pkg, "resources", "virtualhome")
-    tasks = json.load(open(os.path.join(res, "task_state_LTL_formula_accurate.json")))["scene_1"]
-    eq, props, placing = utils.load_name_equivalence(), utils.load_properties_data(), utils.load_object_placing()
     out = {}
-    for task in tasks.values():
-        for fid, entry in task.items():
-            mp, _, _, _, _ = construct_planner(eq, props, placing, 1, fid, data)
-            names = sorted({t[0] for t in mp.get_relevant_nodes(script_id=fid)})
-            every = sorted({n.class_name for n in mp.env_graph.get_nodes()} - set(names))
-            id2name = {n.id: n.class_name for n in mp.env_graph.get_nodes()}
-            goals = entry["vh_goal"]
-            nodes = [{"name": g["class_name"], "state": g["state"]} for g in goals["goal"] if "state" in g]
-            edges = [
-                {"from_name": id2name.get(g["from_id"], "character"), "relation": g["relation_type"],
-                 "to_name": id2name.get(g["to_id"], "character")}
-                for g in goals["goal"] if "relation_type" in g
-            ]
-            actions = [{"action": a} for a in goals["actions"]]
-            out[fid] = {"names": names, "others": every, "gold": {"node goals": nodes, "edge goals": edges, "action goals": actions}}
+    for fid, entry, mp, _ in planners(pkg):
+        names = sorted({t[0] for t in mp.get_relevant_nodes(script_id=fid)})
+        every = sorted({n.class_name for n in mp.env_graph.get_nodes()} - set(names))
+        id2name = {n.id: n.class_name for n in mp.env_graph.get_nodes()}
+        goals = entry["vh_goal"]
+        nodes = [{"name": g["class_name"], "state": g["state"]} for g in goals["goal"] if "state" in g]
+        edges = [
+            {"from_name": id2name.get(g["from_id"], "character"), "relation": g["relation_type"],
+             "to_name": id2name.get(g["to_id"], "character")}
+            for g in goals["goal"] if "relation_type" in g
+        ]
+        actions = [{"action": a} for a in goals["actions"]]
+        out[fid] = {"names": names, "others": every, "gold": {"node goals": nodes, "edge goals": edges, "action goals": actions}}
     return out
 
 
