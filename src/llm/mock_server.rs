@@ -11,6 +11,7 @@
 //! It runs on its own thread and runtime, so sync and async tests can use it
 //! alike; dropping it stops it.
 
+use super::mock_chaos::{Chaos, ChaosState, FaultCounts};
 use serde_json::{Value, json};
 use std::collections::VecDeque;
 use std::net::SocketAddr;
@@ -42,6 +43,8 @@ pub enum Behavior {
     Truncated,
     /// Status 200 with a body that is not JSON.
     Malformed,
+    /// Closes the connection without answering.
+    Dropped,
 }
 
 impl Behavior {
@@ -97,6 +100,7 @@ struct State {
     in_flight: AtomicUsize,
     max_in_flight: AtomicUsize,
     recorded: Mutex<Vec<Recorded>>,
+    chaos: Mutex<Option<Arc<ChaosState>>>,
 }
 
 /// A running loopback server.
@@ -167,6 +171,18 @@ impl MockServer {
             .lock()
             .expect("rules lock")
             .push((needle.to_string(), behavior));
+    }
+
+    /// Requests that no rule or script decides draw their behaviour from
+    /// `chaos` (instead of [`Behavior::Echo`]).
+    pub fn set_chaos(&self, chaos: Chaos) {
+        *self.state.chaos.lock().expect("chaos lock") = Some(Arc::new(ChaosState::new(chaos)));
+    }
+
+    /// What the chaos mix handed out so far (all zero without one).
+    pub fn fault_counts(&self) -> FaultCounts {
+        let chaos = self.state.chaos.lock().expect("chaos lock").clone();
+        chaos.map(|c| c.counts()).unwrap_or_default()
     }
 
     /// Requests received so far.
@@ -304,12 +320,11 @@ fn pick(state: &State, req: &Recorded) -> Behavior {
         return b.clone();
     }
     drop(rules);
-    state
-        .script
-        .lock()
-        .expect("script lock")
-        .pop_front()
-        .unwrap_or(Behavior::Echo)
+    let scripted = state.script.lock().expect("script lock").pop_front();
+    scripted.unwrap_or_else(|| {
+        let chaos = state.chaos.lock().expect("chaos lock").clone();
+        chaos.map_or(Behavior::Echo, |c| c.draw())
+    })
 }
 
 /// Answers one request; false when the connection must close.
@@ -349,6 +364,10 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
             );
             let _ = stream.write_all(head.as_bytes()).await;
             let _ = stream.write_all(&body.as_bytes()[..body.len() / 2]).await;
+            let _ = stream.shutdown().await;
+            false
+        }
+        Behavior::Dropped => {
             let _ = stream.shutdown().await;
             false
         }

@@ -13,6 +13,7 @@ pub mod config;
 pub mod config_keys;
 pub mod error;
 pub mod limiter;
+pub mod mock_chaos;
 pub mod mock_server;
 pub mod openai;
 pub mod provider;
