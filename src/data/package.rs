@@ -301,14 +301,8 @@ fn stamp_of(wheel: &Path, sha: &str) -> Result<String, DataError> {
 fn write_stamp(wheel: &Path, sha: &str) -> Result<(), DataError> {
     let stamp = stamp_path(wheel);
     let text = stamp_of(wheel, sha)?;
-    let dir = stamp.parent().unwrap_or(Path::new("."));
     // A unique temporary file: concurrent fetches each write their own, then rename.
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| DataError::io(dir, e))?;
-    std::io::Write::write_all(&mut tmp, text.as_bytes())
-        .map_err(|e| DataError::io(tmp.path(), e))?;
-    tmp.persist(&stamp)
-        .map(drop)
-        .map_err(|e| DataError::io(&stamp, e.error))
+    crate::atomic::write(&stamp, text.as_bytes()).map_err(|e| DataError::io(&stamp, e))
 }
 
 /// Checks the wheel against the pinned hash, trusting a matching stamp.

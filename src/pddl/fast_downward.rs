@@ -570,15 +570,12 @@ pub enum FdError {
     Run(String),
 }
 
+/// Stores a cache entry; a cache that cannot be written only costs a rerun.
 fn write_atomic(path: &Path, text: &str) {
     if let Some(dir) = path.parent()
         && std::fs::create_dir_all(dir).is_ok()
-        && let Ok(mut tmp) = tempfile::NamedTempFile::new_in(dir)
     {
-        use std::io::Write;
-        if tmp.write_all(text.as_bytes()).is_ok() {
-            let _ = tmp.persist(path);
-        }
+        let _ = crate::atomic::write(path, text.as_bytes());
     }
 }
 
