@@ -12,6 +12,8 @@
 //! interpretation); `EAIW_SOAK_REQUESTS=10000 cargo test --test soak --
 //! --ignored --nocapture` runs rounds over six pairs until that many
 //! requests were served and prints the figures the README quotes.
+//! `EAIW_SOAK_BIN=target/release/eaiw` soaks that binary instead of the
+//! test build's (a debug build spends minutes rendering prompts per restart).
 
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::MockServer;
@@ -104,7 +106,10 @@ impl Soak {
     }
 
     fn cmd(&self, round: usize, args: &[&str]) -> Command {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+        let bin = std::env::var_os("EAIW_SOAK_BIN")
+            .map(|p| std::fs::canonicalize(&p).expect("EAIW_SOAK_BIN names a file"))
+            .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_eaiw")));
+        let mut c = Command::new(bin);
         c.args(args)
             .current_dir(self.path())
             .env("EAIW_SESSIONS", self.path().join("sessions"))
