@@ -63,8 +63,9 @@ enum Parts {
     Chained { text: String, markers: Vec<Marker> },
 }
 
-#[derive(Debug, Clone)]
-enum Segment {
+/// One piece of a body in text order: fixed text or a variable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Segment {
     Text(String),
     Var(String),
 }
@@ -177,7 +178,8 @@ impl Body {
         extract_segments(&segments, &rendered[start..])
     }
 
-    fn segments(&self) -> Vec<Segment> {
+    /// The body's pieces in text order (a chained body's markers found left to right).
+    pub fn segments(&self) -> Vec<Segment> {
         match &self.parts {
             Parts::Segments(s) => s.clone(),
             Parts::Chained { text, markers } => split_at_markers(text, markers),

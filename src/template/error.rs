@@ -71,6 +71,12 @@ pub enum ErrorKind {
     UnlistedMarker(String),
     #[error("variable `{name}` has no value for instance {instance}")]
     MissingVariable { name: String, instance: String },
+    #[error("variable `{name}` is not available for instance {instance}: {why}")]
+    UnavailableVariable {
+        name: String,
+        instance: String,
+        why: String,
+    },
     #[error("the response schema {path} cannot be used: {why}")]
     BadSchema { path: String, why: String },
 }

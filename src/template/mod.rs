@@ -14,6 +14,7 @@ pub mod library;
 pub mod official;
 pub mod pyrepr;
 pub mod pysrc;
+pub mod recover;
 pub mod select;
 pub mod vars;
 pub mod watch;
@@ -294,18 +295,27 @@ impl Template {
     /// The prompt for one instance (`instance` names it in errors).
     pub fn render(&self, instance: &str, vars: &Vars) -> Result<Prompt, TemplateError> {
         let missing = |name: String| {
-            TemplateError::new(
-                Location {
-                    file: self.file.clone(),
-                    line: 1,
-                    column: 1,
-                },
-                ErrorKind::MissingVariable {
-                    name,
-                    instance: instance.to_string(),
-                },
-            )
-            .with_hint("this is a bug in the variable computation of the pair; please report it")
+            let at = Location {
+                file: self.file.clone(),
+                line: 1,
+                column: 1,
+            };
+            let instance = instance.to_string();
+            match vars.unavailable(&name) {
+                Some(why) => TemplateError::new(
+                    at,
+                    ErrorKind::UnavailableVariable {
+                        why: why.to_string(),
+                        name,
+                        instance,
+                    },
+                )
+                .with_hint("the instance is known only as a prompt; use a template without this variable"),
+                None => TemplateError::new(at, ErrorKind::MissingVariable { name, instance })
+                    .with_hint(
+                        "this is a bug in the variable computation of the pair; please report it",
+                    ),
+            }
         };
         Ok(Prompt {
             system: match &self.system {

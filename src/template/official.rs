@@ -179,6 +179,11 @@ impl OrganizersTemplate {
         self.body.extract_after_preamble(prompt)
     }
 
+    /// Its fixed text and variables in text order.
+    pub fn segments(&self) -> Vec<super::dialect::Segment> {
+        self.body.segments()
+    }
+
     /// The variables it fills, in the organizers' order.
     pub fn variables(&self) -> Vec<&str> {
         self.body.variables()

@@ -145,7 +145,7 @@ impl Shared {
 }
 
 /// `problem` without its ` (same_obj …)` facts.
-fn without_identity_facts(problem: &str) -> String {
+pub(crate) fn without_identity_facts(problem: &str) -> String {
     let mut out = String::with_capacity(problem.len());
     let mut rest = problem;
     while let Some(i) = rest.find(" (same_obj ") {

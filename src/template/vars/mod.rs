@@ -4,6 +4,8 @@
 //! [`Variables`] computes them per instance from the typed data.
 
 mod behavior;
+pub(crate) use behavior::without_identity_facts;
+pub(crate) use virtualhome::objects_json;
 mod bh_organizers;
 mod virtualhome;
 
@@ -14,6 +16,8 @@ use std::collections::HashMap;
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Vars {
     map: HashMap<String, String>,
+    /// Variables without a value, and why (an instance known only as a prompt).
+    unavailable: HashMap<String, String>,
 }
 
 impl Vars {
@@ -23,6 +27,16 @@ impl Vars {
 
     pub fn set(&mut self, name: &str, value: String) {
         self.map.insert(name.to_string(), value);
+    }
+
+    /// Records that `name` has no value for this instance, and why.
+    pub fn mark_unavailable(&mut self, name: &str, why: &str) {
+        self.unavailable.insert(name.to_string(), why.to_string());
+    }
+
+    /// Why `name` has no value, where that is known.
+    pub fn unavailable(&self, name: &str) -> Option<&str> {
+        self.unavailable.get(name).map(String::as_str)
     }
 
     /// Names with a value, sorted.
@@ -92,7 +106,7 @@ const VH_GI: &[VarSpec] = &[
     v(
         "relevant_objects_json",
         false,
-        "JSON list of {id, name, initial_states, possible_states} of the relevant objects",
+        "JSON list of {name, initial_states, possible_states} of the relevant objects, by name (the prompt shows no ids)",
     ),
     v(
         "relation_table",
@@ -401,7 +415,7 @@ fn fill_scaffold(draft: &crate::scaffold::Draft, vars: &mut Vars) {
 }
 
 /// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.
-fn predicates_block(domain: &str) -> String {
+pub(crate) fn predicates_block(domain: &str) -> String {
     let Some(start) = domain.find("(:predicates") else {
         return domain.to_string();
     };
@@ -422,7 +436,7 @@ fn predicates_block(domain: &str) -> String {
 }
 
 /// A definition as the domain writes it.
-fn definition_text(a: &crate::data::ActionDefinition) -> String {
+pub(crate) fn definition_text(a: &crate::data::ActionDefinition) -> String {
     format!(
         "(:action {}\n  :parameters {}\n  :precondition {}\n  :effect {}\n)\n",
         a.action_name, a.action_parameters, a.action_preconditions, a.action_effects

@@ -139,8 +139,7 @@ impl Shared {
                 str_list(&states),
                 str_list(&possible)
             ));
-            json_objects.push(json!({"id": node.id, "name": node.class_name,
-                "initial_states": states, "possible_states": possible}));
+            json_objects.push((node.class_name.clone(), states.clone(), possible.clone()));
             last = Some((str_list(&states), str_list(&possible)));
         }
         if !has_character {
@@ -161,10 +160,7 @@ impl Shared {
         vars.set("relation_types", py(&self.relation_types).repr());
         vars.set("action_space", py(&self.action_space).repr());
         vars.set("rel_obj_pairs", py_sets(&self.rel_obj_pairs).repr());
-        vars.set(
-            "relevant_objects_json",
-            serde_json::to_string_pretty(&json_objects).unwrap_or_default(),
-        );
+        vars.set("relevant_objects_json", objects_json(json_objects));
         let mut rel = String::from("| relation | meaning | allowed targets |\n|---|---|---|\n");
         if let Some(map) = self.relation_types.as_object() {
             for (name, meaning) in map {
@@ -221,6 +217,19 @@ impl Shared {
         vars.set("domain_predicates", self.predicates.clone());
         Ok(())
     }
+}
+
+/// The goal-interpretation objects as JSON, in an order the prompt's text
+/// also determines (by name, then states): the prompt shows no ids.
+pub(crate) fn objects_json(mut objects: Vec<(String, Vec<String>, Vec<String>)>) -> String {
+    objects.sort();
+    let list: Vec<Value> = objects
+        .into_iter()
+        .map(|(name, states, possible)| {
+            json!({"name": name, "initial_states": states, "possible_states": possible})
+        })
+        .collect();
+    serde_json::to_string_pretty(&list).unwrap_or_default()
 }
 
 fn sorted(v: &[String]) -> Vec<String> {
