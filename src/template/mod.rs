@@ -310,7 +310,9 @@ impl Template {
                         instance,
                     },
                 )
-                .with_hint("the instance is known only as a prompt; use a template without this variable"),
+                .with_hint(
+                    "the instance is known only as a prompt; use a template without this variable",
+                ),
                 None => TemplateError::new(at, ErrorKind::MissingVariable { name, instance })
                     .with_hint(
                         "this is a bug in the variable computation of the pair; please report it",

@@ -21,8 +21,10 @@ pub(super) struct Shared {
     possible: HashMap<String, Vec<String>>,
 }
 
-const NO_SCENE: &str = "it is computed from the instance's scene graph, which a prompt does not hold";
-const NO_BDDL: &str = "it is computed from the instance's BDDL problem, which a prompt does not hold";
+const NO_SCENE: &str =
+    "it is computed from the instance's scene graph, which a prompt does not hold";
+const NO_BDDL: &str =
+    "it is computed from the instance's BDDL problem, which a prompt does not hold";
 const NO_TEXT: &str = "the organizers' prompt of this pair does not contain it";
 
 impl Shared {
@@ -104,20 +106,25 @@ impl Shared {
                 vars.set("instruction", field("Goal description: ")?);
                 let relation_types = dict(&get("relation_types"), "relation_types")?;
                 let pairs = dict(&get("rel_obj_pairs"), "rel_obj_pairs")?;
-                let mut rel = String::from("| relation | meaning | allowed targets |\n|---|---|---|\n");
+                let mut rel =
+                    String::from("| relation | meaning | allowed targets |\n|---|---|---|\n");
                 for (name, meaning) in &relation_types {
                     let targets = pairs
                         .iter()
                         .find(|(k, _)| k == name)
                         .map(|(_, v)| match v {
                             PyVal::Set(items) | PyVal::List(items) => {
-                                let items: Vec<String> = items.iter().map(PyVal::to_py_str).collect();
+                                let items: Vec<String> =
+                                    items.iter().map(PyVal::to_py_str).collect();
                                 in_package_order(items, self.targets.get(name)).join(", ")
                             }
                             other => other.to_py_str(),
                         })
                         .unwrap_or_else(|| "any".into());
-                    rel.push_str(&format!("| {name} | {} | {targets} |\n", meaning.to_py_str()));
+                    rel.push_str(&format!(
+                        "| {name} | {} | {targets} |\n",
+                        meaning.to_py_str()
+                    ));
                 }
                 vars.set("relation_table", rel);
                 let mut act = String::from("| action | meaning |\n|---|---|\n");
@@ -153,7 +160,9 @@ impl Shared {
                     read.get(key)
                         .and_then(|v| v.as_str())
                         .map(str::to_string)
-                        .ok_or_else(|| ("instructions_str".to_string(), format!("no string `{key}`")))
+                        .ok_or_else(|| {
+                            ("instructions_str".to_string(), format!("no string `{key}`"))
+                        })
                 };
                 vars.set("task_name", field("Task Name")?);
                 vars.set("instruction", field("Goal Instructions")?);
@@ -177,7 +186,9 @@ impl Shared {
                     };
                     let (name, states) = line.split_once(": ").ok_or_else(bad)?;
                     let states = match eval_literal(states) {
-                        Ok(PyVal::List(items)) => items.iter().map(PyVal::to_py_str).collect::<Vec<_>>(),
+                        Ok(PyVal::List(items)) => {
+                            items.iter().map(PyVal::to_py_str).collect::<Vec<_>>()
+                        }
                         _ => return Err(bad()),
                     };
                     objects.push(json!({"name": name, "possible_states": states}));
@@ -322,7 +333,9 @@ fn bddl_literal(line: &str) -> Option<String> {
     };
     match eval_literal(line).ok()? {
         PyVal::List(items) => match items.as_slice() {
-            [PyVal::Str(not), PyVal::List(inner)] if not == "not" => Some(format!("(not ({}))", words(inner)?)),
+            [PyVal::Str(not), PyVal::List(inner)] if not == "not" => {
+                Some(format!("(not ({}))", words(inner)?))
+            }
             _ => Some(format!("({})", words(&items)?)),
         },
         _ => None,

@@ -58,7 +58,9 @@ impl Shape {
         Shape {
             prefix,
             suffix: suffix[suffix.len() - keep..].to_string(),
-            multiline: values.iter().any(|v| v.trim_end_matches('\n').contains('\n')),
+            multiline: values
+                .iter()
+                .any(|v| v.trim_end_matches('\n').contains('\n')),
         }
     }
 
@@ -128,7 +130,8 @@ fn locate(prompt: &str, from: usize, value: &str) -> Option<usize> {
         return None;
     }
     let rest = &prompt[from..];
-    let at_line_end = |end: usize| value.ends_with('\n') || end == rest.len() || rest[end..].starts_with('\n');
+    let at_line_end =
+        |end: usize| value.ends_with('\n') || end == rest.len() || rest[end..].starts_with('\n');
     if let Some((i, _)) = rest
         .match_indices(value)
         .find(|(i, _)| at_line_end(i + value.len()))
@@ -155,7 +158,11 @@ fn locate(prompt: &str, from: usize, value: &str) -> Option<usize> {
 
 impl Frame {
     /// Learns the frame of the variables in `layout` (their text order) from `samples`.
-    pub fn learn(version: &str, layout: &[Segment], samples: &[Sample]) -> Result<Frame, LearnFailure> {
+    pub fn learn(
+        version: &str,
+        layout: &[Segment],
+        samples: &[Sample],
+    ) -> Result<Frame, LearnFailure> {
         let vars: Vec<String> = layout
             .iter()
             .filter_map(|s| match s {
@@ -264,7 +271,13 @@ impl Frame {
     }
 
     /// The ends of the values from variable `i` on, its value starting at `pos`.
-    fn walk(&self, prompt: &str, i: usize, pos: usize, budget: &mut usize) -> Result<Vec<usize>, ParseFailure> {
+    fn walk(
+        &self,
+        prompt: &str,
+        i: usize,
+        pos: usize,
+        budget: &mut usize,
+    ) -> Result<Vec<usize>, ParseFailure> {
         let Some(name) = self.vars.get(i) else {
             return Ok(Vec::new());
         };
@@ -273,7 +286,9 @@ impl Frame {
             why,
             depth: i,
         };
-        *budget = budget.checked_sub(1).ok_or_else(|| fail("too many ways to read it".into()))?;
+        *budget = budget
+            .checked_sub(1)
+            .ok_or_else(|| fail("too many ways to read it".into()))?;
         let next = &self.texts[i + 1];
         let rest = &prompt[pos..];
         let candidates: Vec<usize> = if i + 1 == self.vars.len() {
@@ -285,7 +300,9 @@ impl Frame {
             }
             vec![rest.len() - next.len()]
         } else if next.is_empty() {
-            (0..=rest.len()).filter(|&k| rest.is_char_boundary(k)).collect()
+            (0..=rest.len())
+                .filter(|&k| rest.is_char_boundary(k))
+                .collect()
         } else {
             rest.match_indices(next.as_str()).map(|(k, _)| k).collect()
         };
@@ -390,7 +407,15 @@ mod tests {
 
     #[test]
     fn nothing_known_cannot_be_learned() {
-        let e = Frame::learn("t", &layout(), &[Sample { prompt: "x", values: None }]).unwrap_err();
+        let e = Frame::learn(
+            "t",
+            &layout(),
+            &[Sample {
+                prompt: "x",
+                values: None,
+            }],
+        )
+        .unwrap_err();
         assert!(e.0.contains("no prompt"), "{}", e.0);
     }
 }

@@ -130,7 +130,10 @@ impl Recoverer {
             let values: Vec<Vec<String>> = names
                 .iter()
                 .map(|n| {
-                    let also = ALSO_SHOWN_AS.iter().filter(|(a, _)| a == n).map(|(_, b)| *b);
+                    let also = ALSO_SHOWN_AS
+                        .iter()
+                        .filter(|(a, _)| a == n)
+                        .map(|(_, b)| *b);
                     std::iter::once(n.as_str())
                         .chain(also)
                         .filter_map(|m| v.get(m).map(str::to_string))
@@ -143,7 +146,9 @@ impl Recoverer {
                     user: p.user.clone(),
                 }
                 .joined(),
-                None => organizers.render(&inst.id.to_string(), &v).map_err(data_error)?,
+                None => organizers
+                    .render(&inst.id.to_string(), &v)
+                    .map_err(data_error)?,
             };
             package.push(prompt);
             known.insert(inst.id.to_string(), values);
@@ -178,7 +183,11 @@ impl Recoverer {
     /// Learns the version `version` from a prompts file's `(identifier, prompt)`
     /// entries (those the package knows are the teachers) and adds it; a
     /// version of that name is replaced.
-    pub fn learn(&mut self, version: &str, prompts: &[(String, String)]) -> Result<&Frame, RecoverError> {
+    pub fn learn(
+        &mut self,
+        version: &str,
+        prompts: &[(String, String)],
+    ) -> Result<&Frame, RecoverError> {
         let samples: Vec<Sample> = prompts
             .iter()
             .map(|(id, prompt)| Sample {
@@ -190,11 +199,12 @@ impl Recoverer {
                     .cloned(),
             })
             .collect();
-        let frame = Frame::learn(version, &self.layout, &samples).map_err(|e| RecoverError::Learn {
-            pair: self.pair,
-            version: version.to_string(),
-            why: e.0,
-        })?;
+        let frame =
+            Frame::learn(version, &self.layout, &samples).map_err(|e| RecoverError::Learn {
+                pair: self.pair,
+                version: version.to_string(),
+                why: e.0,
+            })?;
         self.frames.retain(|f| f.version != version);
         self.frames.push(frame);
         Ok(self.frames.last().expect("just pushed"))
@@ -244,7 +254,12 @@ impl Recoverer {
             .frames
             .iter()
             .find(|f| f.version == rec.version)
-            .ok_or_else(|| data_error(format!("{}: unknown prompt version `{}`", self.pair, rec.version)))?;
+            .ok_or_else(|| {
+                data_error(format!(
+                    "{}: unknown prompt version `{}`",
+                    self.pair, rec.version
+                ))
+            })?;
         let values: Vec<String> = rec.values.iter().map(|(_, v)| v.clone()).collect();
         Ok(frame.render(&values))
     }
@@ -289,7 +304,11 @@ fn registered(pair: Pair) -> Result<Recoverer, RecoverError> {
 
 /// Adds the version `version` of `pair`, learned from a prompts file's
 /// `(identifier, prompt)` entries, to the registry [`variables`] reads.
-pub fn learn_prompts(pair: Pair, version: &str, prompts: &[(String, String)]) -> Result<(), RecoverError> {
+pub fn learn_prompts(
+    pair: Pair,
+    version: &str,
+    prompts: &[(String, String)],
+) -> Result<(), RecoverError> {
     let mut r = registered(pair)?;
     r.learn(version, prompts)?;
     registry()

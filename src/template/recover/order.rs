@@ -48,8 +48,14 @@ mod tests {
 
     #[test]
     fn lists_and_lines_in_any_order() {
-        assert_eq!(set_order_key("x: ['B', 'A'] {'d', 'c'}"), "x: ['A', 'B'] {'c', 'd'}");
-        assert!(same_up_to_set_order("a ['x', 'y']\nb\n", "b\na ['y', 'x']\n"));
+        assert_eq!(
+            set_order_key("x: ['B', 'A'] {'d', 'c'}"),
+            "x: ['A', 'B'] {'c', 'd'}"
+        );
+        assert!(same_up_to_set_order(
+            "a ['x', 'y']\nb\n",
+            "b\na ['y', 'x']\n"
+        ));
         assert!(!same_up_to_set_order("a ['x', 'y']\n", "a ['x', 'z']\n"));
     }
 }
