@@ -8,7 +8,9 @@
 //! our templates equals rendering it from package data, byte-exact or up to
 //! Python set order (counted), or says that a variable is unavailable for a
 //! prompt-only instance (counted). The counts are printed and asserted.
-//! `EAIW_RECOVER_PAIR=virtualhome_action_sequencing` limits the run while debugging.
+//! `EAIW_RECOVER_PAIR=virtualhome_action_sequencing` limits the run while debugging
+//! (the whole test computes every pair's variables twice: 852 s in a debug
+//! build on the shared 2-core machine, most of it VirtualHome).
 
 mod common;
 
