@@ -5,11 +5,13 @@
 //! for the instances without a reply; the outputs file is written from the
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
+use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
     Display, Executed, choose, connect, ending, execute, open_session, parse_cache_mode,
     planner_for, postprocess_steps, provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
+use crate::data::prompt_file::PromptFile;
 use crate::data::{EaiData, Pair};
 use crate::llm::{CacheMode, ProviderConfig};
 use crate::postprocess::Step;
@@ -18,7 +20,7 @@ use crate::session::export::{BatchConfig, PairJob};
 use crate::session::meta::sha256_hex;
 use crate::session::{Session, Store};
 use crate::template::Template;
-use crate::template::select::{Choice, OFFICIAL};
+use crate::template::select::Choice;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -34,15 +36,43 @@ struct Job {
     scaffold: Option<crate::scaffold::Settings>,
     /// Post-processing steps that override the template's default.
     postprocess: Option<Vec<Step>>,
+    /// The prompt file the instances come from (`None`: the package's dev set).
+    prompts: Option<PromptFile>,
 }
 
 pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
+    let (_, ran) = run_pairs(args, Instances::AsGiven, out)?;
+    ending(
+        &ran,
+        "run the same command again to ask only for those (the sessions resume)",
+    )
+}
+
+/// Which instances each pair of a batch runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Instances {
+    /// The `--ids` or the config's `ids` (none: all of the source).
+    AsGiven,
+    /// Every instance of the source, whatever the config's `ids` say (`submit`).
+    All,
+}
+
+/// Runs every pair the arguments name, each resuming its session; stops
+/// after a pair that a signal stopped. Each run with its session as it ended.
+pub(super) fn run_pairs(
+    args: &BatchArgs,
+    instances: Instances,
+    out: &mut impl Write,
+) -> Result<(Arc<EaiData>, Vec<(Executed, Session)>), Failure> {
     let data = Arc::new(EaiData::fetch_and_open()?);
     let store = args.store.store();
-    let (config, mode, dir, jobs) = match &args.config {
+    let (config, mode, dir, mut jobs) = match &args.config {
         Some(path) => from_config(&data, path, args)?,
         None => from_flags(&data, args)?,
     };
+    if instances == Instances::All {
+        jobs.iter_mut().for_each(|j| j.ids.clear());
+    }
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::other(format!("creating {}: {e}", dir.display())))?;
     let mut ran = Vec::new();
@@ -54,10 +84,7 @@ pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
             break;
         }
     }
-    ending(
-        &ran,
-        "run the same command again to ask only for those (the sessions resume)",
-    )
+    Ok((data, ran))
 }
 
 type Resolved = (ProviderConfig, CacheMode, PathBuf, Vec<Job>);
@@ -83,6 +110,7 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         session: args.session.clone(),
         scaffold: args.scaffold.settings(env)?,
         postprocess: postprocess_steps(args.postprocess.as_ref())?,
+        prompts: args.prompts.file(pair)?,
     };
     Ok((
         provider_config(&args.provider)?,
@@ -118,9 +146,17 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
         ))
     })?;
     args.provider.apply(&mut provider);
+    if args.prompts.prompts.is_some() && config.pairs.len() > 1 {
+        return Err(Failure::input(format!(
+            "{}: --prompts FILE names one pair's instances and the config has {} pairs; use --prompts-dir DIR",
+            path.display(),
+            config.pairs.len()
+        )));
+    }
     let mut jobs = Vec::new();
     for job in &config.pairs {
         let mut resolved = resolve_job(data, path, &config, job)?;
+        resolved.prompts = args.prompts.file(job.pair())?;
         if let Some(s) = args.scaffold.settings(job.env)? {
             resolved.scaffold = Some(s);
         }
@@ -140,7 +176,7 @@ fn resolve_job(
 ) -> Result<Job, Failure> {
     let pair = job.pair();
     let choice = match config.template_text(path, job)? {
-        None => choose(data, pair, OFFICIAL)?,
+        None => choose(data, pair, &job.template)?,
         Some((file, text)) => {
             let t = Template::parse(&file, &text).map_err(|e| Failure::input(e.to_string()))?;
             if t.meta.pair != pair {
@@ -161,6 +197,7 @@ fn resolve_job(
         session: job.session.clone(),
         scaffold: job.scaffold.clone(),
         postprocess: job.postprocess.clone(),
+        prompts: None,
     })
 }
 
@@ -214,7 +251,15 @@ fn run_job(
     job: Job,
     out: &mut impl Write,
 ) -> Result<(Executed, Session), Failure> {
-    let mut plan = RunPlan::build(data, job.pair, &job.template, &job.choice, config, &job.ids)?;
+    let mut plan = plan(
+        data,
+        job.pair,
+        &job.template,
+        &job.choice,
+        config,
+        &job.ids,
+        job.prompts.as_ref(),
+    )?;
     if job.scaffold.is_some() {
         plan = plan.with_scaffold(job.scaffold.clone())?;
     }
@@ -247,6 +292,9 @@ fn run_job(
         writeln!(out, "{line}")?;
     }
     let session = store.load(&name)?;
+    if let Some(line) = no_ground_truth_line(&session) {
+        writeln!(out, "{line}")?;
+    }
     let outputs: Vec<serde_json::Value> = session
         .outputs()
         .into_iter()

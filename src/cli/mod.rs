@@ -9,12 +9,14 @@ mod doctor;
 mod eval;
 mod export;
 mod instances;
+mod prompt_source;
 mod prompts;
 mod run_cmd;
 mod runner;
 mod scaffold_opts;
 mod sessions;
 mod show;
+mod submit;
 mod templates_cmd;
 
 use crate::data::{DataError, Env, Task};
@@ -56,6 +58,9 @@ pub enum Command {
     Sessions(SessionsCommand),
     /// Write a session's template, provider and instance set as a batch config.
     Export(ExportArgs),
+    /// All 8 pairs of a batch config over the evaluation-phase prompt files:
+    /// the leaderboard's outputs files and zip, checked before they are written.
+    Submit(SubmitArgs),
     /// The LLM response cache: what it holds, or clear it.
     #[command(subcommand)]
     Cache(CacheCommand),
@@ -265,6 +270,8 @@ pub struct RunArgs {
     /// The session's name (default `<env>_<task>-<template>-<UTC time>`)
     #[arg(long)]
     pub session: Option<String>,
+    #[command(flatten)]
+    pub prompts: prompt_source::PromptSourceArgs,
     /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
     /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
     /// `none`); default: the template's `postprocess:`
@@ -303,6 +310,8 @@ pub struct BatchArgs {
     /// The session to write and resume (default derived from template, provider and instances)
     #[arg(long, conflicts_with = "config")]
     pub session: Option<String>,
+    #[command(flatten)]
+    pub prompts: prompt_source::PromptSourceArgs,
     /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
     /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
     /// `none`); default: the template's `postprocess:`
@@ -386,6 +395,34 @@ pub struct ExportArgs {
     /// The output directory the config's batch writes to (default `runs/<session>`)
     #[arg(long)]
     pub batch_out: Option<String>,
+    #[command(flatten)]
+    pub store: StoreArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SubmitArgs {
+    /// The batch config: one [[pair]] for each of the 8 pairs, one provider
+    /// (what `eaiw export` writes, with the other pairs added)
+    #[arg(long)]
+    pub config: PathBuf,
+    /// The evaluation-phase prompt files, named `<env>_<task>_prompts.json`
+    #[arg(long)]
+    pub prompts_dir: PathBuf,
+    /// Where the 8 outputs files and the zip go (the pairs' runs in `runs/` below it)
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write the package form the local official evaluator reads (the dev
+    /// instances only, package identifiers) instead of the leaderboard's; no zip
+    #[arg(long)]
+    pub package_form: bool,
+    /// Requests in flight at once (overrides the provider's `concurrency`)
+    #[arg(long)]
+    pub concurrency: Option<usize>,
+    /// Seconds per request attempt (overrides the provider's `timeout_secs`)
+    #[arg(long, value_name = "SECS", value_parser = parse_timeout)]
+    pub timeout: Option<std::time::Duration>,
+    #[command(flatten)]
+    pub cache: CacheArgs,
     #[command(flatten)]
     pub store: StoreArgs,
 }
@@ -514,6 +551,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Batch(args)) => batch::run(&args, &mut out),
         Some(Command::Sessions(cmd)) => sessions::run(&cmd, &mut out),
         Some(Command::Export(args)) => export::run(&args, &mut out),
+        Some(Command::Submit(args)) => submit::run(&args, &mut out),
         Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
         Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),
         Some(Command::Doctor { json }) => doctor::run(json, &mut out),

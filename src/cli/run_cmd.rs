@@ -1,13 +1,14 @@
 //! `eaiw run`: a template through a provider on dev instances, one line per
 //! finished instance, saved as a session.
 
+use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
     Display, choose, connect, ending, execute, open_session, planner_for, postprocess_steps,
     provider_config, summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
-use crate::run::{RunOptions, RunPlan};
+use crate::run::RunOptions;
 use std::io::Write;
 use std::sync::Arc;
 
@@ -43,7 +44,16 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let config = provider_config(&args.provider)?;
     let data = Arc::new(EaiData::fetch_and_open()?);
     let choice = choose(&data, pair, &args.template)?;
-    let mut plan = RunPlan::build(&data, pair, &args.template, &choice, &config, &ids)?;
+    let file = args.prompts.file(pair)?;
+    let mut plan = plan(
+        &data,
+        pair,
+        &args.template,
+        &choice,
+        &config,
+        &ids,
+        file.as_ref(),
+    )?;
     if let Some(s) = args.scaffold.settings(pair.env)? {
         plan = plan.with_scaffold(Some(s))?;
     }
@@ -78,6 +88,9 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         writeln!(out, "{line}")?;
     }
     let session = store.load(&name)?;
+    if let Some(line) = no_ground_truth_line(&session) {
+        writeln!(out, "{line}")?;
+    }
     let resume = format!("run the same command with --session {name} to ask only for those");
     ending(&[(ran, session)], &resume)
 }

@@ -13,6 +13,7 @@ mod ids;
 mod instance;
 mod package;
 mod pair;
+pub mod prompt_file;
 mod scene;
 mod virtualhome;
 

@@ -195,10 +195,10 @@ impl RunPlan {
 }
 
 /// The template's scaffold default.
-fn template_scaffold(choice: &Choice) -> Option<Settings> {
+pub(super) fn template_scaffold(choice: &Choice) -> Option<Settings> {
     match choice {
         Choice::Library(t) => t.meta.scaffold.clone(),
-        Choice::Official(_) => None,
+        Choice::Official(_) | Choice::Challenge => None,
     }
 }
 
@@ -206,14 +206,20 @@ fn template_scaffold(choice: &Choice) -> Option<Settings> {
 pub fn template_postprocess(choice: &Choice) -> Vec<Step> {
     match choice {
         Choice::Library(t) => t.meta.postprocess.clone(),
-        Choice::Official(_) => Vec::new(),
+        Choice::Official(_) | Choice::Challenge => Vec::new(),
     }
 }
 
 /// The session's record of the template: the file's text and hash, or `official`.
-fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> {
+pub(super) fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> {
     match choice {
         Choice::Official(_) => Ok(TemplateInfo::official(EAI_EVAL_VERSION)),
+        Choice::Challenge => Err(RunError::Template {
+            message: format!(
+                "the `{}` template is the prompt file's own prompt; give the run a prompt file (--prompts FILE or --prompts-dir DIR)",
+                crate::template::select::CHALLENGE
+            ),
+        }),
         Choice::Library(t) => {
             let text = std::fs::read_to_string(&t.file).map_err(|e| RunError::Template {
                 message: format!("{}: cannot read the template file: {e}", t.file),
@@ -233,7 +239,12 @@ fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> 
 }
 
 /// One instance's request: system (if any) and user messages, `params`.
-fn item(identifier: String, output_id: String, prompt: Prompt, params: &Params) -> PlannedItem {
+pub(super) fn item(
+    identifier: String,
+    output_id: String,
+    prompt: Prompt,
+    params: &Params,
+) -> PlannedItem {
     let (request, prompt_sha256) = request(&prompt, &output_id, params);
     PlannedItem {
         identifier,

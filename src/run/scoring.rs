@@ -204,7 +204,7 @@ impl Worker<'_> {
                         Some(r) => record.score = Some(r),
                         None => {
                             record.score_error =
-                                Some("the scorer found no ground truth for it".into())
+                                Some(crate::session::record::NO_GROUND_TRUTH.into())
                         }
                     },
                     Err(e) => record.score_error = Some(e),

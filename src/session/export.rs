@@ -99,14 +99,15 @@ impl BatchConfig {
     }
 
     /// The template text of `job`, read from its pinned file and checked
-    /// against its hash; `None` for `official`. The path is returned too.
+    /// against its hash; `None` for `official` and `challenge`. The path is returned too.
     pub fn template_text(
         &self,
         config_path: &Path,
         job: &PairJob,
     ) -> Result<Option<(PathBuf, String)>, SessionError> {
         let Some(file) = &job.template_file else {
-            if job.template == crate::template::select::OFFICIAL {
+            use crate::template::select::{CHALLENGE, OFFICIAL};
+            if job.template == OFFICIAL || job.template == CHALLENGE {
                 return Ok(None);
             }
             return Err(SessionError::Config {

@@ -16,6 +16,7 @@ pub mod meta;
 pub mod record;
 pub mod stats;
 pub mod store;
+pub mod submission;
 pub mod summary;
 pub mod time;
 

@@ -41,7 +41,16 @@ pub struct SessionRecord {
     pub postprocess: Option<PostProcessed>,
 }
 
+/// The `score_error` of a reply to an instance the package has no ground
+/// truth for (a prompt file's instance outside the dev set).
+pub const NO_GROUND_TRUTH: &str = "no ground truth";
+
 impl SessionRecord {
+    /// A reply that could not be scored because the instance has no ground truth.
+    pub fn no_ground_truth(&self) -> bool {
+        self.score_error.as_deref() == Some(NO_GROUND_TRUTH)
+    }
+
     /// True when there is a reply: the instance is done and a resume skips it.
     pub fn has_reply(&self) -> bool {
         self.reply.is_some()

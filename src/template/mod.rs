@@ -14,6 +14,7 @@ pub mod library;
 pub mod official;
 pub mod pyrepr;
 pub mod pysrc;
+pub mod recover;
 pub mod select;
 pub mod vars;
 pub mod watch;

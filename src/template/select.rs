@@ -9,12 +9,18 @@ use crate::data::{EaiData, Instance, Pair};
 /// The name of the organizers' prompt, present for every pair.
 pub const OFFICIAL: &str = "official";
 
+/// The name of the prompt file's own prompt (the challenge baseline), verbatim;
+/// it renders only instances that come from a prompt file.
+pub const CHALLENGE: &str = "challenge";
+
 /// A template chosen for a pair.
 #[derive(Debug, Clone)]
 pub enum Choice {
     /// The package's prompt, or the organizers' template filled with our
     /// variables where the package ships no prompt.
     Official(Option<OrganizersTemplate>),
+    /// The instance's prompt in the prompt file it came from.
+    Challenge,
     Library(Box<Template>),
 }
 
@@ -31,6 +37,9 @@ impl Choice {
             return organizers_template(data, pair)
                 .map(Choice::Official)
                 .map_err(|e| e.to_string());
+        }
+        if name == CHALLENGE {
+            return Ok(Choice::Challenge);
         }
         if let Some(t) = lib.find(pair, name) {
             return Ok(Choice::Library(Box::new(t.clone())));
@@ -55,6 +64,7 @@ impl Choice {
     /// The prompt for `inst`.
     pub fn render(&self, vars: &Variables, inst: &Instance) -> Result<Prompt, String> {
         match self {
+            Choice::Challenge => Err(challenge_needs_a_file(inst)),
             Choice::Official(organizers) => {
                 official_prompt(organizers.as_ref(), inst, || vars.compute(inst))
             }
@@ -74,11 +84,20 @@ impl Choice {
             Choice::Official(organizers) => {
                 official_prompt(organizers.as_ref(), inst, || Ok(vars.clone()))
             }
+            Choice::Challenge => Err(challenge_needs_a_file(inst)),
             Choice::Library(t) => t
                 .render(&inst.id.to_string(), vars)
                 .map_err(|e| e.to_string()),
         }
     }
+}
+
+/// Why `challenge` cannot render `inst`: it is not from a prompt file.
+fn challenge_needs_a_file(inst: &Instance) -> String {
+    format!(
+        "{}: the `{CHALLENGE}` template is the prompt file's own prompt; give the run a prompt file (--prompts FILE or --prompts-dir DIR)",
+        inst.id
+    )
 }
 
 /// The template names available for `pair`: `official` first, then the library's.

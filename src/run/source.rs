@@ -1,0 +1,127 @@
+//! A run's instances from a prompt file (`data::prompt_file`): every entry
+//! is planned under the file's identifier; the instances the package knows
+//! keep their ground truth and package data, the others are prompt-only
+//! (run and written, scored as "no ground truth"). Each one's prompt under
+//! the template: `challenge` is the file's prompt verbatim; `official` the
+//! package's prompt, or the file's for a prompt-only instance; our templates
+//! render from package data, or — prompt-only — from the variables
+//! `template::recover` reads back from the file's prompt.
+
+use super::error::RunError;
+use super::plan::{
+    RenderFailure, RunPlan, item, request_params, template_info, template_postprocess,
+    template_scaffold,
+};
+use crate::data::prompt_file::{PromptEntry, PromptFile};
+use crate::data::{EaiData, Pair};
+use crate::llm::ProviderConfig;
+use crate::session::TemplateInfo;
+use crate::session::meta::sha256_hex;
+use crate::template::select::{CHALLENGE, Choice};
+use crate::template::{Prompt, Variables, recover};
+use std::collections::HashSet;
+
+impl RunPlan {
+    /// Plans `file`'s entries (only those named in `ids`, when it is not
+    /// empty) of `pair` under `choice`. Rendering failures become
+    /// [`RenderFailure`]s, not errors; an id of `ids` the file lacks is an error.
+    pub fn from_prompt_file(
+        data: &EaiData,
+        pair: Pair,
+        template_name: &str,
+        choice: &Choice,
+        provider: &ProviderConfig,
+        file: &PromptFile,
+        ids: &[String],
+    ) -> Result<RunPlan, RunError> {
+        let set = data.pair(pair)?;
+        let entries = chosen(pair, file, ids)?;
+        let template = match choice {
+            Choice::Challenge => challenge_info(file),
+            _ => template_info(template_name, choice)?,
+        };
+        let params = request_params(choice);
+        let vars = Variables::new(data, pair)?;
+        let mut items = Vec::with_capacity(entries.len());
+        let mut render_failures = Vec::new();
+        for entry in entries {
+            let identifier = entry.id(pair).to_string();
+            let output_id = entry.identifier.clone();
+            let prompt = match (choice, set.get(&entry.identifier)) {
+                (Choice::Challenge, _) => Ok(verbatim(entry)),
+                (_, Some(inst)) => choice.render(&vars, inst),
+                (Choice::Official(_), None) => Ok(verbatim(entry)),
+                (Choice::Library(t), None) => {
+                    recover::variables(pair, &entry.identifier, &entry.prompt)
+                        .map_err(|e| e.to_string())
+                        .and_then(|v| t.render(&identifier, &v).map_err(|e| e.to_string()))
+                }
+            };
+            match prompt {
+                Ok(p) => items.push(item(identifier, output_id, p, &params)),
+                Err(message) => render_failures.push(RenderFailure {
+                    identifier,
+                    output_id,
+                    message,
+                }),
+            }
+        }
+        Ok(RunPlan {
+            pair,
+            template,
+            provider: crate::session::ProviderInfo::from_config(provider),
+            items,
+            render_failures,
+            scaffold: template_scaffold(choice),
+            postprocess: template_postprocess(choice),
+        })
+    }
+}
+
+/// The entries of `file` that `ids` names (all of them for none), in file order.
+fn chosen<'a>(
+    pair: Pair,
+    file: &'a PromptFile,
+    ids: &[String],
+) -> Result<Vec<&'a PromptEntry>, RunError> {
+    if ids.is_empty() {
+        return Ok(file.entries.iter().collect());
+    }
+    let in_file: HashSet<_> = file.entries.iter().map(|e| e.id(pair)).collect();
+    let wanted: HashSet<_> = ids
+        .iter()
+        .map(|i| crate::data::InstanceId::parse(pair.env, i))
+        .collect();
+    if let Some(absent) = ids
+        .iter()
+        .find(|i| !in_file.contains(&crate::data::InstanceId::parse(pair.env, i)))
+    {
+        return Err(RunError::Template {
+            message: format!("{}: no entry for instance `{absent}`", file.path.display()),
+        });
+    }
+    Ok(file
+        .entries
+        .iter()
+        .filter(|e| wanted.contains(&e.id(pair)))
+        .collect())
+}
+
+/// The file's prompt as the one user message.
+fn verbatim(entry: &PromptEntry) -> Prompt {
+    Prompt {
+        system: None,
+        user: entry.prompt.clone(),
+    }
+}
+
+/// The session's record of the `challenge` template: the prompt file and its hash.
+fn challenge_info(file: &PromptFile) -> TemplateInfo {
+    TemplateInfo {
+        name: CHALLENGE.to_string(),
+        sha256: sha256_hex(format!("{CHALLENGE} {}", file.sha256).as_bytes()),
+        text: None,
+        file: Some(file.path.display().to_string()),
+        postprocess: Vec::new(),
+    }
+}

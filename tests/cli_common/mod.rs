@@ -1,0 +1,74 @@
+//! Driving the real `eaiw` binary against the loopback server: a working
+//! directory with an `eaiw.toml` naming the server (provider `mock`), its
+//! own sessions directory and response cache.
+#![allow(dead_code)]
+
+use eaiw::llm::mock_server::MockServer;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+pub struct Work {
+    dir: tempfile::TempDir,
+}
+
+impl Work {
+    pub fn new(server: &MockServer, concurrency: usize) -> Work {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("eaiw.toml"),
+            format!(
+                "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = 2\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
+                server.base_url()
+            ),
+        )
+        .unwrap();
+        Work { dir }
+    }
+
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    pub fn cmd(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+        c.args(args)
+            .current_dir(self.path())
+            .env("EAIW_SESSIONS", self.path().join("sessions"))
+            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
+            .stdin(Stdio::null());
+        c
+    }
+
+    /// Runs `eaiw args`, which must succeed; its stdout.
+    pub fn ok(&self, args: &[&str]) -> String {
+        let out = self.cmd(args).output().unwrap();
+        assert_ok(&out, args);
+        String::from_utf8(out.stdout).unwrap()
+    }
+}
+
+pub fn assert_ok(out: &Output, args: &[&str]) {
+    assert!(
+        out.status.success(),
+        "eaiw {args:?} failed ({:?}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// `[{"identifier", key}]` of a JSON file as pairs.
+pub fn entries(file: &Path, key: &str) -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["identifier"].as_str().unwrap().to_string(),
+                e[key].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
