@@ -1,0 +1,450 @@
+//! `eaiw submit` through the real binary and the loopback server, on a
+//! synthetic evaluation-phase set: the package's own prompts (`eaiw prompts
+//! --template official`) of a few dev instances per pair, plus, for
+//! VirtualHome, copies relabelled to scenes 2–7 (no ground truth). The
+//! leaderboard form names every identifier once (challenge form) with its
+//! reply, and the zip holds the 8 files; the package form holds the dev
+//! instances and the official `eai-eval --mode evaluate_results` accepts
+//! it; `eaiw eval` reads both forms; a `kill -9` midway and a rerun lose
+//! nothing and ask for no instance twice; our own templates on prompt-only
+//! instances go through `template::recover` and never vanish silently.
+
+use eaiw::data::{Env, InstanceId, Pair, Task};
+use eaiw::llm::mock_server::MockServer;
+use serde_json::Value;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+mod cli_common;
+mod common;
+
+use cli_common::{Work, entries};
+
+/// Dev instances per pair in the synthetic set.
+const DEV: usize = 4;
+
+/// Writes `eval/<env>_<task>_prompts.json` for all 8 pairs: `DEV` dev
+/// instances each, and for VirtualHome one relabelled copy per scene 2–7
+/// (its prompt marked, so no two requests are alike). Returns the
+/// directory and the number of identifiers.
+fn synthetic_set(work: &Work) -> (PathBuf, usize) {
+    let dir = work.path().join("eval");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut total = 0;
+    for pair in Pair::all() {
+        let file = dir.join(eaiw::data::prompt_file::file_name(pair));
+        work.ok(&[
+            "prompts",
+            "--env",
+            pair.env.name(),
+            "--task",
+            pair.task.name(),
+            "--template",
+            "official",
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        let all = entries(&file, "llm_prompt");
+        let mut chosen = dev_instances(pair, all);
+        if pair.env == Env::VirtualHome {
+            for scene in 2..=7 {
+                let (id, prompt) = chosen[(scene - 2) % DEV].clone();
+                let InstanceId::VirtualHome { file_id, .. } = InstanceId::parse(pair.env, &id)
+                else {
+                    unreachable!()
+                };
+                chosen.push((
+                    format!("scene_{scene}_{file_id}"),
+                    format!("{prompt}\n(scene {scene})"),
+                ));
+            }
+        }
+        total += chosen.len();
+        let list: Vec<Value> = chosen
+            .iter()
+            .map(|(i, p)| serde_json::json!({"identifier": i, "llm_prompt": p}))
+            .collect();
+        std::fs::write(&file, serde_json::to_string_pretty(&list).unwrap()).unwrap();
+    }
+    (dir, total)
+}
+
+/// `DEV` of the package's prompts of `pair`: for VirtualHome, instances with
+/// node, edge and action goals first (the official action-sequencing
+/// evaluator divides by each kind's total).
+fn dev_instances(pair: Pair, all: Vec<(String, String)>) -> Vec<(String, String)> {
+    if pair.env != Env::VirtualHome {
+        return all.into_iter().take(DEV).collect();
+    }
+    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
+    let set = data.pair(pair).unwrap();
+    let full = |id: &str| {
+        set.get(id)
+            .and_then(|i| i.data.vh_script())
+            .is_some_and(|s| {
+                !s.goal.nodes.is_empty() && !s.goal.edges.is_empty() && !s.goal.actions.is_empty()
+            })
+    };
+    let (mut first, rest): (Vec<_>, Vec<_>) = all.into_iter().partition(|(id, _)| full(id));
+    first.extend(rest);
+    first.truncate(DEV);
+    first
+}
+
+/// A submission config the documented way: a `challenge` batch of one pair,
+/// `eaiw export` of its session, and a `[[pair]]` table for each other pair.
+fn submission_config(work: &Work, eval: &Path) -> PathBuf {
+    let first = Pair::new(Env::Behavior, Task::GoalInterpretation);
+    let file = eval.join(eaiw::data::prompt_file::file_name(first));
+    work.ok(&[
+        "batch",
+        "--env",
+        "behavior",
+        "--task",
+        "goal_interpretation",
+        "--template",
+        "challenge",
+        "--prompts",
+        file.to_str().unwrap(),
+        "--provider",
+        "mock",
+        "--session",
+        "seed",
+        "--out",
+        "seed-out",
+    ]);
+    let config = work.path().join("submission.toml");
+    work.ok(&["export", "seed", "--out", config.to_str().unwrap()]);
+    let mut text = std::fs::read_to_string(&config).unwrap();
+    assert!(text.contains("template = \"challenge\""), "{text}");
+    for pair in Pair::all().filter(|p| *p != first) {
+        text.push_str(&format!(
+            "\n[[pair]]\nenv = \"{}\"\ntask = \"{}\"\ntemplate = \"challenge\"\n",
+            pair.env.name(),
+            pair.task.name()
+        ));
+    }
+    std::fs::write(&config, text).unwrap();
+    config
+}
+
+fn submit(config: &Path, eval: &Path, out: &str, extra: &[&str]) -> Vec<String> {
+    let mut args = vec![
+        "submit".to_string(),
+        "--config".into(),
+        config.to_str().unwrap().into(),
+        "--prompts-dir".into(),
+        eval.to_str().unwrap().into(),
+        "--out".into(),
+        out.into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+/// For every pair: the leaderboard file names each identifier of the prompt
+/// file once, in the challenge form, with the echo of its prompt.
+fn assert_leaderboard_form(out: &Path, eval: &Path) {
+    for pair in Pair::all() {
+        let prompts = entries(
+            &eval.join(eaiw::data::prompt_file::file_name(pair)),
+            "llm_prompt",
+        );
+        let written = entries(
+            &out.join(format!("{}_outputs.json", pair.file_stem())),
+            "llm_output",
+        );
+        let want: Vec<(String, String)> = prompts
+            .iter()
+            .map(|(id, p)| {
+                (
+                    InstanceId::parse(pair.env, id).to_string(),
+                    format!("echo: {p}"),
+                )
+            })
+            .collect();
+        assert_eq!(written, want, "{pair}");
+        if pair.env == Env::VirtualHome {
+            assert!(
+                written.iter().all(|(id, _)| id.starts_with("scene_")),
+                "{pair}"
+            );
+        }
+    }
+}
+
+#[test]
+fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
+    let server = MockServer::start();
+    let work = Work::new(&server, 4);
+    let (eval, total) = synthetic_set(&work);
+    let config = submission_config(&work, &eval);
+
+    let stdout = work.ok(&strs(&submit(&config, &eval, "lb", &[])));
+    assert!(
+        stdout.contains(&format!(
+            "virtualhome goal_interpretation: {} of {} answered (scene 1 {DEV}/{DEV}, scene 2 1/1",
+            DEV + 6,
+            DEV + 6
+        )) && stdout.contains("6 without ground truth"),
+        "{stdout}"
+    );
+    assert_eq!(
+        server.requests(),
+        total,
+        "one request per identifier: the seed pair's replies come from the response cache"
+    );
+    let lb = work.path().join("lb");
+    assert_leaderboard_form(&lb, &eval);
+    let mut zip =
+        zip::ZipArchive::new(std::fs::File::open(lb.join("submission.zip")).unwrap()).unwrap();
+    assert_eq!(zip.len(), 8);
+    for pair in Pair::all() {
+        let name = format!("{}_outputs.json", pair.file_stem());
+        let mut text = String::new();
+        zip.by_name(&name)
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
+        assert_eq!(
+            text,
+            std::fs::read_to_string(lb.join(&name)).unwrap(),
+            "{name}"
+        );
+    }
+
+    work.ok(&strs(&submit(
+        &work,
+        &config,
+        &eval,
+        "pkg",
+        &["--package-form"],
+    )));
+    assert_eq!(
+        server.requests(),
+        total,
+        "the package form is written from the cache"
+    );
+    let pkg = work.path().join("pkg");
+    assert!(!pkg.join("submission.zip").exists());
+    for pair in Pair::all() {
+        let written = entries(
+            &pkg.join(format!("{}_outputs.json", pair.file_stem())),
+            "llm_output",
+        );
+        let dev = entries(
+            &eval.join(eaiw::data::prompt_file::file_name(pair)),
+            "llm_prompt",
+        );
+        let want: Vec<String> = dev
+            .iter()
+            .take(DEV)
+            .map(|(id, _)| InstanceId::parse(pair.env, id).package_form(pair.task))
+            .collect();
+        let got: Vec<String> = written.into_iter().map(|(id, _)| id).collect();
+        assert_eq!(got, want, "{pair}: the dev instances, package form");
+    }
+
+    // `eaiw eval` reads both forms: the same dev instances scored, the
+    // relabelled ones skipped.
+    for dir in [&lb, &pkg] {
+        let file = dir.join("virtualhome_goal_interpretation_outputs.json");
+        let v: Value = serde_json::from_str(&work.ok(&[
+            "eval",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--outputs",
+            file.to_str().unwrap(),
+            "--json",
+        ]))
+        .unwrap();
+        assert_eq!(v["scored"], DEV, "{}", file.display());
+        let skipped = v["skipped"].as_array().unwrap().len();
+        assert_eq!(skipped, if dir == &lb { 6 } else { 0 });
+    }
+
+    // The venv's official evaluator runs VirtualHome goal interpretation,
+    // subgoal decomposition and action sequencing; its BEHAVIOR modes need
+    // iGibson and its transition modeling a Fast Downward of its own, which
+    // it does not have.
+    if let Some(eai) = common::require_eai_eval() {
+        for task in [
+            Task::GoalInterpretation,
+            Task::SubgoalDecomposition,
+            Task::ActionSequencing,
+        ] {
+            let pair = Pair::new(Env::VirtualHome, task);
+            let r = work.path().join(format!("R-{}", pair.file_stem()));
+            let d = r.join(pair.env.name()).join(pair.task.name());
+            std::fs::create_dir_all(&d).unwrap();
+            std::fs::copy(
+                pkg.join(format!("{}_outputs.json", pair.file_stem())),
+                d.join("mock-model_outputs.json"),
+            )
+            .unwrap();
+            let o = std::process::Command::new(&eai)
+                .args([
+                    "--dataset",
+                    pair.env.name(),
+                    "--eval-type",
+                    pair.task.name(),
+                ])
+                .args(["--mode", "evaluate_results", "--llm-response-path"])
+                .arg(&r)
+                .arg("--output-dir")
+                .arg(work.path().join(format!("O-{}", pair.file_stem())))
+                .current_dir(work.path())
+                .output()
+                .unwrap();
+            let log = String::from_utf8_lossy(&o.stderr).into_owned()
+                + &String::from_utf8_lossy(&o.stdout);
+            assert!(
+                o.status.success(),
+                "{pair}: eai-eval refused the file:\n{log}"
+            );
+            assert!(!log.contains("Traceback"), "{pair}:\n{log}");
+        }
+    }
+}
+
+/// Records with a reply in every session of the store.
+fn replies(sessions: &Path) -> usize {
+    let Ok(dirs) = std::fs::read_dir(sessions) else {
+        return 0;
+    };
+    dirs.flatten()
+        .map(|d| {
+            std::fs::read_to_string(d.path().join("records.jsonl"))
+                .unwrap_or_default()
+                .lines()
+                .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+                .filter(|v| !v["reply"].is_null())
+                .count()
+        })
+        .sum()
+}
+
+#[test]
+fn submit_killed_with_sigkill_resumes_losing_nothing_and_asking_nothing_twice() {
+    let server = MockServer::start();
+    let work = Work::new(&server, 2);
+    let (eval, total) = synthetic_set(&work);
+    let config = submission_config(&work, &eval);
+    let seeded = server.requests();
+    server.set_latency(Duration::from_millis(150));
+    let sessions = work.path().join("sessions");
+    let base = replies(&sessions);
+
+    let args = submit(&config, &eval, "lb", &["--no-cache"]);
+    let mut child = work
+        .cmd(&strs(&args))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while replies(&sessions) < base + 12 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(180),
+            "submit made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let done = replies(&sessions) - base;
+    assert!(done < total, "killed midway: {done} of {total}");
+    assert!(!work.path().join("lb/submission.zip").exists());
+    let settle = Instant::now();
+    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+
+    let before = server.requests();
+    let in_flight_lost = before - seeded - done;
+    work.ok(&strs(&args));
+    assert_eq!(
+        server.requests() - before,
+        total - done,
+        "the rerun asks only for the identifiers without a reply ({in_flight_lost} were in flight at the kill)"
+    );
+    assert_leaderboard_form(&work.path().join("lb"), &eval);
+}
+
+#[test]
+fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish() {
+    let server = MockServer::start();
+    let work = Work::new(&server, 4);
+    let (eval, _) = synthetic_set(&work);
+    let file = eval.join("virtualhome_goal_interpretation_prompts.json");
+    let url = server.base_url();
+    let out_dir = work.path().join("ours-out");
+    // From the repository, where the library templates are.
+    let out = work
+        .cmd(&[
+            "batch",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "relevance_rules",
+            "--prompts",
+            file.to_str().unwrap(),
+            "--base-url",
+            &url,
+            "--model",
+            "mock-model",
+            "--session",
+            "ours",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let records: Vec<Value> =
+        std::fs::read_to_string(work.path().join("sessions/ours/records.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+    assert_eq!(
+        records.len(),
+        DEV + 6,
+        "every instance of the file has a record"
+    );
+    for r in &records {
+        let id = r["identifier"].as_str().unwrap();
+        let prompt_only = !id.starts_with("scene_1_");
+        if !prompt_only {
+            assert!(
+                !r["reply"].is_null(),
+                "{id}: dev instances render from package data"
+            );
+        } else if r["reply"].is_null() {
+            let error = r["error"].as_str().unwrap();
+            assert!(
+                error.starts_with(&format!("render: {id}: ")),
+                "{id}: {error}"
+            );
+        }
+    }
+    let failed = records.iter().filter(|r| r["reply"].is_null()).count();
+    if failed > 0 {
+        assert_eq!(out.status.code(), Some(3), "{stderr}");
+        assert!(stderr.contains("render: "), "{stderr}");
+    } else {
+        assert!(out.status.success(), "{stderr}");
+    }
+}
