@@ -119,6 +119,30 @@ fn submission_config(work: &Work, eval: &Path) -> PathBuf {
     work.ok(&["export", "seed", "--out", config.to_str().unwrap()]);
     let mut text = std::fs::read_to_string(&config).unwrap();
     assert!(text.contains("template = \"challenge\""), "{text}");
+    assert!(
+        text.contains(&format!("prompts = {:?}", file.display().to_string())),
+        "{text}"
+    );
+    // The exported config runs the same instances from the same file.
+    work.ok(&[
+        "batch",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        "seed-again",
+    ]);
+    let again = entries(
+        &work
+            .path()
+            .join("seed-again/behavior_goal_interpretation_outputs.json"),
+        "llm_output",
+    );
+    let ids: Vec<String> = again.into_iter().map(|(id, _)| id).collect();
+    let file_ids: Vec<String> = entries(&file, "llm_prompt")
+        .into_iter()
+        .map(|(id, _)| id)
+        .collect();
+    assert_eq!(ids, file_ids);
     for pair in Pair::all().filter(|p| *p != first) {
         text.push_str(&format!(
             "\n[[pair]]\nenv = \"{}\"\ntask = \"{}\"\ntemplate = \"challenge\"\n",
@@ -219,13 +243,7 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
         );
     }
 
-    work.ok(&strs(&submit(
-        &work,
-        &config,
-        &eval,
-        "pkg",
-        &["--package-form"],
-    )));
+    work.ok(&strs(&submit(&config, &eval, "pkg", &["--package-form"])));
     assert_eq!(
         server.requests(),
         total,

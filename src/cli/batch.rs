@@ -57,13 +57,16 @@ pub(super) enum Instances {
     All,
 }
 
+/// The data, and each pair's run with its session as it ended.
+pub(super) type Ran = (Arc<EaiData>, Vec<(Executed, Session)>);
+
 /// Runs every pair the arguments name, each resuming its session; stops
-/// after a pair that a signal stopped. Each run with its session as it ended.
+/// after a pair that a signal stopped.
 pub(super) fn run_pairs(
     args: &BatchArgs,
     instances: Instances,
     out: &mut impl Write,
-) -> Result<(Arc<EaiData>, Vec<(Executed, Session)>), Failure> {
+) -> Result<Ran, Failure> {
     let data = Arc::new(EaiData::fetch_and_open()?);
     let store = args.store.store();
     let (config, mode, dir, mut jobs) = match &args.config {
@@ -156,7 +159,15 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
     let mut jobs = Vec::new();
     for job in &config.pairs {
         let mut resolved = resolve_job(data, path, &config, job)?;
-        resolved.prompts = args.prompts.file(job.pair())?;
+        resolved.prompts = match args.prompts.file(job.pair())? {
+            Some(file) => Some(file),
+            None => job
+                .prompts
+                .as_ref()
+                .map(|p| PromptFile::read(Path::new(p), job.pair()))
+                .transpose()
+                .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?,
+        };
         if let Some(s) = args.scaffold.settings(job.env)? {
             resolved.scaffold = Some(s);
         }

@@ -130,6 +130,7 @@ impl RunPlan {
         meta.instances = self.instance_ids();
         meta.scaffold = self.scaffold.clone();
         meta.postprocess = self.postprocess.clone();
+        meta.prompts = self.prompts.clone();
         meta
     }
 

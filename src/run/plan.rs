@@ -52,6 +52,8 @@ pub struct RunPlan {
     /// if any) before scoring: the template's `postprocess:` default;
     /// `with_postprocess` overrides it.
     pub postprocess: Vec<Step>,
+    /// The prompt file the instances come from (`None`: the package's dev set).
+    pub prompts: Option<String>,
 }
 
 impl RunPlan {
@@ -103,6 +105,7 @@ impl RunPlan {
             render_failures,
             scaffold: template_scaffold(choice),
             postprocess: template_postprocess(choice),
+            prompts: None,
         })
     }
 
@@ -144,6 +147,7 @@ impl RunPlan {
             render_failures,
             scaffold: template_scaffold(choice),
             postprocess: template_postprocess(choice),
+            prompts: None,
         })
     }
 

@@ -74,6 +74,7 @@ impl RunPlan {
             render_failures,
             scaffold: template_scaffold(choice),
             postprocess: template_postprocess(choice),
+            prompts: Some(file.path.display().to_string()),
         })
     }
 }

@@ -16,6 +16,7 @@
 //! template_sha256 = "…"
 //! postprocess = ["strip_reasoning", "extract_json"]  # absent: the template's default
 //! ids = []              # empty: every instance
+//! prompts = "eval/virtualhome_goal_interpretation_prompts.json"  # absent: the dev set
 //! ```
 
 use super::error::SessionError;
@@ -48,6 +49,10 @@ pub struct PairJob {
     /// The session to write (and resume); default derived from the config.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub session: Option<String>,
+    /// The prompt file the instances come from (relative to the current
+    /// directory, as `out`); absent: the package's dev set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prompts: Option<String>,
     /// The PDDL scaffold's finishing path and filters (`[pair.scaffold]`
     /// `finish = "fd:astar-hmax"`, `filters = ["drop_plugin"]`, `timeout_secs`);
     /// absent: the template's default.
@@ -184,6 +189,7 @@ fn check_keys(table: &toml::Table) -> Result<(), String> {
             "ids",
             "session",
             "scaffold",
+            "prompts",
         ];
         for (i, job) in pairs.iter().enumerate() {
             if let toml::Value::Table(job) = job {
@@ -260,6 +266,7 @@ pub fn export(
         },
         session: None,
         scaffold: meta.scaffold.clone(),
+        prompts: meta.prompts.clone(),
     };
     if let Some(text) = &meta.template.text {
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("batch");

@@ -250,6 +250,10 @@ pub struct SessionMeta {
     /// order (the template's `postprocess:` default or `--postprocess`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub postprocess: Vec<crate::postprocess::Step>,
+    /// The prompt file the instances came from (`--prompts` / `--prompts-dir`),
+    /// as given; absent for the package's dev set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prompts: Option<String>,
 }
 
 impl SessionMeta {
@@ -274,6 +278,7 @@ impl SessionMeta {
             summary: None,
             scaffold: None,
             postprocess: Vec::new(),
+            prompts: None,
         }
     }
 
