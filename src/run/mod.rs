@@ -14,6 +14,7 @@
 pub mod error;
 pub mod plan;
 mod scoring;
+mod source;
 
 pub use error::RunError;
 pub use plan::{PlannedItem, RenderFailure, RunPlan};
@@ -129,6 +130,7 @@ impl RunPlan {
         meta.instances = self.instance_ids();
         meta.scaffold = self.scaffold.clone();
         meta.postprocess = self.postprocess.clone();
+        meta.prompts = self.prompts.clone();
         meta
     }
 

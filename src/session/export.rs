@@ -16,6 +16,7 @@
 //! template_sha256 = "…"
 //! postprocess = ["strip_reasoning", "extract_json"]  # absent: the template's default
 //! ids = []              # empty: every instance
+//! prompts = "eval/virtualhome_goal_interpretation_prompts.json"  # absent: the dev set
 //! ```
 
 use super::error::SessionError;
@@ -48,6 +49,10 @@ pub struct PairJob {
     /// The session to write (and resume); default derived from the config.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub session: Option<String>,
+    /// The prompt file the instances come from (relative to the current
+    /// directory, as `out`); absent: the package's dev set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prompts: Option<String>,
     /// The PDDL scaffold's finishing path and filters (`[pair.scaffold]`
     /// `finish = "fd:astar-hmax"`, `filters = ["drop_plugin"]`, `timeout_secs`);
     /// absent: the template's default.
@@ -99,14 +104,15 @@ impl BatchConfig {
     }
 
     /// The template text of `job`, read from its pinned file and checked
-    /// against its hash; `None` for `official`. The path is returned too.
+    /// against its hash; `None` for `official` and `challenge`. The path is returned too.
     pub fn template_text(
         &self,
         config_path: &Path,
         job: &PairJob,
     ) -> Result<Option<(PathBuf, String)>, SessionError> {
         let Some(file) = &job.template_file else {
-            if job.template == crate::template::select::OFFICIAL {
+            use crate::template::select::{CHALLENGE, OFFICIAL};
+            if job.template == OFFICIAL || job.template == CHALLENGE {
                 return Ok(None);
             }
             return Err(SessionError::Config {
@@ -183,6 +189,7 @@ fn check_keys(table: &toml::Table) -> Result<(), String> {
             "ids",
             "session",
             "scaffold",
+            "prompts",
         ];
         for (i, job) in pairs.iter().enumerate() {
             if let toml::Value::Table(job) = job {
@@ -259,6 +266,7 @@ pub fn export(
         },
         session: None,
         scaffold: meta.scaffold.clone(),
+        prompts: meta.prompts.clone(),
     };
     if let Some(text) = &meta.template.text {
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("batch");

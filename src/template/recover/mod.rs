@@ -290,16 +290,18 @@ fn registry() -> &'static Mutex<HashMap<Pair, Recoverer>> {
     REGISTRY.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
-/// The registry's recoverer of `pair`, built on first use from the data cache.
-fn registered(pair: Pair) -> Result<Recoverer, RecoverError> {
+/// Runs `f` on the registry's recoverer of `pair`, built on first use from
+/// the data cache (the registry stays locked meanwhile: no copy per prompt).
+fn with_registered<T>(
+    pair: Pair,
+    f: impl FnOnce(&mut Recoverer) -> Result<T, RecoverError>,
+) -> Result<T, RecoverError> {
     let mut map = registry().lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(r) = map.get(&pair) {
-        return Ok(r.clone());
+    if !map.contains_key(&pair) {
+        let data = EaiData::fetch_and_open().map_err(data_error)?;
+        map.insert(pair, Recoverer::new(&data, pair)?);
     }
-    let data = EaiData::fetch_and_open().map_err(data_error)?;
-    let r = Recoverer::new(&data, pair)?;
-    map.insert(pair, r.clone());
-    Ok(r)
+    f(map.get_mut(&pair).expect("just inserted"))
 }
 
 /// Adds the version `version` of `pair`, learned from a prompts file's
@@ -309,18 +311,12 @@ pub fn learn_prompts(
     version: &str,
     prompts: &[(String, String)],
 ) -> Result<(), RecoverError> {
-    let mut r = registered(pair)?;
-    r.learn(version, prompts)?;
-    registry()
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .insert(pair, r);
-    Ok(())
+    with_registered(pair, |r| r.learn(version, prompts).map(drop))
 }
 
 /// The variables our templates get, from an organizers' prompt of `pair`
 /// (any version the registry knows: the package's, and those added by
 /// [`learn_prompts`]).
 pub fn variables(pair: Pair, identifier: &str, prompt: &str) -> Result<Vars, RecoverError> {
-    registered(pair)?.variables(identifier, prompt)
+    with_registered(pair, |r| r.variables(identifier, prompt))
 }
