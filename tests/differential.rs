@@ -9,10 +9,12 @@
 //! fixture fails instead of passing.
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::sim::behavior::{InitRules, Scene};
 use eaiw::task::outputs::OutputEntry;
 use eaiw::task::record;
 use eaiw::task::scorer::Scorer;
 use eaiw::task::vh_action_sequencing::{AsInstance, InstanceResult, Verdict, score};
+use eaiw::task::{bh_action_sequencing as bas, bh_scene, bh_simulated, bh_subgoal as bsd};
 use flate2::read::GzDecoder;
 use serde_json::{Value, json};
 use std::collections::HashMap;
@@ -251,6 +253,230 @@ fn virtualhome_action_sequencing_agrees_with_the_official_evaluator() {
         cases.len(),
         6000,
         crashes,
+        &disagreements,
+    );
+}
+
+/// The stand-in scene of every BEHAVIOR demo (the parity shim's initial-state rules).
+fn bh_scenes(data: &EaiData, cases: &[Case]) -> HashMap<String, Scene> {
+    let mut scenes = HashMap::new();
+    for case in cases {
+        if !scenes.contains_key(&case.identifier) {
+            let scene = bh_scene::scene(data, &case.identifier, InitRules::default())
+                .unwrap_or_else(|e| panic!("{}: {e}", case.identifier));
+            scenes.insert(case.identifier.clone(), scene);
+        }
+    }
+    scenes
+}
+
+/// Goal rates compared to 1e-9 (sums of thirds).
+fn rounded(v: &Value) -> Value {
+    match v {
+        Value::Number(n) => json!((n.as_f64().expect("number") * 1e9).round() / 1e9),
+        Value::Object(m) => Value::Object(m.iter().map(|(k, x)| (k.clone(), rounded(x))).collect()),
+        _ => v.clone(),
+    }
+}
+
+/// What `tools/differential/official_bh.py` records for action sequencing,
+/// computed from a native result.
+fn bh_as_decision(r: &bas::AsResult) -> Value {
+    let g = &r.goal;
+    json!({
+        "error_type": r.error_type,
+        "goal_rst": rounded(&json!({
+            "all_goal_satisfied_ig": g.all_goal_satisfied_ig,
+            "all_goal_satisfied_graph": g.all_goal_satisfied_graph,
+            "tot_edge_predicates": g.tot_edge_predicates,
+            "tot_node_predicates": g.tot_node_predicates,
+            "satisfied_edge_predicates": g.satisfied_edge_predicates,
+            "satisfied_node_predicates": g.satisfied_node_predicates,
+        })),
+        "steps": r.steps.iter().map(|s| json!({
+            "action": s.action,
+            "object": s.object,
+            "execution_success": s.execution_success,
+            "errors": s.errors.iter()
+                .map(|(t, why)| json!([t, if t == "unknown_execution_error" { "" } else { why }]))
+                .collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+#[test]
+fn behavior_action_sequencing_agrees_with_the_official_code_on_the_stand_in() {
+    let cases = fixture("behavior_action_sequencing");
+    let data = EaiData::fetch_and_open().expect("data");
+    let scenes = bh_scenes(&data, &cases);
+    let mut disagreements = Vec::new();
+    let mut crashes = 0;
+    for (i, case) in cases.iter().enumerate() {
+        let r = bas::score(
+            &scenes[&case.identifier],
+            &case.identifier,
+            Some(&case.llm_output),
+        );
+        let diffs = match (case.official["crash"].as_str(), &r.crash) {
+            (Some(_), Some(_)) => {
+                crashes += 1;
+                Vec::new()
+            }
+            (Some(c), None) => vec![format!("the official code raises ({c}); eaiw does not")],
+            (None, Some(c)) => vec![format!(
+                "eaiw expects the official code to raise ({c}); it does not"
+            )],
+            (None, None) => {
+                let mut official = case.official.clone();
+                official["goal_rst"] = rounded(&official["goal_rst"]);
+                differences(&official, &bh_as_decision(&r))
+            }
+        };
+        if !diffs.is_empty() {
+            disagreements.push(describe(i, case, &diffs));
+        }
+    }
+    report(
+        "behavior action_sequencing",
+        cases.len(),
+        5000,
+        crashes,
+        &disagreements,
+    );
+}
+
+/// `[failed subgoal, [action, object], error types, error infos]` of one
+/// official runtime-report entry.
+fn sd_runtime_entry(e: &Value) -> Value {
+    let subgoal = match e["failed_subgoal"].as_str() {
+        Some("None") | None => Value::Null,
+        Some(s) => json!(s),
+    };
+    let action = match &e["failed_action"] {
+        Value::Null => Value::Null,
+        a => json!([a["action"], a["object"]]),
+    };
+    json!([
+        subgoal,
+        action,
+        e["error_info"]["error_type"],
+        e["error_info"]["error_info"]
+    ])
+}
+
+fn action_pairs(seq: &Value) -> Value {
+    json!(
+        seq.as_array()
+            .map(|a| a.as_slice())
+            .unwrap_or(&[])
+            .iter()
+            .map(|x| json!([x["action"], x["object"]]))
+            .collect::<Vec<_>>()
+    )
+}
+
+/// The compared fields of the official report tuple (`evaluate_task`).
+fn sd_official(official: &Value) -> Value {
+    let rep = &official["report"];
+    let kind = rep[0].as_str().unwrap_or("");
+    let mut out = json!({"kind": kind, "goal_info": Value::Null});
+    match kind {
+        "Hallucination" if rep[1].get("IncorrectParamLength").is_some() => {
+            // The semantic check: its flags are False where the check failed.
+            out["hallucination"] = json!({
+                "unknown_primitive": false,
+                "param_length": rep[1]["IncorrectParamLength"] == json!(false),
+                "not_in_scene": rep[1]["ObjectNotInScene"] == json!(false),
+                "message": rep[1]["error_info"],
+            });
+        }
+        "Hallucination" => {
+            out["hallucination"] = json!({
+                "unknown_primitive": rep[1]["error_type"] == json!("UnknownPrimitive"),
+                "param_length": false, "not_in_scene": false, "message": Value::Null,
+            });
+        }
+        "Runtime" | "GoalUnreachable" | "Correct" => {
+            let entries = if kind == "Correct" { &rep[3] } else { &rep[2] };
+            let entries = entries.as_array().map(|a| a.as_slice()).unwrap_or(&[]);
+            out["executable"] = rep[1].clone();
+            out["runtime_report"] = json!(entries.iter().map(sd_runtime_entry).collect::<Vec<_>>());
+            if kind == "Correct" {
+                out["actions"] = action_pairs(&rep[2][0]);
+            } else if let Some(e) = entries.first() {
+                out["actions"] = action_pairs(&e["failed_action_sequence"]);
+            }
+            if let Some(g) = official["goal_info"].as_object() {
+                out["goal_info"] = json!([g["success"], g["subgoal_success"]]);
+            }
+        }
+        _ => {}
+    }
+    out
+}
+
+/// The same fields of a native result.
+fn sd_native(r: &bsd::SdResult) -> Value {
+    let pair = |(a, o): &(String, String)| json!([a, o]);
+    json!({
+        "kind": r.kind,
+        "hallucination": r.hallucination.as_ref().map(|h| json!({
+            "unknown_primitive": h.unknown_primitive,
+            "param_length": h.param_length,
+            "not_in_scene": h.not_in_scene,
+            "message": if h.unknown_primitive { Value::Null } else { json!(h.message) },
+        })),
+        "executable": r.executable,
+        "runtime_report": r.runtime_report.iter().map(|e| json!([
+            e.subgoal, e.action.as_ref().map(pair), e.error_type, e.error_info,
+        ])).collect::<Vec<_>>(),
+        "actions": r.actions.iter().map(pair).collect::<Vec<_>>(),
+        "goal_info": r.goal_info.as_ref().map(|g| json!([g.success, g.subgoal_success])),
+    })
+}
+
+#[test]
+fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in() {
+    let cases = fixture("behavior_subgoal_decomposition");
+    let data = EaiData::fetch_and_open().expect("data");
+    let vocab = bh_simulated::sd_vocab(&data).expect("vocabulary");
+    let scenes = bh_scenes(&data, &cases);
+    let mut disagreements = Vec::new();
+    // Plans with `or` alternatives that differ: the official code picks one
+    // with `random.choice`, eaiw the first (a documented deviation).
+    let mut nondeterministic = 0;
+    for (i, case) in cases.iter().enumerate() {
+        let r = bsd::score(
+            &scenes[&case.identifier],
+            &vocab,
+            &case.identifier,
+            Some(&case.llm_output),
+        );
+        let diffs = if let Some(c) = case.official["crash"].as_str() {
+            vec![format!("the official code raises ({c})")]
+        } else if r.nondeterministic {
+            nondeterministic += 1;
+            Vec::new()
+        } else {
+            differences(&sd_official(&case.official), &sd_native(&r))
+        };
+        if !diffs.is_empty() {
+            disagreements.push(describe(i, case, &diffs));
+        }
+    }
+    println!(
+        "behavior subgoal_decomposition: {nondeterministic} plans with differing `or` alternatives not compared"
+    );
+    assert!(
+        nondeterministic * 10 < cases.len(),
+        "{nondeterministic} of {} plans nondeterministic",
+        cases.len()
+    );
+    report(
+        "behavior subgoal_decomposition",
+        cases.len() - nondeterministic,
+        1350,
+        0,
         &disagreements,
     );
 }

@@ -2,7 +2,9 @@
 //! it: the half-JSON plan (`SubgoalPlanHalfJson`), the syntactic check (the
 //! simple-TL grammar of [`super::vh_tl`], vocabulary `base_vocabulary.json`
 //! plus the scene's categories), the semantic check (arity, objects in
-//! scope), and the runtime check: the TL path linearised, each literal
+//! scope; the object named is the first outside the scene in the iteration
+//! order of the official `set` of arguments, CPython's under
+//! `PYTHONHASHSEED=0`), and the runtime check: the TL path linearised, each literal
 //! translated to actions (`StateActionTranslator`), executed on the symbolic
 //! evolving graph with the SD error precedence (ADDITIONAL > WRONG_ORDER >
 //! MISSING > AFFORDANCE; additional-step failures are tolerated), then the
@@ -13,6 +15,7 @@
 //! such results are flagged `nondeterministic`.
 
 use super::vh_tl::{Prim, Tl, TlError, TlVocab, parse_tl};
+use crate::py::hash::{PySet, str_hash};
 use crate::py::round;
 use crate::sim::behavior::graph::GoalCheck;
 use crate::sim::behavior::{Action, Scene, World};
@@ -513,17 +516,20 @@ pub fn score(scene: &Scene, vocab: &SdVocab, identifier: &str, reply: Option<&st
             break;
         }
     }
-    let mut scene_ok = true;
-    for p in props.iter().chain(&acts) {
-        if let Some(o) = p
-            .args
-            .iter()
-            .find(|a| *a != "<wildcard>" && !relevant.contains(a))
-        {
-            scene_ok = false;
-            message.push_str(&format!("Object {o} is not in the scene\n"));
-            break;
-        }
+    // `extract_args` collects the arguments in a `set`: the object reported
+    // is the first outside the scene in that set's iteration order.
+    let mut args: PySet<&str> = PySet::new();
+    for a in props.iter().chain(&acts).flat_map(|p| &p.args) {
+        args.add(str_hash(a), a.as_str());
+    }
+    args.discard(str_hash("<wildcard>"), &"<wildcard>");
+    let outside = args
+        .iter()
+        .map(|(_, a)| *a)
+        .find(|a| !relevant.iter().any(|r| r == a));
+    let scene_ok = outside.is_none();
+    if let Some(o) = outside {
+        message.push_str(&format!("Object {o} is not in the scene\n"));
     }
     if !param_ok || !scene_ok {
         let mut r = SdResult::new(identifier, Kind::Hallucination, message.clone());
