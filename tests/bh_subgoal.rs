@@ -147,6 +147,11 @@ fn plans_hit_each_official_category() {
         ("", Kind::NotParseable),
         (r#"{"output": "holds_rh(rag.52)"}"#, Kind::NotParseable),
         (r#"{"output": ["teleported(car.50)"]}"#, Kind::Hallucination),
+        // De Morgan gives an `Or`, which has no `.arg`: AttributeError.
+        (
+            r#"{"output": ["not (holds_rh(rag.52) and dusty(car.50))"]}"#,
+            Kind::NotParseable,
+        ),
         (
             r#"{"output": ["holds_rh(unicorn.0)"]}"#,
             Kind::Hallucination,

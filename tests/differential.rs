@@ -442,9 +442,11 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
     let vocab = bh_simulated::sd_vocab(&data).expect("vocabulary");
     let scenes = bh_scenes(&data, &cases);
     let mut disagreements = Vec::new();
-    // Plans with `or` alternatives that differ: the official code picks one
-    // with `random.choice`, eaiw the first (a documented deviation).
-    let mut nondeterministic = 0;
+    // Plans that met a choice between differing `or` alternatives: the
+    // harness decided them with every choice taking the first alternative,
+    // one of the outcomes the official `random.choice` can draw and the one
+    // eaiw reports (flagged nondeterministic).
+    let mut first_alternative = 0;
     for (i, case) in cases.iter().enumerate() {
         let r = bsd::score(
             &scenes[&case.identifier],
@@ -452,29 +454,23 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
             &case.identifier,
             Some(&case.llm_output),
         );
-        let diffs = if let Some(c) = case.official["crash"].as_str() {
-            vec![format!("the official code raises ({c})")]
-        } else if r.nondeterministic {
-            nondeterministic += 1;
-            Vec::new()
-        } else {
-            differences(&sd_official(&case.official), &sd_native(&r))
+        if case.official["or_first"] == json!(true) {
+            first_alternative += 1;
+        }
+        let diffs = match case.official["crash"].as_str() {
+            Some(c) => vec![format!("the official code raises ({c})")],
+            None => differences(&sd_official(&case.official), &sd_native(&r)),
         };
         if !diffs.is_empty() {
             disagreements.push(describe(i, case, &diffs));
         }
     }
     println!(
-        "behavior subgoal_decomposition: {nondeterministic} plans with differing `or` alternatives not compared"
-    );
-    assert!(
-        nondeterministic * 10 < cases.len(),
-        "{nondeterministic} of {} plans nondeterministic",
-        cases.len()
+        "behavior subgoal_decomposition: {first_alternative} plans decided with the first `or` alternatives"
     );
     report(
         "behavior subgoal_decomposition",
-        cases.len() - nondeterministic,
+        cases.len(),
         1350,
         0,
         &disagreements,

@@ -10,7 +10,7 @@
 //! MISSING > AFFORDANCE; additional-step failures are tolerated), then the
 //! graph goal check. Summary: `traj_eval_stats` and `goal_eval_stats`.
 //!
-//! Deviation: `or` (in a line, or from De Morgan) is resolved to its first
+//! Deviation: `or` (in a plan line or in a formula) is resolved to its first
 //! alternative where the official code calls an unseeded `random.choice`;
 //! such results are flagged `nondeterministic`.
 
@@ -179,19 +179,22 @@ fn path(t: &Tl, nondet: &mut bool, out: &mut Vec<Tl>) -> Result<(), String> {
             }
             path(&items[0], nondet, out)?;
         }
+        // `demorgan_expassion`, then `expr.arg` of what it returns: only a
+        // `Not` has one, so `not (a and b)` (an `Or`), `not (a or b)` (an
+        // `And`) and `not not a` (the primitive) raise AttributeError.
         Tl::Not(inner) => match inner.as_ref() {
             Tl::Prim(_) => out.push(t.clone()),
-            Tl::And(items) => path(
-                &Tl::Or(items.iter().map(|i| Tl::Not(Box::new(i.clone()))).collect()),
-                nondet,
-                out,
-            )?,
-            Tl::Or(items) => path(
-                &Tl::And(items.iter().map(|i| Tl::Not(Box::new(i.clone()))).collect()),
-                nondet,
-                out,
-            )?,
-            Tl::Not(x) => path(x, nondet, out)?,
+            Tl::And(_) => return Err(no_arg("SimpleTLOr")),
+            Tl::Or(_) => return Err(no_arg("SimpleTLAnd")),
+            Tl::Not(x) => match x.as_ref() {
+                Tl::Not(y) if matches!(y.as_ref(), Tl::Prim(_)) => out.push(x.as_ref().clone()),
+                Tl::Not(_) => path(x, nondet, out)?,
+                Tl::Prim(_) => return Err(no_arg("SimpleTLPrimitive")),
+                Tl::And(_) => return Err(no_arg("SimpleTLAnd")),
+                Tl::Or(_) => return Err(no_arg("SimpleTLOr")),
+                Tl::Then(_) => return Err(no_arg("SimpleTLThen")),
+                _ => return Err("Unknown expression type.".into()),
+            },
             Tl::Then(_) => {
                 return Err("De Morgan's law is not applicable to temporal order.".into());
             }
@@ -200,6 +203,11 @@ fn path(t: &Tl, nondet: &mut bool, out: &mut Vec<Tl>) -> Result<(), String> {
         _ => return Err("Unknown expression type.".into()),
     }
     Ok(())
+}
+
+/// The AttributeError of `expr.arg` on an expression without one.
+fn no_arg(class: &str) -> String {
+    format!("'{class}' object has no attribute 'arg'")
 }
 
 /// An action of the translator: name and `, `-joined addressable objects.

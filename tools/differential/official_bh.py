@@ -18,9 +18,13 @@ makes for one demo, unchanged:
   an `unknown_execution_error` (a traceback) and its `execution_success`
   are left out (null and ""), as the parity tests do.
 - subgoal decomposition: `subgoal_sim_utils.evaluate_task(demo, plan_file)`
-  on a one-reply plan file, with `random` seeded to 0 before each reply (the
-  official code picks `or` branches with `random.choice`). Recorded: the
-  report tuple as JSON ("report") and its goal check ("goal_info").
+  on a one-reply plan file, with `random` seeded to 0 before each reply.
+  The official code picks `or` alternatives with `random.choice`; where a
+  choice between differing alternatives is met, the reply is decided again
+  with every choice taking the first alternative (one of the outcomes the
+  official code can draw, and the one eaiw reports), and recorded with
+  "or_first": true. Recorded: the report tuple as JSON ("report"), its goal
+  check ("goal_info") and "or_first".
 
 A reply on which the call raises is recorded as {"crash": message}.
 
@@ -141,13 +145,31 @@ def sd_decider(tools, scratch, exact):
 
     plan = os.path.join(scratch, "plan_outputs.json")
 
+    draw = random.choice
+    met = []
+
+    def watched(seq):
+        if any(x != seq[0] for x in seq[1:]):
+            met.append(True)
+        return draw(seq)
+
+    def run(demo, choice):
+        random.seed(0)
+        random.choice = choice
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):
+                return evaluate_task(demo, plan)
+        finally:
+            random.choice = draw
+
     def decide(demo, reply):
         with open(plan, "w") as f:
             json.dump([{"identifier": demo, "llm_output": reply}], f)
-        random.seed(0)
-        with contextlib.redirect_stdout(io.StringIO()):
-            report = evaluate_task(demo, plan)
-        return {"report": plain(list(report[:-1])), "goal_info": plain(report[-1])}
+        met.clear()
+        report = run(demo, watched)
+        if met:
+            report = run(demo, lambda seq: seq[0])
+        return {"report": plain(list(report[:-1])), "goal_info": plain(report[-1]), "or_first": bool(met)}
 
     return decide
 
