@@ -270,6 +270,23 @@ fn bh_scenes(data: &EaiData, cases: &[Case]) -> HashMap<String, Scene> {
     scenes
 }
 
+/// `f` of every case, on all cores (the BEHAVIOR corpora are large).
+fn par_map<R: Send>(cases: &[Case], f: impl Fn(&Case) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = cases.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        let f = &f;
+        let handles: Vec<_> = cases
+            .chunks(chunk)
+            .map(|part| s.spawn(move || part.iter().map(f).collect::<Vec<_>>()))
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("scoring thread"))
+            .collect()
+    })
+}
+
 /// Goal rates compared to 1e-9 (sums of thirds).
 fn rounded(v: &Value) -> Value {
     match v {
@@ -311,12 +328,14 @@ fn behavior_action_sequencing_agrees_with_the_official_code_on_the_stand_in() {
     let scenes = bh_scenes(&data, &cases);
     let mut disagreements = Vec::new();
     let mut crashes = 0;
-    for (i, case) in cases.iter().enumerate() {
-        let r = bas::score(
+    let results = par_map(&cases, |case| {
+        bas::score(
             &scenes[&case.identifier],
             &case.identifier,
             Some(&case.llm_output),
-        );
+        )
+    });
+    for (i, (case, r)) in cases.iter().zip(results).enumerate() {
         let diffs = match (case.official["crash"].as_str(), &r.crash) {
             (Some(_), Some(_)) => {
                 crashes += 1;
@@ -447,13 +466,15 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
     // one of the outcomes the official `random.choice` can draw and the one
     // eaiw reports (flagged nondeterministic).
     let mut first_alternative = 0;
-    for (i, case) in cases.iter().enumerate() {
-        let r = bsd::score(
+    let results = par_map(&cases, |case| {
+        bsd::score(
             &scenes[&case.identifier],
             &vocab,
             &case.identifier,
             Some(&case.llm_output),
-        );
+        )
+    });
+    for (i, (case, r)) in cases.iter().zip(results).enumerate() {
         if case.official["or_first"] == json!(true) {
             first_alternative += 1;
         }
