@@ -32,14 +32,16 @@ Speed: the subgoal runtime check spends nearly all its time in
 `copy.deepcopy` of graph states. By default the harness gives the checker
 and graph modules a `copy` whose `deepcopy` is a pickle round trip that
 keeps classes, functions and modules by reference (what `deepcopy` treats
-as atomic; identity inside one copy is kept by both), falling back to
-`copy.deepcopy` for anything pickle refuses. `--exact-copies` turns it off;
+as atomic; identity inside one copy is kept by both), with the cyclic
+garbage collector paused during the copy, falling back to `copy.deepcopy`
+for anything pickle refuses. `--exact-copies` turns it off;
 `run_bh.sh` checks on a sample that both ways give byte-identical decisions.
 """
 import argparse
 import contextlib
 import copy
 import enum
+import gc
 import io
 import json
 import os
@@ -90,6 +92,8 @@ def fast_deepcopy(x, memo=None):
     if memo is not None:
         return copy.deepcopy(x, memo)
     buf = io.BytesIO()
+    collecting = gc.isenabled()
+    gc.disable()  # the cyclic collector would rescan the whole heap many times per copy
     try:
         _Pickler(buf, pickle.HIGHEST_PROTOCOL).dump(x)
         buf.seek(0)
@@ -98,6 +102,8 @@ def fast_deepcopy(x, memo=None):
         return copy.deepcopy(x)
     finally:
         _KEPT.clear()
+        if collecting:
+            gc.enable()
 
 
 def use_fast_copies():
