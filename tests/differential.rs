@@ -358,7 +358,7 @@ fn behavior_action_sequencing_agrees_with_the_official_code_on_the_stand_in() {
     report(
         "behavior action_sequencing",
         cases.len(),
-        5000,
+        5500,
         crashes,
         &disagreements,
     );
@@ -492,7 +492,7 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
     report(
         "behavior subgoal_decomposition",
         cases.len(),
-        1350,
+        6000,
         0,
         &disagreements,
     );
