@@ -152,6 +152,15 @@ fn plans_hit_each_official_category() {
             r#"{"output": ["not (holds_rh(rag.52) and dusty(car.50))"]}"#,
             Kind::NotParseable,
         ),
+        // Likewise the primitive of `not not a`; `not not not a` is `not a`.
+        (
+            r#"{"output": ["holds_rh(rag.52)", "not not dusty(car.50)"]}"#,
+            Kind::NotParseable,
+        ),
+        (
+            r#"{"output": ["holds_rh(rag.52)", "not (not (not dusty(car.50)))"]}"#,
+            Kind::Correct,
+        ),
         (
             r#"{"output": ["holds_rh(unicorn.0)"]}"#,
             Kind::Hallucination,
