@@ -3,7 +3,9 @@
   python gen_bh_as.py OUT.jsonl --seed S --per-demo N [--peer FILE] [--parity DIR]
 
 Writes N replies per demo (100 demos), JSONL {"identifier", "llm_output",
-"gen"}, deterministic from the seed. Sources: the human annotations of the
+"gen"}, deterministic from the seed as far as the stand-in's graph is (see
+README.md: one walk step was seen to be accepted in one process and refused
+in another). Sources: the human annotations of the
 package, a real outputs file (`--peer`) and the action-sequencing parity
 inputs (`--parity`, ../shared/parity/behavior/action_sequencing). Kinds:
 
