@@ -147,6 +147,20 @@ fn plans_hit_each_official_category() {
         ("", Kind::NotParseable),
         (r#"{"output": "holds_rh(rag.52)"}"#, Kind::NotParseable),
         (r#"{"output": ["teleported(car.50)"]}"#, Kind::Hallucination),
+        // De Morgan gives an `Or`, which has no `.arg`: AttributeError.
+        (
+            r#"{"output": ["not (holds_rh(rag.52) and dusty(car.50))"]}"#,
+            Kind::NotParseable,
+        ),
+        // Likewise the primitive of `not not a`; `not not not a` is `not a`.
+        (
+            r#"{"output": ["holds_rh(rag.52)", "not not dusty(car.50)"]}"#,
+            Kind::NotParseable,
+        ),
+        (
+            r#"{"output": ["holds_rh(rag.52)", "not (not (not dusty(car.50)))"]}"#,
+            Kind::Correct,
+        ),
         (
             r#"{"output": ["holds_rh(unicorn.0)"]}"#,
             Kind::Hallucination,

@@ -2,17 +2,20 @@
 //! it: the half-JSON plan (`SubgoalPlanHalfJson`), the syntactic check (the
 //! simple-TL grammar of [`super::vh_tl`], vocabulary `base_vocabulary.json`
 //! plus the scene's categories), the semantic check (arity, objects in
-//! scope), and the runtime check: the TL path linearised, each literal
+//! scope; the object named is the first outside the scene in the iteration
+//! order of the official `set` of arguments, CPython's under
+//! `PYTHONHASHSEED=0`), and the runtime check: the TL path linearised, each literal
 //! translated to actions (`StateActionTranslator`), executed on the symbolic
 //! evolving graph with the SD error precedence (ADDITIONAL > WRONG_ORDER >
 //! MISSING > AFFORDANCE; additional-step failures are tolerated), then the
 //! graph goal check. Summary: `traj_eval_stats` and `goal_eval_stats`.
 //!
-//! Deviation: `or` (in a line, or from De Morgan) is resolved to its first
+//! Deviation: `or` (in a plan line or in a formula) is resolved to its first
 //! alternative where the official code calls an unseeded `random.choice`;
 //! such results are flagged `nondeterministic`.
 
 use super::vh_tl::{Prim, Tl, TlError, TlVocab, parse_tl};
+use crate::py::hash::{PySet, str_hash};
 use crate::py::round;
 use crate::sim::behavior::graph::GoalCheck;
 use crate::sim::behavior::{Action, Scene, World};
@@ -176,19 +179,22 @@ fn path(t: &Tl, nondet: &mut bool, out: &mut Vec<Tl>) -> Result<(), String> {
             }
             path(&items[0], nondet, out)?;
         }
+        // `demorgan_expassion`, then `expr.arg` of what it returns: only a
+        // `Not` has one, so `not (a and b)` (an `Or`), `not (a or b)` (an
+        // `And`) and `not not a` (the primitive) raise AttributeError.
         Tl::Not(inner) => match inner.as_ref() {
             Tl::Prim(_) => out.push(t.clone()),
-            Tl::And(items) => path(
-                &Tl::Or(items.iter().map(|i| Tl::Not(Box::new(i.clone()))).collect()),
-                nondet,
-                out,
-            )?,
-            Tl::Or(items) => path(
-                &Tl::And(items.iter().map(|i| Tl::Not(Box::new(i.clone()))).collect()),
-                nondet,
-                out,
-            )?,
-            Tl::Not(x) => path(x, nondet, out)?,
+            Tl::And(_) => return Err(no_arg("SimpleTLOr")),
+            Tl::Or(_) => return Err(no_arg("SimpleTLAnd")),
+            Tl::Not(x) => match x.as_ref() {
+                Tl::Not(y) if matches!(y.as_ref(), Tl::Prim(_)) => out.push(x.as_ref().clone()),
+                Tl::Not(_) => path(x, nondet, out)?,
+                Tl::Prim(_) => return Err(no_arg("SimpleTLPrimitive")),
+                Tl::And(_) => return Err(no_arg("SimpleTLAnd")),
+                Tl::Or(_) => return Err(no_arg("SimpleTLOr")),
+                Tl::Then(_) => return Err(no_arg("SimpleTLThen")),
+                _ => return Err("Unknown expression type.".into()),
+            },
             Tl::Then(_) => {
                 return Err("De Morgan's law is not applicable to temporal order.".into());
             }
@@ -197,6 +203,11 @@ fn path(t: &Tl, nondet: &mut bool, out: &mut Vec<Tl>) -> Result<(), String> {
         _ => return Err("Unknown expression type.".into()),
     }
     Ok(())
+}
+
+/// The AttributeError of `expr.arg` on an expression without one.
+fn no_arg(class: &str) -> String {
+    format!("'{class}' object has no attribute 'arg'")
 }
 
 /// An action of the translator: name and `, `-joined addressable objects.
@@ -513,17 +524,20 @@ pub fn score(scene: &Scene, vocab: &SdVocab, identifier: &str, reply: Option<&st
             break;
         }
     }
-    let mut scene_ok = true;
-    for p in props.iter().chain(&acts) {
-        if let Some(o) = p
-            .args
-            .iter()
-            .find(|a| *a != "<wildcard>" && !relevant.contains(a))
-        {
-            scene_ok = false;
-            message.push_str(&format!("Object {o} is not in the scene\n"));
-            break;
-        }
+    // `extract_args` collects the arguments in a `set`: the object reported
+    // is the first outside the scene in that set's iteration order.
+    let mut args: PySet<&str> = PySet::new();
+    for a in props.iter().chain(&acts).flat_map(|p| &p.args) {
+        args.add(str_hash(a), a.as_str());
+    }
+    args.discard(str_hash("<wildcard>"), &"<wildcard>");
+    let outside = args
+        .iter()
+        .map(|(_, a)| *a)
+        .find(|a| !relevant.iter().any(|r| r == a));
+    let scene_ok = outside.is_none();
+    if let Some(o) = outside {
+        message.push_str(&format!("Object {o} is not in the scene\n"));
     }
     if !param_ok || !scene_ok {
         let mut r = SdResult::new(identifier, Kind::Hallucination, message.clone());
