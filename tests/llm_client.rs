@@ -339,6 +339,7 @@ async fn batch_keeps_order_and_the_limit() {
             }
             eaiw::llm::BatchEvent::Finished { .. } => finished += 1,
             eaiw::llm::BatchEvent::Retrying { index, notice } => retries.push((index, notice)),
+            eaiw::llm::BatchEvent::Jobs(j) => panic!("a synchronous batch reported jobs: {j:?}"),
         }
     }
     assert_eq!((started, finished), (40, 40));

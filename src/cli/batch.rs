@@ -6,7 +6,7 @@
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
 use super::runner::{
-    Display, Executed, choose, connect, ending, execute, open_session, parse_cache_mode,
+    Display, Executed, batch_api, choose, connect, ending, execute, open_session, parse_cache_mode,
     planner_for, postprocess_steps, provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
@@ -234,6 +234,7 @@ fn run_job(
         planner,
         excluded,
         cache_mode: Some(mode),
+        batch_api: batch_api(config, mode, store, &name)?,
     };
     let ran = execute(
         Arc::clone(data),

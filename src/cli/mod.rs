@@ -236,6 +236,9 @@ pub struct ProviderArgs {
     /// Seconds per request attempt, send to end of body (overrides the provider's `timeout_secs`; default 600)
     #[arg(long, value_name = "SECS", value_parser = parse_timeout)]
     pub timeout: Option<std::time::Duration>,
+    /// Send the requests through the provider's batch API (as `mode = "batch"` in its table)
+    #[arg(long)]
+    pub provider_batch: bool,
 }
 
 /// `--timeout`: a positive number of seconds.

@@ -2,8 +2,8 @@
 //! finished instance, saved as a session.
 
 use super::runner::{
-    Display, choose, connect, ending, execute, open_session, planner_for, postprocess_steps,
-    provider_config, summary_lines,
+    Display, batch_api, choose, connect, ending, execute, open_session, planner_for,
+    postprocess_steps, provider_config, summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
@@ -58,13 +58,14 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     // Everything that can fail at start is checked before the session exists.
     let planner = planner_for(pair, plan.scaffold.as_ref())?;
     let excluded = store.flags(pair)?.excluded();
-    let provider = connect(config, mode)?;
+    let provider = connect(config.clone(), mode)?;
     let writer = open_session(&store, &mut plan, &name, mode, false, out)?;
     let options = RunOptions {
         session: Some(writer),
         planner,
         excluded,
         cache_mode: Some(mode),
+        batch_api: batch_api(&config, mode, &store, &name)?,
     };
     let ran = execute(
         data,

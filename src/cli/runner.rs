@@ -31,8 +31,11 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
 }
 
 impl ProviderArgs {
-    /// The overrides of `--concurrency` and `--timeout`.
+    /// The overrides of `--concurrency`, `--timeout` and `--provider-batch`.
     pub fn apply(&self, p: &mut ProviderConfig) {
+        if self.provider_batch {
+            p.mode = crate::llm::batch_api::Mode::Batch;
+        }
         if let Some(n) = self.concurrency {
             p.limits.concurrency = n.max(1);
         }
@@ -75,6 +78,30 @@ pub fn connect(config: ProviderConfig, mode: CacheMode) -> Result<Arc<dyn Provid
         )),
     };
     crate::llm::connect(config, cache, mode).map_err(|e| Failure::input(e.to_string()))
+}
+
+/// The batch API for session `name` when the provider is in batch mode
+/// (`mode = "batch"`, `--provider-batch`); its jobs go to the session's
+/// `batch_jobs.json`. Call it once the session exists.
+pub fn batch_api(
+    config: &ProviderConfig,
+    mode: CacheMode,
+    store: &Store,
+    name: &str,
+) -> Result<Option<Arc<crate::llm::batch_api::BatchApiRun>>, Failure> {
+    if config.mode != crate::llm::batch_api::Mode::Batch {
+        return Ok(None);
+    }
+    let cache = match mode {
+        CacheMode::Off => None,
+        _ => Some(Arc::new(
+            Cache::open_default().map_err(|e| Failure::other(e.to_string()))?,
+        )),
+    };
+    let ledger = crate::llm::batch_api::Ledger::path(&store.session_dir(name));
+    crate::llm::batch_api::BatchApiRun::new(config.clone(), cache, mode, ledger)
+        .map(|b| Some(Arc::new(b)))
+        .map_err(|e| Failure::input(e.to_string()))
 }
 
 /// `name` for `pair`: `official` or a template of `templates/`.
@@ -206,12 +233,13 @@ pub fn execute(
                     if let Some(b) = &bar {
                         b.set_position(p.done as u64);
                         b.set_message(format!(
-                            "{} in flight, {} failed, {} cached, {} tok, ${:.4}",
+                            "{} in flight, {} failed, {} cached, {} tok, ${:.4}{}",
                             p.in_flight,
                             p.failed,
                             p.cached,
                             p.usage.prompt_tokens + p.usage.completion_tokens,
-                            p.usage.cost_usd
+                            p.usage.cost_usd,
+                            p.jobs.as_ref().map_or(String::new(), jobs_text)
                         ));
                     }
                 }
@@ -240,6 +268,17 @@ pub fn execute(
         let signal = *signal.lock().expect("signal lock");
         Ok(Executed { summary, signal })
     })
+}
+
+/// The batch jobs part of a progress line: `; 2 job(s) (in_progress ×2) 120/342 done, 0 failed`.
+pub fn jobs_text(j: &crate::llm::batch_api::JobsProgress) -> String {
+    if j.pending == 0 {
+        return String::new();
+    }
+    format!(
+        "; {} job(s) ({}) {}/{} done, {} failed",
+        j.pending, j.statuses, j.completed, j.total, j.failed
+    )
 }
 
 /// The first SIGINT or SIGTERM (`None` if neither can be listened for).

@@ -25,6 +25,8 @@ pub enum BatchEvent {
         index: usize,
         result: Box<Result<Reply, LlmError>>,
     },
+    /// The provider batch jobs after a round of polls (batch API runs only).
+    Jobs(super::batch_api::JobsProgress),
 }
 
 /// What a batch produced.

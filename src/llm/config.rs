@@ -20,6 +20,11 @@
 //! timeout_secs = 600                       # per attempt; max_retries = 6, retry_base_ms = 1000, retry_max_secs = 60
 //! price_input = 1.25                       # USD / 1M tokens, else [prices."gpt-5"] input/output
 //! price_output = 10.0
+//! mode = "batch"                           # the provider's batch API (default "sync"; `--provider-batch`)
+//! batch_poll_secs = 30                     # batch_max_requests = 50000, batch_max_bytes = 200000000
+//! batch_requeue = "batch"                  # expired / cancelled lines: "batch" (a new job) or "sync"
+//! batch_price_input = 0.625                # default: half of the price above
+//! batch_price_output = 5.0
 //! ```
 //!
 //! Keys live in the environment only: a key or value that looks like a
@@ -28,6 +33,7 @@
 //! (`concurency`: "did you mean `concurrency`?"), and any key of the file
 //! outside `[providers.*]` and `[prices.*]`.
 
+use super::batch_api::{BatchSettings, Mode, Requeue};
 use super::config_keys;
 use super::error::ConfigError;
 use super::request::{MaxTokensField, Params};
@@ -90,9 +96,24 @@ pub struct ProviderConfig {
     /// Per-attempt timeout, from send to the end of the body.
     pub timeout: Duration,
     pub price: Option<Price>,
+    /// Synchronous calls, or the provider's batch API.
+    pub mode: Mode,
+    /// The `batch_*` keys (used in batch mode).
+    pub batch: BatchSettings,
+    /// `batch_price_input` / `batch_price_output`, when given.
+    pub batch_price_given: Option<Price>,
 }
 
 impl ProviderConfig {
+    /// The price of a batch reply: `batch_price_*`, else half the price
+    /// (OpenAI's and Gemini's batch discount).
+    pub fn batch_price(&self) -> Option<Price> {
+        self.batch_price_given.or(self.price.map(|p| Price {
+            input_per_mtok: p.input_per_mtok / 2.0,
+            output_per_mtok: p.output_per_mtok / 2.0,
+        }))
+    }
+
     /// An unnamed provider with default limits and no price.
     pub fn ad_hoc(
         base_url: impl Into<String>,
@@ -110,6 +131,9 @@ impl ProviderConfig {
             retry: RetryPolicy::default(),
             timeout: Duration::from_secs(600),
             price: None,
+            mode: Mode::Sync,
+            batch: BatchSettings::default(),
+            batch_price_given: None,
         }
     }
 }
@@ -394,6 +418,7 @@ fn parse_provider(
             .ok_or_else(|| at.error("timeout_secs", "must be a positive number of seconds"))?,
         None => Duration::from_secs(600),
     };
+    let (mode, batch, batch_price_given) = batch_keys(t, at)?;
     let extra = t
         .iter()
         .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
@@ -441,7 +466,75 @@ fn parse_provider(
         retry,
         timeout,
         price,
+        mode,
+        batch,
+        batch_price_given,
     })
+}
+
+/// `mode` and the `batch_*` keys of a provider table.
+fn batch_keys(
+    t: &toml::Table,
+    at: &SectionLocator<'_>,
+) -> Result<(Mode, BatchSettings, Option<Price>), ConfigError> {
+    let mode = match t.get("mode").map(|v| v.as_str()) {
+        None | Some(Some("sync")) => Mode::Sync,
+        Some(Some("batch")) => Mode::Batch,
+        Some(_) => return Err(at.error("mode", "must be \"sync\" or \"batch\"")),
+    };
+    let mut s = BatchSettings::default();
+    if let Some(v) = t.get("batch_poll_secs") {
+        s.poll = as_f64(v)
+            .and_then(|x| Duration::try_from_secs_f64(x).ok())
+            .filter(|d| !d.is_zero())
+            .ok_or_else(|| at.error("batch_poll_secs", "must be a positive number of seconds"))?;
+    }
+    let positive = |k: &str| -> Result<Option<usize>, ConfigError> {
+        t.get(k)
+            .map(|v| {
+                v.as_integer()
+                    .and_then(|i| usize::try_from(i).ok())
+                    .filter(|n| *n > 0)
+                    .ok_or_else(|| at.error(k, "must be a positive integer"))
+            })
+            .transpose()
+    };
+    if let Some(n) = positive("batch_max_requests")? {
+        s.max_requests = n;
+    }
+    if let Some(n) = positive("batch_max_bytes")? {
+        s.max_bytes = n;
+    }
+    s.requeue = match t.get("batch_requeue").map(|v| v.as_str()) {
+        None | Some(Some("batch")) => Requeue::Batch,
+        Some(Some("sync")) => Requeue::Sync,
+        Some(_) => return Err(at.error("batch_requeue", "must be \"batch\" or \"sync\"")),
+    };
+    if let Some(v) = t.get("batch_completion_window") {
+        s.completion_window = v
+            .as_str()
+            .map(str::to_string)
+            .ok_or_else(|| at.error("batch_completion_window", "must be a string (\"24h\")"))?;
+    }
+    let num = |k: &str| -> Result<Option<f64>, ConfigError> {
+        t.get(k)
+            .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
+            .transpose()
+    };
+    let price = match (num("batch_price_input")?, num("batch_price_output")?) {
+        (Some(i), Some(o)) => Some(Price {
+            input_per_mtok: i,
+            output_per_mtok: o,
+        }),
+        (None, None) => None,
+        _ => {
+            return Err(at.error(
+                "batch_price_input",
+                "give both `batch_price_input` and `batch_price_output` (USD per million tokens)",
+            ));
+        }
+    };
+    Ok((mode, s, price))
 }
 
 /// An endpoint must be an `http://` or `https://` URL with a host, checked
@@ -532,6 +625,14 @@ const KNOWN_KEYS: &[&str] = &[
     "retry_max_secs",
     "price_input",
     "price_output",
+    "mode",
+    "batch_poll_secs",
+    "batch_max_requests",
+    "batch_max_bytes",
+    "batch_requeue",
+    "batch_completion_window",
+    "batch_price_input",
+    "batch_price_output",
 ];
 
 fn as_f64(v: &toml::Value) -> Option<f64> {
@@ -778,6 +879,30 @@ price_output = 10.0
         )
         .unwrap();
         assert_eq!(c.providers["p"].params.extra.len(), 3);
+    }
+
+    #[test]
+    fn batch_mode_keys_are_read_checked_and_priced_at_half_by_default() {
+        let c = Config::parse(
+            &format!("{HEAD}mode = \"batch\"\nbatch_poll_secs = 0.5\nbatch_max_requests = 10\nbatch_requeue = \"sync\"\nprice_input = 2\nprice_output = 8\n"),
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        let p = &c.providers["p"];
+        assert_eq!(p.mode, Mode::Batch);
+        assert_eq!(p.batch.poll, Duration::from_millis(500));
+        assert_eq!(p.batch.max_requests, 10);
+        assert_eq!(p.batch.requeue, Requeue::Sync);
+        assert_eq!(p.batch_price().unwrap().output_per_mtok, 4.0);
+        assert!(p.params.extra.is_empty(), "batch keys are not sent");
+        assert_eq!(
+            err(&format!("{HEAD}mode = \"bulk\"\n")),
+            "x.toml:4: `providers.p.mode`: must be \"sync\" or \"batch\""
+        );
+        assert!(
+            err(&format!("{HEAD}batch_pol_secs = 1\n")).contains("did you mean `batch_poll_secs`")
+        );
+        assert!(err(&format!("{HEAD}batch_price_input = 1\n")).contains("give both"));
     }
 
     #[test]

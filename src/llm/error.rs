@@ -54,6 +54,14 @@ pub enum LlmError {
     ReplayNoKey { file: PathBuf },
     #[error("replay file {}: {message}", file.display())]
     ReplayFile { file: PathBuf, message: String },
+    #[error("provider `{provider}`: batch job {job}: {message}")]
+    Batch {
+        provider: String,
+        job: String,
+        message: String,
+    },
+    #[error("batch jobs file {}: {message}", file.display())]
+    BatchLedger { file: PathBuf, message: String },
     #[error("response cache {}: {message}; delete the file or run `eaiw cache clear`", file.display())]
     Cache { file: PathBuf, message: String },
 }

@@ -8,9 +8,13 @@
 //! behaviour by prompt content, and counters (requests, in flight, the most
 //! in flight at once) plus the recorded requests for assertions.
 //!
+//! The batch API endpoints (`/v1/files`, `/v1/batches`) are in
+//! [`super::mock_batch`], with their own knobs and counters.
+//!
 //! It runs on its own thread and runtime, so sync and async tests can use it
 //! alike; dropping it stops it.
 
+use super::mock_batch::{BatchCounters, BatchState};
 use serde_json::{Value, json};
 use std::collections::VecDeque;
 use std::net::SocketAddr;
@@ -97,6 +101,7 @@ struct State {
     in_flight: AtomicUsize,
     max_in_flight: AtomicUsize,
     recorded: Mutex<Vec<Recorded>>,
+    batch: BatchState,
 }
 
 /// A running loopback server.
@@ -182,6 +187,27 @@ impl MockServer {
     /// The most requests handled at once so far.
     pub fn max_in_flight(&self) -> usize {
         self.state.max_in_flight.load(Ordering::SeqCst)
+    }
+
+    /// Each batch job completes this long after its creation (default: at once).
+    pub fn set_batch_delay(&self, delay: Duration) {
+        self.state.batch.set_delay(delay);
+    }
+
+    /// The next batch job created expires (after the delay) with only its
+    /// first `answered` lines answered.
+    pub fn expire_next_batch(&self, answered: usize) {
+        self.state.batch.expire_next(answered);
+    }
+
+    /// The next batch job created fails validation with `message`.
+    pub fn fail_next_batch(&self, message: &str) {
+        self.state.batch.fail_next(message);
+    }
+
+    /// What the batch endpoints saw so far.
+    pub fn batch_counters(&self) -> BatchCounters {
+        self.state.batch.counters()
     }
 
     /// Every request received (answered or not), in arrival order.
@@ -286,9 +312,9 @@ async fn read_request(stream: &mut TcpStream, buf: &mut Vec<u8>) -> Option<Recor
     })
 }
 
-fn pick(state: &State, req: &Recorded) -> Behavior {
-    let last = req
-        .json()
+/// The behaviour a `when_prompt_contains` rule gives a chat body, if any.
+pub(crate) fn rule_for(rules: &Mutex<Vec<(String, Behavior)>>, body: &Value) -> Option<Behavior> {
+    let last = body
         .pointer("/messages")
         .and_then(Value::as_array)
         .and_then(|m| m.last())
@@ -296,14 +322,17 @@ fn pick(state: &State, req: &Recorded) -> Behavior {
         .and_then(Value::as_str)
         .map(str::to_string)
         .unwrap_or_default();
-    let rules = state.rules.lock().expect("rules lock");
-    if let Some((_, b)) = rules
+    let rules = rules.lock().expect("rules lock");
+    rules
         .iter()
         .find(|(needle, _)| last.contains(needle.as_str()))
-    {
-        return b.clone();
+        .map(|(_, b)| b.clone())
+}
+
+fn pick(state: &State, req: &Recorded) -> Behavior {
+    if let Some(b) = rule_for(&state.rules, &req.json()) {
+        return b;
     }
-    drop(rules);
     state
         .script
         .lock()
@@ -314,6 +343,9 @@ fn pick(state: &State, req: &Recorded) -> Behavior {
 
 /// Answers one request; false when the connection must close.
 async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool {
+    if let Some((status, body)) = state.batch.respond(req, &state.rules) {
+        return write(stream, status, &body, None).await;
+    }
     if req.method != "POST" || req.path.trim_end_matches('/') != "/v1/chat/completions" {
         let body = r#"{"error":{"message":"not found"}}"#;
         return write(stream, 404, body, None).await;
@@ -380,7 +412,7 @@ async fn write(stream: &mut TcpStream, status: u16, body: &str, retry_after: Opt
 }
 
 /// The echo completion for a request body.
-fn echo(req: &Value) -> String {
+pub(crate) fn echo(req: &Value) -> String {
     let messages = req
         .get("messages")
         .and_then(Value::as_array)

@@ -1,18 +1,20 @@
 //! Model providers: the [`Provider`] trait, the OpenAI-compatible client
 //! ([`OpenAiCompatible`]) with its limiter, retries and timeouts, the response
 //! [`Cache`], the [`Replay`] provider for outputs files, usage and cost
-//! accounting, provider config, and the batch executor the run module and the
-//! TUI drive. It knows nothing of EAI.
+//! accounting, provider config, the batch executor the run module and the
+//! TUI drive, and the providers' batch APIs ([`batch_api`]). It knows nothing of EAI.
 //!
 //! [`mock_server`] is the loopback test server used by the tests and benches.
 
 pub mod batch;
+pub mod batch_api;
 pub mod cache;
 pub mod cached;
 pub mod config;
 pub mod config_keys;
 pub mod error;
 pub mod limiter;
+pub mod mock_batch;
 pub mod mock_server;
 pub mod openai;
 pub mod provider;

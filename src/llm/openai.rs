@@ -290,17 +290,7 @@ impl OpenAiCompatible {
     }
 
     fn http_failure(&self, status: u16, headers: &HeaderMap, text: &str, attempts: u32) -> Attempt {
-        let message = serde_json::from_str::<Value>(text)
-            .ok()
-            .and_then(|v| {
-                v.pointer("/error/message")
-                    .or_else(|| v.get("message"))
-                    .or_else(|| v.get("error"))
-                    .and_then(Value::as_str)
-                    .map(str::to_string)
-            })
-            .unwrap_or_else(|| excerpt(text));
-        let mut message = self.redact(&message);
+        let mut message = self.redact(&status_message(text));
         if status == 401 || status == 403 {
             message.push_str(&format!(
                 " (check the key in {})",
@@ -356,17 +346,33 @@ impl Provider for OpenAiCompatible {
     }
 }
 
+/// The message of an error body (`error.message`, `message` or `error`),
+/// else its first 300 characters: what a failure record says, for a
+/// synchronous call and for a batch result line alike.
+pub(crate) fn status_message(text: &str) -> String {
+    serde_json::from_str::<Value>(text)
+        .ok()
+        .and_then(|v| {
+            v.pointer("/error/message")
+                .or_else(|| v.get("message"))
+                .or_else(|| v.get("error"))
+                .and_then(Value::as_str)
+                .map(str::to_string)
+        })
+        .unwrap_or_else(|| excerpt(text))
+}
+
 /// Makes ring the process's rustls provider (reqwest is built without one).
 /// rustls 0.23.48 deprecates ring's provider for lacking post-quantum key
 /// exchange; we accept that to keep the long aws-lc C build out of the tree.
 #[allow(deprecated)]
-fn install_crypto_provider() {
+pub(crate) fn install_crypto_provider() {
     // An error means a provider is already installed, which is all we need.
     let _ = rustls::crypto::ring::default_provider().install_default();
 }
 
 /// Whether `base_url` names this machine (localhost, 127.0.0.0/8, ::1).
-fn is_loopback(base_url: &str) -> bool {
+pub(crate) fn is_loopback(base_url: &str) -> bool {
     let Some(host) = reqwest::Url::parse(base_url)
         .ok()
         .and_then(|u| u.host_str().map(|h| h.trim_matches(['[', ']']).to_string()))
@@ -409,7 +415,7 @@ fn error_chain(e: &reqwest::Error) -> String {
 }
 
 /// The first 300 characters of a body, for error messages.
-fn excerpt(text: &str) -> String {
+pub(crate) fn excerpt(text: &str) -> String {
     let t: String = text.chars().take(300).collect();
     if t.len() < text.len() {
         format!("{t}…")

@@ -19,6 +19,7 @@ pub use error::RunError;
 pub use plan::{PlannedItem, RenderFailure, RunPlan};
 
 use crate::data::EaiData;
+use crate::llm::batch_api::{BatchApiRun, JobsProgress};
 use crate::llm::{BatchEvent, CacheMode, Provider, RetryNotice, RunUsage, run_batch};
 use crate::pddl::fast_downward::FastDownward;
 use crate::session::meta::cache_mode_name;
@@ -46,6 +47,8 @@ pub struct Progress {
     /// Tokens, cost, attempts and latency of the finished requests.
     pub usage: RunUsage,
     pub elapsed: Duration,
+    /// The provider batch jobs as last polled (a batch API run).
+    pub jobs: Option<JobsProgress>,
 }
 
 /// What a finished run reports.
@@ -97,6 +100,9 @@ pub struct RunOptions {
     pub excluded: BTreeSet<String>,
     /// The cache mode the provider was connected with, recorded in the session.
     pub cache_mode: Option<CacheMode>,
+    /// When set, the requests go through the provider's batch API (jobs
+    /// polled until they end) instead of one call each through the provider.
+    pub batch_api: Option<Arc<BatchApiRun>>,
 }
 
 /// A started run: its events, and the way to stop it.
@@ -175,10 +181,11 @@ async fn drive(
     data: Arc<EaiData>,
     plan: RunPlan,
     provider: Arc<dyn Provider>,
-    options: RunOptions,
+    mut options: RunOptions,
     tx: UnboundedSender<RunEvent>,
     cancel: CancellationToken,
 ) -> RunSummary {
+    let batch_api = options.batch_api.take();
     let started = Instant::now();
     let progress = Arc::new(Mutex::new(Progress {
         total: plan.len(),
@@ -206,7 +213,10 @@ async fn drive(
     let items: Vec<PlannedItem> = plan.items;
     let requests = items.iter().map(|i| i.request.clone()).collect();
     let (btx, mut brx) = unbounded_channel();
-    let batch = tokio::spawn(run_batch(provider, requests, cancel.clone(), Some(btx)));
+    let batch = match batch_api {
+        Some(api) => tokio::spawn(api.run(requests, cancel.clone(), Some(btx))),
+        None => tokio::spawn(run_batch(provider, requests, cancel.clone(), Some(btx))),
+    };
     let mut started_ms = vec![None; items.len()];
     let snapshot = |p: &Mutex<Progress>| {
         let mut p = p.lock().expect("progress lock");
@@ -225,6 +235,10 @@ async fn drive(
                     identifier: items[index].identifier.clone(),
                     notice,
                 });
+            }
+            BatchEvent::Jobs(jobs) => {
+                progress.lock().expect("progress lock").jobs = Some(jobs);
+                let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
             }
             BatchEvent::Finished { index, result } => {
                 {

@@ -888,6 +888,7 @@ impl App {
             cache_mode: mode,
             planner,
             excluded: self.excluded(),
+            batch_api: None,
         };
         let running = runner::start(
             self.runtime.as_ref().expect("started above"),

@@ -91,8 +91,15 @@ pub fn line(what: &str, planned: usize, p: &run::Progress) -> String {
     } else {
         format!("${:.4}", u.cost_usd)
     };
+    let jobs = match &p.jobs {
+        Some(j) if j.pending > 0 => format!(
+            " · {} batch job(s) {} {}/{}",
+            j.pending, j.statuses, j.completed, j.total
+        ),
+        _ => String::new(),
+    };
     format!(
-        "{what}: done {}/{} · in flight {} · failed {} · cached {} · {} tokens · {cost} · {:.1} s",
+        "{what}: done {}/{} · in flight {} · failed {} · cached {} · {} tokens · {cost} · {:.1} s{jobs}",
         p.done,
         planned.max(p.total),
         p.in_flight,
