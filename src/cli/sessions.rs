@@ -7,6 +7,7 @@
 use super::runner::{installed_planner, record_line};
 use super::{Failure, SessionsCommand, StoreArgs};
 use crate::data::{EaiData, Pair};
+use crate::llm::batch_api::Ledger;
 use crate::session::ablation::Ablation;
 use crate::session::compare::{compare, headline};
 use crate::session::summary::refresh;
@@ -242,12 +243,30 @@ fn list(
 fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(), Failure> {
     let session = load_fresh(store, &[name.to_string()])?.remove(0);
     let flags = store.flags(session.meta.pair())?;
+    let ledger = Ledger::load(&Ledger::path(&store.session_dir(name)))
+        .map_err(|e| Failure::input(e.to_string()))?;
     if json {
+        let jobs: Vec<serde_json::Value> = ledger
+            .jobs
+            .iter()
+            .map(|j| {
+                serde_json::json!({
+                    "batch_id": j.batch_id,
+                    "input_file_id": j.input_file_id,
+                    "status": j.status,
+                    "pending": j.pending(),
+                    "counts": j.counts,
+                    "lines": j.lines.len(),
+                    "polled_ms": j.polled_ms,
+                })
+            })
+            .collect();
         let v = serde_json::json!({
             "meta": session.meta,
             "instances": session.latest(),
             "flags": flags.flags,
             "truncated_line": session.truncated_line,
+            "batch_jobs": jobs,
         });
         serde_json::to_writer_pretty(&mut *out, &v)?;
         writeln!(out)?;
@@ -322,6 +341,7 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
         None if session.records.is_empty() => writeln!(out, "no records yet")?,
         None => {}
     }
+    batch_jobs_text(&ledger, out)?;
     if let Some(l) = session.truncated_line {
         writeln!(
             out,
@@ -337,6 +357,35 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
             )
         });
         writeln!(out, "  {}{flag}", record_line(r))?;
+    }
+    Ok(())
+}
+
+/// The session's provider batch jobs, pending ones marked, with the status
+/// and counts of their last poll.
+fn batch_jobs_text(ledger: &Ledger, out: &mut impl Write) -> Result<(), Failure> {
+    if ledger.jobs.is_empty() {
+        return Ok(());
+    }
+    let pending = ledger.jobs.iter().filter(|j| j.pending()).count();
+    writeln!(
+        out,
+        "batch jobs: {} ({pending} pending at the provider as last polled; a rerun of the batch resumes polling them)",
+        ledger.jobs.len()
+    )?;
+    for j in &ledger.jobs {
+        writeln!(
+            out,
+            "  {}  {}  {} lines: {} done, {} failed{}{}",
+            j.batch_id.as_deref().unwrap_or("(creation unconfirmed)"),
+            j.status.as_deref().unwrap_or("submitted"),
+            j.lines.len(),
+            j.counts.completed,
+            j.counts.failed,
+            j.polled_ms
+                .map_or(String::new(), |t| format!(", polled {} UTC", format_utc(t))),
+            if j.pending() { "  [pending]" } else { "" }
+        )?;
     }
     Ok(())
 }

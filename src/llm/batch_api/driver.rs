@@ -260,7 +260,12 @@ impl<'a> Run<'a> {
             .map(|&i| ((self.ids[i].clone(), self.keys[i].clone()), i))
             .collect();
         for (j, job) in self.ledger.jobs.iter().enumerate() {
-            for l in &job.lines {
+            let errored: HashSet<&str> = job.errored.iter().map(String::as_str).collect();
+            for l in job
+                .lines
+                .iter()
+                .filter(|l| !errored.contains(l.custom_id.as_str()))
+            {
                 if let Some(&i) = wanted.get(&(l.custom_id.clone(), l.key.clone())) {
                     self.owner.insert(i, j);
                 }
@@ -393,6 +398,7 @@ impl<'a> Run<'a> {
                 status: None,
                 counts: Default::default(),
                 polled_ms: None,
+                errored: Vec::new(),
             });
             let j = self.ledger.jobs.len() - 1;
             if let Err(e) = self.save() {
@@ -473,8 +479,21 @@ impl<'a> Run<'a> {
 
     fn fail_job(&mut self, j: usize, e: LlmError) {
         for i in self.owned(j) {
-            self.finish(i, Err(e.clone()));
+            self.fail_line(j, i, e.clone());
         }
+        self.save_errored();
+    }
+
+    /// Ends request `i` of job `j` with `e`, noted in the ledger so a rerun
+    /// asks again rather than collecting the error again.
+    fn fail_line(&mut self, j: usize, i: usize, e: LlmError) {
+        self.ledger.jobs[j].errored.push(self.ids[i].clone());
+        self.finish(i, Err(e));
+    }
+
+    fn save_errored(&self) {
+        // At worst a rerun reads the same error from the job again.
+        let _ = self.save();
     }
 
     async fn poll(&mut self, j: usize) -> Polled {
@@ -552,7 +571,7 @@ impl<'a> Run<'a> {
                     }
                     self.finish(i, Ok(*reply));
                 }
-                LineOutcome::Error(e) => self.finish(i, Err(e)),
+                LineOutcome::Error(e) => self.fail_line(j, i, e),
                 LineOutcome::Again(why) => {
                     self.requeued[i] += 1;
                     if self.requeued[i] > self.config().retry.max_retries {
@@ -564,13 +583,14 @@ impl<'a> Run<'a> {
                                 self.requeued[i]
                             ),
                         };
-                        self.finish(i, Err(e));
+                        self.fail_line(j, i, e);
                     } else {
                         again.push(i);
                     }
                 }
             }
         }
+        self.save_errored();
         Polled::Ended(again)
     }
 

@@ -34,6 +34,10 @@ pub struct LedgerJob {
     #[serde(default)]
     pub counts: JobCounts,
     pub polled_ms: Option<u64>,
+    /// Lines this job ended with an error (a per-line error, a failed job):
+    /// a rerun asks for them again instead of collecting the error again.
+    #[serde(default)]
+    pub errored: Vec<String>,
 }
 
 impl LedgerJob {
@@ -124,6 +128,7 @@ mod tests {
                     failed: 0,
                 },
                 polled_ms: Some(6),
+                errored: vec![],
             }],
         };
         ledger.save(&file).unwrap();
