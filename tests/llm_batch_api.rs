@@ -441,3 +441,39 @@ fn per_line_errors_and_a_failed_job_give_the_failure_records_of_a_synchronous_ru
     assert_eq!(server.batch_counters().jobs_created, jobs + 1);
     assert_eq!(replies_per_id(&work.records("f")), vec![1; 3]);
 }
+
+#[test]
+fn a_job_whose_creation_reply_was_lost_is_found_by_its_input_file_not_created_again() {
+    use eaiw::llm::batch_api::{BatchApiRun, Ledger, Mode};
+    use eaiw::llm::{CacheMode, ChatRequest, ProviderConfig};
+    use std::sync::Arc;
+    let server = MockServer::start();
+    let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock-model", None);
+    config.mode = Mode::Batch;
+    config.batch.poll = Duration::from_millis(20);
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let requests: Vec<ChatRequest> = (0..5)
+        .map(|i| ChatRequest::user(format!("prompt {i}")).with_key(format!("id{i}")))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let file = Ledger::path(dir.path());
+    let run = |requests: Vec<ChatRequest>| {
+        let api =
+            Arc::new(BatchApiRun::new(config.clone(), None, CacheMode::Off, file.clone()).unwrap());
+        rt.block_on(api.run(requests, tokio_util::sync::CancellationToken::new(), None))
+    };
+    assert_eq!(run(requests.clone()).usage.succeeded, 5);
+    // As if the process died between the creation and recording its id,
+    // before any reply was saved.
+    let mut ledger = Ledger::load(&file).unwrap();
+    ledger.jobs[0].batch_id = None;
+    ledger.save(&file).unwrap();
+    let again = run(requests);
+    assert_eq!(again.usage.succeeded, 5, "collected from the job found");
+    let c = server.batch_counters();
+    assert_eq!((c.jobs_created, c.lists), (1, 1), "looked up, not created");
+    assert_eq!(
+        Ledger::load(&file).unwrap().jobs[0].batch_id.as_deref(),
+        Some("batch_mock2")
+    );
+}

@@ -51,8 +51,17 @@ struct Job {
     delay: Duration,
     ending: Ending,
     cancelled: bool,
-    /// Set once the job ended: (status, output file, error file, done, failed, ended_at).
-    ended: Option<(String, Option<String>, Option<String>, u64, u64, u64)>,
+    ended: Option<Ended>,
+}
+
+/// How a job ended.
+struct Ended {
+    status: String,
+    output: Option<String>,
+    error: Option<String>,
+    done: u64,
+    failed: u64,
+    at: u64,
 }
 
 #[derive(Default)]
@@ -171,7 +180,7 @@ impl BatchState {
             }
             ("GET", ["batches"]) => {
                 s.counters.lists += 1;
-                let data: Vec<Value> = s.jobs.iter().rev().map(|j| describe(j)).collect();
+                let data: Vec<Value> = s.jobs.iter().rev().map(describe).collect();
                 (
                     200,
                     json!({"object": "list", "data": data, "has_more": false}).to_string(),
@@ -240,7 +249,14 @@ fn settle(
     let (status, answered) = if job.cancelled {
         ("cancelled", 0)
     } else if let Ending::Fail(_) = job.ending {
-        job.ended = Some(("failed".into(), None, None, 0, 0, unix_now()));
+        job.ended = Some(Ended {
+            status: "failed".into(),
+            output: None,
+            error: None,
+            done: 0,
+            failed: 0,
+            at: unix_now(),
+        });
         return;
     } else if job.created.elapsed() < job.delay {
         return;
@@ -304,14 +320,28 @@ fn settle(
     };
     let output = file(out);
     let error = file(err);
-    job.ended = Some((status.into(), output, error, done, failed, unix_now()));
+    job.ended = Some(Ended {
+        status: status.into(),
+        output,
+        error,
+        done,
+        failed,
+        at: unix_now(),
+    });
 }
 
 /// The job as `GET /v1/batches/{id}` describes it.
 fn describe(job: &Job) -> Value {
     let total = job.lines.len() as u64;
     let (status, output, error, done, failed, ended_at) = match &job.ended {
-        Some((s, o, e, d, f, at)) => (s.clone(), o.clone(), e.clone(), *d, *f, Some(*at)),
+        Some(e) => (
+            e.status.clone(),
+            e.output.clone(),
+            e.error.clone(),
+            e.done,
+            e.failed,
+            Some(e.at),
+        ),
         None if job.cancelled => ("cancelling".into(), None, None, 0, 0, None),
         None => {
             // Progress in proportion to the time gone, as a provider reports it.

@@ -352,8 +352,8 @@ impl<'a> Run<'a> {
             })
             .collect();
         let s = &self.api.settings;
-        let (files, too_big) = split(lines, s.max_requests, s.max_bytes);
-        for (i, len) in too_big {
+        let split = split(lines, s.max_requests, s.max_bytes);
+        for (i, len) in split.too_big {
             let e = LlmError::Batch {
                 provider: self.provider(),
                 job: "-".into(),
@@ -364,7 +364,7 @@ impl<'a> Run<'a> {
             };
             self.finish(i, Err(e));
         }
-        for file in files {
+        for file in split.files {
             if cancel.is_cancelled() {
                 return;
             }

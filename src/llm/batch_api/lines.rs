@@ -18,14 +18,18 @@ pub fn request_line(custom_id: &str, body: &Value) -> String {
     .to_string()
 }
 
+/// Request lines (each with its request index) cut into input files.
+#[derive(Debug, Default)]
+pub struct Split {
+    pub files: Vec<Vec<(usize, String)>>,
+    /// Lines longer than a whole file may be: index and length.
+    pub too_big: Vec<(usize, usize)>,
+}
+
 /// Splits `lines` (each an index and its request line) into input files of
 /// at most `max_requests` lines and `max_bytes` bytes (newlines counted), in
-/// order. A line longer than `max_bytes` alone is returned in the second list.
-pub fn split(
-    lines: Vec<(usize, String)>,
-    max_requests: usize,
-    max_bytes: usize,
-) -> (Vec<Vec<(usize, String)>>, Vec<(usize, usize)>) {
+/// order.
+pub fn split(lines: Vec<(usize, String)>, max_requests: usize, max_bytes: usize) -> Split {
     let mut files: Vec<Vec<(usize, String)>> = Vec::new();
     let mut too_big = Vec::new();
     let mut bytes = 0;
@@ -45,7 +49,7 @@ pub fn split(
         bytes += len;
         files.last_mut().expect("a file was pushed").push((i, line));
     }
-    (files, too_big)
+    Split { files, too_big }
 }
 
 /// What the provider answered for one line.
@@ -99,13 +103,16 @@ mod tests {
     #[test]
     fn files_respect_both_limits_and_an_oversized_line_is_set_apart() {
         let lines: Vec<(usize, String)> = (0..7).map(|i| (i, "x".repeat(9))).collect();
-        let (files, big) = split(lines.clone(), 3, 1000);
-        assert_eq!(files.iter().map(Vec::len).collect::<Vec<_>>(), [3, 3, 1]);
-        assert!(big.is_empty());
-        let (files, _) = split(lines, 100, 25);
-        assert_eq!(files.iter().map(Vec::len).collect::<Vec<_>>(), [2, 2, 2, 1]);
-        let (files, big) = split(vec![(0, "a".into()), (1, "b".repeat(30))], 10, 20);
-        assert_eq!((files.len(), big), (1, vec![(1, 31)]));
+        let s = split(lines.clone(), 3, 1000);
+        assert_eq!(s.files.iter().map(Vec::len).collect::<Vec<_>>(), [3, 3, 1]);
+        assert!(s.too_big.is_empty());
+        let s = split(lines, 100, 25);
+        assert_eq!(
+            s.files.iter().map(Vec::len).collect::<Vec<_>>(),
+            [2, 2, 2, 1]
+        );
+        let s = split(vec![(0, "a".into()), (1, "b".repeat(30))], 10, 20);
+        assert_eq!((s.files.len(), s.too_big), (1, vec![(1, 31)]));
     }
 
     #[test]
