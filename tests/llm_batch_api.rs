@@ -203,11 +203,12 @@ fn all_342_instances_through_batch_jobs_give_the_synchronous_outputs_file() {
     let sync_chat = chat_requests(&server);
     assert_eq!(sync_chat, 342);
 
-    work.ok(&[
+    let said = work.ok(&[
         batch("bulk", "", "out-batch", "b").as_slice(),
         &["--no-cache"],
     ]
     .concat());
+    assert!(said.contains("at the batch price"), "{said}");
     assert_eq!(chat_requests(&server), sync_chat, "no synchronous call");
     let c = server.batch_counters();
     assert_eq!(
@@ -286,6 +287,44 @@ fn kill_9_after_the_job_exists_then_a_rerun_creates_no_second_job_and_loses_noth
     assert_eq!(
         work.outputs_text("out").matches("\"identifier\"").count(),
         n
+    );
+}
+
+#[test]
+fn cancelled_jobs_end_with_their_lines_asked_again_on_rerun() {
+    let n = 12;
+    let ids = ids(n);
+    let server = MockServer::start();
+    server.set_batch_delay(Duration::from_secs(30));
+    let work = Work::new(&server);
+    let args = [batch("bulk", &ids, "out", "c").as_slice(), &["--no-cache"]].concat();
+    let mut child = work
+        .cmd(&args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for("the job id in the ledger", || work.created_jobs("c") == 1);
+    child.kill().unwrap(); // SIGKILL; the session lock's holder is gone
+    child.wait().unwrap();
+    let said = work.ok(&["sessions", "cancel-jobs", "c"]);
+    assert!(
+        said.contains(": cancelling") && said.contains("1 job(s)"),
+        "{said}"
+    );
+    assert_eq!(server.batch_counters().cancels, 1);
+    server.set_batch_delay(Duration::ZERO);
+    work.ok(&args);
+    let c = server.batch_counters();
+    assert_eq!(
+        c.lines_per_job,
+        [12, 12],
+        "the cancelled lines in a new job"
+    );
+    assert_eq!(replies_per_id(&work.records("c")), vec![1; n]);
+    assert!(
+        work.ok(&["sessions", "show", "c"]).contains("cancelled"),
+        "the ledger keeps the cancelled job"
     );
 }
 

@@ -346,6 +346,12 @@ pub enum SessionsCommand {
         #[command(flatten)]
         store: StoreArgs,
     },
+    /// Cancel the session's pending provider batch jobs (a rerun asks again for what they did not answer)
+    CancelJobs {
+        name: String,
+        #[command(flatten)]
+        store: StoreArgs,
+    },
     /// Metric deltas, fixed and broken instances, and the exact McNemar test
     Compare {
         a: String,

@@ -504,7 +504,7 @@ impl super::StoreArgs {
 pub fn summary_lines(s: &RunSummary) -> Vec<String> {
     let p = &s.progress;
     let mut out = vec![format!(
-        "{} done ({} failed, {} cached), {} succeeded; tokens {} in / {} out ({} reasoning); cost ${:.4}{}; {:.1}s{}",
+        "{} done ({} failed, {} cached), {} succeeded; tokens {} in / {} out ({} reasoning); cost ${:.4}{}{}; {:.1}s{}",
         p.done,
         p.failed,
         p.cached,
@@ -513,6 +513,11 @@ pub fn summary_lines(s: &RunSummary) -> Vec<String> {
         p.usage.completion_tokens,
         p.usage.reasoning_tokens,
         p.usage.cost_usd,
+        if p.jobs.is_some() {
+            " at the batch price"
+        } else {
+            ""
+        },
         if p.usage.unpriced > 0 {
             format!(" (+{} unpriced)", p.usage.unpriced)
         } else {

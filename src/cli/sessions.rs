@@ -31,6 +31,7 @@ pub fn run(cmd: &SessionsCommand, out: &mut impl Write) -> Result<(), Failure> {
             list(&store.store(), pair, sort.as_deref(), *asc, *json, out)
         }
         SessionsCommand::Show { name, json, store } => show(&store.store(), name, *json, out),
+        SessionsCommand::CancelJobs { name, store } => cancel_jobs(&store.store(), name, out),
         SessionsCommand::Compare { a, b, json, store } => {
             compare_cmd(&store.store(), a, b, *json, out)
         }
@@ -358,6 +359,50 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
         });
         writeln!(out, "  {}{flag}", record_line(r))?;
     }
+    Ok(())
+}
+
+/// Asks the provider to cancel each pending job of session `name` (with
+/// the provider the session ran on) and records the answer in the ledger.
+/// Refused while a writer holds the session: it polls the same ledger.
+fn cancel_jobs(store: &Store, name: &str, out: &mut impl Write) -> Result<(), Failure> {
+    let session = store.load(name)?;
+    if store.held(name) {
+        return Err(Failure::input(format!(
+            "session {name} is being run; stop that run first (Ctrl-C leaves its jobs running), then cancel"
+        )));
+    }
+    let provider = session.meta.provider.as_ref().ok_or_else(|| {
+        Failure::input(format!("session {name} is an import: it has no batch jobs"))
+    })?;
+    let file = Ledger::path(&store.session_dir(name));
+    let mut ledger = Ledger::load(&file).map_err(|e| Failure::input(e.to_string()))?;
+    let client = crate::llm::batch_api::BatchClient::new(&provider.to_config())
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Failure::other(format!("starting the async runtime: {e}")))?;
+    let mut cancelled = 0;
+    for j in 0..ledger.jobs.len() {
+        let job = &ledger.jobs[j];
+        let Some(id) = job.batch_id.clone().filter(|_| job.pending()) else {
+            continue;
+        };
+        let answer = rt
+            .block_on(client.cancel(&id))
+            .map_err(|e| Failure::other(e.to_string()))?;
+        ledger.jobs[j].update(&answer, now_ms());
+        ledger
+            .save(&file)
+            .map_err(|e| Failure::other(e.to_string()))?;
+        writeln!(out, "{id}: {}", answer.status)?;
+        cancelled += 1;
+    }
+    writeln!(
+        out,
+        "{cancelled} job(s) asked to cancel; rerun the batch to collect what they answered and ask again for the rest"
+    )?;
     Ok(())
 }
 

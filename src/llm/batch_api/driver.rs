@@ -527,6 +527,9 @@ impl<'a> Run<'a> {
 
     async fn collect(&mut self, j: usize, p: &ProviderJob) -> Polled {
         let owned = self.owned(j);
+        if owned.is_empty() {
+            return Polled::Ended(Vec::new());
+        }
         if p.status == "failed" {
             let e = LlmError::Batch {
                 provider: self.provider(),
