@@ -15,6 +15,7 @@
 //! alike; dropping it stops it.
 
 use super::mock_batch::{BatchCounters, BatchState};
+use super::mock_chaos::{Chaos, ChaosState, FaultCounts};
 use serde_json::{Value, json};
 use std::collections::VecDeque;
 use std::net::SocketAddr;
@@ -46,6 +47,8 @@ pub enum Behavior {
     Truncated,
     /// Status 200 with a body that is not JSON.
     Malformed,
+    /// Closes the connection without answering.
+    Dropped,
 }
 
 impl Behavior {
@@ -102,6 +105,7 @@ struct State {
     max_in_flight: AtomicUsize,
     recorded: Mutex<Vec<Recorded>>,
     batch: BatchState,
+    chaos: Mutex<Option<Arc<ChaosState>>>,
 }
 
 /// A running loopback server.
@@ -172,6 +176,18 @@ impl MockServer {
             .lock()
             .expect("rules lock")
             .push((needle.to_string(), behavior));
+    }
+
+    /// Requests that no rule or script decides draw their behaviour from
+    /// `chaos` (instead of [`Behavior::Echo`]).
+    pub fn set_chaos(&self, chaos: Chaos) {
+        *self.state.chaos.lock().expect("chaos lock") = Some(Arc::new(ChaosState::new(chaos)));
+    }
+
+    /// What the chaos mix handed out so far (all zero without one).
+    pub fn fault_counts(&self) -> FaultCounts {
+        let chaos = self.state.chaos.lock().expect("chaos lock").clone();
+        chaos.map(|c| c.counts()).unwrap_or_default()
     }
 
     /// Requests received so far.
@@ -333,12 +349,11 @@ fn pick(state: &State, req: &Recorded) -> Behavior {
     if let Some(b) = rule_for(&state.rules, &req.json()) {
         return b;
     }
-    state
-        .script
-        .lock()
-        .expect("script lock")
-        .pop_front()
-        .unwrap_or(Behavior::Echo)
+    let scripted = state.script.lock().expect("script lock").pop_front();
+    scripted.unwrap_or_else(|| {
+        let chaos = state.chaos.lock().expect("chaos lock").clone();
+        chaos.map_or(Behavior::Echo, |c| c.draw())
+    })
 }
 
 /// Answers one request; false when the connection must close.
@@ -381,6 +396,10 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
             );
             let _ = stream.write_all(head.as_bytes()).await;
             let _ = stream.write_all(&body.as_bytes()[..body.len() / 2]).await;
+            let _ = stream.shutdown().await;
+            false
+        }
+        Behavior::Dropped => {
             let _ = stream.shutdown().await;
             false
         }

@@ -15,6 +15,7 @@ pub mod config_keys;
 pub mod error;
 pub mod limiter;
 pub mod mock_batch;
+pub mod mock_chaos;
 pub mod mock_server;
 pub mod openai;
 pub mod provider;
