@@ -392,11 +392,8 @@ fn per_line_errors_and_a_failed_job_give_the_failure_records_of_a_synchronous_ru
         &["--no-cache"],
     ]
     .concat());
-    let prompts: Vec<String> = work
-        .records("probe")
-        .into_iter()
-        .map(|(_, r)| r.unwrap())
-        .collect();
+    let probe = work.records("probe");
+    let prompts: Vec<String> = probe.iter().map(|(_, r)| r.clone().unwrap()).collect();
     let needle = prompts[0]
         .lines()
         .find(|l| l.len() > 20 && prompts[1..].iter().all(|p| !p.contains(l)))
@@ -449,8 +446,13 @@ fn per_line_errors_and_a_failed_job_give_the_failure_records_of_a_synchronous_ru
 
     // A job the provider fails: every line fails naming the job; a rerun
     // asks again in a new job.
-    // (Instances 2 to 4: the 400 rule holds for the first.)
-    let ids = ids.split(',').skip(1).take(3).collect::<Vec<_>>().join(",");
+    // (Three instances the 400 rule leaves alone.)
+    let ids = ids
+        .split(',')
+        .filter(|id| *id != probe[0].0)
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(",");
     server.fail_next_batch("model not found");
     let failed = work
         .cmd(
