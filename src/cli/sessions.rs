@@ -7,6 +7,7 @@
 use super::runner::{installed_planner, record_line};
 use super::{Failure, SessionsCommand, StoreArgs};
 use crate::data::{EaiData, Pair};
+use crate::llm::batch_api::Ledger;
 use crate::session::ablation::Ablation;
 use crate::session::compare::{compare, headline};
 use crate::session::summary::refresh;
@@ -30,6 +31,7 @@ pub fn run(cmd: &SessionsCommand, out: &mut impl Write) -> Result<(), Failure> {
             list(&store.store(), pair, sort.as_deref(), *asc, *json, out)
         }
         SessionsCommand::Show { name, json, store } => show(&store.store(), name, *json, out),
+        SessionsCommand::CancelJobs { name, store } => cancel_jobs(&store.store(), name, out),
         SessionsCommand::Compare { a, b, json, store } => {
             compare_cmd(&store.store(), a, b, *json, out)
         }
@@ -242,12 +244,30 @@ fn list(
 fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(), Failure> {
     let session = load_fresh(store, &[name.to_string()])?.remove(0);
     let flags = store.flags(session.meta.pair())?;
+    let ledger = Ledger::load(&Ledger::path(&store.session_dir(name)))
+        .map_err(|e| Failure::input(e.to_string()))?;
     if json {
+        let jobs: Vec<serde_json::Value> = ledger
+            .jobs
+            .iter()
+            .map(|j| {
+                serde_json::json!({
+                    "batch_id": j.batch_id,
+                    "input_file_id": j.input_file_id,
+                    "status": j.status,
+                    "pending": j.pending(),
+                    "counts": j.counts,
+                    "lines": j.lines.len(),
+                    "polled_ms": j.polled_ms,
+                })
+            })
+            .collect();
         let v = serde_json::json!({
             "meta": session.meta,
             "instances": session.latest(),
             "flags": flags.flags,
             "truncated_line": session.truncated_line,
+            "batch_jobs": jobs,
         });
         serde_json::to_writer_pretty(&mut *out, &v)?;
         writeln!(out)?;
@@ -322,6 +342,7 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
         None if session.records.is_empty() => writeln!(out, "no records yet")?,
         None => {}
     }
+    batch_jobs_text(&ledger, out)?;
     if let Some(l) = session.truncated_line {
         writeln!(
             out,
@@ -337,6 +358,79 @@ fn show(store: &Store, name: &str, json: bool, out: &mut impl Write) -> Result<(
             )
         });
         writeln!(out, "  {}{flag}", record_line(r))?;
+    }
+    Ok(())
+}
+
+/// Asks the provider to cancel each pending job of session `name` (with
+/// the provider the session ran on) and records the answer in the ledger.
+/// Refused while a writer holds the session: it polls the same ledger.
+fn cancel_jobs(store: &Store, name: &str, out: &mut impl Write) -> Result<(), Failure> {
+    let session = store.load(name)?;
+    if store.held(name) {
+        return Err(Failure::input(format!(
+            "session {name} is being run; stop that run first (Ctrl-C leaves its jobs running), then cancel"
+        )));
+    }
+    let provider = session.meta.provider.as_ref().ok_or_else(|| {
+        Failure::input(format!("session {name} is an import: it has no batch jobs"))
+    })?;
+    let file = Ledger::path(&store.session_dir(name));
+    let mut ledger = Ledger::load(&file).map_err(|e| Failure::input(e.to_string()))?;
+    let client = crate::llm::batch_api::BatchClient::new(&provider.to_config())
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Failure::other(format!("starting the async runtime: {e}")))?;
+    let mut cancelled = 0;
+    for j in 0..ledger.jobs.len() {
+        let job = &ledger.jobs[j];
+        let Some(id) = job.batch_id.clone().filter(|_| job.pending()) else {
+            continue;
+        };
+        let answer = rt
+            .block_on(client.cancel(&id))
+            .map_err(|e| Failure::other(e.to_string()))?;
+        ledger.jobs[j].update(&answer, now_ms());
+        ledger
+            .save(&file)
+            .map_err(|e| Failure::other(e.to_string()))?;
+        writeln!(out, "{id}: {}", answer.status)?;
+        cancelled += 1;
+    }
+    writeln!(
+        out,
+        "{cancelled} job(s) asked to cancel; rerun the batch to collect what they answered and ask again for the rest"
+    )?;
+    Ok(())
+}
+
+/// The session's provider batch jobs, pending ones marked, with the status
+/// and counts of their last poll.
+fn batch_jobs_text(ledger: &Ledger, out: &mut impl Write) -> Result<(), Failure> {
+    if ledger.jobs.is_empty() {
+        return Ok(());
+    }
+    let pending = ledger.jobs.iter().filter(|j| j.pending()).count();
+    writeln!(
+        out,
+        "batch jobs: {} ({pending} pending at the provider as last polled; a rerun of the batch resumes polling them)",
+        ledger.jobs.len()
+    )?;
+    for j in &ledger.jobs {
+        writeln!(
+            out,
+            "  {}  {}  {} lines: {} done, {} failed{}{}",
+            j.batch_id.as_deref().unwrap_or("(creation unconfirmed)"),
+            j.status.as_deref().unwrap_or("submitted"),
+            j.lines.len(),
+            j.counts.completed,
+            j.counts.failed,
+            j.polled_ms
+                .map_or(String::new(), |t| format!(", polled {} UTC", format_utc(t))),
+            if j.pending() { "  [pending]" } else { "" }
+        )?;
     }
     Ok(())
 }
