@@ -430,6 +430,9 @@ pub struct SubmitArgs {
     /// Seconds per request attempt (overrides the provider's `timeout_secs`)
     #[arg(long, value_name = "SECS", value_parser = parse_timeout)]
     pub timeout: Option<std::time::Duration>,
+    /// Send the requests through the provider's batch API (as `mode = "batch"` in its table)
+    #[arg(long)]
+    pub provider_batch: bool,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]

@@ -37,6 +37,7 @@ pub fn run(args: &SubmitArgs, out: &mut impl Write) -> Result<(), Failure> {
             api_key_env: None,
             concurrency: args.concurrency,
             timeout: args.timeout,
+            provider_batch: args.provider_batch,
         },
         out: Some(args.out.join("runs")),
         ids: Vec::new(),
