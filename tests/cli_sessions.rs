@@ -9,65 +9,13 @@
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod cli_common;
 mod common;
 
-/// A working directory with an `eaiw.toml` naming the mock server, its own
-/// sessions dir and response cache.
-struct Work {
-    dir: tempfile::TempDir,
-}
-
-impl Work {
-    fn new(server: &MockServer, concurrency: usize) -> Work {
-        let dir = tempfile::tempdir().unwrap();
-        std::fs::write(
-            dir.path().join("eaiw.toml"),
-            format!(
-                "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = 6\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
-                server.base_url()
-            ),
-        )
-        .unwrap();
-        Work { dir }
-    }
-
-    fn path(&self) -> &Path {
-        self.dir.path()
-    }
-
-    fn cmd(&self, args: &[&str]) -> Command {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
-        c.args(args)
-            .current_dir(self.path())
-            .env("EAIW_SESSIONS", self.path().join("sessions"))
-            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
-            .stdin(Stdio::null());
-        c
-    }
-
-    fn ok(&self, args: &[&str]) -> String {
-        let out = self.cmd(args).output().unwrap();
-        assert_ok(&out, args);
-        String::from_utf8(out.stdout).unwrap()
-    }
-
-    fn json(&self, args: &[&str]) -> Value {
-        serde_json::from_str(&self.ok(args)).unwrap()
-    }
-}
-
-fn assert_ok(out: &Output, args: &[&str]) {
-    assert!(
-        out.status.success(),
-        "eaiw {args:?} failed ({:?}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use cli_common::{Work, assert_ok};
 
 const BATCH: [&str; 12] = [
     "batch",
@@ -135,7 +83,7 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     let ids = ids(n);
     let server = MockServer::start();
     server.set_latency(Duration::from_millis(200));
-    let work = Work::new(&server, 2);
+    let work = Work::retrying(&server, 2, 6);
     let records = work.path().join("sessions/cut/records.jsonl");
 
     let mut child = work
@@ -210,7 +158,7 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
     ] {
         server.push(b);
     }
-    let work = Work::new(&server, 3);
+    let work = Work::retrying(&server, 3, 6);
     // A malformed 200 body is not retried (llm's policy): that instance ends
     // without a reply, the batch says so and exits 3; rerunning retries it alone.
     let out = work
@@ -409,7 +357,7 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
     let ids = ids(3);
     let server = MockServer::start();
     server.push(Behavior::status(400));
-    let work = Work::new(&server, 1);
+    let work = Work::retrying(&server, 1, 6);
     let toml = std::fs::read_to_string(work.path().join("eaiw.toml")).unwrap();
     std::fs::write(
         work.path().join("eaiw.toml"),
@@ -552,7 +500,7 @@ fn a_signal_stops_a_batch_and_saves_what_finished(signal: i32, name: &str) {
     let ids = ids(n);
     let server = MockServer::start();
     server.set_latency(Duration::from_millis(120));
-    let work = Work::new(&server, 2);
+    let work = Work::retrying(&server, 2, 6);
     let records = work.path().join("sessions/int/records.jsonl");
     let child = work
         .cmd(&batch_args(&ids, "out-int", "int"))
@@ -643,7 +591,7 @@ fn run_args<'a>(provider: &'a str, ids: &'a str, session: &'a str) -> Vec<&'a st
 fn run_fails_loudly_when_nothing_answers_and_the_same_name_resumes() {
     let ids = ids(2);
     let server = MockServer::start();
-    let work = Work::new(&server, 2);
+    let work = Work::retrying(&server, 2, 6);
     failing_providers(&work, &server);
 
     // Every instance fails: exit 3, one line naming what happened; status failed.
@@ -708,7 +656,7 @@ fn run_fails_loudly_when_nothing_answers_and_the_same_name_resumes() {
 fn bad_base_urls_are_refused_before_any_request_and_timeout_bounds_an_attempt() {
     let ids = ids(1);
     let server = MockServer::start();
-    let work = Work::new(&server, 1);
+    let work = Work::retrying(&server, 1, 6);
     failing_providers(&work, &server);
     for (url, want) in [
         ("not a url", "is not a URL"),
@@ -761,7 +709,7 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
     let server = MockServer::start();
     // Slow enough that the first batch is still writing, however loaded the machine.
     server.set_latency(Duration::from_millis(2000));
-    let work = Work::new(&server, 1);
+    let work = Work::retrying(&server, 1, 6);
     let records = work.path().join("sessions/locked/records.jsonl");
     let mut first = work
         .cmd(&batch_args(&ids, "out", "locked"))
@@ -820,7 +768,7 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
 fn empty_records_are_warned_about_and_not_compared() {
     let ids = ids(2);
     let server = MockServer::start();
-    let work = Work::new(&server, 2);
+    let work = Work::retrying(&server, 2, 6);
     work.ok(&batch_args(&ids, "out-a", "a"));
     work.ok(&batch_args(&ids, "out-b", "b"));
     std::fs::write(work.path().join("sessions/b/records.jsonl"), "").unwrap();

@@ -9,55 +9,39 @@
 
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::PathBuf;
+use std::process::Stdio;
 use std::time::{Duration, Instant};
+
+mod cli_common;
+
+use cli_common::Work;
 
 /// A working directory with an `eaiw.toml` naming the mock server three
 /// ways: `sync`, `bulk` (batch mode, jobs of at most 100 lines) and
 /// `bulk_sync` (batch mode, re-queued lines sent synchronously); its own
 /// sessions dir and response cache.
-struct Work {
-    dir: tempfile::TempDir,
+fn work_for(server: &MockServer) -> Work {
+    let common = format!(
+        "base_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 16\nmax_retries = 3\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\nprice_input = 2.0\nprice_output = 8.0\n",
+        server.base_url()
+    );
+    Work::with_config(&format!(
+        "[providers.sync]\n{common}\n[providers.bulk]\n{common}mode = \"batch\"\nbatch_poll_secs = 0.05\nbatch_max_requests = 100\n\n[providers.bulk_sync]\n{common}mode = \"batch\"\nbatch_poll_secs = 0.05\nbatch_requeue = \"sync\"\n"
+    ))
 }
 
-impl Work {
-    fn new(server: &MockServer) -> Work {
-        let dir = tempfile::tempdir().unwrap();
-        let common = format!(
-            "base_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 16\nmax_retries = 3\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\nprice_input = 2.0\nprice_output = 8.0\n",
-            server.base_url()
-        );
-        std::fs::write(
-            dir.path().join("eaiw.toml"),
-            format!(
-                "[providers.sync]\n{common}\n[providers.bulk]\n{common}mode = \"batch\"\nbatch_poll_secs = 0.05\nbatch_max_requests = 100\n\n[providers.bulk_sync]\n{common}mode = \"batch\"\nbatch_poll_secs = 0.05\nbatch_requeue = \"sync\"\n"
-            ),
-        )
-        .unwrap();
-        Work { dir }
-    }
+/// What these tests read of a working directory.
+trait BatchWork {
+    fn session_file(&self, session: &str, file: &str) -> PathBuf;
+    fn outputs_text(&self, out: &str) -> String;
+    fn metrics(&self, out: &str) -> Value;
+    fn records(&self, session: &str) -> Vec<(String, Result<String, String>)>;
+    fn ledger(&self, session: &str) -> Value;
+    fn created_jobs(&self, session: &str) -> usize;
+}
 
-    fn path(&self) -> &Path {
-        self.dir.path()
-    }
-
-    fn cmd(&self, args: &[&str]) -> Command {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
-        c.args(args)
-            .current_dir(self.path())
-            .env("EAIW_SESSIONS", self.path().join("sessions"))
-            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
-            .stdin(Stdio::null());
-        c
-    }
-
-    fn ok(&self, args: &[&str]) -> String {
-        let out = self.cmd(args).output().unwrap();
-        assert_ok(&out, args);
-        String::from_utf8(out.stdout).unwrap()
-    }
-
+impl BatchWork for Work {
     fn session_file(&self, session: &str, file: &str) -> PathBuf {
         self.path().join("sessions").join(session).join(file)
     }
@@ -115,15 +99,6 @@ impl Work {
     }
 }
 
-fn assert_ok(out: &Output, args: &[&str]) {
-    assert!(
-        out.status.success(),
-        "eaiw {args:?} failed ({:?}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 fn ids(n: usize) -> String {
     let data = eaiw::data::EaiData::fetch_and_open().unwrap();
@@ -194,7 +169,7 @@ fn replies_per_id(records: &[(String, Result<String, String>)]) -> Vec<usize> {
 #[test]
 fn all_342_instances_through_batch_jobs_give_the_synchronous_outputs_file() {
     let server = MockServer::start();
-    let work = Work::new(&server);
+    let work = work_for(&server);
     work.ok(&[
         batch("sync", "", "out-sync", "s").as_slice(),
         &["--no-cache"],
@@ -259,7 +234,7 @@ fn kill_9_after_the_job_exists_then_a_rerun_creates_no_second_job_and_loses_noth
     let ids = ids(n);
     let server = MockServer::start();
     server.set_batch_delay(Duration::from_secs(3));
-    let work = Work::new(&server);
+    let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "k").as_slice(), &["--no-cache"]].concat();
     let mut child = work
         .cmd(&args)
@@ -296,7 +271,7 @@ fn cancelled_jobs_end_with_their_lines_asked_again_on_rerun() {
     let ids = ids(n);
     let server = MockServer::start();
     server.set_batch_delay(Duration::from_secs(30));
-    let work = Work::new(&server);
+    let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "c").as_slice(), &["--no-cache"]].concat();
     let mut child = work
         .cmd(&args)
@@ -335,7 +310,7 @@ fn an_expired_job_records_its_answered_lines_once_and_the_rest_finish_on_rerun()
     let server = MockServer::start();
     server.set_batch_delay(Duration::from_millis(300));
     server.expire_next_batch(8);
-    let work = Work::new(&server);
+    let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "e").as_slice(), &["--no-cache"]].concat();
     let mut child = work
         .cmd(&args)
@@ -385,7 +360,7 @@ fn per_line_errors_and_a_failed_job_give_the_failure_records_of_a_synchronous_ru
     let n = 6;
     let ids = ids(n);
     let server = MockServer::start();
-    let work = Work::new(&server);
+    let work = work_for(&server);
     // A line of the first instance's prompt that no other prompt has.
     work.ok(&[
         batch("sync", &ids, "out-probe", "probe").as_slice(),

@@ -12,16 +12,23 @@ pub struct Work {
 }
 
 impl Work {
+    /// Provider `mock`: the server, `concurrency` in flight, 2 quick retries.
     pub fn new(server: &MockServer, concurrency: usize) -> Work {
+        Work::retrying(server, concurrency, 2)
+    }
+
+    /// Provider `mock` with `max_retries` quick retries.
+    pub fn retrying(server: &MockServer, concurrency: usize, max_retries: u32) -> Work {
+        Work::with_config(&format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = {max_retries}\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
+            server.base_url()
+        ))
+    }
+
+    /// A working directory whose `eaiw.toml` is `config`.
+    pub fn with_config(config: &str) -> Work {
         let dir = tempfile::tempdir().unwrap();
-        std::fs::write(
-            dir.path().join("eaiw.toml"),
-            format!(
-                "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = {concurrency}\nmax_retries = 2\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\ntemperature = 0.0\n",
-                server.base_url()
-            ),
-        )
-        .unwrap();
+        std::fs::write(dir.path().join("eaiw.toml"), config).unwrap();
         Work { dir }
     }
 
@@ -44,6 +51,11 @@ impl Work {
         let out = self.cmd(args).output().unwrap();
         assert_ok(&out, args);
         String::from_utf8(out.stdout).unwrap()
+    }
+
+    /// Runs `eaiw args`, which must succeed; its stdout as JSON.
+    pub fn json(&self, args: &[&str]) -> serde_json::Value {
+        serde_json::from_str(&self.ok(args)).unwrap()
     }
 }
 
