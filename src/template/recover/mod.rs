@@ -297,11 +297,14 @@ fn with_registered<T>(
     f: impl FnOnce(&mut Recoverer) -> Result<T, RecoverError>,
 ) -> Result<T, RecoverError> {
     let mut map = registry().lock().unwrap_or_else(|e| e.into_inner());
-    if !map.contains_key(&pair) {
-        let data = EaiData::fetch_and_open().map_err(data_error)?;
-        map.insert(pair, Recoverer::new(&data, pair)?);
-    }
-    f(map.get_mut(&pair).expect("just inserted"))
+    let recoverer = match map.entry(pair) {
+        std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::hash_map::Entry::Vacant(e) => {
+            let data = EaiData::fetch_and_open().map_err(data_error)?;
+            e.insert(Recoverer::new(&data, pair)?)
+        }
+    };
+    f(recoverer)
 }
 
 /// Adds the version `version` of `pair`, learned from a prompts file's
