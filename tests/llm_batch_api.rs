@@ -99,7 +99,6 @@ impl BatchWork for Work {
     }
 }
 
-
 fn ids(n: usize) -> String {
     let data = eaiw::data::EaiData::fetch_and_open().unwrap();
     let set = data
