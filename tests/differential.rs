@@ -251,7 +251,7 @@ fn virtualhome_action_sequencing_agrees_with_the_official_evaluator() {
     report(
         "virtualhome action_sequencing",
         cases.len(),
-        8000,
+        10000,
         crashes,
         &disagreements,
     );
