@@ -6,6 +6,7 @@
 //! loaded pair is shared (`Arc`) and never reloaded.
 
 mod behavior;
+pub mod bounded;
 mod derived;
 pub mod describe;
 mod error;

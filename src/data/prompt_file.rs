@@ -4,11 +4,11 @@
 //! entry, identifiers checked (none empty, none twice in any accepted form),
 //! and the challenge's file names `<env>_<task>_prompts.json`.
 
+use super::bounded::{BoundedReadError, read_text};
 use super::ids::InstanceId;
 use super::pair::Pair;
 use serde_json::Value;
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The largest prompt file read (64 MiB; the starter kit's largest is 3.8 MB).
@@ -68,20 +68,16 @@ impl PromptFile {
     /// Reads the prompt file at `path` for `pair`.
     pub fn read(path: &Path, pair: Pair) -> Result<PromptFile, PromptFileError> {
         let shown = path.display().to_string();
-        let read = |source| PromptFileError::Read {
-            path: shown.clone(),
-            source,
-        };
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| f.take(MAX_PROMPTS_BYTES + 1).read_to_end(&mut bytes))
-            .map_err(read)?;
-        if bytes.len() as u64 > MAX_PROMPTS_BYTES {
-            return Err(PromptFileError::TooLarge { path: shown });
-        }
-        let sha256 = sha256_hex(&bytes);
-        let text = String::from_utf8(bytes)
-            .map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        let text = read_text(path, MAX_PROMPTS_BYTES).map_err(|e| match e {
+            BoundedReadError::TooLarge => PromptFileError::TooLarge {
+                path: shown.clone(),
+            },
+            BoundedReadError::Io(source) => PromptFileError::Read {
+                path: shown.clone(),
+                source,
+            },
+        })?;
+        let sha256 = sha256_hex(text.as_bytes());
         Ok(PromptFile {
             path: path.to_path_buf(),
             sha256,

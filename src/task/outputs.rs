@@ -1,8 +1,8 @@
 //! The official submission file `[{"identifier", "llm_output"}, ...]`, read
 //! leniently (extra keys ignored) with errors that name the file and entry.
 
+use crate::data::bounded::{BoundedReadError, read_text};
 use serde_json::Value;
-use std::io::Read;
 use std::path::Path;
 
 /// One entry of an outputs file.
@@ -40,20 +40,15 @@ pub enum OutputsError {
 /// [`MAX_OUTPUTS_BYTES`](super::limits::MAX_OUTPUTS_BYTES) without reading past it.
 pub fn read_outputs(path: &Path) -> Result<Vec<OutputEntry>, OutputsError> {
     let shown = path.display().to_string();
-    let read = |source| OutputsError::Read {
-        path: shown.clone(),
-        source,
-    };
-    let limit = super::limits::MAX_OUTPUTS_BYTES;
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
-        .map_err(read)?;
-    if bytes.len() as u64 > limit {
-        return Err(OutputsError::TooLarge { path: shown });
-    }
-    let text = String::from_utf8(bytes)
-        .map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+    let text = read_text(path, super::limits::MAX_OUTPUTS_BYTES).map_err(|e| match e {
+        BoundedReadError::TooLarge => OutputsError::TooLarge {
+            path: shown.clone(),
+        },
+        BoundedReadError::Io(source) => OutputsError::Read {
+            path: shown.clone(),
+            source,
+        },
+    })?;
     parse_outputs(&text, &shown)
 }
 
