@@ -77,36 +77,18 @@ impl RunPlan {
                 .collect::<Result<_, _>>()?
         };
         let template = template_info(template_name, choice)?;
-        let params = request_params(choice);
         let vars = Variables::new(data, pair)?;
         let mut seen = HashSet::new();
-        let mut items = Vec::with_capacity(instances.len());
-        let mut render_failures = Vec::new();
-        for inst in instances {
-            let identifier = inst.id.to_string();
-            if !seen.insert(identifier.clone()) {
-                continue;
-            }
-            let output_id = inst.id.package_form(pair.task);
-            match choice.render(&vars, inst) {
-                Ok(prompt) => items.push(item(identifier, output_id, prompt, &params)),
-                Err(message) => render_failures.push(RenderFailure {
-                    identifier,
-                    output_id,
-                    message,
-                }),
-            }
-        }
-        Ok(RunPlan {
-            pair,
-            template,
-            provider: ProviderInfo::from_config(provider),
-            items,
-            render_failures,
-            scaffold: template_scaffold(choice),
-            postprocess: template_postprocess(choice),
-            prompts: None,
-        })
+        let rendered = instances
+            .into_iter()
+            .filter(|inst| seen.insert(inst.id.to_string()))
+            .map(|inst| {
+                let prompt = choice.render(&vars, inst);
+                (inst.id.to_string(), inst.id.package_form(pair.task), prompt)
+            });
+        Ok(RunPlan::assemble(
+            pair, template, choice, provider, rendered, None,
+        ))
     }
 
     /// A plan from prompts the caller rendered already (the TUI keeps
@@ -120,16 +102,31 @@ impl RunPlan {
         prompts: Vec<(&Instance, Result<Prompt, String>)>,
     ) -> Result<RunPlan, RunError> {
         let template = template_info(template_name, choice)?;
-        let params = request_params(choice);
-        let mut items = Vec::with_capacity(prompts.len());
-        let mut render_failures = Vec::new();
         let mut seen = HashSet::new();
-        for (inst, prompt) in prompts {
-            let identifier = inst.id.to_string();
-            if !seen.insert(identifier.clone()) {
-                continue;
-            }
-            let output_id = inst.id.package_form(pair.task);
+        let rendered = prompts
+            .into_iter()
+            .filter(|(inst, _)| seen.insert(inst.id.to_string()))
+            .map(|(inst, prompt)| (inst.id.to_string(), inst.id.package_form(pair.task), prompt));
+        Ok(RunPlan::assemble(
+            pair, template, choice, provider, rendered, None,
+        ))
+    }
+
+    /// The plan of `rendered` — (identifier, output id, the prompt or why it
+    /// failed to render), in order: a request per prompt, a
+    /// [`RenderFailure`] per failure, and the template's finishing steps.
+    pub(super) fn assemble(
+        pair: Pair,
+        template: TemplateInfo,
+        choice: &Choice,
+        provider: &ProviderConfig,
+        rendered: impl Iterator<Item = (String, String, Result<Prompt, String>)>,
+        prompts: Option<String>,
+    ) -> RunPlan {
+        let params = request_params(choice);
+        let mut items = Vec::new();
+        let mut render_failures = Vec::new();
+        for (identifier, output_id, prompt) in rendered {
             match prompt {
                 Ok(p) => items.push(item(identifier, output_id, p, &params)),
                 Err(message) => render_failures.push(RenderFailure {
@@ -139,7 +136,7 @@ impl RunPlan {
                 }),
             }
         }
-        Ok(RunPlan {
+        RunPlan {
             pair,
             template,
             provider: ProviderInfo::from_config(provider),
@@ -147,8 +144,8 @@ impl RunPlan {
             render_failures,
             scaffold: template_scaffold(choice),
             postprocess: template_postprocess(choice),
-            prompts: None,
-        })
+            prompts,
+        }
     }
 
     /// Finishes replies with the scaffold `settings` (or not, for `None`),
@@ -199,7 +196,7 @@ impl RunPlan {
 }
 
 /// The template's scaffold default.
-pub(super) fn template_scaffold(choice: &Choice) -> Option<Settings> {
+fn template_scaffold(choice: &Choice) -> Option<Settings> {
     match choice {
         Choice::Library(t) => t.meta.scaffold.clone(),
         Choice::Official(_) | Choice::Challenge => None,
@@ -243,12 +240,7 @@ pub(super) fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo,
 }
 
 /// One instance's request: system (if any) and user messages, `params`.
-pub(super) fn item(
-    identifier: String,
-    output_id: String,
-    prompt: Prompt,
-    params: &Params,
-) -> PlannedItem {
+fn item(identifier: String, output_id: String, prompt: Prompt, params: &Params) -> PlannedItem {
     let (request, prompt_sha256) = request(&prompt, &output_id, params);
     PlannedItem {
         identifier,

@@ -8,10 +8,7 @@
 //! `template::recover` reads back from the file's prompt.
 
 use super::error::RunError;
-use super::plan::{
-    RenderFailure, RunPlan, item, request_params, template_info, template_postprocess,
-    template_scaffold,
-};
+use super::plan::{RunPlan, template_info};
 use crate::data::prompt_file::{PromptEntry, PromptFile};
 use crate::data::{EaiData, Pair};
 use crate::llm::ProviderConfig;
@@ -40,18 +37,14 @@ impl RunPlan {
             Choice::Challenge => challenge_info(file),
             _ => template_info(template_name, choice)?,
         };
-        let params = request_params(choice);
         let vars = Variables::new(data, pair)?;
         if matches!(choice, Choice::Library(_))
             && entries.iter().any(|e| set.get(&e.identifier).is_none())
         {
             learn_version(pair, file);
         }
-        let mut items = Vec::with_capacity(entries.len());
-        let mut render_failures = Vec::new();
-        for entry in entries {
+        let rendered = entries.into_iter().map(|entry| {
             let identifier = entry.id(pair).to_string();
-            let output_id = entry.identifier.clone();
             let prompt = match (choice, set.get(&entry.identifier)) {
                 (Choice::Challenge, _) => Ok(verbatim(entry)),
                 (_, Some(inst)) => choice.render(&vars, inst),
@@ -62,25 +55,16 @@ impl RunPlan {
                         .and_then(|v| t.render(&identifier, &v).map_err(|e| e.to_string()))
                 }
             };
-            match prompt {
-                Ok(p) => items.push(item(identifier, output_id, p, &params)),
-                Err(message) => render_failures.push(RenderFailure {
-                    identifier,
-                    output_id,
-                    message,
-                }),
-            }
-        }
-        Ok(RunPlan {
+            (identifier, entry.identifier.clone(), prompt)
+        });
+        Ok(RunPlan::assemble(
             pair,
             template,
-            provider: crate::session::ProviderInfo::from_config(provider),
-            items,
-            render_failures,
-            scaffold: template_scaffold(choice),
-            postprocess: template_postprocess(choice),
-            prompts: Some(file.path.display().to_string()),
-        })
+            choice,
+            provider,
+            rendered,
+            Some(file.path.display().to_string()),
+        ))
     }
 }
 
