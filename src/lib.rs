@@ -4,7 +4,9 @@
 
 pub mod atomic;
 pub mod cli;
+pub mod clock;
 pub mod data;
+pub mod digest;
 pub mod llm;
 pub mod pddl;
 pub mod postprocess;

@@ -13,11 +13,11 @@ use super::runner::{
 use super::{BatchArgs, Failure};
 use crate::data::prompt_file::PromptFile;
 use crate::data::{EaiData, Pair};
+use crate::digest::sha256_hex;
 use crate::llm::{CacheMode, ProviderConfig};
 use crate::postprocess::Step;
 use crate::run::{RunOptions, RunPlan};
 use crate::session::export::{BatchConfig, PairJob};
-use crate::session::meta::sha256_hex;
 use crate::session::{Session, Store};
 use crate::template::Template;
 use crate::template::select::Choice;

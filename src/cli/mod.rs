@@ -8,6 +8,7 @@ mod data_cmd;
 mod doctor;
 mod eval;
 mod export;
+mod format;
 mod instances;
 mod prompt_source;
 mod prompts;

@@ -254,7 +254,7 @@ pub fn execute(
                 }
                 RunEvent::Record(r) => {
                     if bar.is_none() {
-                        eprintln!("  {}", record_line(&r));
+                        eprintln!("  {}", super::format::record_line(&r));
                     }
                 }
                 RunEvent::Warning(w) => say(bar.as_ref(), &format!("warning: {w}")),
@@ -465,33 +465,6 @@ fn say(bar: Option<&ProgressBar>, line: &str) {
     }
 }
 
-/// One finished instance as a line: identifier, outcome, verdict and errors.
-pub fn record_line(r: &SessionRecord) -> String {
-    match (&r.error, &r.score, &r.score_error) {
-        (Some(e), _, _) => format!("{}  error  {e}", r.identifier),
-        (None, Some(s), _) => {
-            let cached = if r.reply.as_ref().is_some_and(|x| x.cached) {
-                " (cached)"
-            } else {
-                ""
-            };
-            format!(
-                "{}  {}  {:?}{}{cached}",
-                r.identifier,
-                if s.success { "pass" } else { "fail" },
-                s.verdict,
-                if s.errors.is_empty() {
-                    String::new()
-                } else {
-                    format!("  {}", s.errors.join(", "))
-                }
-            )
-        }
-        (None, None, Some(e)) => format!("{}  unscored  {e}", r.identifier),
-        (None, None, None) => format!("{}  unscored", r.identifier),
-    }
-}
-
 impl super::StoreArgs {
     /// The session store these flags name.
     pub fn store(&self) -> crate::session::Store {
@@ -527,7 +500,7 @@ pub fn summary_lines(s: &RunSummary) -> Vec<String> {
         if s.cancelled { "; cancelled" } else { "" },
     )];
     if let Some(sum) = &s.summary {
-        out.extend(super::sessions::summary_text(sum));
+        out.extend(super::format::summary_text(sum));
     }
     if let Some(name) = &s.session {
         out.push(format!("session: {name}"));

@@ -4,15 +4,16 @@
 //! flags. Summaries are recomputed first where the flags changed since, so
 //! every number shown says what it excludes.
 
-use super::runner::{installed_planner, record_line};
+use super::format::{record_line, summary_text};
+use super::runner::installed_planner;
 use super::{Failure, SessionsCommand, StoreArgs};
+use crate::clock::{format_utc, now_ms};
 use crate::data::{EaiData, Pair};
 use crate::llm::batch_api::Ledger;
 use crate::session::ablation::Ablation;
 use crate::session::compare::{compare, headline};
 use crate::session::summary::refresh;
-use crate::session::time::{format_utc, now_ms};
-use crate::session::{Flag, Session, Store, Summary};
+use crate::session::{Flag, Session, Store};
 use crate::task::scorer::Scorer;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -110,38 +111,6 @@ fn names(store: &Store) -> Result<Vec<String>, Failure> {
         }
     }
     Ok(names)
-}
-
-/// The metric lines of a summary, saying what is excluded.
-pub fn summary_text(s: &Summary) -> Vec<String> {
-    let mut out = Vec::new();
-    if let Some(e) = &s.error {
-        out.push(format!("metrics: not computed: {e}"));
-        return out;
-    }
-    let head = |v: &serde_json::Value| {
-        headline(v).map_or_else(|| "-".to_string(), |(k, x)| format!("{k} {x}"))
-    };
-    out.push(format!(
-        "metrics over {} scored ({} succeeded): {}",
-        s.scored,
-        s.succeeded,
-        head(&s.metrics)
-    ));
-    if let Some(m) = &s.metrics_excluding_flags {
-        out.push(format!(
-            "excluding {} flagged ({}): {}",
-            s.excluded.len(),
-            s.excluded.join(", "),
-            head(m)
-        ));
-    }
-    if let Some(c) = &s.official_crash {
-        out.push(format!(
-            "note: the official evaluator would stop on these replies: {c}"
-        ));
-    }
-    out
 }
 
 fn list(

@@ -3,7 +3,6 @@
 
 use super::error::DataError;
 use serde::de::DeserializeOwned;
-use sha2::{Digest, Sha256};
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -326,21 +325,8 @@ fn verify(wheel: &Path) -> Result<(), DataError> {
 }
 
 fn sha256_file(path: &Path) -> Result<String, DataError> {
-    let mut file = File::open(path).map_err(|e| DataError::io(path, e))?;
-    let mut hasher = Sha256::new();
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buf).map_err(|e| DataError::io(path, e))?;
-        if n == 0 {
-            break;
-        }
-        hasher.update(&buf[..n]);
-    }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    let file = File::open(path).map_err(|e| DataError::io(path, e))?;
+    crate::digest::sha256_reader(file).map_err(|e| DataError::io(path, e))
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 use super::bounded::{BoundedReadError, read_text};
 use super::ids::InstanceId;
 use super::pair::Pair;
+use crate::digest::sha256_hex;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -89,15 +90,6 @@ impl PromptFile {
     pub fn read_in_dir(dir: &Path, pair: Pair) -> Result<PromptFile, PromptFileError> {
         PromptFile::read(&dir.join(file_name(pair)), pair)
     }
-}
-
-/// Hex SHA-256 of `bytes`.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// Parses a prompt file's text; `path` is only used in errors.

@@ -8,7 +8,6 @@ use super::error::LlmError;
 use super::reply::Reply;
 use rusqlite::{Connection, OptionalExtension, params};
 use serde_json::Value;
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -107,8 +106,7 @@ impl Cache {
 
     /// The cache key of some cache material: hex SHA-256 of its canonical JSON.
     pub fn key(material: &Value) -> String {
-        let digest = Sha256::digest(canonical_json(material).as_bytes());
-        digest.iter().map(|b| format!("{b:02x}")).collect()
+        crate::digest::sha256_hex(canonical_json(material).as_bytes())
     }
 
     fn error(&self, e: impl std::fmt::Display) -> LlmError {

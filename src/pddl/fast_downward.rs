@@ -198,7 +198,7 @@ impl FastDownward {
             h.update(part.as_bytes());
             h.update([0]);
         }
-        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+        crate::digest::hex(&h.finalize())
     }
 
     /// Plans one (domain, problem), from the cache when it was planned before.

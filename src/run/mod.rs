@@ -157,7 +157,7 @@ impl RunPlan {
         format!(
             "{}-{template}-{}",
             self.pair.file_stem(),
-            crate::session::time::compact_utc(crate::session::time::now_ms())
+            crate::clock::compact_utc(crate::clock::now_ms())
         )
     }
 }
@@ -228,7 +228,7 @@ async fn drive(
     while let Some(ev) = brx.recv().await {
         match ev {
             BatchEvent::Started { index } => {
-                started_ms[index] = Some(crate::session::time::now_ms());
+                started_ms[index] = Some(crate::clock::now_ms());
                 progress.lock().expect("progress lock").in_flight += 1;
                 let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
             }

@@ -6,11 +6,11 @@
 
 use super::error::RunError;
 use crate::data::{EAI_EVAL_VERSION, EaiData, Instance, Pair};
+use crate::digest::sha256_hex;
 use crate::llm::cache::canonical_json;
 use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
 use crate::postprocess::Step;
 use crate::scaffold::Settings;
-use crate::session::meta::sha256_hex;
 use crate::session::{ProviderInfo, TemplateInfo};
 use crate::template::select::Choice;
 use crate::template::{Prompt, Variables};

@@ -10,13 +10,13 @@
 
 use super::plan::{PlannedItem, RenderFailure};
 use super::{Progress, RunEvent, RunOptions, RunSummary};
+use crate::clock::now_ms;
 use crate::data::{EaiData, Pair};
 use crate::llm::{LlmError, Reply, RunUsage};
 use crate::postprocess::{self, Step};
 use crate::scaffold::{Drafter, ScaffoldResult, Settings};
 use crate::session::store::{Session, Store};
 use crate::session::summary::summarize;
-use crate::session::time::now_ms;
 use crate::session::{SessionRecord, SessionStatus};
 use crate::task::outputs::OutputEntry;
 use crate::task::scorer::Scorer;

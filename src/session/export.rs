@@ -20,8 +20,9 @@
 //! ```
 
 use super::error::SessionError;
-use super::meta::{ProviderInfo, SessionMeta, sha256_hex};
+use super::meta::{ProviderInfo, SessionMeta};
 use crate::data::{Env, Pair, Task};
+use crate::digest::sha256_hex;
 use crate::llm::config_keys;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

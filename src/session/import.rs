@@ -3,10 +3,10 @@
 //! and the TUI's import do.
 
 use super::summary::{apply_exclusions, of_report};
-use super::time::now_ms;
 use super::{
     Session, SessionError, SessionMeta, SessionRecord, SessionStatus, Source, Store, TemplateInfo,
 };
+use crate::clock::now_ms;
 use crate::data::{InstanceId, Pair};
 use crate::llm::{Reply, Usage};
 use crate::postprocess::Step;

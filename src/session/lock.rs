@@ -25,7 +25,7 @@ impl Holder {
         Holder {
             pid: std::process::id(),
             host: host_name(),
-            started_ms: super::time::now_ms(),
+            started_ms: crate::clock::now_ms(),
         }
     }
 
@@ -65,7 +65,7 @@ impl SessionLock {
                             name: name.to_string(),
                             pid: h.pid,
                             host: h.host,
-                            since: super::time::format_utc(h.started_ms),
+                            since: crate::clock::format_utc(h.started_ms),
                             lock: path,
                         });
                     }

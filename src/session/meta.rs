@@ -3,10 +3,10 @@
 //! the instance set — its state, and the summary metrics of its records.
 
 use crate::data::{Env, Pair, Task};
+use crate::digest::sha256_hex;
 use crate::llm::{CacheMode, Params, Price, ProviderConfig, RetryPolicy, RunUsage};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use sha2::{Digest, Sha256};
 
 /// The `meta.json` format version this build writes.
 pub const FORMAT: u32 = 1;
@@ -259,7 +259,7 @@ pub struct SessionMeta {
 impl SessionMeta {
     /// A new session, `Running`, created now.
     pub fn new(name: &str, pair: Pair, source: Source, template: TemplateInfo) -> Self {
-        let now = super::time::now_ms();
+        let now = crate::clock::now_ms();
         SessionMeta {
             format: FORMAT,
             name: name.to_string(),
@@ -299,12 +299,6 @@ pub fn cache_mode_name(mode: CacheMode) -> &'static str {
         CacheMode::Refresh => "refresh",
         CacheMode::Off => "off",
     }
-}
-
-/// SHA-256 of `bytes`, lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Adds the totals of `more` (another run on the same session) to `total`.

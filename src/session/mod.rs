@@ -18,7 +18,6 @@ pub mod stats;
 pub mod store;
 pub mod submission;
 pub mod summary;
-pub mod time;
 
 pub use error::SessionError;
 pub use flags::{Flag, Flags};

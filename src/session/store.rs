@@ -128,7 +128,7 @@ impl SessionWriter {
     /// Changes the metadata and writes it atomically (stamping `updated_ms`).
     pub fn update_meta(&mut self, f: impl FnOnce(&mut SessionMeta)) -> Result<(), SessionError> {
         f(&mut self.meta);
-        self.meta.updated_ms = super::time::now_ms();
+        self.meta.updated_ms = crate::clock::now_ms();
         write_meta(&self.dir, &self.meta)
     }
 }

@@ -715,7 +715,7 @@ impl App {
         let base = format!(
             "{}-import-{stem}-{}",
             self.pair.file_stem(),
-            crate::session::time::compact_utc(crate::session::time::now_ms())
+            crate::clock::compact_utc(crate::clock::now_ms())
         );
         let name = unused_name(&store, &base);
         let report = self.current_run().expect("just added").report.clone();

@@ -3,9 +3,9 @@
 //! the sort column marked in its header.
 
 use super::app::SessionPicker;
+use crate::clock::format_utc;
 use crate::data::Pair;
 use crate::session::ablation::AblationRow;
-use crate::session::time::format_utc;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
 use ratatui::style::{Color, Modifier, Style};

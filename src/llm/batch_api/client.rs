@@ -6,11 +6,11 @@
 //! except job creation (a retried create could start a second job; the
 //! driver looks the job up by its input file instead).
 
+use crate::digest::sha256_hex;
 use crate::llm::config::ProviderConfig;
 use crate::llm::error::LlmError;
 use crate::llm::retry::{RetryPolicy, retry_after, retryable_status};
 use crate::llm::secret::ApiKey;
-use crate::session::meta::sha256_hex;
 use reqwest::header::{AUTHORIZATION, CONTENT_TYPE, HeaderValue};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};

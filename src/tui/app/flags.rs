@@ -5,7 +5,7 @@
 //! `eaiw sessions flag`; every run of the pair is rescored without them.
 
 use super::{App, InputKind, Status};
-use crate::session::time::now_ms;
+use crate::clock::now_ms;
 use crate::session::{Flag, Flags};
 use std::collections::BTreeSet;
 

@@ -1,5 +1,6 @@
-//! Timestamps of sessions: milliseconds since the Unix epoch, shown as UTC
-//! `YYYY-MM-DD HH:MM:SS`.
+//! Wall-clock timestamps: milliseconds since the Unix epoch, shown as UTC
+//! `YYYY-MM-DD HH:MM:SS`. A leaf module (sessions, runs, batch jobs and the
+//! front ends stamp records with it).
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
