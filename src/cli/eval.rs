@@ -8,9 +8,10 @@
 use super::{EvalArgs, Failure};
 use crate::data::{EaiData, Env, Pair, Task};
 use crate::postprocess::Step;
+use crate::task::error::ScoreError;
 use crate::task::outputs::{OutputEntry, read_outputs};
 use crate::task::record::Verdict;
-use crate::task::scorer::{ScoreError, Scorer};
+use crate::task::scorer::Scorer;
 use crate::task::{vh_scene_cache, vh_simulated};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;

@@ -271,7 +271,7 @@ pub fn execute(
 }
 
 /// The batch jobs part of a progress line: `; 2 job(s) (in_progress ×2) 120/342 done, 0 failed`.
-pub fn jobs_text(j: &crate::llm::batch_api::JobsProgress) -> String {
+pub fn jobs_text(j: &crate::llm::batch::JobsProgress) -> String {
     if j.pending == 0 {
         return String::new();
     }

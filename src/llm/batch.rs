@@ -8,6 +8,7 @@ use super::provider::{Provider, RetryNotice};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use super::usage::RunUsage;
+use serde::Serialize;
 use std::sync::Arc;
 use tokio::sync::mpsc::UnboundedSender;
 use tokio::task::JoinSet;
@@ -26,7 +27,20 @@ pub enum BatchEvent {
         result: Box<Result<Reply, LlmError>>,
     },
     /// The provider batch jobs after a round of polls (batch API runs only).
-    Jobs(super::batch_api::JobsProgress),
+    Jobs(JobsProgress),
+}
+
+/// The jobs of a run as last polled, for progress lines.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct JobsProgress {
+    /// Jobs the provider is still working on.
+    pub pending: usize,
+    /// Their statuses with counts (`in_progress ×2, validating`).
+    pub statuses: String,
+    /// Lines of those jobs: all, done, failed.
+    pub total: u64,
+    pub completed: u64,
+    pub failed: u64,
 }
 
 /// What a batch produced.

@@ -20,7 +20,8 @@ pub use error::RunError;
 pub use plan::{PlannedItem, RenderFailure, RunPlan};
 
 use crate::data::EaiData;
-use crate::llm::batch_api::{BatchApiRun, JobsProgress};
+use crate::llm::batch::JobsProgress;
+use crate::llm::batch_api::BatchApiRun;
 use crate::llm::{BatchEvent, CacheMode, Provider, RetryNotice, RunUsage, run_batch};
 use crate::pddl::fast_downward::FastDownward;
 use crate::session::meta::cache_mode_name;

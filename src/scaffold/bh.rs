@@ -288,20 +288,14 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
     })
 }
 
-/// PDDL name → iGibson name, from the interactable-object lines of the
-/// package's prompt (`{'name': 'fridge_97', 'category': …}`), which list the
-/// BDDL objects in `:objects` order without the agent.
+/// PDDL name → iGibson name, from the names of the interactable-object lines
+/// of the package's prompt (`{'name': 'fridge_97', 'category': …}`), which
+/// list the BDDL objects in `:objects` order without the agent.
 pub(super) fn igibson_names(
     inst: &Instance,
-    obj_list: &str,
+    igibson: Vec<String>,
 ) -> Result<BTreeMap<String, String>, ScaffoldError> {
     let b = bddl(inst)?;
-    let re = regex::Regex::new(r"'name':\s*'([^']*)'").expect("static regex");
-    let igibson: Vec<&str> = re
-        .captures_iter(obj_list)
-        .filter_map(|c| c.get(1))
-        .map(|m| m.as_str())
-        .collect();
     let bddl: Vec<&String> = b
         .name_category
         .iter()
@@ -316,9 +310,5 @@ pub(super) fn igibson_names(
             igibson.len()
         )));
     }
-    Ok(bddl
-        .into_iter()
-        .map(|n| under(n))
-        .zip(igibson.into_iter().map(str::to_string))
-        .collect())
+    Ok(bddl.into_iter().map(|n| under(n)).zip(igibson).collect())
 }

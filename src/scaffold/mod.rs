@@ -61,19 +61,11 @@ pub struct Draft {
 pub struct Drafter<'a> {
     data: &'a EaiData,
     env: Env,
-    vars: Option<crate::template::vars::Variables<'a>>,
 }
 
 impl<'a> Drafter<'a> {
     pub fn new(data: &'a EaiData, env: Env) -> Result<Self, ScaffoldError> {
-        let vars = match env {
-            Env::Behavior => Some(crate::template::vars::Variables::new(
-                data,
-                Pair::new(env, Task::ActionSequencing),
-            )?),
-            Env::VirtualHome => None,
-        };
-        Ok(Drafter { data, env, vars })
+        Ok(Drafter { data, env })
     }
 
     /// The draft of an action-sequencing instance of this environment.
@@ -92,14 +84,15 @@ impl<'a> Drafter<'a> {
             }
             Env::Behavior => {
                 let mut d = bh::draft(inst)?;
-                let vars = self
-                    .vars
-                    .as_ref()
-                    .expect("BEHAVIOR drafter has variables")
-                    .compute(inst)?;
+                let prompt = inst.official_prompt.as_ref().ok_or_else(|| {
+                    ScaffoldError::Data(format!(
+                        "{}: the package has no action-sequencing prompt, whose object list names the iGibson objects",
+                        inst.id
+                    ))
+                })?;
                 d.names = EaiNames::Behavior(bh::igibson_names(
                     inst,
-                    vars.get("obj_list").unwrap_or(""),
+                    crate::sim::behavior::scene::prompt_object_names(&prompt.user),
                 )?);
                 Ok(d)
             }

@@ -161,6 +161,21 @@ pub fn check_name(name: &str) -> Result<(), SessionError> {
     }
 }
 
+/// `text` as a part of a session name: every character `check_name` would
+/// refuse (or that could start a hidden name) becomes `-`. Templates, outputs
+/// files and prompt files name sessions through it.
+pub fn name_part(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
 impl Store {
     pub fn new(dir: impl Into<PathBuf>) -> Store {
         Store { dir: dir.into() }

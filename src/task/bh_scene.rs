@@ -2,7 +2,7 @@
 //! the BDDL problem of the action-sequencing instance, its official prompt
 //! (for the BDDL → iGibson names) and the goal-interpretation object states.
 
-use super::scorer::ScoreError;
+use super::error::ScoreError;
 use crate::data::{EaiData, Env, InstanceData, Pair, Task};
 use crate::sim::behavior::{InitRules, Scene};
 use std::collections::HashMap;

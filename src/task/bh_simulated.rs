@@ -6,8 +6,8 @@
 
 use super::bh_action_sequencing as bas;
 use super::bh_subgoal as bsd;
+use super::error::ScoreError;
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
-use super::scorer::ScoreError;
 use super::{bh_scene, outputs::OutputEntry};
 use crate::data::{EaiData, InstanceData, Pair, Task};
 use crate::sim::behavior::{InitRules, Scene};

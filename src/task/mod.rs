@@ -33,6 +33,7 @@ pub mod bh_goal;
 pub mod bh_scene;
 pub mod bh_simulated;
 pub mod bh_subgoal;
+pub mod error;
 pub mod lenient;
 pub mod limits;
 pub mod logic_score;

@@ -7,29 +7,18 @@
 //! file is scored again entry by entry, each entry that panics gets a
 //! `scorer_panic` record out of the metrics, and the rest are scored together.
 
+use super::error::ScoreError;
 use super::outputs::OutputEntry;
 use super::record::{InstanceRecord, Report, Verdict};
 use super::{bh_goal, lenient, transition, vh_goal};
-use crate::data::{DataError, EaiData, Env, InstanceData, Pair, Task};
-use crate::pddl::fast_downward::{FastDownward, PlannerError};
+use crate::data::{EaiData, Env, InstanceData, Pair, Task};
+use crate::pddl::fast_downward::FastDownward;
 use crate::sim::behavior::InitRules;
 use serde_json::{Value, json};
 use std::collections::HashMap;
 use std::panic::AssertUnwindSafe;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
-
-#[derive(Debug, thiserror::Error)]
-pub enum ScoreError {
-    #[error(transparent)]
-    Data(#[from] DataError),
-    #[error(transparent)]
-    Planner(#[from] PlannerError),
-    #[error("scene graph of {0}: {1}")]
-    Scene(String, String),
-    #[error("eaiw's scorer panicked (a bug in eaiw): {0}")]
-    Panic(String),
-}
 
 /// The message of a caught panic.
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {

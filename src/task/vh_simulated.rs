@@ -4,8 +4,8 @@
 //! [`InstanceRecord`] (goal checks as items, the step trace attached) and
 //! [`Report`] with the official summary keys.
 
+use super::error::ScoreError;
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Report, Verdict};
-use super::scorer::ScoreError;
 use super::vh_scene_cache::{self as scene_cache, ScoringScene};
 use super::{outputs::OutputEntry, vh_action_sequencing as vas, vh_subgoal as vsg};
 use crate::data::{EaiData, Pair, Task};

@@ -21,7 +21,7 @@ use super::ledger::{Ledger, LedgerJob, LedgerLine};
 use super::lines::{LineResult, read_results, request_line, split};
 use super::{BatchSettings, Requeue};
 use crate::clock::now_ms;
-use crate::llm::batch::{BatchEvent, BatchResult, run_batch};
+use crate::llm::batch::{BatchEvent, BatchResult, JobsProgress, run_batch};
 use crate::llm::cache::{Cache, CacheMode};
 use crate::llm::config::ProviderConfig;
 use crate::llm::error::LlmError;
@@ -39,19 +39,6 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc::{UnboundedSender, unbounded_channel};
 use tokio_util::sync::CancellationToken;
-
-/// The jobs of a run as last polled, for progress lines.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct JobsProgress {
-    /// Jobs the provider is still working on.
-    pub pending: usize,
-    /// Their statuses with counts (`in_progress ×2, validating`).
-    pub statuses: String,
-    /// Lines of those jobs: all, done, failed.
-    pub total: u64,
-    pub completed: u64,
-    pub failed: u64,
-}
 
 /// A provider's batch API, ready to run requests for one session.
 pub struct BatchApiRun {

@@ -22,7 +22,7 @@ pub mod ledger;
 mod lines;
 
 pub use client::{BatchClient, JobCounts, ProviderJob};
-pub use driver::{BatchApiRun, JobsProgress};
+pub use driver::BatchApiRun;
 pub use ledger::{Ledger, LedgerJob};
 
 use std::time::Duration;

@@ -5,8 +5,9 @@
 //! transfers move one child and then raise, placing inside a floor raises,
 //! `CLEAN` succeeds when either of its halves does.
 
-use super::graph::{GraphState, Hand, Link, Rel};
-use super::scene::{NodeInfo, Prop};
+use super::graph::{GraphState, Hand, Link};
+use super::vocab::Rel;
+use super::vocab::{NodeInfo, Prop};
 use serde::Serialize;
 
 /// `ErrorType` of the evolving graph.

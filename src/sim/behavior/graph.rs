@@ -7,46 +7,9 @@
 //! their parts).
 
 use super::bddl::{Goal, Lit, evaluate};
-use super::scene::{NodeInfo, Prop};
+use super::vocab::{NodeInfo, Prop, Rel};
 use serde::Serialize;
 use std::collections::{HashMap, HashSet};
-
-/// A binary relation of `:init`, the graph or the tree.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Rel {
-    Inside,
-    OnTop,
-    OnFloor,
-    Under,
-    NextTo,
-    Touching,
-}
-
-impl Rel {
-    pub fn from_name(s: &str) -> Option<Rel> {
-        Some(match s {
-            "inside" => Rel::Inside,
-            "ontop" => Rel::OnTop,
-            "onfloor" => Rel::OnFloor,
-            "under" => Rel::Under,
-            "nextto" => Rel::NextTo,
-            "touching" => Rel::Touching,
-            _ => return None,
-        })
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Rel::Inside => "inside",
-            Rel::OnTop => "ontop",
-            Rel::OnFloor => "onfloor",
-            Rel::Under => "under",
-            Rel::NextTo => "nextto",
-            Rel::Touching => "touching",
-        }
-    }
-}
 
 /// The link of a tree node to its parent (`TeleportType`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

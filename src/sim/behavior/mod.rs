@@ -9,7 +9,9 @@ pub mod actions;
 pub mod bddl;
 pub mod graph;
 pub mod scene;
+pub mod vocab;
 
 pub use actions::{Action, ActionError, ErrorType, Outcome, Raised, World};
-pub use graph::{GoalCheck, GraphState, Hand, Rel};
+pub use graph::{GoalCheck, GraphState, Hand};
 pub use scene::{InitRules, Scene, SceneError};
+pub use vocab::Rel;
