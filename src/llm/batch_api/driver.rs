@@ -31,7 +31,6 @@ use crate::llm::reply::{BodyParse, Reply, parse_body};
 use crate::llm::request::ChatRequest;
 use crate::llm::retry::retryable_status;
 use crate::llm::usage::RunUsage;
-use serde::Serialize;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::{Path, PathBuf};
