@@ -1,6 +1,7 @@
 //! `(:action …)` blocks read as `eval_utils.extract_action_details` reads them,
 //! and the completed domain `complete_pddl_domain` writes.
 
+use crate::py::hash::{PySet, str_hash};
 use crate::py::{is_space, split};
 
 /// One action of a reply or of the gold table, as text.
@@ -122,7 +123,11 @@ pub fn extract_actions(content: &str) -> Result<Vec<ActionText>, ExtractError> {
 }
 
 /// `complete_pddl_domain`: the header, the predicted actions, every gold
-/// action the reply did not define, and the closing parenthesis.
+/// action the reply did not define, and the closing parenthesis. The gold
+/// actions come in the order the official code iterates them,
+/// `set(gold_action_dict.keys()) - set(action_dict.keys())` under
+/// `PYTHONHASHSEED=0`, so the file is the official one byte for byte (`gold`
+/// in `gold_action.json` order).
 pub fn complete_domain(header: &str, predicted: &[ActionText], gold: &[ActionText]) -> String {
     let mut d = header.to_string();
     let write = |d: &mut String, a: &ActionText| {
@@ -134,11 +139,17 @@ pub fn complete_domain(header: &str, predicted: &[ActionText], gold: &[ActionTex
     for a in predicted {
         write(&mut d, a);
     }
-    for a in gold
-        .iter()
-        .filter(|g| !predicted.iter().any(|p| p.name == g.name))
-    {
-        write(&mut d, a);
+    fn names(actions: &[ActionText]) -> PySet<&str> {
+        let mut set = PySet::new();
+        for a in actions {
+            set.add(str_hash(&a.name), a.name.as_str());
+        }
+        set
+    }
+    for (_, name) in names(gold).difference(&names(predicted)).iter() {
+        if let Some(a) = gold.iter().find(|g| g.name == *name) {
+            write(&mut d, a);
+        }
     }
     d.push(')');
     d
