@@ -5,6 +5,7 @@
 
 use super::sexp::{Pos, Sexp, SyntaxError, parse_define};
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// A name with its type (`?o - object`, `jar_n_01_1 - jar_n_01`).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -388,6 +389,44 @@ impl Problem {
             }
         }
         Ok(p)
+    }
+}
+
+/// The type hierarchy of a domain (`:types`, each type with its parent),
+/// read by the checks and by plan validation.
+pub struct TypeTree<'a> {
+    parent: HashMap<&'a str, &'a str>,
+}
+
+impl<'a> TypeTree<'a> {
+    pub fn new(d: &'a Domain) -> Self {
+        TypeTree {
+            parent: d
+                .types
+                .iter()
+                .map(|t| (t.name.as_str(), t.ty.as_str()))
+                .collect(),
+        }
+    }
+
+    /// Whether `t` is `object` or a declared type.
+    pub fn known(&self, t: &str) -> bool {
+        t == "object" || self.parent.contains_key(t)
+    }
+
+    /// Whether `t` is `of` or below it.
+    pub fn is_a(&self, t: &str, of: &str) -> bool {
+        let mut cur = t;
+        for _ in 0..=self.parent.len() {
+            if cur == of || of == "object" {
+                return true;
+            }
+            match self.parent.get(cur) {
+                Some(p) if *p != cur => cur = p,
+                _ => return false,
+            }
+        }
+        false
     }
 }
 

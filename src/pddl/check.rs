@@ -5,7 +5,7 @@
 //! names: undefined predicates, objects, variables and types, arity, argument
 //! types, duplicates.
 
-use super::ast::{Domain, Expr, Problem, Typed};
+use super::ast::{Domain, Expr, Problem, TypeTree, Typed};
 use super::sexp::Pos;
 use serde::Serialize;
 use std::collections::{HashMap, HashSet};
@@ -48,45 +48,9 @@ fn some_names<'a>(names: impl Iterator<Item = &'a str>) -> String {
     s
 }
 
-/// The type hierarchy of a domain.
-struct Types<'a> {
-    parent: HashMap<&'a str, &'a str>,
-}
-
-impl<'a> Types<'a> {
-    fn new(d: &'a Domain) -> Self {
-        Types {
-            parent: d
-                .types
-                .iter()
-                .map(|t| (t.name.as_str(), t.ty.as_str()))
-                .collect(),
-        }
-    }
-
-    fn known(&self, t: &str) -> bool {
-        t == "object" || self.parent.contains_key(t)
-    }
-
-    /// Whether `t` is `of` or below it.
-    fn is_a(&self, t: &str, of: &str) -> bool {
-        let mut cur = t;
-        for _ in 0..=self.parent.len() {
-            if cur == of || of == "object" {
-                return true;
-            }
-            match self.parent.get(cur) {
-                Some(p) if *p != cur => cur = p,
-                _ => return false,
-            }
-        }
-        false
-    }
-}
-
 struct Checker<'a> {
     d: &'a Domain,
-    types: Types<'a>,
+    types: TypeTree<'a>,
     out: Vec<Diagnostic>,
     file: File,
 }
@@ -95,7 +59,7 @@ impl<'a> Checker<'a> {
     fn new(d: &'a Domain, file: File) -> Self {
         Checker {
             d,
-            types: Types::new(d),
+            types: TypeTree::new(d),
             out: Vec::new(),
             file,
         }

@@ -4,7 +4,7 @@
 //! deletes before adds). The first inapplicable step is reported with the
 //! part of its precondition that is false; at the end, the unmet goal parts.
 
-use super::ast::{Atom, Domain, Expr, Problem, Typed};
+use super::ast::{Atom, Domain, Expr, Problem, TypeTree, Typed};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeSet, HashMap};
 
@@ -47,28 +47,14 @@ struct World<'a> {
     d: &'a Domain,
     /// Object → type, and type → objects of it or below it.
     objects: Vec<(String, String)>,
-    parent: HashMap<&'a str, &'a str>,
+    types: TypeTree<'a>,
 }
 
 impl<'a> World<'a> {
-    fn is_a(&self, t: &str, of: &str) -> bool {
-        let mut cur = t;
-        for _ in 0..=self.parent.len() {
-            if cur == of || of == "object" {
-                return true;
-            }
-            match self.parent.get(cur) {
-                Some(p) if *p != cur => cur = p,
-                _ => return false,
-            }
-        }
-        false
-    }
-
     fn of_type(&self, ty: &str) -> impl Iterator<Item = &str> {
         self.objects
             .iter()
-            .filter(move |(_, t)| self.is_a(t, ty))
+            .filter(move |(_, t)| self.types.is_a(t, ty))
             .map(|(o, _)| o.as_str())
     }
 
@@ -207,7 +193,7 @@ impl<'a> World<'a> {
             let Some((_, ty)) = self.objects.iter().find(|(o, _)| o == arg) else {
                 return Err(format!("`{arg}` is not an object of the problem"));
             };
-            if !self.is_a(ty, &p.ty) {
+            if !self.types.is_a(ty, &p.ty) {
                 return Err(format!(
                     "`{arg}` has type `{ty}`, but parameter `{}` needs `{}`",
                     p.name, p.ty
@@ -241,11 +227,7 @@ pub fn validate(d: &Domain, p: &Problem, plan: &[String]) -> Validation {
             .chain(&d.constants)
             .map(|o| (o.name.clone(), o.ty.clone()))
             .collect(),
-        parent: d
-            .types
-            .iter()
-            .map(|t| (t.name.as_str(), t.ty.as_str()))
-            .collect(),
+        types: TypeTree::new(d),
     };
     let mut s: State = p.init.iter().map(|f| f.atom.clone()).collect();
     let mut steps = Vec::new();
