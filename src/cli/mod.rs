@@ -244,6 +244,10 @@ pub struct ProviderArgs {
     /// Send the requests through the provider's batch API (as `mode = "batch"` in its table)
     #[arg(long)]
     pub provider_batch: bool,
+    /// Stream the replies (server-sent events, as `stream = true` in its table): an idle
+    /// timeout (`stream_idle_secs`, default 60) instead of `--timeout`
+    #[arg(long)]
+    pub stream: bool,
 }
 
 /// `--timeout`: a positive number of seconds.
@@ -433,6 +437,9 @@ pub struct SubmitArgs {
     /// Send the requests through the provider's batch API (as `mode = "batch"` in its table)
     #[arg(long)]
     pub provider_batch: bool,
+    /// Stream the replies (as `stream = true` in its table)
+    #[arg(long)]
+    pub stream: bool,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]

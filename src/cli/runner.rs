@@ -31,8 +31,11 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
 }
 
 impl ProviderArgs {
-    /// The overrides of `--concurrency`, `--timeout` and `--provider-batch`.
+    /// The overrides of `--concurrency`, `--timeout`, `--stream` and `--provider-batch`.
     pub fn apply(&self, p: &mut ProviderConfig) {
+        if self.stream {
+            p.stream = true;
+        }
         if self.provider_batch {
             p.mode = crate::llm::batch_api::Mode::Batch;
         }
@@ -233,11 +236,16 @@ pub fn execute(
                     if let Some(b) = &bar {
                         b.set_position(p.done as u64);
                         b.set_message(format!(
-                            "{} in flight, {} failed, {} cached, {} tok, ${:.4}{}",
+                            "{} in flight, {} failed, {} cached, {} tok{}, ${:.4}{}",
                             p.in_flight,
                             p.failed,
                             p.cached,
                             p.usage.prompt_tokens + p.usage.completion_tokens,
+                            if p.streamed_chunks > 0 {
+                                format!(" (+{} streaming)", p.streamed_chunks)
+                            } else {
+                                String::new()
+                            },
                             p.usage.cost_usd,
                             p.jobs.as_ref().map_or(String::new(), jobs_text)
                         ));

@@ -38,6 +38,7 @@ pub fn run(args: &SubmitArgs, out: &mut impl Write) -> Result<(), Failure> {
             concurrency: args.concurrency,
             timeout: args.timeout,
             provider_batch: args.provider_batch,
+            stream: args.stream,
         },
         out: Some(args.out.join("runs")),
         ids: Vec::new(),

@@ -4,7 +4,7 @@
 //! This is the engine the `run` module and the TUI drive.
 
 use super::error::LlmError;
-use super::provider::{Provider, RetryNotice};
+use super::provider::{Notice, Provider, RetryNotice};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use super::usage::RunUsage;
@@ -20,6 +20,9 @@ pub enum BatchEvent {
     Started { index: usize },
     /// An attempt failed and the request will be retried after `notice.wait`.
     Retrying { index: usize, notice: RetryNotice },
+    /// A streamed reply has received `chunks` content or reasoning chunks in
+    /// its current attempt.
+    Streaming { index: usize, chunks: u64 },
     /// The request finished, with a reply or an error (boxed: a reply is large).
     Finished {
         index: usize,
@@ -80,15 +83,21 @@ pub async fn run_batch(
             let token = cancel.clone();
             let tx = events.clone();
             running.spawn(async move {
-                let on_retry = move |notice: RetryNotice| {
+                let observe = move |notice: Notice| {
                     if let Some(tx) = &tx {
-                        let _ = tx.send(BatchEvent::Retrying { index, notice });
+                        let _ = tx.send(match notice {
+                            Notice::Retry(notice) => BatchEvent::Retrying { index, notice },
+                            Notice::Streamed(s) => BatchEvent::Streaming {
+                                index,
+                                chunks: s.chunks,
+                            },
+                        });
                     }
                 };
                 tokio::select! {
                     biased;
                     _ = token.cancelled() => (index, None),
-                    r = provider.complete_observed(&request, &on_retry) => (index, Some(r)),
+                    r = provider.complete_observed(&request, &observe) => (index, Some(r)),
                 }
             });
         }

@@ -4,7 +4,7 @@
 
 use super::cache::{Cache, CacheMode};
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider, RetryObserver};
+use super::provider::{BoxFuture, Provider, Observer};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use std::sync::{Arc, Mutex};
@@ -36,14 +36,14 @@ impl CachedProvider {
     async fn complete_inner(
         &self,
         request: &ChatRequest,
-        on_retry: RetryObserver<'_>,
+        observe: Observer<'_>,
     ) -> Result<Reply, LlmError> {
         let material = match self.mode {
             CacheMode::Off => None,
             _ => self.inner.cache_material(request),
         };
         let Some(material) = material else {
-            return self.inner.complete_observed(request, on_retry).await;
+            return self.inner.complete_observed(request, observe).await;
         };
         let key = Cache::key(&material);
         if self.mode == CacheMode::ReadWrite
@@ -51,7 +51,7 @@ impl CachedProvider {
         {
             return Ok(hit);
         }
-        let reply = self.inner.complete_observed(request, on_retry).await?;
+        let reply = self.inner.complete_observed(request, observe).await?;
         if let Err(e) = self.cache.put(&key, &material, &reply) {
             self.write_errors.lock().expect("write error lock").push(e);
         }
@@ -75,8 +75,8 @@ impl Provider for CachedProvider {
     fn complete_observed<'a>(
         &'a self,
         request: &'a ChatRequest,
-        on_retry: RetryObserver<'a>,
+        observe: Observer<'a>,
     ) -> BoxFuture<'a, Result<Reply, LlmError>> {
-        Box::pin(self.complete_inner(request, on_retry))
+        Box::pin(self.complete_inner(request, observe))
     }
 }

@@ -18,6 +18,8 @@
 //! concurrency = 16                         # default 8
 //! requests_per_minute = 500                # tokens_per_minute = 2000000
 //! timeout_secs = 600                       # per attempt; max_retries = 6, retry_base_ms = 1000, retry_max_secs = 60
+//! stream = true                            # SSE (default false; `--stream`): no total timeout, instead
+//! stream_idle_secs = 60                    #   an attempt fails when no byte arrives for this long
 //! price_input = 1.25                       # USD / 1M tokens, else [prices."gpt-5"] input/output
 //! price_output = 10.0
 //! mode = "batch"                           # the provider's batch API (default "sync"; `--provider-batch`)
@@ -44,6 +46,9 @@ use std::time::Duration;
 
 /// The project config file, looked up in the current directory.
 pub const PROJECT_FILE: &str = "eaiw.toml";
+
+/// `stream_idle_secs` when it is not given.
+pub const DEFAULT_STREAM_IDLE: Duration = Duration::from_secs(60);
 
 /// Price of a model, USD per million tokens.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,8 +98,13 @@ pub struct ProviderConfig {
     pub params: Params,
     pub limits: Limits,
     pub retry: RetryPolicy,
-    /// Per-attempt timeout, from send to the end of the body.
+    /// Per-attempt timeout, from send to the end of the body (not applied
+    /// to a streamed attempt, which has `stream_idle` instead).
     pub timeout: Duration,
+    /// Ask for the reply as server-sent events (`stream = true`).
+    pub stream: bool,
+    /// A streamed attempt fails when no byte arrives for this long.
+    pub stream_idle: Duration,
     pub price: Option<Price>,
     /// Synchronous calls, or the provider's batch API.
     pub mode: Mode,
@@ -130,6 +140,8 @@ impl ProviderConfig {
             limits: Limits::default(),
             retry: RetryPolicy::default(),
             timeout: Duration::from_secs(600),
+            stream: false,
+            stream_idle: DEFAULT_STREAM_IDLE,
             price: None,
             mode: Mode::Sync,
             batch: BatchSettings::default(),
@@ -418,6 +430,21 @@ fn parse_provider(
             .ok_or_else(|| at.error("timeout_secs", "must be a positive number of seconds"))?,
         None => Duration::from_secs(600),
     };
+    let stream = t
+        .get("stream")
+        .map(|v| {
+            v.as_bool()
+                .ok_or_else(|| at.error("stream", "must be true or false"))
+        })
+        .transpose()?
+        .unwrap_or(false);
+    let stream_idle = match float("stream_idle_secs")? {
+        Some(s) => Duration::try_from_secs_f64(s)
+            .ok()
+            .filter(|d| !d.is_zero())
+            .ok_or_else(|| at.error("stream_idle_secs", "must be a positive number of seconds"))?,
+        None => DEFAULT_STREAM_IDLE,
+    };
     let (mode, batch, batch_price_given) = batch_keys(t, at)?;
     let extra = t
         .iter()
@@ -465,6 +492,8 @@ fn parse_provider(
         },
         retry,
         timeout,
+        stream,
+        stream_idle,
         price,
         mode,
         batch,
@@ -620,6 +649,8 @@ const KNOWN_KEYS: &[&str] = &[
     "requests_per_minute",
     "tokens_per_minute",
     "timeout_secs",
+    "stream",
+    "stream_idle_secs",
     "max_retries",
     "retry_base_ms",
     "retry_max_secs",
@@ -903,6 +934,28 @@ price_output = 10.0
             err(&format!("{HEAD}batch_pol_secs = 1\n")).contains("did you mean `batch_poll_secs`")
         );
         assert!(err(&format!("{HEAD}batch_price_input = 1\n")).contains("give both"));
+    }
+
+    #[test]
+    fn stream_keys_are_read_checked_and_not_sent_as_body_fields() {
+        let c = Config::parse(
+            &format!("{HEAD}stream = true\nstream_idle_secs = 2.5\n"),
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        let p = &c.providers["p"];
+        assert!(p.stream);
+        assert_eq!(p.stream_idle, Duration::from_millis(2500));
+        assert!(p.params.extra.is_empty());
+        let plain = Config::parse(HEAD, Path::new("x.toml")).unwrap();
+        assert!(!plain.providers["p"].stream);
+        assert_eq!(plain.providers["p"].stream_idle, DEFAULT_STREAM_IDLE);
+        assert_eq!(
+            err(&format!("{HEAD}stream = \"yes\"\n")),
+            "x.toml:4: `providers.p.stream`: must be true or false"
+        );
+        assert!(err(&format!("{HEAD}stream_idle_secs = 0\n")).contains("positive number"));
+        assert!(err(&format!("{HEAD}streem = true\n")).contains("did you mean `stream`"));
     }
 
     #[test]

@@ -32,6 +32,14 @@ pub enum LlmError {
         after: Duration,
         attempts: u32,
     },
+    #[error(
+        "provider `{provider}`: the stream sent nothing for {after:?} (the idle timeout) after {attempts} attempt(s); raise `stream_idle_secs` or check the server"
+    )]
+    Stalled {
+        provider: String,
+        after: Duration,
+        attempts: u32,
+    },
     #[error("provider `{provider}`: connection failed after {attempts} attempt(s): {message}")]
     Connection {
         provider: String,
@@ -72,6 +80,7 @@ impl LlmError {
         match self {
             LlmError::Api { attempts, .. }
             | LlmError::Timeout { attempts, .. }
+            | LlmError::Stalled { attempts, .. }
             | LlmError::Connection { attempts, .. } => *attempts,
             _ => 0,
         }

@@ -4,6 +4,10 @@
 //! dropped connection, or the normal echo) from fixed probabilities, and the
 //! server counts what it handed out. The soak test drives thousands of
 //! requests through it.
+//!
+//! A streamed request (`"stream": true`) gets each fault's stream form
+//! ([`for_stream`]): a truncated body becomes a stream dropped after three
+//! chunks, a hang a stream stalled after its first chunk.
 
 use super::mock_server::Behavior;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -92,6 +96,16 @@ impl ChaosState {
             truncated: t(4),
             dropped: t(5),
         }
+    }
+}
+
+/// The form of `behavior` for a streamed request: the faults of a body cut
+/// short or never finished happen mid-stream instead.
+pub fn for_stream(behavior: Behavior) -> Behavior {
+    match behavior {
+        Behavior::Truncated => Behavior::StreamDropped { after: 3 },
+        Behavior::Hang => Behavior::StreamStalled { after: 1 },
+        other => other,
     }
 }
 

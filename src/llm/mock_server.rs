@@ -8,6 +8,15 @@
 //! behaviour by prompt content, and counters (requests, in flight, the most
 //! in flight at once) plus the recorded requests for assertions.
 //!
+//! A request with `"stream": true` gets the echo as server-sent events
+//! (chunked `text/event-stream`: a role chunk, the reasoning and then the
+//! content a word a chunk, the finish chunk, the usage chunk when
+//! `stream_options.include_usage` asks for it, `[DONE]`), whose chunks fold
+//! back into exactly the non-streamed echo body. Stream knobs: a delay
+//! between chunks, a stream dropped after N chunks (the connection closed
+//! without the chunked body's end), a stream stalled after N chunks, and any
+//! event-stream body.
+//!
 //! The batch API endpoints (`/v1/files`, `/v1/batches`) are in
 //! [`super::mock_batch`], with their own knobs and counters.
 //!
@@ -49,6 +58,14 @@ pub enum Behavior {
     Malformed,
     /// Closes the connection without answering.
     Dropped,
+    /// A streamed echo cut off after this many chunks: the connection closes
+    /// without ending the chunked body (a plain request gets [`Behavior::Truncated`]).
+    StreamDropped { after: usize },
+    /// A streamed echo that stops after this many chunks and holds the
+    /// connection until the client gives up (a plain request gets [`Behavior::Hang`]).
+    StreamStalled { after: usize },
+    /// Status 200, `content-type: text/event-stream`, this exact body.
+    Sse(String),
 }
 
 impl Behavior {
@@ -98,6 +115,7 @@ impl Recorded {
 #[derive(Default)]
 struct State {
     latency: Mutex<Duration>,
+    chunk_delay: Mutex<Duration>,
     script: Mutex<VecDeque<Behavior>>,
     rules: Mutex<Vec<(String, Behavior)>>,
     requests: AtomicUsize,
@@ -157,6 +175,11 @@ impl MockServer {
     /// Delay before every answer.
     pub fn set_latency(&self, latency: Duration) {
         *self.state.latency.lock().expect("latency lock") = latency;
+    }
+
+    /// Delay before each chunk of a streamed answer.
+    pub fn set_chunk_delay(&self, delay: Duration) {
+        *self.state.chunk_delay.lock().expect("chunk delay lock") = delay;
     }
 
     /// The next request (after earlier scripted ones) gets `behavior`.
@@ -365,19 +388,31 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
         let body = r#"{"error":{"message":"not found"}}"#;
         return write(stream, 404, body, None).await;
     }
-    let behavior = pick(state, req);
+    let json = req.json();
+    let streamed = json.get("stream") == Some(&Value::Bool(true));
+    let mut behavior = pick(state, req);
+    if streamed {
+        behavior = super::mock_chaos::for_stream(behavior);
+    }
     if behavior == Behavior::Hang {
         // Wait for the client to give up (EOF or error), then close.
-        let mut sink = [0u8; 1024];
-        while matches!(stream.read(&mut sink).await, Ok(n) if n > 0) {}
-        return false;
+        return hold(stream).await;
     }
     let latency = *state.latency.lock().expect("latency lock");
     if !latency.is_zero() {
         tokio::time::sleep(latency).await;
     }
+    let delay = *state.chunk_delay.lock().expect("chunk delay lock");
     match behavior {
-        Behavior::Echo => write(stream, 200, &echo(&req.json()), None).await,
+        Behavior::Echo if streamed => sse_echo(stream, &json, delay, StreamEnd::Done).await,
+        Behavior::Echo => write(stream, 200, &echo(&json), None).await,
+        Behavior::StreamDropped { after } => {
+            sse_echo(stream, &json, delay, StreamEnd::Drop(after)).await
+        },
+        Behavior::StreamStalled { after } => {
+            sse_echo(stream, &json, delay, StreamEnd::Stall(after)).await
+        },
+        Behavior::Sse(b) => write_typed(stream, 200, "text/event-stream", &b, None).await,
         Behavior::Body(b) => write(stream, 200, &b, None).await,
         Behavior::Status {
             status,
@@ -389,7 +424,7 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
         }
         Behavior::Malformed => write(stream, 200, "{\"choices\": [{\"message\": oops", None).await,
         Behavior::Truncated => {
-            let body = echo(&req.json());
+            let body = echo(&json);
             let head = format!(
                 "HTTP/1.1 200 OK\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n",
                 body.len()
@@ -407,7 +442,109 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
     }
 }
 
+/// Reads until the client closes the connection; then it closes too.
+async fn hold(stream: &mut TcpStream) -> bool {
+    let mut sink = [0u8; 1024];
+    while matches!(stream.read(&mut sink).await, Ok(n) if n > 0) {}
+    false
+}
+
+/// How a streamed echo ends.
+#[derive(Clone, Copy)]
+enum StreamEnd {
+    /// Every chunk, then `[DONE]` and the chunked body's end.
+    Done,
+    /// After this many chunks the connection closes mid-body.
+    Drop(usize),
+    /// After this many chunks nothing more is sent.
+    Stall(usize),
+}
+
+/// Writes the echo of `req` as a chunked event stream; false when the
+/// connection must close.
+async fn sse_echo(stream: &mut TcpStream, req: &Value, delay: Duration, end: StreamEnd) -> bool {
+    let head = "HTTP/1.1 200 OK\r\ncontent-type: text/event-stream\r\ncache-control: no-cache\r\ntransfer-encoding: chunked\r\n\r\n";
+    if stream.write_all(head.as_bytes()).await.is_err() {
+        return false;
+    }
+    let mut events: Vec<String> = echo_chunks(req)
+        .iter()
+        .map(|c| format!("data: {c}\n\n"))
+        .collect();
+    events.push("data: [DONE]\n\n".into());
+    for (i, event) in events.iter().enumerate() {
+        match end {
+            StreamEnd::Drop(n) if i == n => {
+                let _ = stream.shutdown().await;
+                return false;
+            }
+            StreamEnd::Stall(n) if i == n => return hold(stream).await,
+            _ => {}
+        }
+        if !delay.is_zero() {
+            tokio::time::sleep(delay).await;
+        }
+        let chunk = format!("{:x}\r\n{event}\r\n", event.len());
+        if stream.write_all(chunk.as_bytes()).await.is_err() {
+            return false;
+        }
+    }
+    stream.write_all(b"0\r\n\r\n").await.is_ok()
+}
+
+/// The `chat.completion.chunk`s of the echo of `req`: they fold back into
+/// [`echo`]'s body.
+pub(crate) fn echo_chunks(req: &Value) -> Vec<String> {
+    let full: Value = serde_json::from_str(&echo(req)).expect("the echo is JSON");
+    let message = &full["choices"][0]["message"];
+    let chunk = |delta: Value, finish: Value| {
+        json!({
+            "id": full["id"],
+            "object": "chat.completion.chunk",
+            "created": full["created"],
+            "model": full["model"],
+            "choices": [{"index": 0, "delta": delta, "finish_reason": finish}],
+        })
+        .to_string()
+    };
+    let pieces = |s: &str| -> Vec<String> {
+        s.split_inclusive(' ').map(str::to_string).collect()
+    };
+    let mut out = vec![chunk(json!({"role": "assistant", "content": ""}), Value::Null)];
+    for p in pieces(message["reasoning_content"].as_str().unwrap_or("")) {
+        out.push(chunk(json!({"reasoning_content": p}), Value::Null));
+    }
+    for p in pieces(message["content"].as_str().unwrap_or("")) {
+        out.push(chunk(json!({"content": p}), Value::Null));
+    }
+    out.push(chunk(json!({}), full["choices"][0]["finish_reason"].clone()));
+    if req.pointer("/stream_options/include_usage") == Some(&Value::Bool(true)) {
+        out.push(
+            json!({
+                "id": full["id"],
+                "object": "chat.completion.chunk",
+                "created": full["created"],
+                "model": full["model"],
+                "choices": [],
+                "usage": full["usage"],
+            })
+            .to_string(),
+        );
+    }
+    out
+}
+
 async fn write(stream: &mut TcpStream, status: u16, body: &str, retry_after: Option<&str>) -> bool {
+    write_typed(stream, status, "application/json", body, retry_after).await
+}
+
+async fn write_typed(
+    stream: &mut TcpStream,
+    status: u16,
+    content_type: &str,
+    body: &str,
+    retry_after: Option<&str>,
+) -> bool {
     let reason = match status {
         200 => "OK",
         401 => "Unauthorized",
@@ -418,7 +555,7 @@ async fn write(stream: &mut TcpStream, status: u16, body: &str, retry_after: Opt
         _ => "Status",
     };
     let mut head = format!(
-        "HTTP/1.1 {status} {reason}\r\ncontent-type: application/json\r\ncontent-length: {}\r\n",
+        "HTTP/1.1 {status} {reason}\r\ncontent-type: {content_type}\r\ncontent-length: {}\r\n",
         body.len()
     );
     if let Some(r) = retry_after {

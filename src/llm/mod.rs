@@ -24,6 +24,7 @@ pub mod reply;
 pub mod request;
 pub mod retry;
 pub mod secret;
+pub mod sse;
 pub mod usage;
 
 pub use batch::{BatchEvent, BatchResult, run_batch};
@@ -32,7 +33,7 @@ pub use cached::CachedProvider;
 pub use config::{Config, Limits, Price, ProviderConfig};
 pub use error::{ConfigError, LlmError};
 pub use openai::OpenAiCompatible;
-pub use provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
+pub use provider::{BoxFuture, Notice, Observer, Provider, RetryNotice, StreamNotice};
 pub use replay::Replay;
 pub use reply::{Reply, Usage};
 pub use request::{ChatRequest, MaxTokensField, Message, Params, Role};

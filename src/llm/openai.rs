@@ -1,12 +1,21 @@
 //! The OpenAI-compatible chat-completions provider (OpenAI, Gemini's
 //! compatible endpoint, OpenRouter, vLLM, llama.cpp) over reqwest, with the
 //! provider's limiter, retries and per-attempt timeout.
+//!
+//! With `stream = true` the same body goes out with `"stream": true` and
+//! `stream_options.include_usage`; the events are folded into the body a
+//! non-streamed call returns ([`super::sse`]), so the reply, its cache key
+//! and its record are the same. A streamed attempt has an idle timeout (no
+//! byte for `stream_idle_secs`) instead of the total one, reports its chunks
+//! as they arrive, and one that ends before `[DONE]` (a dropped stream) is
+//! retried like a dropped connection: only the complete attempt is a reply.
 
 use super::config::ProviderConfig;
 use super::error::LlmError;
 use super::limiter::Limiter;
-use super::provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
+use super::provider::{BoxFuture, Notice, Observer, Provider, RetryNotice, StreamNotice};
 use super::reply::{BodyParse, Reply, parse_body};
+use super::sse::{Assembler, Decoder, Fold};
 use super::request::{ChatRequest, MaxTokensField, is_openai_reasoning_model};
 use super::retry::{retry_after, retryable_status};
 use super::secret::ApiKey;
@@ -74,8 +83,9 @@ impl OpenAiCompatible {
         &self.config
     }
 
-    /// The JSON body sent for `request`: the provider's parameters overlaid
-    /// with the request's, and pass-through keys last.
+    /// The JSON body of `request`: the provider's parameters overlaid with
+    /// the request's, and pass-through keys last. This is the cache key's
+    /// body; a streamed call sends it with [`stream_fields`] added.
     pub fn body(&self, request: &ChatRequest) -> Value {
         let p = self.config.params.overlay(&request.params);
         let mut body = Map::new();
@@ -126,16 +136,20 @@ impl OpenAiCompatible {
     async fn complete_inner(
         &self,
         request: &ChatRequest,
-        on_retry: RetryObserver<'_>,
+        observe: Observer<'_>,
     ) -> Result<Reply, LlmError> {
-        let body = serde_json::to_vec(&self.body(request)).expect("a JSON value serialises");
+        let mut body = self.body(request);
+        if self.config.stream {
+            stream_fields(&mut body);
+        }
+        let body = serde_json::to_vec(&body).expect("a JSON value serialises");
         let estimate = request.estimated_prompt_tokens();
         let policy = &self.config.retry;
         let mut attempts = 0;
         loop {
             attempts += 1;
             let permit = self.limiter.acquire(estimate).await;
-            let outcome = self.attempt(&body, attempts).await;
+            let outcome = self.attempt(&body, attempts, observe).await;
             drop(permit);
             match outcome {
                 Attempt::Done(reply) => {
@@ -156,26 +170,29 @@ impl OpenAiCompatible {
                     if rate_limited {
                         self.limiter.pause_for(wait);
                     }
-                    on_retry(RetryNotice {
+                    observe(Notice::Retry(RetryNotice {
                         attempt: attempts,
                         wait,
                         rate_limited,
                         reason: error.to_string(),
-                    });
+                    }));
                     tokio::time::sleep(wait).await;
                 }
             }
         }
     }
 
-    async fn attempt(&self, body: &[u8], attempts: u32) -> Attempt {
+    async fn attempt(&self, body: &[u8], attempts: u32, observe: Observer<'_>) -> Attempt {
         let name = &self.config.name;
+        let stream = self.config.stream;
         let mut req = self
             .http
             .post(&self.url)
-            .timeout(self.config.timeout)
             .header(CONTENT_TYPE, "application/json")
             .body(body.to_vec());
+        if !stream {
+            req = req.timeout(self.config.timeout);
+        }
         if let Some(key) = &self.key {
             match HeaderValue::from_str(&format!("Bearer {}", key.expose())) {
                 Ok(mut v) => {
@@ -200,46 +217,198 @@ impl OpenAiCompatible {
             }
         }
         let started = Instant::now();
-        let transport = |e: reqwest::Error, reading: bool| {
-            let error = if e.is_timeout() {
-                LlmError::Timeout {
-                    provider: name.clone(),
-                    after: self.config.timeout,
-                    attempts,
-                }
-            } else {
-                let what = if reading {
-                    "reading the reply body"
-                } else {
-                    "sending the request"
-                };
-                LlmError::Connection {
-                    provider: name.clone(),
-                    message: self.redact(&format!("{what}: {}", error_chain(&e))),
-                    attempts,
-                }
-            };
-            Attempt::Failed {
-                error,
-                retryable: true,
-                hint: None,
-                rate_limited: false,
+        let sent = if stream {
+            match tokio::time::timeout(self.config.stream_idle, req.send()).await {
+                Ok(sent) => sent,
+                Err(_) => return self.stalled(attempts),
             }
+        } else {
+            req.send().await
         };
-        let resp = match req.send().await {
+        let resp = match sent {
             Ok(r) => r,
-            Err(e) => return transport(e, false),
+            Err(e) => return self.transport(e, false, attempts),
         };
         let status = resp.status().as_u16();
         let headers = resp.headers().clone();
-        let text = match resp.text().await {
-            Ok(t) => t,
-            Err(e) => return transport(e, true),
+        let text = if stream {
+            match self.read_stream(resp, status, attempts, observe).await {
+                Ok(t) => t,
+                Err(failed) => return failed,
+            }
+        } else {
+            match resp.text().await {
+                Ok(t) => t,
+                Err(e) => return self.transport(e, true, attempts),
+            }
         };
         let latency = started.elapsed();
         if !(200..300).contains(&status) {
             return self.http_failure(status, &headers, &text, attempts);
         }
+        self.completed(text, status, latency, attempts)
+    }
+
+    /// The body of a streamed attempt, every read bounded by the idle
+    /// timeout: an event stream's assembled completion, else the body as
+    /// sent (an error, or a server that ignored `stream`).
+    async fn read_stream(
+        &self,
+        mut resp: reqwest::Response,
+        status: u16,
+        attempts: u32,
+        observe: Observer<'_>,
+    ) -> Result<String, Attempt> {
+        let sse = (200..300).contains(&status)
+            && resp
+                .headers()
+                .get(CONTENT_TYPE)
+                .and_then(|v| v.to_str().ok())
+                .is_some_and(|v| v.trim_start().starts_with("text/event-stream"));
+        let mut raw = Vec::new();
+        let mut decoder = Decoder::default();
+        let mut assembler = Assembler::default();
+        let (mut shown, mut shown_at) = (0u64, None::<Instant>);
+        let mut done = false;
+        while !done {
+            let chunk = match tokio::time::timeout(self.config.stream_idle, resp.chunk()).await {
+                Err(_) => return Err(self.stalled(attempts)),
+                Ok(Err(e)) => return Err(self.transport(e, true, attempts)),
+                Ok(Ok(None)) => break,
+                Ok(Ok(Some(chunk))) => chunk,
+            };
+            if !sse {
+                raw.extend_from_slice(&chunk);
+                continue;
+            }
+            let events = decoder
+                .feed(&chunk)
+                .map_err(|m| self.bad_stream(m, &assembler, ""))?;
+            for data in events {
+                done |= self.fold(&mut assembler, &data, status, attempts)?;
+            }
+            let chunks = assembler.chunks();
+            if chunks > shown && shown_at.is_none_or(|t| t.elapsed() >= NOTICE_EVERY) {
+                observe(Notice::Streamed(StreamNotice {
+                    attempt: attempts,
+                    chunks,
+                }));
+                (shown, shown_at) = (chunks, Some(Instant::now()));
+            }
+        }
+        if !sse {
+            return Ok(String::from_utf8_lossy(&raw).into_owned());
+        }
+        if !done && let Some(data) = decoder.finish() {
+            self.fold(&mut assembler, &data, status, attempts)?;
+        }
+        if !assembler.complete() {
+            return Err(Attempt::Failed {
+                error: LlmError::Connection {
+                    provider: self.config.name.clone(),
+                    message: format!(
+                        "the stream ended before `[DONE]` or a finish reason ({} chunks received)",
+                        assembler.chunks()
+                    ),
+                    attempts,
+                },
+                retryable: true,
+                hint: None,
+                rate_limited: false,
+            });
+        }
+        Ok(assembler.body())
+    }
+
+    /// Folds one event in; true at `[DONE]`, a failed attempt for an error
+    /// event or one that is not JSON.
+    fn fold(
+        &self,
+        assembler: &mut Assembler,
+        data: &str,
+        status: u16,
+        attempts: u32,
+    ) -> Result<bool, Attempt> {
+        match assembler.push(data) {
+            Ok(Fold::Chunk) => Ok(false),
+            Ok(Fold::Done) => Ok(true),
+            Ok(Fold::Error { code, message }) => Err(Attempt::Failed {
+                error: LlmError::Api {
+                    provider: self.config.name.clone(),
+                    status: code.unwrap_or(status),
+                    message: self.redact(&message),
+                    attempts,
+                },
+                retryable: code.is_some_and(retryable_status),
+                hint: None,
+                rate_limited: code == Some(429),
+            }),
+            Err(message) => Err(self.bad_stream(message, assembler, data)),
+        }
+    }
+
+    /// A stream that is not one of chat-completion chunks (not retried, as
+    /// a body that is not JSON is not); `data` is the event at fault.
+    fn bad_stream(&self, message: String, assembler: &Assembler, data: &str) -> Attempt {
+        Attempt::Failed {
+            error: LlmError::BadReply {
+                provider: self.config.name.clone(),
+                message: format!("{message}, after {} chunks", assembler.chunks()),
+                excerpt: self.redact(&excerpt(data)),
+            },
+            retryable: false,
+            hint: None,
+            rate_limited: false,
+        }
+    }
+
+    /// A streamed attempt that received nothing for `stream_idle_secs`.
+    fn stalled(&self, attempts: u32) -> Attempt {
+        Attempt::Failed {
+            error: LlmError::Stalled {
+                provider: self.config.name.clone(),
+                after: self.config.stream_idle,
+                attempts,
+            },
+            retryable: true,
+            hint: None,
+            rate_limited: false,
+        }
+    }
+
+    /// A transport failure (retried): the total timeout, or the connection
+    /// failing while sending the request or `reading` the reply.
+    fn transport(&self, e: reqwest::Error, reading: bool, attempts: u32) -> Attempt {
+        let provider = self.config.name.clone();
+        let error = if e.is_timeout() {
+            LlmError::Timeout {
+                provider,
+                after: self.config.timeout,
+                attempts,
+            }
+        } else {
+            let what = if reading {
+                "reading the reply body"
+            } else {
+                "sending the request"
+            };
+            LlmError::Connection {
+                provider,
+                message: self.redact(&format!("{what}: {}", error_chain(&e))),
+                attempts,
+            }
+        };
+        Attempt::Failed {
+            error,
+            retryable: true,
+            hint: None,
+            rate_limited: false,
+        }
+    }
+
+    /// The outcome of a 2xx body: a reply, an error object, or a bad reply.
+    fn completed(&self, text: String, status: u16, latency: Duration, attempts: u32) -> Attempt {
+        let name = &self.config.name;
         match parse_body(&text) {
             Ok(BodyParse::Completion(p)) => {
                 let cost_usd = self.config.price.and_then(|price| {
@@ -340,9 +509,9 @@ impl Provider for OpenAiCompatible {
     fn complete_observed<'a>(
         &'a self,
         request: &'a ChatRequest,
-        on_retry: RetryObserver<'a>,
+        observe: Observer<'a>,
     ) -> BoxFuture<'a, Result<Reply, LlmError>> {
-        Box::pin(self.complete_inner(request, on_retry))
+        Box::pin(self.complete_inner(request, observe))
     }
 }
 
@@ -383,6 +552,19 @@ pub(crate) fn is_loopback(base_url: &str) -> bool {
         || host
             .parse::<std::net::IpAddr>()
             .is_ok_and(|ip| ip.is_loopback())
+}
+
+/// How often a streamed attempt reports its chunks at most.
+const NOTICE_EVERY: Duration = Duration::from_millis(100);
+
+/// Asks for the reply as server-sent events, with the usage in a last chunk.
+/// Added to the wire body only: the cache key's body is the same for a
+/// streamed and a non-streamed call.
+pub fn stream_fields(body: &mut Value) {
+    if let Value::Object(b) = body {
+        b.insert("stream".into(), json!(true));
+        b.insert("stream_options".into(), json!({"include_usage": true}));
+    }
 }
 
 /// Deep-merges `top` into `base`: objects merge key by key, anything else replaces.

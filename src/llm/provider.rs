@@ -27,8 +27,28 @@ pub struct RetryNotice {
     pub reason: String,
 }
 
-/// Called for every retry of a request.
-pub type RetryObserver<'a> = &'a (dyn Fn(RetryNotice) + Send + Sync);
+/// A streamed reply growing: what a progress line shows while it arrives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StreamNotice {
+    /// The attempt the chunks belong to (a retry starts again from zero).
+    pub attempt: u32,
+    /// Chunks carrying content or reasoning received so far in this attempt
+    /// (one token each on vLLM, llama.cpp and OpenAI; the exact token count
+    /// comes with the usage at the end).
+    pub chunks: u64,
+}
+
+/// What a provider tells its caller while a request runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Notice {
+    /// An attempt failed and will be retried.
+    Retry(RetryNotice),
+    /// A streamed attempt received more chunks.
+    Streamed(StreamNotice),
+}
+
+/// Called for every retry of a request and, when it streams, as it arrives.
+pub type Observer<'a> = &'a (dyn Fn(Notice) + Send + Sync);
 
 /// Something that answers chat requests.
 pub trait Provider: Send + Sync {
@@ -44,11 +64,11 @@ pub trait Provider: Send + Sync {
     fn cache_material(&self, request: &ChatRequest) -> Option<serde_json::Value>;
 
     /// Answers one request (with this provider's limits and retries),
-    /// telling `on_retry` about each retry.
+    /// telling `observe` about each retry and a streamed reply's progress.
     fn complete_observed<'a>(
         &'a self,
         request: &'a ChatRequest,
-        on_retry: RetryObserver<'a>,
+        observe: Observer<'a>,
     ) -> BoxFuture<'a, Result<Reply, LlmError>>;
 
     /// Answers one request (with this provider's limits and retries).

@@ -4,7 +4,7 @@
 //! like a live run. Replies are not cached (they cost nothing already).
 
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider, RetryObserver};
+use super::provider::{BoxFuture, Provider, Observer};
 use super::reply::{Reply, Usage};
 use super::request::ChatRequest;
 use serde_json::Value;
@@ -150,7 +150,7 @@ impl Provider for Replay {
     fn complete_observed<'a>(
         &'a self,
         request: &'a ChatRequest,
-        _on_retry: RetryObserver<'a>,
+        _observe: Observer<'a>,
     ) -> BoxFuture<'a, Result<Reply, LlmError>> {
         let answer = self.answer(request);
         Box::pin(async move { answer })

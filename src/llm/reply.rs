@@ -83,23 +83,7 @@ pub fn parse_body(body: &str) -> Result<BodyParse, String> {
     let Some(obj) = v.as_object() else {
         return Err("the body is JSON but not an object".into());
     };
-    if let Some(err) = obj.get("error").filter(|e| !e.is_null())
-        && obj
-            .get("choices")
-            .is_none_or(|c| c.as_array().is_none_or(|a| a.is_empty()))
-    {
-        let message = err
-            .get("message")
-            .and_then(Value::as_str)
-            .map(str::to_string)
-            .unwrap_or_else(|| err.to_string());
-        let code = err
-            .get("code")
-            .and_then(|c| {
-                c.as_u64()
-                    .or_else(|| c.as_str().and_then(|s| s.parse().ok()))
-            })
-            .and_then(|c| u16::try_from(c).ok());
+    if let Some((code, message)) = error_object(obj) {
         return Ok(BodyParse::ErrorObject { code, message });
     }
     let Some(choice) = obj
@@ -143,6 +127,32 @@ pub fn parse_body(body: &str) -> Result<BodyParse, String> {
             .map(str::to_string),
         model: obj.get("model").and_then(Value::as_str).map(str::to_string),
     }))
+}
+
+/// The HTTP-like code and message of an `{"error": …}` object that came
+/// without choices (a gateway's failure sent with status 200, or as an event
+/// of a stream).
+pub(crate) fn error_object(obj: &serde_json::Map<String, Value>) -> Option<(Option<u16>, String)> {
+    let err = obj.get("error").filter(|e| !e.is_null())?;
+    if obj
+        .get("choices")
+        .is_some_and(|c| c.as_array().is_some_and(|a| !a.is_empty()))
+    {
+        return None;
+    }
+    let message = err
+        .get("message")
+        .and_then(Value::as_str)
+        .map(str::to_string)
+        .unwrap_or_else(|| err.to_string());
+    let code = err
+        .get("code")
+        .and_then(|c| {
+            c.as_u64()
+                .or_else(|| c.as_str().and_then(|s| s.parse().ok()))
+        })
+        .and_then(|c| u16::try_from(c).ok());
+    Some((code, message))
 }
 
 /// Whether a content part is reasoning: `{"type": "thinking" | "reasoning" |

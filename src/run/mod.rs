@@ -47,6 +47,9 @@ pub struct Progress {
     pub succeeded: usize,
     /// Tokens, cost, attempts and latency of the finished requests.
     pub usage: RunUsage,
+    /// Content and reasoning chunks the streamed requests in flight have
+    /// received so far (about one token each; their usage counts once they finish).
+    pub streamed_chunks: u64,
     pub elapsed: Duration,
     /// The provider batch jobs as last polled (a batch API run).
     pub jobs: Option<JobsProgress>,
@@ -220,6 +223,7 @@ async fn drive(
         None => tokio::spawn(run_batch(provider, requests, cancel.clone(), Some(btx))),
     };
     let mut started_ms = vec![None; items.len()];
+    let mut streamed = vec![0u64; items.len()];
     let snapshot = |p: &Mutex<Progress>| {
         let mut p = p.lock().expect("progress lock");
         p.elapsed = started.elapsed();
@@ -232,7 +236,16 @@ async fn drive(
                 progress.lock().expect("progress lock").in_flight += 1;
                 let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
             }
+            BatchEvent::Streaming { index, chunks } => {
+                let mut p = progress.lock().expect("progress lock");
+                p.streamed_chunks = p.streamed_chunks - streamed[index] + chunks;
+                streamed[index] = chunks;
+                drop(p);
+                let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
+            }
             BatchEvent::Retrying { index, notice } => {
+                progress.lock().expect("progress lock").streamed_chunks -= streamed[index];
+                streamed[index] = 0;
                 let _ = tx.send(RunEvent::Retrying {
                     identifier: items[index].identifier.clone(),
                     notice,
@@ -246,7 +259,9 @@ async fn drive(
                 {
                     let mut p = progress.lock().expect("progress lock");
                     p.in_flight = p.in_flight.saturating_sub(1);
+                    p.streamed_chunks -= streamed[index];
                 }
+                streamed[index] = 0;
                 let _ = jobs.send(Job::Reply {
                     item: Box::new(items[index].clone()),
                     started_ms: started_ms[index],
@@ -260,7 +275,11 @@ async fn drive(
         Err(e) if e.is_panic() => std::panic::resume_unwind(e.into_panic()),
         Err(_) => true,
     };
-    progress.lock().expect("progress lock").in_flight = 0;
+    {
+        let mut p = progress.lock().expect("progress lock");
+        p.in_flight = 0;
+        p.streamed_chunks = 0;
+    }
     let _ = jobs.send(Job::End { cancelled });
     drop(jobs);
     let summary = tokio::task::spawn_blocking(move || scorer.join())

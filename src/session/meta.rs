@@ -138,11 +138,20 @@ pub struct ProviderInfo {
     pub requests_per_minute: Option<u32>,
     pub tokens_per_minute: Option<u64>,
     pub timeout_secs: u64,
+    /// Streamed replies (`stream = true`); absent in sessions before streaming.
+    #[serde(default)]
+    pub stream: bool,
+    #[serde(default = "default_stream_idle_secs")]
+    pub stream_idle_secs: u64,
     pub max_retries: u32,
     pub retry_base_ms: u64,
     pub retry_max_secs: u64,
     pub price_input: Option<f64>,
     pub price_output: Option<f64>,
+}
+
+fn default_stream_idle_secs() -> u64 {
+    crate::llm::config::DEFAULT_STREAM_IDLE.as_secs()
 }
 
 impl ProviderInfo {
@@ -157,6 +166,8 @@ impl ProviderInfo {
             requests_per_minute: c.limits.requests_per_minute,
             tokens_per_minute: c.limits.tokens_per_minute,
             timeout_secs: c.timeout.as_secs(),
+            stream: c.stream,
+            stream_idle_secs: c.stream_idle.as_secs(),
             max_retries: c.retry.max_retries,
             retry_base_ms: c.retry.base.as_millis() as u64,
             retry_max_secs: c.retry.max_delay.as_secs(),
@@ -174,6 +185,8 @@ impl ProviderInfo {
         c.limits.requests_per_minute = self.requests_per_minute;
         c.limits.tokens_per_minute = self.tokens_per_minute;
         c.timeout = std::time::Duration::from_secs(self.timeout_secs.max(1));
+        c.stream = self.stream;
+        c.stream_idle = std::time::Duration::from_secs(self.stream_idle_secs.max(1));
         c.retry = RetryPolicy {
             max_retries: self.max_retries,
             base: std::time::Duration::from_millis(self.retry_base_ms),

@@ -698,7 +698,7 @@ impl<'a> Run<'a> {
 /// Whether asking again later may succeed (the provider still has the job).
 fn transient(e: &LlmError) -> bool {
     match e {
-        LlmError::Connection { .. } | LlmError::Timeout { .. } => true,
+        LlmError::Connection { .. } | LlmError::Timeout { .. } | LlmError::Stalled { .. } => true,
         LlmError::Api { status, .. } => retryable_status(*status),
         _ => false,
     }
