@@ -340,6 +340,7 @@ async fn batch_keeps_order_and_the_limit() {
             eaiw::llm::BatchEvent::Finished { .. } => finished += 1,
             eaiw::llm::BatchEvent::Retrying { index, notice } => retries.push((index, notice)),
             eaiw::llm::BatchEvent::Jobs(j) => panic!("a synchronous batch reported jobs: {j:?}"),
+            eaiw::llm::BatchEvent::Streaming { .. } => panic!("a plain batch reported chunks"),
         }
     }
     assert_eq!((started, finished), (40, 40));

@@ -69,7 +69,10 @@ async fn a_dropped_or_stalled_stream_is_retried_and_answers_once() {
     server.push(Behavior::StreamStalled { after: 2 });
     let started = Instant::now();
     let r = p.complete(&ChatRequest::user("x y z")).await.unwrap();
-    assert_eq!(r.text, "echo: x y z", "only the complete attempt is the reply");
+    assert_eq!(
+        r.text, "echo: x y z",
+        "only the complete attempt is the reply"
+    );
     assert_eq!(r.attempts, 3);
     assert_eq!(server.requests(), 3);
     assert!(started.elapsed() < Duration::from_secs(5));
@@ -137,7 +140,9 @@ async fn error_events_bad_events_missing_done_and_servers_that_ignore_stream() {
     ]));
     let r = p.complete(&ChatRequest::user("q")).await.unwrap();
     assert_eq!((r.text.as_str(), r.model.as_deref()), ("done", Some("m")));
-    server.push(sse(&[r#"{"choices":[{"index":0,"delta":{"content":"cut"}}]}"#]));
+    server.push(sse(&[
+        r#"{"choices":[{"index":0,"delta":{"content":"cut"}}]}"#,
+    ]));
     let r = p.complete(&ChatRequest::user("q")).await.unwrap();
     assert_eq!((r.text.as_str(), r.attempts), ("echo: q", 2));
     // A server that answers a plain completion to a stream request.
@@ -180,7 +185,10 @@ async fn live_chunk_counts_arrive_while_a_reply_streams() {
             _ => {}
         }
     }
-    assert!(finished_after, "chunk counts came before the reply finished");
+    assert!(
+        finished_after,
+        "chunk counts came before the reply finished"
+    );
     assert!(counts.len() >= 3, "{counts:?}");
     assert!(counts.windows(2).all(|w| w[0] < w[1]), "{counts:?}");
     // 2 reasoning chunks and 6 content words.
@@ -328,7 +336,15 @@ fn streamed_and_plain_runs_write_identical_records_and_share_the_cache() {
     assert!(plain.iter().all(|r| r["reply"]["attempts"] == 1));
     same_records(&records(&store, "streamed"), &plain);
     same_records(&records(&store, "flag"), &plain);
-    assert!(store.load("streamed").unwrap().meta.provider.unwrap().stream);
+    assert!(
+        store
+            .load("streamed")
+            .unwrap()
+            .meta
+            .provider
+            .unwrap()
+            .stream
+    );
 
     // The cache filled by a plain run answers the streamed run: same keys.
     run("fill", &["--provider", "mock"]);
@@ -387,7 +403,11 @@ fn a_dropped_stream_is_retried_without_a_duplicate_record() {
     assert_eq!(server.requests(), 3, "one retry");
     let store = Store::new(dir.join("sessions"));
     let lines = std::fs::read_to_string(dir.join("sessions/dropped/records.jsonl")).unwrap();
-    assert_eq!(lines.lines().count(), 2, "one record per instance:\n{lines}");
+    assert_eq!(
+        lines.lines().count(),
+        2,
+        "one record per instance:\n{lines}"
+    );
     let s = store.load("dropped").unwrap();
     let attempts: Vec<u32> = s
         .records

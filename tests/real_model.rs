@@ -190,7 +190,12 @@ fn check_session(s: &Session, n: usize, cached: bool) {
         let scored: Value = serde_json::from_str(r.scored_output().unwrap())
             .unwrap_or_else(|e| panic!("{}: not JSON ({e}): {}", r.identifier, reply.text));
         assert!(scored.is_object(), "{scored}");
-        assert!(r.score.is_some(), "{}: not scored: {:?}", r.identifier, r.score_error);
+        assert!(
+            r.score.is_some(),
+            "{}: not scored: {:?}",
+            r.identifier,
+            r.score_error
+        );
     }
 }
 
@@ -228,9 +233,21 @@ fn a_real_model_answers_run_and_batch_and_the_rerun_is_cached() {
         eaiw(
             dir,
             &[
-                "run", "--env", "virtualhome", "--task", "goal_interpretation", "--template",
-                "official", "--provider", "gemma_gi", "--ids", &gi_ids, "--postprocess", STEPS,
-                "--session", session,
+                "run",
+                "--env",
+                "virtualhome",
+                "--task",
+                "goal_interpretation",
+                "--template",
+                "official",
+                "--provider",
+                "gemma_gi",
+                "--ids",
+                &gi_ids,
+                "--postprocess",
+                STEPS,
+                "--session",
+                session,
             ],
         )
     };
@@ -238,9 +255,23 @@ fn a_real_model_answers_run_and_batch_and_the_rerun_is_cached() {
         eaiw(
             dir,
             &[
-                "batch", "--env", "virtualhome", "--task", "action_sequencing", "--template",
-                "official", "--provider", "gemma_as", "--ids", &as_ids, "--postprocess", STEPS,
-                "--session", session, "--out", out,
+                "batch",
+                "--env",
+                "virtualhome",
+                "--task",
+                "action_sequencing",
+                "--template",
+                "official",
+                "--provider",
+                "gemma_as",
+                "--ids",
+                &as_ids,
+                "--postprocess",
+                STEPS,
+                "--session",
+                session,
+                "--out",
+                out,
             ],
         )
     };
@@ -262,9 +293,15 @@ fn a_real_model_answers_run_and_batch_and_the_rerun_is_cached() {
     for o in outputs {
         let text = o["llm_output"].as_str().unwrap();
         let plan: Value = serde_json::from_str(text).unwrap();
-        assert!(plan["WALK"].is_array() && plan["SWITCHON"].is_array(), "{text}");
+        assert!(
+            plan["WALK"].is_array() && plan["SWITCHON"].is_array(),
+            "{text}"
+        );
     }
-    assert!(dir.join("out/virtualhome_action_sequencing_metrics.json").is_file());
+    assert!(
+        dir.join("out/virtualhome_action_sequencing_metrics.json")
+            .is_file()
+    );
     let live = shim.stats();
 
     // The rerun of both, in new sessions, is answered from the cache.

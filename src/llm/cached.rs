@@ -4,7 +4,7 @@
 
 use super::cache::{Cache, CacheMode};
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider, Observer};
+use super::provider::{BoxFuture, Observer, Provider};
 use super::reply::Reply;
 use super::request::ChatRequest;
 use std::sync::{Arc, Mutex};

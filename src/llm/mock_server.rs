@@ -408,10 +408,10 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
         Behavior::Echo => write(stream, 200, &echo(&json), None).await,
         Behavior::StreamDropped { after } => {
             sse_echo(stream, &json, delay, StreamEnd::Drop(after)).await
-        },
+        }
         Behavior::StreamStalled { after } => {
             sse_echo(stream, &json, delay, StreamEnd::Stall(after)).await
-        },
+        }
         Behavior::Sse(b) => write_typed(stream, 200, "text/event-stream", &b, None).await,
         Behavior::Body(b) => write(stream, 200, &b, None).await,
         Behavior::Status {
@@ -507,17 +507,21 @@ pub(crate) fn echo_chunks(req: &Value) -> Vec<String> {
         })
         .to_string()
     };
-    let pieces = |s: &str| -> Vec<String> {
-        s.split_inclusive(' ').map(str::to_string).collect()
-    };
-    let mut out = vec![chunk(json!({"role": "assistant", "content": ""}), Value::Null)];
+    let pieces = |s: &str| -> Vec<String> { s.split_inclusive(' ').map(str::to_string).collect() };
+    let mut out = vec![chunk(
+        json!({"role": "assistant", "content": ""}),
+        Value::Null,
+    )];
     for p in pieces(message["reasoning_content"].as_str().unwrap_or("")) {
         out.push(chunk(json!({"reasoning_content": p}), Value::Null));
     }
     for p in pieces(message["content"].as_str().unwrap_or("")) {
         out.push(chunk(json!({"content": p}), Value::Null));
     }
-    out.push(chunk(json!({}), full["choices"][0]["finish_reason"].clone()));
+    out.push(chunk(
+        json!({}),
+        full["choices"][0]["finish_reason"].clone(),
+    ));
     if req.pointer("/stream_options/include_usage") == Some(&Value::Bool(true)) {
         out.push(
             json!({

@@ -15,10 +15,10 @@ use super::error::LlmError;
 use super::limiter::Limiter;
 use super::provider::{BoxFuture, Notice, Observer, Provider, RetryNotice, StreamNotice};
 use super::reply::{BodyParse, Reply, parse_body};
-use super::sse::{Assembler, Decoder, Fold};
 use super::request::{ChatRequest, MaxTokensField, is_openai_reasoning_model};
 use super::retry::{retry_after, retryable_status};
 use super::secret::ApiKey;
+use super::sse::{Assembler, Decoder, Fold};
 use reqwest::header::{AUTHORIZATION, CONTENT_TYPE, HeaderMap, HeaderValue};
 use serde_json::{Map, Value, json};
 use std::time::{Duration, Instant};
@@ -35,7 +35,8 @@ pub struct OpenAiCompatible {
 
 /// How one attempt ended.
 enum Attempt {
-    Done(Reply),
+    /// Boxed: a reply is large beside a failure.
+    Done(Box<Reply>),
     Failed {
         error: LlmError,
         retryable: bool,
@@ -155,7 +156,7 @@ impl OpenAiCompatible {
                 Attempt::Done(reply) => {
                     self.limiter
                         .charge_tokens(reply.usage.total().saturating_sub(estimate));
-                    return Ok(reply);
+                    return Ok(*reply);
                 }
                 Attempt::Failed {
                     error,
@@ -421,7 +422,7 @@ impl OpenAiCompatible {
                         },
                     )
                 });
-                Attempt::Done(Reply {
+                Attempt::Done(Box::new(Reply {
                     text: p.text,
                     reasoning: p.reasoning,
                     usage: p.usage,
@@ -432,7 +433,7 @@ impl OpenAiCompatible {
                     finish_reason: p.finish_reason,
                     model: p.model,
                     attempts,
-                })
+                }))
             }
             Ok(BodyParse::ErrorObject { code, message }) => Attempt::Failed {
                 error: LlmError::Api {

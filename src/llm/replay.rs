@@ -4,7 +4,7 @@
 //! like a live run. Replies are not cached (they cost nothing already).
 
 use super::error::LlmError;
-use super::provider::{BoxFuture, Provider, Observer};
+use super::provider::{BoxFuture, Observer, Provider};
 use super::reply::{Reply, Usage};
 use super::request::ChatRequest;
 use serde_json::Value;

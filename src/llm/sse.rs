@@ -115,8 +115,8 @@ impl Assembler {
             self.done = true;
             return Ok(Fold::Done);
         }
-        let v: Value = serde_json::from_str(data)
-            .map_err(|e| format!("a stream event is not JSON ({e})"))?;
+        let v: Value =
+            serde_json::from_str(data).map_err(|e| format!("a stream event is not JSON ({e})"))?;
         let Some(obj) = v.as_object() else {
             return Err("a stream event is JSON but not an object".into());
         };
@@ -245,7 +245,10 @@ mod tests {
     fn events_split_across_reads_with_crlf_comments_and_multiline_data() {
         let mut d = Decoder::default();
         let mut got = d.feed(b": keep-alive\r\n\r\ndata: {\"a\"").unwrap();
-        got.extend(d.feed(b":1}\r\n\r\nevent: x\ndata: one\ndata: two\n\n").unwrap());
+        got.extend(
+            d.feed(b":1}\r\n\r\nevent: x\ndata: one\ndata: two\n\n")
+                .unwrap(),
+        );
         got.extend(d.feed(b"data: [DONE]").unwrap());
         got.extend(d.finish());
         assert_eq!(got, ["{\"a\":1}", "one\ntwo", "[DONE]"]);
@@ -278,7 +281,8 @@ mod tests {
     #[test]
     fn openrouter_reasoning_errors_and_bad_events() {
         let mut a = Assembler::default();
-        a.push(r#"{"choices":[{"delta":{"reasoning":"r"}}]}"#).unwrap();
+        a.push(r#"{"choices":[{"delta":{"reasoning":"r"}}]}"#)
+            .unwrap();
         assert!(!a.complete());
         assert_eq!(
             a.body(),

@@ -77,8 +77,9 @@ pub enum RunEvent {
         total: usize,
         render_failures: usize,
     },
-    /// The counts changed (a request started or an instance finished).
-    Progress(Progress),
+    /// The counts changed (a request started, streamed or finished; boxed:
+    /// the counts are large beside the other events).
+    Progress(Box<Progress>),
     /// A request failed an attempt and will be retried.
     Retrying {
         identifier: String,
@@ -234,14 +235,14 @@ async fn drive(
             BatchEvent::Started { index } => {
                 started_ms[index] = Some(crate::session::time::now_ms());
                 progress.lock().expect("progress lock").in_flight += 1;
-                let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
+                let _ = tx.send(RunEvent::Progress(Box::new(snapshot(&progress))));
             }
             BatchEvent::Streaming { index, chunks } => {
                 let mut p = progress.lock().expect("progress lock");
                 p.streamed_chunks = p.streamed_chunks - streamed[index] + chunks;
                 streamed[index] = chunks;
                 drop(p);
-                let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
+                let _ = tx.send(RunEvent::Progress(Box::new(snapshot(&progress))));
             }
             BatchEvent::Retrying { index, notice } => {
                 progress.lock().expect("progress lock").streamed_chunks -= streamed[index];
@@ -253,7 +254,7 @@ async fn drive(
             }
             BatchEvent::Jobs(jobs) => {
                 progress.lock().expect("progress lock").jobs = Some(jobs);
-                let _ = tx.send(RunEvent::Progress(snapshot(&progress)));
+                let _ = tx.send(RunEvent::Progress(Box::new(snapshot(&progress))));
             }
             BatchEvent::Finished { index, result } => {
                 {

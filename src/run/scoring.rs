@@ -265,7 +265,7 @@ impl Worker<'_> {
             p.clone()
         };
         let _ = self.tx.send(RunEvent::Record(Box::new(record.clone())));
-        let _ = self.tx.send(RunEvent::Progress(snapshot));
+        let _ = self.tx.send(RunEvent::Progress(Box::new(snapshot)));
         self.records.push(record);
     }
 

@@ -62,7 +62,7 @@ impl Running {
     pub fn apply(&mut self, event: RunEvent) -> Option<Box<run::RunSummary>> {
         match event {
             RunEvent::Planned { total, .. } => self.planned = total,
-            RunEvent::Progress(p) => self.progress = p,
+            RunEvent::Progress(p) => self.progress = *p,
             RunEvent::Retrying { .. } => {}
             RunEvent::Record(r) => {
                 if let Some(text) = r.scored_output() {
