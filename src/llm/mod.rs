@@ -1,5 +1,6 @@
 //! Model providers: the [`Provider`] trait, the OpenAI-compatible client
-//! ([`OpenAiCompatible`]) with its limiter, retries and timeouts, the response
+//! ([`OpenAiCompatible`]) with its limiter, retries and timeouts and its
+//! streamed replies ([`sse`]), the response
 //! [`Cache`], the [`Replay`] provider for outputs files, usage and cost
 //! accounting, provider config, the batch executor the run module and the
 //! TUI drive, and the providers' batch APIs ([`batch_api`]). It knows nothing of EAI.

@@ -561,7 +561,7 @@ const NOTICE_EVERY: Duration = Duration::from_millis(100);
 /// Asks for the reply as server-sent events, with the usage in a last chunk.
 /// Added to the wire body only: the cache key's body is the same for a
 /// streamed and a non-streamed call.
-pub fn stream_fields(body: &mut Value) {
+fn stream_fields(body: &mut Value) {
     if let Value::Object(b) = body {
         b.insert("stream".into(), json!(true));
         b.insert("stream_options".into(), json!({"include_usage": true}));
