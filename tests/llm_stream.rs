@@ -421,3 +421,45 @@ fn a_dropped_stream_is_retried_without_a_duplicate_record() {
     dropped[0]["reply"]["attempts"] = 1.into();
     same_records(&dropped, &records(&store, "clean"));
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_reports_the_chunks_streamed_so_far_and_none_at_the_end() {
+    use eaiw::run::{RunEvent, RunOptions, RunPlan, start};
+    use eaiw::template::{Library, select::Choice};
+    let data = std::sync::Arc::new(EaiData::fetch_and_open().expect("EAI data"));
+    let server = MockServer::start();
+    // The echo of an official prompt is about a thousand words, a chunk each.
+    server.set_chunk_delay(Duration::from_millis(1));
+    let choice = Choice::resolve(&data, &Library::default(), PAIR, "official").unwrap();
+    let ids: Vec<String> = data
+        .pair(PAIR)
+        .unwrap()
+        .iter()
+        .take(2)
+        .map(|i| i.id.to_string())
+        .collect();
+    let mut c = streamed(&server);
+    c.limits.concurrency = 2;
+    let plan = RunPlan::build(&data, PAIR, "official", &choice, &c, &ids).unwrap();
+    let mut handle = start(
+        std::sync::Arc::clone(&data),
+        plan,
+        provider(c),
+        RunOptions::default(),
+    );
+    let mut seen = Vec::new();
+    let mut last = None;
+    while let Some(e) = handle.events.recv().await {
+        match e {
+            RunEvent::Progress(p) => seen.push(p.streamed_chunks),
+            RunEvent::Finished(s) => last = Some(s.progress.streamed_chunks),
+            _ => {}
+        }
+    }
+    assert!(
+        seen.iter().any(|&n| n > 0),
+        "no streamed count while the replies arrived: {seen:?}"
+    );
+    assert_eq!(last, Some(0), "nothing streams once the run is over");
+    assert_eq!(seen.last(), Some(&0));
+}
