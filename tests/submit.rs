@@ -520,3 +520,68 @@ fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish()
         );
     }
 }
+
+#[test]
+fn a_batch_from_another_prompt_file_is_another_session_and_the_same_file_resumes() {
+    let server = MockServer::start();
+    let work = Work::new(&server, 4);
+    let (eval, _) = synthetic_set(&work);
+    let a = eval.join("virtualhome_goal_interpretation_prompts.json");
+    // The same identifiers, two prompt-only instances' prompts swapped.
+    let mut list: Vec<Value> = serde_json::from_str(&std::fs::read_to_string(&a).unwrap()).unwrap();
+    let only: Vec<usize> = (0..list.len())
+        .filter(|&i| {
+            let id = list[i]["identifier"].as_str().unwrap();
+            id.starts_with("scene_") && !id.starts_with("scene_1_")
+        })
+        .take(2)
+        .collect();
+    let first = list[only[0]]["llm_prompt"].clone();
+    list[only[0]]["llm_prompt"] = list[only[1]]["llm_prompt"].clone();
+    list[only[1]]["llm_prompt"] = first;
+    let b = work.path().join("other_prompts.json");
+    std::fs::write(&b, serde_json::to_string(&list).unwrap()).unwrap();
+    let batch = |file: &Path| {
+        work.ok(&[
+            "batch",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "official",
+            "--prompts",
+            file.to_str().unwrap(),
+            "--provider",
+            "mock",
+            "--out",
+            "out",
+        ]);
+    };
+    let sessions = || {
+        let mut names: Vec<String> = std::fs::read_dir(work.path().join("sessions"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("batch-"))
+            .collect();
+        names.sort();
+        names
+    };
+    batch(&a);
+    assert_eq!(sessions().len(), 1, "{:?}", sessions());
+    batch(&b);
+    assert_eq!(
+        sessions().len(),
+        2,
+        "another prompt file, same identifiers: another session {:?}",
+        sessions()
+    );
+    let requests = server.requests();
+    batch(&a);
+    assert_eq!(
+        sessions().len(),
+        2,
+        "the first file again resumes its session"
+    );
+    assert_eq!(server.requests(), requests, "and asks for nothing");
+}

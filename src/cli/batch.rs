@@ -213,7 +213,8 @@ fn resolve_job(
 }
 
 /// The session a batch writes when none is named: the same template text,
-/// endpoint, model and instance set give the same name, so a rerun resumes.
+/// endpoint, model and instance set (and, from a prompt file, the same
+/// prompts) give the same name, so a rerun resumes.
 fn default_name(plan: &RunPlan, dir: &Path) -> String {
     let mut key = format!(
         "{}\n{}\n{}\n{}\n{}",
@@ -226,24 +227,20 @@ fn default_name(plan: &RunPlan, dir: &Path) -> String {
     if let Some(s) = &plan.scaffold {
         key.push_str(&format!("\nscaffold {}", s.describe()));
     }
+    if plan.prompts.is_some() {
+        // Instances from a prompt file: its prompts (not only the template's
+        // text) decide what is sent, so another file is another session.
+        for item in &plan.items {
+            key.push_str(&format!("\nprompt {}", item.prompt_sha256));
+        }
+    }
     if !plan.postprocess.is_empty() {
         key.push_str(&format!(
             "\npostprocess {}",
             crate::postprocess::describe(&plan.postprocess)
         ));
     }
-    let template: String = plan
-        .template
-        .name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '-'
-            }
-        })
-        .collect();
+    let template = crate::session::store::name_part(&plan.template.name);
     format!(
         "batch-{}-{template}-{}",
         plan.pair.file_stem(),

@@ -147,18 +147,7 @@ impl RunPlan {
 
     /// A session name for this plan: `<env>_<task>-<template>-<UTC time>`.
     pub fn default_session_name(&self) -> String {
-        let template: String = self
-            .template
-            .name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '-'
-                }
-            })
-            .collect();
+        let template = crate::session::store::name_part(&self.template.name);
         format!(
             "{}-{template}-{}",
             self.pair.file_stem(),
