@@ -15,6 +15,7 @@ pub mod run;
 pub mod scaffold;
 pub mod session;
 pub mod sim;
+pub mod sweep;
 pub mod task;
 pub mod template;
 pub mod tui;

@@ -18,6 +18,7 @@ mod scaffold_opts;
 mod sessions;
 mod show;
 mod submit;
+mod sweep;
 mod templates_cmd;
 
 use crate::data::{DataError, Env, Task};
@@ -59,6 +60,9 @@ pub enum Command {
     Sessions(SessionsCommand),
     /// Write a session's template, provider and instance set as a batch config.
     Export(ExportArgs),
+    /// An ablation: template variants × provider settings, priced before
+    /// sending, run in batches with worse arms stopped early; resumable.
+    Sweep(SweepArgs),
     /// All 8 pairs of a batch config over the evaluation-phase prompt files:
     /// the leaderboard's outputs files and zip, checked before they are written.
     Submit(SubmitArgs),
@@ -154,6 +158,20 @@ pub enum TemplatesCommand {
     List,
     /// Check templates for render errors.
     Check { paths: Vec<PathBuf> },
+    /// The variants of a template family (`blocks:`), one stable name each.
+    Variants {
+        /// The family's name
+        name: String,
+        /// Only the family of this environment
+        #[arg(long)]
+        env: Option<Env>,
+        /// Only the family of this task
+        #[arg(long)]
+        task: Option<Task>,
+        /// Print JSON instead of the readable layout
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -287,6 +305,75 @@ pub struct RunArgs {
     pub postprocess: Option<Vec<String>>,
     #[command(flatten)]
     pub scaffold: scaffold_opts::ScaffoldArgs,
+    #[command(flatten)]
+    pub cache: CacheArgs,
+    #[command(flatten)]
+    pub store: StoreArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// A sweep spec (TOML, docs/CLI.md); the same command resumes it
+    #[arg(long, conflicts_with_all = ["name", "env", "task", "template", "variants"])]
+    pub config: Option<PathBuf>,
+    /// The sweep's name: its state file and its arms' sessions (without --config)
+    #[arg(long)]
+    pub name: Option<String>,
+    #[arg(long)]
+    pub env: Option<Env>,
+    #[arg(long)]
+    pub task: Option<Task>,
+    /// A template family: each of its variants is an arm's template
+    #[arg(long)]
+    pub template: Option<String>,
+    /// Templates or variants, each an arm's template (comma-separated)
+    #[arg(long, value_delimiter = ',')]
+    pub variants: Vec<String>,
+    /// A provider setting of the grid, `name:key=value,...` (temperature, top_p,
+    /// reasoning_effort, max_tokens, seed, thinking_budget, thinking_level); repeatable
+    #[arg(long = "setting", value_name = "NAME:K=V,...")]
+    pub settings: Vec<String>,
+    /// The baseline arm (`variant@setting`); default the first
+    #[arg(long)]
+    pub baseline: Option<String>,
+    /// Only these instances (comma-separated)
+    #[arg(long, value_delimiter = ',')]
+    pub ids: Vec<String>,
+    /// The first N instances of the shuffled order
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// The seed of the instance order
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Instances per look
+    #[arg(long, default_value_t = 20)]
+    pub batch: usize,
+    /// The chance of stopping an arm that is no worse than the baseline, at most
+    #[arg(long, default_value_t = 0.05)]
+    pub alpha: f64,
+    /// How alpha is spent over the looks: bonferroni, pocock, obrien-fleming
+    #[arg(long)]
+    pub rule: Option<String>,
+    /// Also stop arms that are clearly better
+    #[arg(long)]
+    pub stop_better: bool,
+    /// How prompt tokens are estimated: chars/N (default chars/4) or words
+    #[arg(long)]
+    pub tokenizer: Option<String>,
+    /// Reply tokens assumed per request where no cached reply tells
+    #[arg(long, default_value_t = 400)]
+    pub output_tokens: u64,
+    #[command(flatten)]
+    pub provider: ProviderArgs,
+    /// Send without asking
+    #[arg(long)]
+    pub yes: bool,
+    /// Print the summary as JSON (with the estimate and its check)
+    #[arg(long)]
+    pub json: bool,
+    /// Print the summary of an existing sweep; send nothing
+    #[arg(long)]
+    pub summary: bool,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]
@@ -571,6 +658,7 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Batch(args)) => batch::run(&args, &mut out),
         Some(Command::Sessions(cmd)) => sessions::run(&cmd, &mut out),
         Some(Command::Export(args)) => export::run(&args, &mut out),
+        Some(Command::Sweep(args)) => sweep::run(&args, &mut out),
         Some(Command::Submit(args)) => submit::run(&args, &mut out),
         Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
         Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),

@@ -1,5 +1,6 @@
-//! `eaiw templates list` and `eaiw templates check [PATH...]`: the library, and
-//! every template rendered against every instance of its pair.
+//! `eaiw templates list`, `eaiw templates check [PATH...]` and `eaiw
+//! templates variants NAME`: the library, every template rendered against
+//! every instance of its pair, and the variants of a family.
 
 use super::{Failure, TemplatesCommand};
 use crate::data::{EaiData, Pair};
@@ -12,7 +13,85 @@ pub fn run(cmd: &TemplatesCommand, out: &mut impl Write) -> Result<(), Failure> 
     match cmd {
         TemplatesCommand::List => list(out),
         TemplatesCommand::Check { paths } => check(paths, out),
+        TemplatesCommand::Variants {
+            name,
+            env,
+            task,
+            json,
+        } => variants(name, *env, *task, *json, out),
     }
+}
+
+fn variants(
+    name: &str,
+    env: Option<crate::data::Env>,
+    task: Option<crate::data::Task>,
+    json: bool,
+    out: &mut impl Write,
+) -> Result<(), Failure> {
+    let lib = Library::scan(Path::new(DEFAULT_DIR));
+    let found: Vec<_> = lib
+        .templates
+        .iter()
+        .filter(|t| t.meta.name == name)
+        .filter(|t| env.is_none_or(|e| t.meta.pair.env == e))
+        .filter(|t| task.is_none_or(|k| t.meta.pair.task == k))
+        .collect();
+    let family = match found.as_slice() {
+        [one] => *one,
+        [] => {
+            return Err(Failure::input(format!(
+                "no template `{name}` in {DEFAULT_DIR}/ (`eaiw templates list` shows them)"
+            )));
+        }
+        many => {
+            let pairs: Vec<String> = many.iter().map(|t| t.meta.pair.to_string()).collect();
+            return Err(Failure::input(format!(
+                "`{name}` is a template of {}; say which with --env and --task",
+                pairs.join(" and ")
+            )));
+        }
+    };
+    let all = family.variants();
+    let blocks_of = |t: &crate::template::Template| {
+        t.variant.as_ref().map(|v| v.on.clone()).unwrap_or_default()
+    };
+    if json {
+        let rows: Vec<serde_json::Value> = all
+            .iter()
+            .map(|t| serde_json::json!({"name": t.meta.name, "blocks": blocks_of(t)}))
+            .collect();
+        let v = serde_json::json!({
+            "family": name,
+            "pair": family.meta.pair.to_string(),
+            "file": family.file,
+            "blocks": family.variant.as_ref().map(|v| v.blocks.clone()).unwrap_or_default(),
+            "variants": rows,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "{} ({}): {} variant(s)",
+        family.file,
+        family.meta.pair,
+        all.len()
+    )?;
+    for t in &all {
+        let on = blocks_of(t);
+        writeln!(
+            out,
+            "  {:<40} {}",
+            t.meta.name,
+            if on.is_empty() {
+                "(no blocks)".to_string()
+            } else {
+                on.join(", ")
+            }
+        )?;
+    }
+    Ok(())
 }
 
 fn list(out: &mut impl Write) -> Result<(), Failure> {

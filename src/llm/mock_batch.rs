@@ -13,7 +13,7 @@
 //! a cancelled job ends `cancelled` with every line `batch_cancelled`.
 //! Counters say how many files, jobs and polls the server saw.
 
-use super::mock_server::{Behavior, Recorded, echo, rule_for};
+use super::mock_server::{Behavior, Recorded, completion, echo, rule_for};
 use serde_json::{Value, json};
 use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;
@@ -291,6 +291,10 @@ fn settle(
                 serde_json::from_str(&body).unwrap_or(Value::String(body)),
             ),
             Some(Behavior::Body(b)) => (200, serde_json::from_str(&b).unwrap_or(Value::String(b))),
+            Some(Behavior::Reply(content)) => (
+                200,
+                serde_json::from_str(&completion(&body, &content)).expect("a completion is JSON"),
+            ),
             _ => (
                 200,
                 serde_json::from_str(&echo(&body)).expect("the echo is JSON"),

@@ -40,6 +40,10 @@ use tokio_util::sync::CancellationToken;
 pub enum Behavior {
     /// A chat completion echoing the last user message.
     Echo,
+    /// A chat completion answering this content, with usage counted as for
+    /// the echo (prompt tokens: whitespace-separated words of every message);
+    /// never streamed.
+    Reply(String),
     /// Status 200 with this exact body.
     Body(String),
     /// This status and body (`{authorization}` in the body is replaced by the
@@ -413,6 +417,7 @@ async fn respond(stream: &mut TcpStream, req: &Recorded, state: &State) -> bool 
             sse_echo(stream, &json, delay, StreamEnd::Stall(after)).await
         }
         Behavior::Sse(b) => write_typed(stream, 200, "text/event-stream", &b, None).await,
+        Behavior::Reply(content) => write(stream, 200, &completion(&json, &content), None).await,
         Behavior::Body(b) => write(stream, 200, &b, None).await,
         Behavior::Status {
             status,
@@ -573,24 +578,31 @@ async fn write_typed(
 
 /// The echo completion for a request body.
 pub(crate) fn echo(req: &Value) -> String {
+    let last = req
+        .get("messages")
+        .and_then(Value::as_array)
+        .and_then(|m| m.last())
+        .and_then(|m| m.get("content"))
+        .and_then(Value::as_str)
+        .unwrap_or("");
+    completion(req, &format!("echo: {last}"))
+}
+
+/// A completion answering `content` to a request body; tokens are
+/// whitespace-separated words (prompt: of every message's content).
+pub(crate) fn completion(req: &Value, content: &str) -> String {
     let messages = req
         .get("messages")
         .and_then(Value::as_array)
         .cloned()
         .unwrap_or_default();
-    let last = messages
-        .last()
-        .and_then(|m| m.get("content"))
-        .and_then(Value::as_str)
-        .unwrap_or("");
     let words = |s: &str| s.split_whitespace().count() as u64;
     let prompt: u64 = messages
         .iter()
         .filter_map(|m| m.get("content").and_then(Value::as_str))
         .map(words)
         .sum();
-    let content = format!("echo: {last}");
-    let completion = words(&content);
+    let completion = words(content);
     json!({
         "id": "chatcmpl-mock",
         "object": "chat.completion",

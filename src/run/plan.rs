@@ -211,7 +211,8 @@ pub fn template_postprocess(choice: &Choice) -> Vec<Step> {
     }
 }
 
-/// The session's record of the template: the file's text and hash, or `official`.
+/// The session's record of the template: the file's text (a variant's own
+/// text) and hash, or `official`.
 pub(super) fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo, RunError> {
     match choice {
         Choice::Official(_) => Ok(TemplateInfo::official(EAI_EVAL_VERSION)),
@@ -222,9 +223,12 @@ pub(super) fn template_info(name: &str, choice: &Choice) -> Result<TemplateInfo,
             ),
         }),
         Choice::Library(t) => {
-            let text = std::fs::read_to_string(&t.file).map_err(|e| RunError::Template {
-                message: format!("{}: cannot read the template file: {e}", t.file),
-            })?;
+            let text = match &t.variant {
+                Some(v) => v.text.clone(),
+                None => std::fs::read_to_string(&t.file).map_err(|e| RunError::Template {
+                    message: format!("{}: cannot read the template file: {e}", t.file),
+                })?,
+            };
             Ok(TemplateInfo::from_text(
                 name,
                 Some(t.file.clone()),

@@ -5,7 +5,8 @@
 //! written `<name>` in the body), `postprocess` (the comma-separated
 //! post-processing steps a run applies: `strip_reasoning, extract_json`), `response_schema` (a JSON Schema file, relative to the
 //! template), `scaffold` (a scaffold run's finishing path, then its
-//! post-filters: `fd:astar-hmax, drop_plugin`). `env` and `task` default to the folders of
+//! post-filters: `fd:astar-hmax, drop_plugin`), `blocks` (the optional
+//! blocks of a template family, see [`super::variants`]). `env` and `task` default to the folders of
 //! `templates/<env>/<task>/<name>.md`; `name` defaults to the file stem.
 
 use super::error::{ErrorKind, Location, TemplateError};
@@ -29,6 +30,7 @@ pub const KEYS: &[&str] = &[
     "postprocess",
     "response_schema",
     "scaffold",
+    "blocks",
 ];
 
 /// Splits `text` (the whole file, named `file`) into front matter and body offset.

@@ -72,4 +72,10 @@ impl Library {
     pub fn find(&self, pair: Pair, name: &str) -> Option<&Template> {
         self.for_pair(pair).find(|t| t.meta.name == name)
     }
+
+    /// The variant `name` (`family+block+...`) of a family of `pair`.
+    pub fn variant(&self, pair: Pair, name: &str) -> Option<Template> {
+        let family = name.split(super::variants::SEPARATOR).next()?;
+        self.find(pair, family)?.variant_named(name)
+    }
 }

@@ -16,6 +16,7 @@ pub mod pyrepr;
 pub mod pysrc;
 pub mod recover;
 pub mod select;
+pub mod variants;
 pub mod vars;
 pub mod watch;
 
@@ -72,6 +73,9 @@ pub struct Template {
     pub file: String,
     system: Option<Body>,
     user: Body,
+    /// For a variant of a family (`blocks:` in the front matter), the family
+    /// and the variant's own text; `None` for a plain template.
+    pub variant: Option<variants::VariantOf>,
 }
 
 impl Template {
@@ -91,10 +95,110 @@ impl Template {
         Template::parse(path, &text)
     }
 
-    /// Compiles `text`, the contents of the file at `path`.
+    /// Compiles `text`, the contents of the file at `path`. A family
+    /// (`blocks:` in the front matter) compiles to its variant without
+    /// blocks, once every block is checked to compile.
     pub fn parse(path: &Path, text: &str) -> Result<Template, TemplateError> {
         let file = path.display().to_string();
         let fm = front::parse(&file, text)?;
+        match variants::declared(&file, text, &fm)? {
+            Some(blocks) => {
+                Template::family_variant(path, text, &fm, &blocks, &blocks)?;
+                Template::family_variant(path, text, &fm, &blocks, &[])
+            }
+            None => Template::parse_plain(path, text, fm),
+        }
+    }
+
+    /// The variant of this template's family keeping `on` (block names, any
+    /// order); an error for a plain template or an undeclared block.
+    pub fn with_blocks(&self, on: &[String]) -> Result<Template, String> {
+        let Some(v) = &self.variant else {
+            return Err(format!(
+                "template `{}` declares no blocks: it has no variants",
+                self.meta.name
+            ));
+        };
+        if let Some(b) = on.iter().find(|b| !v.blocks.contains(b)) {
+            return Err(format!(
+                "template `{}` has no block `{b}`; its blocks: {}",
+                v.family,
+                v.blocks.join(", ")
+            ));
+        }
+        let ordered: Vec<String> = v.blocks.iter().filter(|b| on.contains(b)).cloned().collect();
+        let path = Path::new(&self.file);
+        let fm = front::parse(&self.file, &v.source).map_err(|e| e.to_string())?;
+        Template::family_variant(path, &v.source, &fm, &v.blocks, &ordered).map_err(|e| e.to_string())
+    }
+
+    /// The variant named `name` of this family (`family+block+...`).
+    pub fn variant_named(&self, name: &str) -> Option<Template> {
+        let v = self.variant.as_ref()?;
+        let rest = name.strip_prefix(v.family.as_str())?;
+        let on: Vec<String> = match rest {
+            "" => Vec::new(),
+            r => r
+                .strip_prefix(variants::SEPARATOR)?
+                .split(variants::SEPARATOR)
+                .map(str::to_string)
+                .collect(),
+        };
+        let t = self.with_blocks(&on).ok()?;
+        (t.meta.name == name).then_some(t)
+    }
+
+    /// Every variant of this family (the template alone when it is plain).
+    pub fn variants(&self) -> Vec<Template> {
+        match &self.variant {
+            None => vec![self.clone()],
+            Some(v) => variants::subsets(&v.blocks)
+                .iter()
+                .filter_map(|on| self.with_blocks(on).ok())
+                .collect(),
+        }
+    }
+
+    /// One variant of the family `text`: resolved, compiled, errors moved
+    /// back to the family file's lines.
+    fn family_variant(
+        path: &Path,
+        text: &str,
+        fm: &front::FrontMatter,
+        blocks: &[String],
+        on: &[String],
+    ) -> Result<Template, TemplateError> {
+        let file = path.display().to_string();
+        let family = match fm.get("name") {
+            Some((v, _)) => v.to_string(),
+            None => path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("unnamed")
+                .to_string(),
+        };
+        let name = variants::variant_name(&family, on);
+        let resolved = variants::resolve(&file, text, fm, blocks, &name, on)?;
+        let inner = front::parse(&file, &resolved.text).map_err(|e| resolved.locate(e))?;
+        let mut t = Template::parse_plain(path, &resolved.text, inner)
+            .map_err(|e| resolved.locate(e))?;
+        t.variant = Some(variants::VariantOf {
+            family,
+            blocks: blocks.to_vec(),
+            on: on.to_vec(),
+            text: resolved.text,
+            source: text.to_string(),
+        });
+        Ok(t)
+    }
+
+    /// Compiles a template without blocks.
+    fn parse_plain(
+        path: &Path,
+        text: &str,
+        fm: front::FrontMatter,
+    ) -> Result<Template, TemplateError> {
+        let file = path.display().to_string();
         let at = |offset| Location::of(&file, text, offset);
         let bad = |key: &str, value: &str, offset: usize, why: String| {
             TemplateError::new(
@@ -274,6 +378,7 @@ impl Template {
             file,
             system,
             user,
+            variant: None,
         })
     }
 

@@ -44,6 +44,9 @@ impl Choice {
         if let Some(t) = lib.find(pair, name) {
             return Ok(Choice::Library(Box::new(t.clone())));
         }
+        if let Some(v) = lib.variant(pair, name) {
+            return Ok(Choice::Library(Box::new(v)));
+        }
         if let Some(e) = lib.errors.iter().find(|e| {
             std::path::Path::new(&e.at.file)
                 .file_stem()

@@ -1,0 +1,340 @@
+//! Sweeps: the stopping rule's false-stop rate by seeded simulation, and a
+//! 4 variants × 2 settings sweep on VirtualHome goal interpretation through
+//! the real binary and the loopback server, whose replies depend on the
+//! prompt so that one variant is better, one worse: the sweep finds the
+//! better one, stops the worse ones early, estimates the prompt tokens the
+//! server counts, exports the winner, and resumes after `kill -9`.
+
+use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::sweep::sequential::{Design, Rule, Verdict};
+use eaiw::task::outputs::OutputEntry;
+use eaiw::task::scorer::Scorer;
+use eaiw::template::Variables;
+use serde_json::{Value, json};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const PAIR: Pair = Pair {
+    env: Env::VirtualHome,
+    task: Task::GoalInterpretation,
+};
+
+/// SplitMix64: a seeded, dependency-free generator for the simulation.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        ((self.next() >> 11) as f64 / (1u64 << 53) as f64) < p
+    }
+}
+
+/// The fraction of simulated arms stopped as worse: `n` instances, each
+/// discordant with chance `broken` (baseline pass, arm fail) or `fixed`.
+fn stop_rate(design: &Design, n: usize, broken: f64, fixed: f64, sims: usize, seed: u64) -> f64 {
+    let mut rng = Rng(seed);
+    let mut stops = 0;
+    for _ in 0..sims {
+        let (mut b, mut c, mut at) = (0u64, 0u64, 0usize);
+        for (k, &upto) in design.looks.iter().enumerate() {
+            while at < upto.min(n) {
+                if rng.chance(broken) {
+                    b += 1;
+                } else if rng.chance(fixed / (1.0 - broken)) {
+                    c += 1;
+                }
+                at += 1;
+            }
+            if let Some(s) = design.decide(k + 1, b, c) {
+                if s.verdict == Verdict::Worse {
+                    stops += 1;
+                }
+                break;
+            }
+        }
+    }
+    stops as f64 / sims as f64
+}
+
+#[test]
+fn the_false_stop_rate_is_at_most_alpha_by_simulation() {
+    let sims = 20_000;
+    let alpha = 0.05;
+    // Three binomial standard errors of a rate of alpha over `sims` runs.
+    let margin = 3.0 * (alpha * (1.0 - alpha) / sims as f64).sqrt();
+    for rule in [Rule::Bonferroni, Rule::Pocock, Rule::OBrienFleming] {
+        let design = Design::batches(alpha, rule, 200, 20, true);
+        // Arms exactly as good as the baseline: every worse-stop is false.
+        for (d, seed) in [(0.1, 1), (0.3, 2), (0.6, 3)] {
+            let rate = stop_rate(&design, 200, d / 2.0, d / 2.0, sims, seed);
+            println!("{rule:?}, discordance {d}: false-stop rate {rate:.4} (level {alpha}, margin {margin:.4})");
+            assert!(rate <= alpha + margin, "{rule:?} d={d}: {rate}");
+        }
+        // A clearly worse arm is stopped almost always.
+        let power = stop_rate(&design, 200, 0.25, 0.05, 2_000, 4);
+        println!("{rule:?}: stops a worse arm (25 % broken, 5 % fixed) in {power:.3} of runs");
+        assert!(power > 0.95, "{rule:?}: {power}");
+    }
+}
+
+/// A reply with every goal of the instance, in the names the scorer maps.
+fn gold_reply(data: &EaiData, inst: &eaiw::data::Instance) -> String {
+    let script = inst.data.vh_script().unwrap();
+    let scene = data.vh_scene_json(&script.file_id).unwrap();
+    let names = eaiw::task::vh_names::name_to_id(&scene).unwrap();
+    let name = |id: u32| {
+        names
+            .iter()
+            .find(|(_, i)| *i == i64::from(id))
+            .map(|(n, _)| n.clone())
+    };
+    let nodes: Vec<Value> = script
+        .goal
+        .nodes
+        .iter()
+        .map(|g| json!({"name": name(g.id).unwrap_or(g.class_name.clone()), "state": g.state}))
+        .collect();
+    let edges: Vec<Value> = script
+        .goal
+        .edges
+        .iter()
+        .map(|g| json!({"from_name": name(g.from_id), "relation": g.relation_type, "to_name": name(g.to_id)}))
+        .collect();
+    let actions: Vec<Value> = script
+        .goal
+        .actions
+        .iter()
+        .map(|a| json!({"action": a.split('|').next().unwrap_or(a)}))
+        .collect();
+    json!({"node goals": nodes, "edge goals": edges, "action goals": actions}).to_string()
+}
+
+const FAMILY: &str = "---\nname: fam\ndescription: the sweep test's family\nblocks: bad, good\ndialect: markers\nmarkers: task_name, instruction\n---\nTranslate the task into goals.\n<!-- block bad -->\nSAY-NOTHING\n<!-- end bad -->\n<!-- block good -->\nUSE-GOLD\n<!-- end good -->\nTask: <task_name>\nDescription: <instruction>\nEND\n";
+
+/// The loopback server's rules and the instances: variant `fam+good` gets
+/// every gold reply, `fam+bad+good` three in four, the baseline `fam` half,
+/// `fam+bad` none (its prompts are echoed: format errors).
+fn setup(data: &EaiData, server: &MockServer, n: usize) -> Vec<String> {
+    let set = data.pair(PAIR).unwrap();
+    let vars = Variables::new(data, PAIR).unwrap();
+    let scorer = Scorer::new(data, None);
+    let mut chosen = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for inst in set.iter() {
+        if chosen.len() == n {
+            break;
+        }
+        let v = vars.compute(inst).unwrap();
+        let text = format!(
+            "Task: {}\nDescription: {}\nEND",
+            v.get("task_name").unwrap(),
+            v.get("instruction").unwrap()
+        );
+        let reply = gold_reply(data, inst);
+        let entry = OutputEntry {
+            identifier: inst.id.package_form(PAIR.task),
+            llm_output: Some(reply.clone()),
+        };
+        let report = scorer.score(PAIR, &[entry]).unwrap();
+        if report.instances.first().is_some_and(|r| r.success) && seen.insert(text.clone()) {
+            chosen.push((inst.id.to_string(), text, reply));
+        }
+    }
+    assert_eq!(chosen.len(), n, "instances whose gold reply scores");
+    for (i, (_, text, _)) in chosen.iter().enumerate() {
+        if i % 4 == 0 {
+            server.when_prompt_contains(&format!("SAY-NOTHING\nUSE-GOLD\n{text}"), Behavior::Reply("[]".into()));
+        }
+    }
+    for (i, (_, text, reply)) in chosen.iter().enumerate() {
+        server.when_prompt_contains(&format!("USE-GOLD\n{text}"), Behavior::Reply(reply.clone()));
+        if i % 2 == 0 {
+            server.when_prompt_contains(&format!("goals.\n{text}"), Behavior::Reply(reply.clone()));
+        }
+    }
+    chosen.into_iter().map(|(id, _, _)| id).collect()
+}
+
+/// A working directory with the family, a provider `mock` and the spec.
+fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("templates/virtualhome/goal_interpretation");
+    std::fs::create_dir_all(&t).unwrap();
+    std::fs::write(t.join("fam.md"), FAMILY).unwrap();
+    std::fs::write(
+        dir.path().join("eaiw.toml"),
+        format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nprice_input = 1.0\nprice_output = 2.0\nconcurrency = 4\nmax_retries = 1\nretry_base_ms = 5\n",
+            server.base_url()
+        ),
+    )
+    .unwrap();
+    let ids: Vec<String> = ids.iter().map(|i| format!("\"{i}\"")).collect();
+    std::fs::write(
+        dir.path().join("sweep.toml"),
+        format!(
+            "name = \"{name}\"\nenv = \"virtualhome\"\ntask = \"goal_interpretation\"\ntemplate = \"fam\"\nids = [{}]\nbatch = 10\nalpha = 0.05\nrule = \"pocock\"\ntokenizer = \"words\"\noutput_tokens = 100\n[[setting]]\nname = \"t0\"\ntemperature = 0.0\n[[setting]]\nname = \"t1\"\ntemperature = 1.0\n",
+            ids.join(", ")
+        ),
+    )
+    .unwrap();
+    dir
+}
+
+fn eaiw(dir: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+    c.args(args)
+        .current_dir(dir)
+        .env("EAIW_SESSIONS", dir.join("sessions"))
+        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
+        .stdin(Stdio::null());
+    c
+}
+
+fn sweep_json(dir: &Path) -> Value {
+    let out = eaiw(
+        dir,
+        &["sweep", "--config", "sweep.toml", "--provider", "mock", "--yes", "--json"],
+    )
+    .output()
+    .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&stdout).unwrap()
+}
+
+#[test]
+fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let server = MockServer::start();
+    let ids = setup(&data, &server, 40);
+    let dir = workdir(&server, &ids, "acc");
+
+    // Without --yes and nothing on stdin, nothing is sent.
+    let out = eaiw(dir.path(), &["sweep", "--config", "sweep.toml", "--provider", "mock"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("requests: 320 at most") && text.contains("cached: 0 (0.0 %)"), "{text}");
+    assert!(text.contains("not confirmed"), "{text}");
+    assert_eq!(server.requests(), 0);
+
+    let v = sweep_json(dir.path());
+    let s = &v["summary"];
+    let arms = s["arms"].as_array().unwrap();
+    assert_eq!(arms.len(), 8);
+    let arm = |name: &str| arms.iter().find(|a| a["arm"] == name).unwrap();
+    println!("{}", serde_json::to_string_pretty(&v).unwrap());
+    assert_eq!(s["baseline"], "fam@t0");
+    assert_eq!(s["winner"], "fam+good@t0", "the better variant (tied across settings: the mock ignores them)");
+    assert_eq!(arm("fam+good@t0")["rate"], 1.0);
+    assert_eq!(arm("fam@t0")["rate"], 0.5);
+    // The worse variant stops before the last of the 4 looks, in both settings.
+    for a in ["fam+bad@t0", "fam+bad@t1"] {
+        let stop = &arm(a)["stopped"];
+        assert_eq!(stop["verdict"], "worse", "{a}");
+        assert!(stop["look"].as_u64().unwrap() < 4, "{a}: {stop}");
+        assert!(arm(a)["scored"].as_u64().unwrap() < 40);
+    }
+    assert_eq!(arm("fam@t1")["stopped"], Value::Null);
+    assert!(arm("fam+good@t0")["fixed"].as_array().unwrap().len() == 20);
+    // Requests sent = the mock's count; fewer than the grid's 320.
+    let sent = s["requests_sent"].as_u64().unwrap();
+    assert_eq!(sent as usize, server.requests());
+    assert!(sent < 320, "{sent}");
+    // The estimate (words, the loopback server's count) against what it reported.
+    let check = &v["estimate_check"];
+    let (est, got) = (
+        check["estimated_prompt_tokens"].as_f64().unwrap(),
+        check["reported_prompt_tokens"].as_f64().unwrap(),
+    );
+    println!("prompt tokens: estimated {est}, reported {got} over {} requests", check["requests"]);
+    assert_eq!(check["requests"].as_u64().unwrap(), sent);
+    assert!((est - got).abs() <= 0.10 * got, "{est} vs {got}");
+    assert!(v["estimate"]["prompt_tokens"].as_f64().unwrap() >= got);
+
+    // A rerun of a finished sweep sends nothing and reads the same.
+    let again = sweep_json(dir.path());
+    assert_eq!(again["summary"]["winner"], s["winner"]);
+    assert_eq!(server.requests() as u64, sent);
+
+    // The winner's session exports a batch config pinning the variant's own text.
+    let winner = arm("fam+good@t0")["session"].as_str().unwrap().to_string();
+    let out = eaiw(dir.path(), &["export", &winner, "--out", "best.toml"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let pinned = std::fs::read_to_string(
+        dir.path().join("best.templates/virtualhome/goal_interpretation/fam+good.md"),
+    )
+    .unwrap();
+    assert!(pinned.contains("name: fam+good\n") && pinned.contains("USE-GOLD") && !pinned.contains("SAY-NOTHING"));
+    assert!(!pinned.contains("blocks:"));
+    // Every arm is a session the ablation table and compare read.
+    let out = eaiw(dir.path(), &["sessions", "compare", &arm("fam@t0")["session"].as_str().unwrap().to_string(), &winner])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = eaiw(dir.path(), &["sweep", "--summary", "--name", "acc"]).output().unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("stopped worse at look") && table.contains("best arm: fam+good@t0"), "{table}");
+}
+
+#[test]
+fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    let server = MockServer::start();
+    let ids = setup(&data, &server, 40);
+    let dir = workdir(&server, &ids, "killed");
+    server.set_latency(Duration::from_millis(30));
+    let mut child = eaiw(
+        dir.path(),
+        &["sweep", "--config", "sweep.toml", "--provider", "mock", "--yes", "--json"],
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .unwrap();
+    // Kill it in the middle of the second look.
+    let state = dir.path().join("sessions/.sweeps/killed.json");
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        let looks = std::fs::read_to_string(&state)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .map(|v| v["looks_done"].as_u64().unwrap_or(0));
+        if looks >= Some(1) && server.requests() >= 90 {
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "the sweep did not progress");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at_kill = server.requests();
+    server.set_latency(Duration::ZERO);
+    let v = sweep_json(dir.path());
+    let s = &v["summary"];
+    assert_eq!(s["winner"], "fam+good@t0");
+    assert_eq!(s["looks_done"], s["looks"]);
+    let arms = s["arms"].as_array().unwrap();
+    let bad = arms.iter().find(|a| a["arm"] == "fam+bad@t0").unwrap();
+    assert_eq!(bad["stopped"]["verdict"], "worse");
+    // Nothing answered before the kill was asked again: the second run sent
+    // at most the uninterrupted total minus what the first one had answered,
+    // plus the requests in flight at the kill (concurrency 4).
+    let total: u64 = arms.iter().map(|a| a["scored"].as_u64().unwrap()).sum();
+    assert!(server.requests() as u64 <= total + 4, "{} > {total} + 4 (killed at {at_kill})", server.requests());
+}
