@@ -72,11 +72,13 @@ fn the_false_stop_rate_is_at_most_alpha_by_simulation() {
     // Three binomial standard errors of a rate of alpha over `sims` runs.
     let margin = 3.0 * (alpha * (1.0 - alpha) / sims as f64).sqrt();
     for rule in [Rule::Bonferroni, Rule::Pocock, Rule::OBrienFleming] {
-        let design = Design::batches(alpha, rule, 200, 20, true);
+        let design = Design::batches(alpha, rule, 200, 20, false);
         // Arms exactly as good as the baseline: every worse-stop is false.
         for (d, seed) in [(0.1, 1), (0.3, 2), (0.6, 3)] {
             let rate = stop_rate(&design, 200, d / 2.0, d / 2.0, sims, seed);
-            println!("{rule:?}, discordance {d}: false-stop rate {rate:.4} (level {alpha}, margin {margin:.4})");
+            println!(
+                "{rule:?}, discordance {d}: false-stop rate {rate:.4} (level {alpha}, margin {margin:.4})"
+            );
             assert!(rate <= alpha + margin, "{rule:?} d={d}: {rate}");
         }
         // A clearly worse arm is stopped almost always.
@@ -152,7 +154,10 @@ fn setup(data: &EaiData, server: &MockServer, n: usize) -> Vec<String> {
     assert_eq!(chosen.len(), n, "instances whose gold reply scores");
     for (i, (_, text, _)) in chosen.iter().enumerate() {
         if i % 4 == 0 {
-            server.when_prompt_contains(&format!("SAY-NOTHING\nUSE-GOLD\n{text}"), Behavior::Reply("[]".into()));
+            server.when_prompt_contains(
+                &format!("SAY-NOTHING\nUSE-GOLD\n{text}"),
+                Behavior::Reply("[]".into()),
+            );
         }
     }
     for (i, (_, text, reply)) in chosen.iter().enumerate() {
@@ -203,7 +208,15 @@ fn eaiw(dir: &Path, args: &[&str]) -> Command {
 fn sweep_json(dir: &Path) -> Value {
     let out = eaiw(
         dir,
-        &["sweep", "--config", "sweep.toml", "--provider", "mock", "--yes", "--json"],
+        &[
+            "sweep",
+            "--config",
+            "sweep.toml",
+            "--provider",
+            "mock",
+            "--yes",
+            "--json",
+        ],
     )
     .output()
     .unwrap();
@@ -224,12 +237,19 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     let dir = workdir(&server, &ids, "acc");
 
     // Without --yes and nothing on stdin, nothing is sent.
-    let out = eaiw(dir.path(), &["sweep", "--config", "sweep.toml", "--provider", "mock"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let out = eaiw(
+        dir.path(),
+        &["sweep", "--config", "sweep.toml", "--provider", "mock"],
+    )
+    .output()
+    .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{text}");
-    assert!(text.contains("requests: 320 at most") && text.contains("cached: 0 (0.0 %)"), "{text}");
+    assert!(
+        text.contains("requests: 320 at most") && text.contains("cached: 0 (0.0 %)"),
+        "{text}"
+    );
     assert!(text.contains("not confirmed"), "{text}");
     assert_eq!(server.requests(), 0);
 
@@ -238,9 +258,11 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     let arms = s["arms"].as_array().unwrap();
     assert_eq!(arms.len(), 8);
     let arm = |name: &str| arms.iter().find(|a| a["arm"] == name).unwrap();
-    println!("{}", serde_json::to_string_pretty(&v).unwrap());
     assert_eq!(s["baseline"], "fam@t0");
-    assert_eq!(s["winner"], "fam+good@t0", "the better variant (tied across settings: the mock ignores them)");
+    assert_eq!(
+        s["winner"], "fam+good@t0",
+        "the better variant (tied across settings: the mock ignores them)"
+    );
     assert_eq!(arm("fam+good@t0")["rate"], 1.0);
     assert_eq!(arm("fam@t0")["rate"], 0.5);
     // The worse variant stops before the last of the 4 looks, in both settings.
@@ -262,7 +284,10 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         check["estimated_prompt_tokens"].as_f64().unwrap(),
         check["reported_prompt_tokens"].as_f64().unwrap(),
     );
-    println!("prompt tokens: estimated {est}, reported {got} over {} requests", check["requests"]);
+    println!(
+        "prompt tokens: estimated {est}, reported {got} over {} requests",
+        check["requests"]
+    );
     assert_eq!(check["requests"].as_u64().unwrap(), sent);
     assert!((est - got).abs() <= 0.10 * got, "{est} vs {got}");
     assert!(v["estimate"]["prompt_tokens"].as_f64().unwrap() >= got);
@@ -274,22 +299,51 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
 
     // The winner's session exports a batch config pinning the variant's own text.
     let winner = arm("fam+good@t0")["session"].as_str().unwrap().to_string();
-    let out = eaiw(dir.path(), &["export", &winner, "--out", "best.toml"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let pinned = std::fs::read_to_string(
-        dir.path().join("best.templates/virtualhome/goal_interpretation/fam+good.md"),
-    )
-    .unwrap();
-    assert!(pinned.contains("name: fam+good\n") && pinned.contains("USE-GOLD") && !pinned.contains("SAY-NOTHING"));
-    assert!(!pinned.contains("blocks:"));
-    // Every arm is a session the ablation table and compare read.
-    let out = eaiw(dir.path(), &["sessions", "compare", &arm("fam@t0")["session"].as_str().unwrap().to_string(), &winner])
+    let out = eaiw(dir.path(), &["export", &winner, "--out", "best.toml"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = eaiw(dir.path(), &["sweep", "--summary", "--name", "acc"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pinned = std::fs::read_to_string(
+        dir.path()
+            .join("best.templates/virtualhome/goal_interpretation/fam+good.md"),
+    )
+    .unwrap();
+    assert!(
+        pinned.contains("name: fam+good\n")
+            && pinned.contains("USE-GOLD")
+            && !pinned.contains("SAY-NOTHING")
+    );
+    assert!(!pinned.contains("blocks:"));
+    // Every arm is a session the ablation table and compare read.
+    let out = eaiw(
+        dir.path(),
+        &[
+            "sessions",
+            "compare",
+            &arm("fam@t0")["session"].as_str().unwrap().to_string(),
+            &winner,
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = eaiw(dir.path(), &["sweep", "--summary", "--name", "acc"])
+        .output()
+        .unwrap();
     let table = String::from_utf8_lossy(&out.stdout);
-    assert!(table.contains("stopped worse at look") && table.contains("best arm: fam+good@t0"), "{table}");
+    println!("{table}");
+    assert!(
+        table.contains("stopped worse at look") && table.contains("best arm: fam+good@t0"),
+        "{table}"
+    );
 }
 
 #[test]
@@ -301,7 +355,15 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
     server.set_latency(Duration::from_millis(30));
     let mut child = eaiw(
         dir.path(),
-        &["sweep", "--config", "sweep.toml", "--provider", "mock", "--yes", "--json"],
+        &[
+            "sweep",
+            "--config",
+            "sweep.toml",
+            "--provider",
+            "mock",
+            "--yes",
+            "--json",
+        ],
     )
     .stdout(Stdio::null())
     .stderr(Stdio::null())
@@ -318,7 +380,10 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
         if looks >= Some(1) && server.requests() >= 90 {
             break;
         }
-        assert!(std::time::Instant::now() < deadline, "the sweep did not progress");
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the sweep did not progress"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     child.kill().unwrap();
@@ -336,5 +401,65 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
     // at most the uninterrupted total minus what the first one had answered,
     // plus the requests in flight at the kill (concurrency 4).
     let total: u64 = arms.iter().map(|a| a["scored"].as_u64().unwrap()).sum();
-    assert!(server.requests() as u64 <= total + 4, "{} > {total} + 4 (killed at {at_kill})", server.requests());
+    assert!(
+        server.requests() as u64 <= total + 4,
+        "{} > {total} + 4 (killed at {at_kill})",
+        server.requests()
+    );
+}
+
+#[test]
+fn the_example_family_lists_its_variants_and_each_renders() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = eaiw(
+        repo,
+        &["templates", "variants", "relevance_family", "--json"],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = v["variants"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 8);
+    assert_eq!(names[0], "relevance_family");
+    assert_eq!(names[7], "relevance_family+example+patching+pruning");
+    let prompt = |name: &str| {
+        let out = eaiw(
+            repo,
+            &[
+                "prompts",
+                "--env",
+                "virtualhome",
+                "--task",
+                "goal_interpretation",
+                "--template",
+                name,
+                "--ids",
+                "scene_1_27_2",
+            ],
+        )
+        .output()
+        .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        v[0]["llm_prompt"].as_str().unwrap().to_string()
+    };
+    let base = prompt("relevance_family");
+    let full = prompt("relevance_family+example+patching+pruning");
+    assert!(!base.contains("Worked example") && full.contains("Worked example"));
+    assert!(!base.contains("<!--") && !full.contains("<!--"));
+    assert!(full.len() > base.len());
 }

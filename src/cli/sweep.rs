@@ -33,7 +33,11 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
         let name = match (&args.config, &args.name) {
             (Some(p), _) => Spec::read(p).map_err(Failure::input)?.name,
             (None, Some(n)) => n.clone(),
-            (None, None) => return Err(Failure::input("--summary needs --name NAME or --config FILE")),
+            (None, None) => {
+                return Err(Failure::input(
+                    "--summary needs --name NAME or --config FILE",
+                ));
+            }
         };
         let path = state::path(store.dir(), &name);
         let s = state::load(&path).map_err(Failure::input)?.ok_or_else(|| {
@@ -65,7 +69,13 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
     if order.is_empty() {
         return Err(Failure::input("the sweep has no instance"));
     }
-    let design = Design::batches(spec.alpha, spec.rule, order.len(), spec.batch, spec.stop_better);
+    let design = Design::batches(
+        spec.alpha,
+        spec.rule,
+        order.len(),
+        spec.batch,
+        spec.stop_better,
+    );
     let mut st = saved.unwrap_or_else(|| SweepState::new(spec.clone(), order, design, arms));
     let mode = args.cache.mode();
     let cache = match mode {
@@ -85,7 +95,8 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
     let mut tokens_of: HashMap<String, u64> = HashMap::new();
     let mut items = Vec::new();
     for (k, a) in st.arms.iter().enumerate() {
-        let provider = OpenAiCompatible::new(configs[k].clone()).map_err(|e| Failure::input(e.to_string()))?;
+        let provider =
+            OpenAiCompatible::new(configs[k].clone()).map_err(|e| Failure::input(e.to_string()))?;
         let done = match store.exists(&a.arm.session) {
             true => store.load(&a.arm.session)?.done(),
             false => HashSet::new(),
@@ -93,7 +104,12 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
         let last = a.stopped.map_or(st.design.looks.len(), |s| s.look);
         let planned: HashSet<&String> = st.ids_at(last).iter().collect();
         for item in &plans[k].items {
-            let e = estimate::item(spec.tokenizer, &provider, cache.as_ref().filter(|_| mode == CacheMode::ReadWrite), &item.request);
+            let e = estimate::item(
+                spec.tokenizer,
+                &provider,
+                cache.as_ref().filter(|_| mode == CacheMode::ReadWrite),
+                &item.request,
+            );
             tokens_of.insert(item.prompt_sha256.clone(), e.prompt_tokens);
             if planned.contains(&item.identifier) && !done.contains(&item.identifier) {
                 items.push(e);
@@ -138,9 +154,19 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
         ));
     }
     state::save(&path, &st).map_err(Failure::other)?;
-    let ran = drive(&mut st, &path, &data, &store, &plans, &configs, mode, &excluded)?;
+    let ran = drive(
+        &mut st, &path, &data, &store, &plans, &configs, mode, &excluded,
+    )?;
     let calibration = calibration(&st, &store, &tokens_of)?;
-    report(&st, &store, &excluded, Some(&est), Some(calibration), args.json, out)?;
+    report(
+        &st,
+        &store,
+        &excluded,
+        Some(&est),
+        Some(calibration),
+        args.json,
+        out,
+    )?;
     match ran {
         Some(r) => ending(
             &[r],
@@ -155,7 +181,10 @@ fn confirmed() -> Result<bool, Failure> {
     eprint!("send? [y/N] ");
     let mut line = String::new();
     std::io::stdin().lock().read_line(&mut line)?;
-    Ok(matches!(line.trim().to_ascii_lowercase().as_str(), "y" | "yes"))
+    Ok(matches!(
+        line.trim().to_ascii_lowercase().as_str(),
+        "y" | "yes"
+    ))
 }
 
 /// The spec of `--config`, or of the flags.
@@ -178,7 +207,9 @@ fn spec(args: &SweepArgs) -> Result<Spec, Failure> {
     let rule = match args.rule.as_deref() {
         None => Rule::default(),
         Some(r) => serde_json::from_value(serde_json::Value::String(r.into())).map_err(|_| {
-            Failure::input(format!("--rule {r}: use bonferroni, pocock or obrien-fleming"))
+            Failure::input(format!(
+                "--rule {r}: use bonferroni, pocock or obrien-fleming"
+            ))
         })?,
     };
     let tokenizer = match &args.tokenizer {
@@ -265,7 +296,8 @@ fn drive(
             let label = format!("{} look {look}", a.arm.name);
             let planner = planner_for(pair, plan.scaffold.as_ref())?;
             let provider = connect(configs[k].clone(), mode)?;
-            let mut writer = open_session(store, &mut plan, &name, mode, true, &mut std::io::stderr())?;
+            let mut writer =
+                open_session(store, &mut plan, &name, mode, true, &mut std::io::stderr())?;
             writer.update_meta(|m| m.instances = instances)?;
             let options = RunOptions {
                 session: Some(writer),
@@ -274,7 +306,14 @@ fn drive(
                 cache_mode: Some(mode),
                 batch_api: batch_api(&configs[k], mode, store, &name)?,
             };
-            let ran = execute(Arc::clone(data), plan, provider, options, Display::Bar, &label)?;
+            let ran = execute(
+                Arc::clone(data),
+                plan,
+                provider,
+                options,
+                Display::Bar,
+                &label,
+            )?;
             let session = store.load(&name)?;
             let short = ran.signal.is_some() || !super::runner::missing(&session).is_empty();
             if short {
@@ -292,7 +331,9 @@ fn drive(
             let arm = store.load(&st.arms[k].arm.session)?;
             let c = crate::session::compare::compare(&baseline, &arm, excluded)
                 .map_err(|e| Failure::other(e.to_string()))?;
-            let decision = st.design.decide(look, c.broken.len() as u64, c.fixed.len() as u64);
+            let decision = st
+                .design
+                .decide(look, c.broken.len() as u64, c.fixed.len() as u64);
             if let Some(s) = decision {
                 eprintln!(
                     "look {look}: {} stopped as {:?} (broken {}, fixed {}, one-sided p {:.2e} ≤ {:.4})",

@@ -81,7 +81,12 @@ pub struct Item {
 }
 
 /// Looks `request` up without sending it.
-pub fn item(rule: TokenRule, provider: &dyn Provider, cache: Option<&Cache>, request: &ChatRequest) -> Item {
+pub fn item(
+    rule: TokenRule,
+    provider: &dyn Provider,
+    cache: Option<&Cache>,
+    request: &ChatRequest,
+) -> Item {
     let cached = cache.and_then(|c| {
         let material = provider.cache_material(request)?;
         c.get(&Cache::key(&material))
@@ -113,7 +118,12 @@ pub struct Estimate {
 
 impl Estimate {
     /// Sums `items`; `output_tokens` per reply where no cached reply tells.
-    pub fn of(items: &[Item], rule: TokenRule, output_tokens: u64, price: Option<Price>) -> Estimate {
+    pub fn of(
+        items: &[Item],
+        rule: TokenRule,
+        output_tokens: u64,
+        price: Option<Price>,
+    ) -> Estimate {
         let cached: Vec<u64> = items.iter().filter_map(|i| i.cached).collect();
         let (per, from_cache) = if cached.is_empty() {
             (output_tokens, false)
@@ -218,19 +228,40 @@ mod tests {
 
     #[test]
     fn rules_count_as_stated_and_cached_requests_cost_nothing() {
-        let r = ChatRequest::new(vec![Message::system("be brief"), Message::user("pick up  the cup")]);
+        let r = ChatRequest::new(vec![
+            Message::system("be brief"),
+            Message::user("pick up  the cup"),
+        ]);
         assert_eq!(TokenRule::Words.prompt_tokens(&r), 6);
         assert_eq!(TokenRule::CharsPerToken(4.0).prompt_tokens(&r), 2 + 4);
-        assert_eq!(TokenRule::try_from("chars/3.5".to_string()), Ok(TokenRule::CharsPerToken(3.5)));
+        assert_eq!(
+            TokenRule::try_from("chars/3.5".to_string()),
+            Ok(TokenRule::CharsPerToken(3.5))
+        );
         assert!(TokenRule::try_from("bpe".to_string()).is_err());
         let items = [
-            Item { prompt_tokens: 100, cached: None },
-            Item { prompt_tokens: 300, cached: Some(50) },
-            Item { prompt_tokens: 200, cached: None },
+            Item {
+                prompt_tokens: 100,
+                cached: None,
+            },
+            Item {
+                prompt_tokens: 300,
+                cached: Some(50),
+            },
+            Item {
+                prompt_tokens: 200,
+                cached: None,
+            },
         ];
-        let price = Price { input_per_mtok: 1.0, output_per_mtok: 10.0 };
+        let price = Price {
+            input_per_mtok: 1.0,
+            output_per_mtok: 10.0,
+        };
         let e = Estimate::of(&items, TokenRule::Words, 400, Some(price));
-        assert_eq!((e.requests, e.cached, e.prompt_tokens, e.completion_tokens), (3, 1, 300, 100));
+        assert_eq!(
+            (e.requests, e.cached, e.prompt_tokens, e.completion_tokens),
+            (3, 1, 300, 100)
+        );
         assert!(e.completion_from_cache);
         assert!((e.cost_usd.unwrap() - (300.0 + 1000.0) / 1e6).abs() < 1e-12);
         let e = Estimate::of(&items[..1], TokenRule::Words, 400, None);

@@ -155,10 +155,10 @@ pub struct Arm {
 impl Spec {
     /// Reads a spec file; errors name the file (TOML errors their line).
     pub fn read(path: &Path) -> Result<Spec, String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let spec: Spec = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        spec.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        spec.check()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(spec)
     }
 
@@ -247,7 +247,10 @@ impl Spec {
                 .position(|a| a.name == *b || a.variant == *b)
                 .ok_or_else(|| {
                     let names: Vec<&str> = arms.iter().map(|a| a.name.as_str()).collect();
-                    format!("baseline `{b}` is not an arm; the arms: {}", names.join(", "))
+                    format!(
+                        "baseline `{b}` is not an arm; the arms: {}",
+                        names.join(", ")
+                    )
                 })?;
             let base = arms.remove(at);
             arms.insert(0, base);
@@ -282,7 +285,8 @@ mod tests {
         Ok(s)
     }
 
-    const HEAD: &str = "name = \"s\"\nenv = \"virtualhome\"\ntask = \"goal_interpretation\"\ntemplate = \"fam\"\n";
+    const HEAD: &str =
+        "name = \"s\"\nenv = \"virtualhome\"\ntask = \"goal_interpretation\"\ntemplate = \"fam\"\n";
 
     #[test]
     fn arms_are_variants_times_settings_with_the_baseline_first() {
@@ -294,10 +298,19 @@ mod tests {
         let names: Vec<&str> = arms.iter().map(|a| a.name.as_str()).collect();
         assert_eq!(names, ["fam+x@hot", "fam@cold", "fam@hot", "fam+x@cold"]);
         assert_eq!(arms[0].session, "s.fam-x.hot");
-        assert_eq!(arms[0].setting.params().reasoning_effort.as_deref(), Some("low"));
-        let e = spec(&format!("{HEAD}[[setting]]\nname = \"a\"\ntemprature = 1\n")).unwrap_err();
+        assert_eq!(
+            arms[0].setting.params().reasoning_effort.as_deref(),
+            Some("low")
+        );
+        let e = spec(&format!(
+            "{HEAD}[[setting]]\nname = \"a\"\ntemprature = 1\n"
+        ))
+        .unwrap_err();
         assert!(e.contains("temprature"), "{e}");
-        let e = spec(&format!("{HEAD}baseline = \"zz\"\n")).unwrap().arms(&["fam".into()]).unwrap_err();
+        let e = spec(&format!("{HEAD}baseline = \"zz\"\n"))
+            .unwrap()
+            .arms(&["fam".into()])
+            .unwrap_err();
         assert!(e.contains("not an arm"), "{e}");
     }
 

@@ -81,7 +81,13 @@ pub struct Design {
 
 impl Design {
     /// Looks after every `batch` of `total` instances.
-    pub fn batches(alpha: f64, rule: Rule, total: usize, batch: usize, stop_better: bool) -> Design {
+    pub fn batches(
+        alpha: f64,
+        rule: Rule,
+        total: usize,
+        batch: usize,
+        stop_better: bool,
+    ) -> Design {
         let batch = batch.max(1);
         let looks = (1..=total.div_ceil(batch))
             .map(|k| (k * batch).min(total))
@@ -173,7 +179,11 @@ fn normal_cdf(x: f64) -> f64 {
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
     let erfc = t * poly.exp();
-    if x >= 0.0 { 1.0 - erfc / 2.0 } else { erfc / 2.0 }
+    if x >= 0.0 {
+        1.0 - erfc / 2.0
+    } else {
+        erfc / 2.0
+    }
 }
 
 /// The standard normal quantile, by bisection on [`normal_cdf`].
@@ -206,7 +216,12 @@ mod tests {
         let obf = Design::batches(0.05, Rule::OBrienFleming, 100, 25, false);
         let pocock = Design::batches(0.05, Rule::Pocock, 100, 25, false);
         // O'Brien-Fleming spends almost nothing at the first quarter, Pocock much more.
-        assert!(obf.level(1) < 1e-3 && pocock.level(1) > 0.015, "{} {}", obf.level(1), pocock.level(1));
+        assert!(
+            obf.level(1) < 1e-3 && pocock.level(1) > 0.015,
+            "{} {}",
+            obf.level(1),
+            pocock.level(1)
+        );
         assert!((normal_cdf(1.959_964) - 0.975).abs() < 1e-6);
     }
 
@@ -217,7 +232,11 @@ mod tests {
         let s = d.decide(2, 10, 0).unwrap();
         assert_eq!((s.verdict, s.look), (Verdict::Worse, 2));
         assert!((s.p_value - 2f64.powi(-10)).abs() < 1e-15);
-        assert_eq!(d.decide(2, 0, 10), None, "better stops only with stop_better");
+        assert_eq!(
+            d.decide(2, 0, 10),
+            None,
+            "better stops only with stop_better"
+        );
         let both = Design {
             stop_better: true,
             ..d

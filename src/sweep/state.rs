@@ -55,7 +55,12 @@ impl SweepState {
 
     /// The instances up to look `look` (1-based).
     pub fn ids_at(&self, look: usize) -> &[String] {
-        let n = self.design.looks.get(look.wrapping_sub(1)).copied().unwrap_or(0);
+        let n = self
+            .design
+            .looks
+            .get(look.wrapping_sub(1))
+            .copied()
+            .unwrap_or(0);
         &self.order[..n.min(self.order.len())]
     }
 
@@ -72,9 +77,12 @@ pub fn path(store_dir: &Path, name: &str) -> PathBuf {
 /// The state at `path`, `None` when there is none yet.
 pub fn load(path: &Path) -> Result<Option<SweepState>, String> {
     match std::fs::read_to_string(path) {
-        Ok(text) => serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| format!("{}: not a sweep state file ({e}); remove it to start the sweep again", path.display())),
+        Ok(text) => serde_json::from_str(&text).map(Some).map_err(|e| {
+            format!(
+                "{}: not a sweep state file ({e}); remove it to start the sweep again",
+                path.display()
+            )
+        }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(format!("{}: {e}", path.display())),
     }

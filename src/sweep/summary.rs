@@ -67,14 +67,23 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
 }
 
 /// The summary of `state` with its arms' sessions (same order; `None`: not started).
-pub fn build(state: &SweepState, sessions: &[Option<Session>], excluded: &BTreeSet<String>) -> SweepSummary {
+pub fn build(
+    state: &SweepState,
+    sessions: &[Option<Session>],
+    excluded: &BTreeSet<String>,
+) -> SweepSummary {
     let baseline = sessions.first().and_then(Option::as_ref);
     let mut rows = Vec::new();
     let mut sent = 0;
     for (k, (a, s)) in state.arms.iter().zip(sessions).enumerate() {
         let latest: Vec<_> = s
             .as_ref()
-            .map(|s| s.latest().into_iter().filter(|r| r.score.is_some() && !excluded.contains(&r.identifier)).collect())
+            .map(|s| {
+                s.latest()
+                    .into_iter()
+                    .filter(|r| r.score.is_some() && !excluded.contains(&r.identifier))
+                    .collect()
+            })
             .unwrap_or_default();
         let passed = latest.iter().filter(|r| r.success()).count();
         let (lo, hi) = wilson(passed, latest.len());
@@ -96,7 +105,11 @@ pub fn build(state: &SweepState, sessions: &[Option<Session>], excluded: &BTreeS
                 st.look
             ),
             (None, _) if a.looks_done >= state.design.looks.len() => "complete".into(),
-            (None, _) => format!("running (look {}/{})", a.looks_done, state.design.looks.len()),
+            (None, _) => format!(
+                "running (look {}/{})",
+                a.looks_done,
+                state.design.looks.len()
+            ),
         };
         rows.push(ArmRow {
             arm: a.arm.name.clone(),
@@ -107,7 +120,11 @@ pub fn build(state: &SweepState, sessions: &[Option<Session>], excluded: &BTreeS
             stopped: a.stopped,
             scored: latest.len(),
             passed,
-            rate: if latest.is_empty() { 0.0 } else { passed as f64 / latest.len() as f64 },
+            rate: if latest.is_empty() {
+                0.0
+            } else {
+                passed as f64 / latest.len() as f64
+            },
             ci_low: lo,
             ci_high: hi,
             fixed: cmp.as_ref().map(|c| c.fixed.clone()).unwrap_or_default(),
@@ -129,7 +146,11 @@ pub fn build(state: &SweepState, sessions: &[Option<Session>], excluded: &BTreeS
     SweepSummary {
         name: state.spec.name.clone(),
         pair: state.spec.pair().to_string(),
-        baseline: state.arms.first().map(|a| a.arm.name.clone()).unwrap_or_default(),
+        baseline: state
+            .arms
+            .first()
+            .map(|a| a.arm.name.clone())
+            .unwrap_or_default(),
         winner,
         looks_done: state.looks_done,
         looks: state.design.looks.len(),
@@ -171,7 +192,10 @@ pub fn table(s: &SweepSummary) -> Vec<String> {
             format!("${:.4}", r.cost_usd),
         ));
     }
-    let best = s.winner.as_ref().and_then(|w| s.arms.iter().find(|r| r.arm == *w));
+    let best = s
+        .winner
+        .as_ref()
+        .and_then(|w| s.arms.iter().find(|r| r.arm == *w));
     out.push(match best {
         Some(r) => format!(
             "best arm: {} (its batch config: eaiw export {} --out {}.toml)",
@@ -190,7 +214,10 @@ mod tests {
     #[test]
     fn wilson_intervals_match_known_values() {
         let (lo, hi) = wilson(8, 10);
-        assert!((lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3, "{lo} {hi}");
+        assert!(
+            (lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3,
+            "{lo} {hi}"
+        );
         assert_eq!(wilson(0, 0), (0.0, 1.0));
         let (lo, hi) = wilson(0, 20);
         assert_eq!(lo, 0.0);

@@ -126,10 +126,16 @@ impl Template {
                 v.blocks.join(", ")
             ));
         }
-        let ordered: Vec<String> = v.blocks.iter().filter(|b| on.contains(b)).cloned().collect();
+        let ordered: Vec<String> = v
+            .blocks
+            .iter()
+            .filter(|b| on.contains(b))
+            .cloned()
+            .collect();
         let path = Path::new(&self.file);
         let fm = front::parse(&self.file, &v.source).map_err(|e| e.to_string())?;
-        Template::family_variant(path, &v.source, &fm, &v.blocks, &ordered).map_err(|e| e.to_string())
+        Template::family_variant(path, &v.source, &fm, &v.blocks, &ordered)
+            .map_err(|e| e.to_string())
     }
 
     /// The variant named `name` of this family (`family+block+...`).
@@ -180,8 +186,8 @@ impl Template {
         let name = variants::variant_name(&family, on);
         let resolved = variants::resolve(&file, text, fm, blocks, &name, on)?;
         let inner = front::parse(&file, &resolved.text).map_err(|e| resolved.locate(e))?;
-        let mut t = Template::parse_plain(path, &resolved.text, inner)
-            .map_err(|e| resolved.locate(e))?;
+        let mut t =
+            Template::parse_plain(path, &resolved.text, inner).map_err(|e| resolved.locate(e))?;
         t.variant = Some(variants::VariantOf {
             family,
             blocks: blocks.to_vec(),

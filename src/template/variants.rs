@@ -84,7 +84,11 @@ pub fn subsets(blocks: &[String]) -> Vec<Vec<String>> {
 }
 
 /// The blocks a family's front matter declares (`None`: not a family).
-pub fn declared(file: &str, text: &str, fm: &FrontMatter) -> Result<Option<Vec<String>>, TemplateError> {
+pub fn declared(
+    file: &str,
+    text: &str,
+    fm: &FrontMatter,
+) -> Result<Option<Vec<String>>, TemplateError> {
     let Some((value, offset)) = fm.get("blocks") else {
         return Ok(None);
     };
@@ -125,7 +129,11 @@ pub fn declared(file: &str, text: &str, fm: &FrontMatter) -> Result<Option<Vec<S
 
 /// A mark line: `Some((true, name))` opens block `name`, `Some((false, name))` ends it.
 fn mark(line: &str) -> Option<(bool, &str)> {
-    let inner = line.trim().strip_prefix("<!--")?.strip_suffix("-->")?.trim();
+    let inner = line
+        .trim()
+        .strip_prefix("<!--")?
+        .strip_suffix("-->")?
+        .trim();
     let (word, name) = inner.split_once(char::is_whitespace)?;
     let open = match word {
         "block" => true,
@@ -179,7 +187,10 @@ pub fn resolve(
                         Some(c) => format!("did you mean `{c}`?"),
                         None => format!("the front matter declares: {}", blocks.join(", ")),
                     };
-                    return Err(bad(format!("block `{b}` is not declared in `blocks:`"), hint));
+                    return Err(bad(
+                        format!("block `{b}` is not declared in `blocks:`"),
+                        hint,
+                    ));
                 }
                 if let Some((o, _)) = open {
                     return Err(bad(
@@ -296,7 +307,10 @@ mod tests {
             .iter()
             .map(|on| variant_name("fam", on))
             .collect();
-        assert_eq!(names, ["fam", "fam+example", "fam+rules", "fam+example+rules"]);
+        assert_eq!(
+            names,
+            ["fam", "fam+example", "fam+rules", "fam+example+rules"]
+        );
     }
 
     #[test]
@@ -321,7 +335,10 @@ mod tests {
         // A variant's text compiles on its own, as an exported copy does.
         let again = Template::parse(path(), &e.variant.as_ref().unwrap().text).unwrap();
         assert_eq!(again.meta.name, "fam+example");
-        assert_eq!(again.render("x", &vars).unwrap(), e.render("x", &vars).unwrap());
+        assert_eq!(
+            again.render("x", &vars).unwrap(),
+            e.render("x", &vars).unwrap()
+        );
         assert!(t.with_blocks(&["nope".into()]).is_err());
     }
 
@@ -334,8 +351,11 @@ mod tests {
         assert!(e.to_string().contains("never ended"), "{e}");
         let e = Template::parse(path(), &FAMILY.replace("block rules", "block rule")).unwrap_err();
         assert!(e.to_string().contains("did you mean `rules`"), "{e}");
-        let e = Template::parse(path(), &FAMILY.replace("example, rules", "example, rules, extra"))
-            .unwrap_err();
+        let e = Template::parse(
+            path(),
+            &FAMILY.replace("example, rules", "example, rules, extra"),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("never marked"), "{e}");
         let nested = FAMILY.replace("<!-- end example -->\n", "");
         let e = Template::parse(path(), &nested).unwrap_err();
