@@ -324,7 +324,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         &[
             "sessions",
             "compare",
-            &arm("fam@t0")["session"].as_str().unwrap().to_string(),
+            arm("fam@t0")["session"].as_str().unwrap(),
             &winner,
         ],
     )

@@ -315,7 +315,16 @@ fn drive(
                 &label,
             )?;
             let session = store.load(&name)?;
-            let short = ran.signal.is_some() || !super::runner::missing(&session).is_empty();
+            // An instance the variant cannot render never gets a reply: it does not hold the look up.
+            let unrenderable: HashSet<&String> = plans[k]
+                .render_failures
+                .iter()
+                .map(|f| &f.identifier)
+                .collect();
+            let short = ran.signal.is_some()
+                || super::runner::missing(&session)
+                    .iter()
+                    .any(|id| !unrenderable.contains(id));
             if short {
                 state::save(path, st).map_err(Failure::other)?;
                 return Ok(Some((ran, session)));

@@ -66,6 +66,35 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
+/// What a session's records say was sent: requests that reached the
+/// provider (live replies and failed requests; cached replies and render
+/// failures did not), their tokens and cost. Read from the records, so a
+/// run killed before it saved its totals is counted too.
+#[derive(Debug, Clone, Copy, Default)]
+struct Spent {
+    requests: u64,
+    prompt_tokens: u64,
+    completion_tokens: u64,
+    cost_usd: f64,
+}
+
+fn spent(s: &Session) -> Spent {
+    let mut out = Spent::default();
+    for r in &s.records {
+        match &r.reply {
+            Some(reply) if !reply.cached => {
+                out.requests += 1;
+                out.prompt_tokens += reply.usage.prompt_tokens.unwrap_or(0);
+                out.completion_tokens += reply.usage.completion_tokens.unwrap_or(0);
+                out.cost_usd += reply.cost_usd.unwrap_or(0.0);
+            }
+            None if r.prompt_sha256.is_some() => out.requests += 1,
+            _ => {}
+        }
+    }
+    out
+}
+
 /// The summary of `state` with its arms' sessions (same order; `None`: not started).
 pub fn build(
     state: &SweepState,
@@ -92,8 +121,8 @@ pub fn build(
             (_, Some(b), Some(s)) => compare(b, s, excluded).ok(),
             _ => None,
         };
-        let usage = s.as_ref().map(|s| s.meta.usage.clone()).unwrap_or_default();
-        sent += usage.succeeded.saturating_sub(usage.cached) + usage.failed;
+        let spent = s.as_ref().map(spent).unwrap_or_default();
+        sent += spent.requests;
         let status = match (&a.stopped, k) {
             (_, 0) => "baseline".to_string(),
             (Some(st), _) => format!(
@@ -130,9 +159,9 @@ pub fn build(
             fixed: cmp.as_ref().map(|c| c.fixed.clone()).unwrap_or_default(),
             broken: cmp.as_ref().map(|c| c.broken.clone()).unwrap_or_default(),
             p_value: cmp.as_ref().map(|c| c.mcnemar.p_value),
-            prompt_tokens: usage.prompt_tokens,
-            completion_tokens: usage.completion_tokens,
-            cost_usd: usage.cost_usd,
+            prompt_tokens: spent.prompt_tokens,
+            completion_tokens: spent.completion_tokens,
+            cost_usd: spent.cost_usd,
         });
     }
     let winner = rows
