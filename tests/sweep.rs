@@ -120,6 +120,9 @@ fn gold_reply(data: &EaiData, inst: &eaiw::data::Instance) -> String {
     json!({"node goals": nodes, "edge goals": edges, "action goals": actions}).to_string()
 }
 
+/// A well-formed reply with a goal no instance's gold has.
+const WRONG: &str = r#"{"node goals": [{"name": "character", "state": "SITTING"}, {"name": "character", "state": "LYING"}], "edge goals": [], "action goals": []}"#;
+
 const FAMILY: &str = "---\nname: fam\ndescription: the sweep test's family\nblocks: bad, good\ndialect: markers\nmarkers: task_name, instruction\n---\nTranslate the task into goals.\n<!-- block bad -->\nSAY-NOTHING\n<!-- end bad -->\n<!-- block good -->\nUSE-GOLD\n<!-- end good -->\nTask: <task_name>\nDescription: <instruction>\nEND\n";
 
 /// The loopback server's rules and the instances: variant `fam+good` gets
@@ -156,7 +159,7 @@ fn setup(data: &EaiData, server: &MockServer, n: usize) -> Vec<String> {
         if i % 4 == 0 {
             server.when_prompt_contains(
                 &format!("SAY-NOTHING\nUSE-GOLD\n{text}"),
-                Behavior::Reply("[]".into()),
+                Behavior::Reply(WRONG.into()),
             );
         }
     }
@@ -273,6 +276,14 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         assert!(arm(a)["scored"].as_u64().unwrap() < 40);
     }
     assert_eq!(arm("fam@t1")["stopped"], Value::Null);
+    let mixed = arm("fam+bad+good@t0");
+    assert_eq!(
+        (
+            mixed["rate"].as_f64(),
+            mixed["broken"].as_array().unwrap().len()
+        ),
+        (Some(0.75), 10)
+    );
     assert!(arm("fam+good@t0")["fixed"].as_array().unwrap().len() == 20);
     // Requests sent = the mock's count; fewer than the grid's 320.
     let sent = s["requests_sent"].as_u64().unwrap();

@@ -6,10 +6,11 @@
 //! winner is the arm with the highest rate among those not stopped as
 //! worse (the first in grid order on a tie).
 
-use super::sequential::{Stop, Verdict};
+use super::sequential::{self, Stop};
 use super::state::SweepState;
 use crate::session::Session;
 use crate::session::compare::compare;
+use crate::task::record::Verdict;
 use serde::Serialize;
 use std::collections::BTreeSet;
 
@@ -23,8 +24,10 @@ pub struct ArmRow {
     /// `baseline`, `complete`, `running`, `stopped worse at look K` …
     pub status: String,
     pub stopped: Option<Stop>,
+    /// Scored replies, those the official evaluator crashes on left out (`crashed`).
     pub scored: usize,
     pub passed: usize,
+    pub crashed: usize,
     pub rate: f64,
     pub ci_low: f64,
     pub ci_high: f64,
@@ -114,6 +117,23 @@ pub fn build(
                     .collect()
             })
             .unwrap_or_default();
+        // As `session::compare` pairs them: a reply the official evaluator crashes on is left out.
+        let crashed = latest
+            .iter()
+            .filter(|r| {
+                r.score
+                    .as_ref()
+                    .is_some_and(|x| x.verdict == Verdict::Crash)
+            })
+            .count();
+        let latest: Vec<_> = latest
+            .into_iter()
+            .filter(|r| {
+                r.score
+                    .as_ref()
+                    .is_some_and(|x| x.verdict != Verdict::Crash)
+            })
+            .collect();
         let passed = latest.iter().filter(|r| r.success()).count();
         let (lo, hi) = wilson(passed, latest.len());
         let cmp = match (k, baseline, s) {
@@ -128,8 +148,8 @@ pub fn build(
             (Some(st), _) => format!(
                 "stopped {} at look {}",
                 match st.verdict {
-                    Verdict::Worse => "worse",
-                    Verdict::Better => "better",
+                    sequential::Verdict::Worse => "worse",
+                    sequential::Verdict::Better => "better",
                 },
                 st.look
             ),
@@ -149,6 +169,7 @@ pub fn build(
             stopped: a.stopped,
             scored: latest.len(),
             passed,
+            crashed,
             rate: if latest.is_empty() {
                 0.0
             } else {
@@ -166,7 +187,12 @@ pub fn build(
     }
     let winner = rows
         .iter()
-        .filter(|r| r.scored > 0 && !r.stopped.is_some_and(|s| s.verdict == Verdict::Worse))
+        .filter(|r| {
+            r.scored > 0
+                && !r
+                    .stopped
+                    .is_some_and(|s| s.verdict == sequential::Verdict::Worse)
+        })
         .fold(None::<&ArmRow>, |best, r| match best {
             Some(b) if b.rate >= r.rate => Some(b),
             _ => Some(r),

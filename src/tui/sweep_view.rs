@@ -173,6 +173,7 @@ mod tests {
             stopped: None,
             scored,
             passed,
+            crashed: 0,
             rate: passed as f64 / scored as f64,
             ci_low: lo,
             ci_high: hi,
