@@ -329,6 +329,28 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
             && !pinned.contains("SAY-NOTHING")
     );
     assert!(!pinned.contains("blocks:"));
+    // The batch config runs the winner again: the same requests, all answered from the cache.
+    let before = server.requests();
+    let out = eaiw(dir.path(), &["batch", "--config", "best.toml"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(server.requests(), before);
+    let outputs: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            dir.path()
+                .join("runs")
+                .join(&winner)
+                .join("virtualhome_goal_interpretation_outputs.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(outputs.as_array().unwrap().len(), 40);
     // Every arm is a session the ablation table and compare read.
     let out = eaiw(
         dir.path(),
