@@ -256,6 +256,40 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert!(text.contains("not confirmed"), "{text}");
     assert_eq!(server.requests(), 0);
 
+    // The same grid from flags: 4 variants × 1 setting × 4 instances.
+    let out = eaiw(
+        dir.path(),
+        &[
+            "sweep",
+            "--name",
+            "byflags",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--template",
+            "fam",
+            "--setting",
+            "t0:temperature=0",
+            "--limit",
+            "4",
+            "--batch",
+            "2",
+            "--provider",
+            "mock",
+        ],
+    )
+    .output()
+    .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("4 arm(s) = 4 variant(s) × 1 setting(s)")
+            && text.contains("requests: 16 at most"),
+        "{text}"
+    );
+
     let v = sweep_json(dir.path());
     let s = &v["summary"];
     let arms = s["arms"].as_array().unwrap();
@@ -367,6 +401,25 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    let out = eaiw(
+        dir.path(),
+        &[
+            "sessions",
+            "list",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+            "--json",
+        ],
+    )
+    .output()
+    .unwrap();
+    let listed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        listed.to_string().matches("\"acc.fam").count() >= 8,
+        "{listed}"
     );
     let out = eaiw(dir.path(), &["sweep", "--summary", "--name", "acc"])
         .output()

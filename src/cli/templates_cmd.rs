@@ -110,9 +110,16 @@ fn list(out: &mut impl Write) -> Result<(), Failure> {
             "-"
         )?;
         for t in lib.for_pair(pair) {
+            let family = t.variant.as_ref().map_or(String::new(), |v| {
+                format!(
+                    " [family: {} variants, `eaiw templates variants {}`]",
+                    1 << v.blocks.len(),
+                    v.family
+                )
+            });
             writeln!(
                 out,
-                "{:<28} {:<38} {:<10} {}",
+                "{:<28} {:<38} {:<10} {}{family}",
                 t.meta.name,
                 pair.to_string(),
                 t.meta.parent.as_deref().unwrap_or("-"),
@@ -145,7 +152,8 @@ fn check(paths: &[PathBuf], out: &mut impl Write) -> Result<(), Failure> {
     let mut problems: Vec<String> = lib.errors.iter().map(ToString::to_string).collect();
     let data = EaiData::fetch_and_open()?;
     for pair in Pair::all() {
-        let templates: Vec<_> = lib.for_pair(pair).collect();
+        // A family is checked in every variant.
+        let templates: Vec<_> = lib.for_pair(pair).flat_map(|t| t.variants()).collect();
         if templates.is_empty() {
             continue;
         }
@@ -162,9 +170,13 @@ fn check(paths: &[PathBuf], out: &mut impl Write) -> Result<(), Failure> {
             }
         }
         for (k, t) in templates.iter().enumerate() {
+            let variant = match &t.variant {
+                Some(_) => format!(" as {}", t.meta.name),
+                None => String::new(),
+            };
             writeln!(
                 out,
-                "ok  {} ({pair}): rendered {}/{} instances",
+                "ok  {}{variant} ({pair}): rendered {}/{} instances",
                 t.file,
                 rendered[k],
                 set.len()
