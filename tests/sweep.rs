@@ -337,6 +337,53 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert!((est - got).abs() <= 0.10 * got, "{est} vs {got}");
     assert!(v["estimate"]["prompt_tokens"].as_f64().unwrap() >= got);
 
+    // The grid with a third setting under another name and the `chars/4`
+    // rule: what the first sweep asked is cached, and the provider's counts
+    // of those prompts scale the rule's estimate of the new setting's.
+    let spec = std::fs::read_to_string(dir.path().join("sweep.toml")).unwrap();
+    std::fs::write(
+        dir.path().join("chars.toml"),
+        spec.replace("name = \"acc\"", "name = \"acc4\"")
+            .replace("tokenizer = \"words\"", "tokenizer = \"chars/4\"")
+            + "[[setting]]\nname = \"t2\"\ntemperature = 0.5\n",
+    )
+    .unwrap();
+    let out = eaiw(
+        dir.path(),
+        &[
+            "sweep",
+            "--config",
+            "chars.toml",
+            "--provider",
+            "mock",
+            "--yes",
+            "--json",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(c["estimate"]["cached"].as_u64().unwrap(), sent);
+    let scale = c["estimate"]["scale"][0].as_f64().unwrap();
+    let check = &c["estimate_check"];
+    let (est4, got4) = (
+        check["estimated_prompt_tokens"].as_f64().unwrap(),
+        check["reported_prompt_tokens"].as_f64().unwrap(),
+    );
+    println!(
+        "chars/4 scaled ×{scale:.3}: estimated {est4}, reported {got4} over {} requests (unscaled {:.0})",
+        check["requests"],
+        est4 / scale
+    );
+    assert!(check["requests"].as_u64().unwrap() > 0);
+    assert!((est4 - got4).abs() <= 0.10 * got4, "{est4} vs {got4}");
+    let sent = server.requests() as u64;
+
     // A rerun of a finished sweep sends nothing and reads the same.
     let again = sweep_json(dir.path());
     assert_eq!(again["summary"]["winner"], s["winner"]);

@@ -157,7 +157,7 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
     let ran = drive(
         &mut st, &path, &data, &store, &plans, &configs, mode, &excluded,
     )?;
-    let calibration = calibration(&st, &store, &tokens_of)?;
+    let calibration = calibration(&st, &store, &tokens_of, est.scale.map_or(1.0, |(f, _)| f))?;
     report(
         &st,
         &store,
@@ -361,11 +361,12 @@ fn drive(
     Ok(None)
 }
 
-/// The estimate against the provider's counts over the live replies.
+/// The estimate (the rule's count × `scale`) against the provider's counts over the live replies.
 fn calibration(
     st: &SweepState,
     store: &Store,
     tokens_of: &HashMap<String, u64>,
+    scale: f64,
 ) -> Result<Calibration, Failure> {
     let mut pairs = Vec::new();
     for a in &st.arms {
@@ -377,7 +378,7 @@ fn calibration(
                 && !reply.cached
                 && let (Some(e), Some(p)) = (tokens_of.get(sha), reply.usage.prompt_tokens)
             {
-                pairs.push((*e, p));
+                pairs.push(((*e as f64 * scale).round() as u64, p));
             }
         }
     }

@@ -9,7 +9,11 @@
 //! with BPE tokenizers; JSON-heavy prompts run closer to 3) or `words`
 //! (whitespace-separated words, which is exactly what the loopback test
 //! server counts). Per-message overhead of real chat formats (a few tokens
-//! a message) is not added. The sweep prints the rule beside the number.
+//! a message) is not added. Where cached replies of the grid carry the
+//! provider's own prompt-token counts, the estimate of the rest is scaled
+//! by their ratio to the rule's count for the same prompts (the provider's
+//! tokenizer, measured on this grid's prompts). The sweep prints the rule
+//! and the scale beside the number.
 
 use crate::llm::{Cache, ChatRequest, Price, Provider};
 use serde::{Deserialize, Serialize};
@@ -78,6 +82,8 @@ pub struct Item {
     pub prompt_tokens: u64,
     /// The cached reply's completion tokens, when the cache answers it.
     pub cached: Option<u64>,
+    /// The prompt tokens the provider reported for the cached reply.
+    pub cached_prompt: Option<u64>,
 }
 
 /// Looks `request` up without sending it.
@@ -87,16 +93,16 @@ pub fn item(
     cache: Option<&Cache>,
     request: &ChatRequest,
 ) -> Item {
-    let cached = cache.and_then(|c| {
+    let reply = cache.and_then(|c| {
         let material = provider.cache_material(request)?;
-        c.get(&Cache::key(&material))
-            .ok()
-            .flatten()
-            .map(|r| r.usage.completion_tokens.unwrap_or(0))
+        c.get(&Cache::key(&material)).ok().flatten()
     });
     Item {
         prompt_tokens: rule.prompt_tokens(request),
-        cached,
+        cached: reply
+            .as_ref()
+            .map(|r| r.usage.completion_tokens.unwrap_or(0)),
+        cached_prompt: reply.and_then(|r| r.usage.prompt_tokens),
     }
 }
 
@@ -114,6 +120,10 @@ pub struct Estimate {
     /// USD at the provider's price (`None`: no price known).
     pub cost_usd: Option<f64>,
     pub tokenizer: String,
+    /// The factor the rule's prompt tokens were scaled by (reported /
+    /// estimated over the cached replies that report prompt tokens), and
+    /// how many replies it came from; `None`: no such reply, unscaled.
+    pub scale: Option<(f64, usize)>,
 }
 
 impl Estimate {
@@ -131,7 +141,22 @@ impl Estimate {
             (cached.iter().sum::<u64>() / cached.len() as u64, true)
         };
         let to_send: Vec<&Item> = items.iter().filter(|i| i.cached.is_none()).collect();
-        let prompt_tokens: u64 = to_send.iter().map(|i| i.prompt_tokens).sum();
+        let measured: Vec<(u64, u64)> = items
+            .iter()
+            .filter_map(|i| i.cached_prompt.map(|r| (i.prompt_tokens, r)))
+            .filter(|(e, _)| *e > 0)
+            .collect();
+        let scale = (!measured.is_empty()).then(|| {
+            let (e, r) = measured
+                .iter()
+                .fold((0u64, 0u64), |(a, b), (e, r)| (a + e, b + r));
+            (r as f64 / e as f64, measured.len())
+        });
+        let raw: u64 = to_send.iter().map(|i| i.prompt_tokens).sum();
+        let prompt_tokens = match scale {
+            Some((f, _)) => (raw as f64 * f).round() as u64,
+            None => raw,
+        };
         let completion_tokens = per * to_send.len() as u64;
         Estimate {
             requests: items.len(),
@@ -142,6 +167,7 @@ impl Estimate {
             completion_from_cache: from_cache,
             cost_usd: price.map(|p| p.cost(prompt_tokens, completion_tokens)),
             tokenizer: String::from(rule),
+            scale,
         }
     }
 
@@ -158,9 +184,12 @@ impl Estimate {
                 self.requests, self.cached
             ),
             format!(
-                "estimated tokens to send: {} in (rule {}) + {} out ({} per reply, {})",
+                "estimated tokens to send: {} in (rule {}{}) + {} out ({} per reply, {})",
                 self.prompt_tokens,
                 self.tokenizer,
+                self.scale.map_or(String::new(), |(f, n)| format!(
+                    ", ×{f:.3} as the provider counted {n} cached prompt(s)"
+                )),
                 self.completion_tokens,
                 self.completion_per_request,
                 if self.completion_from_cache {
@@ -243,14 +272,17 @@ mod tests {
             Item {
                 prompt_tokens: 100,
                 cached: None,
+                cached_prompt: None,
             },
             Item {
                 prompt_tokens: 300,
                 cached: Some(50),
+                cached_prompt: None,
             },
             Item {
                 prompt_tokens: 200,
                 cached: None,
+                cached_prompt: None,
             },
         ];
         let price = Price {
@@ -267,5 +299,13 @@ mod tests {
         let e = Estimate::of(&items[..1], TokenRule::Words, 400, None);
         assert_eq!((e.completion_tokens, e.cost_usd), (400, None));
         assert!(e.lines()[2].contains("unknown"));
+        assert_eq!(e.scale, None);
+        // A cached reply whose provider counted 360 tokens where the rule said 300:
+        // the prompts still to send are scaled by 1.2.
+        let mut measured = items.to_vec();
+        measured[1].cached_prompt = Some(360);
+        let e = Estimate::of(&measured, TokenRule::Words, 400, None);
+        assert_eq!((e.prompt_tokens, e.scale), (360, Some((1.2, 1))));
+        assert!(e.lines()[1].contains("×1.200"), "{}", e.lines()[1]);
     }
 }
