@@ -92,36 +92,8 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
         plans.push(plan);
         configs.push(c);
     }
-    let mut tokens_of: HashMap<String, u64> = HashMap::new();
-    let mut items = Vec::new();
-    for (k, a) in st.arms.iter().enumerate() {
-        let provider =
-            OpenAiCompatible::new(configs[k].clone()).map_err(|e| Failure::input(e.to_string()))?;
-        let done = match store.exists(&a.arm.session) {
-            true => store.load(&a.arm.session)?.done(),
-            false => HashSet::new(),
-        };
-        let last = a.stopped.map_or(st.design.looks.len(), |s| s.look);
-        let planned: HashSet<&String> = st.ids_at(last).iter().collect();
-        for item in &plans[k].items {
-            let e = estimate::item(
-                spec.tokenizer,
-                &provider,
-                cache.as_ref().filter(|_| mode == CacheMode::ReadWrite),
-                &item.request,
-            );
-            tokens_of.insert(item.prompt_sha256.clone(), e.prompt_tokens);
-            if planned.contains(&item.identifier) && !done.contains(&item.identifier) {
-                items.push(e);
-            }
-        }
-    }
-    let price = if config.mode == crate::llm::batch_api::Mode::Batch {
-        config.batch_price()
-    } else {
-        config.price
-    };
-    let est = Estimate::of(&items, spec.tokenizer, spec.output_tokens, price);
+    let cache = cache.as_ref().filter(|_| mode == CacheMode::ReadWrite);
+    let (est, tokens_of) = estimate_grid(&st, &store, &plans, &configs, &config, cache)?;
     let mut header = vec![format!(
         "sweep {} ({pair}, {}): {} arm(s) = {} variant(s) × {} setting(s), baseline {}; {} instances in {} look(s) of {}{}",
         spec.name,
@@ -174,6 +146,46 @@ pub fn run(args: &SweepArgs, out: &mut impl Write) -> Result<(), Failure> {
         ),
         None => Ok(()),
     }
+}
+
+/// The estimate of what is still to send (the arms' instances up to their
+/// last look without a reply), looking each request up in `cache`; and
+/// every planned prompt's estimated tokens by its hash, for the check.
+fn estimate_grid(
+    st: &SweepState,
+    store: &Store,
+    plans: &[RunPlan],
+    configs: &[ProviderConfig],
+    config: &ProviderConfig,
+    cache: Option<&Cache>,
+) -> Result<(Estimate, HashMap<String, u64>), Failure> {
+    let rule = st.spec.tokenizer;
+    let mut tokens_of: HashMap<String, u64> = HashMap::new();
+    let mut items = Vec::new();
+    for (k, a) in st.arms.iter().enumerate() {
+        let provider =
+            OpenAiCompatible::new(configs[k].clone()).map_err(|e| Failure::input(e.to_string()))?;
+        let done = match store.exists(&a.arm.session) {
+            true => store.load(&a.arm.session)?.done(),
+            false => HashSet::new(),
+        };
+        let last = a.stopped.map_or(st.design.looks.len(), |s| s.look);
+        let planned: HashSet<&String> = st.ids_at(last).iter().collect();
+        for item in &plans[k].items {
+            let e = estimate::item(rule, &provider, cache, &item.request);
+            tokens_of.insert(item.prompt_sha256.clone(), e.prompt_tokens);
+            if planned.contains(&item.identifier) && !done.contains(&item.identifier) {
+                items.push(e);
+            }
+        }
+    }
+    let price = if config.mode == crate::llm::batch_api::Mode::Batch {
+        config.batch_price()
+    } else {
+        config.price
+    };
+    let est = Estimate::of(&items, rule, st.spec.output_tokens, price);
+    Ok((est, tokens_of))
 }
 
 /// Asks on stderr; true for `y` / `yes`.
