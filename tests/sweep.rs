@@ -384,6 +384,28 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert!((est4 - got4).abs() <= 0.10 * got4, "{est4} vs {got4}");
     let sent = server.requests() as u64;
 
+    // Another spec under a sweep's name is refused, nothing sent.
+    std::fs::write(
+        dir.path().join("changed.toml"),
+        spec.replace("alpha = 0.05", "alpha = 0.1"),
+    )
+    .unwrap();
+    let out = eaiw(
+        dir.path(),
+        &[
+            "sweep",
+            "--config",
+            "changed.toml",
+            "--provider",
+            "mock",
+            "--yes",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("with another spec"));
+
     // A rerun of a finished sweep sends nothing and reads the same.
     let again = sweep_json(dir.path());
     assert_eq!(again["summary"]["winner"], s["winner"]);
@@ -534,6 +556,10 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
     // at most the uninterrupted total minus what the first one had answered,
     // plus the requests in flight at the kill (concurrency 4).
     let total: u64 = arms.iter().map(|a| a["scored"].as_u64().unwrap()).sum();
+    println!(
+        "killed after {at_kill} requests; {} in all for {total} answered instances",
+        server.requests()
+    );
     assert!(
         server.requests() as u64 <= total + 4,
         "{} > {total} + 4 (killed at {at_kill})",
