@@ -27,8 +27,8 @@
 use super::estimate::TokenRule;
 use super::sequential::Rule;
 use crate::data::{Env, Pair, Task};
+use crate::digest::sha256_hex;
 use crate::llm::Params;
-use crate::session::meta::sha256_hex;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -214,16 +214,8 @@ impl Spec {
         let mut arms = Vec::new();
         for v in variants {
             for s in self.settings() {
-                let session = format!("{}.{}.{}", self.name, v.replace('+', "-"), s.name)
-                    .chars()
-                    .map(|c| {
-                        if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
-                            c
-                        } else {
-                            '_'
-                        }
-                    })
-                    .collect::<String>();
+                let part = crate::session::store::name_part;
+                let session = format!("{}.{}.{}", part(&self.name), part(v), part(&s.name));
                 if arms.iter().any(|a: &Arm| a.session == session) {
                     return Err(format!(
                         "arms `{v}@{}` and another one would share session `{session}`; rename a setting or variant",
