@@ -13,7 +13,7 @@
 //! a cancelled job ends `cancelled` with every line `batch_cancelled`.
 //! Counters say how many files, jobs and polls the server saw.
 
-use super::mock_server::{Behavior, Recorded, completion, echo, rule_for};
+use super::mock_reply::{Behavior, Recorded, completion, echo, rule_for};
 use serde_json::{Value, json};
 use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;

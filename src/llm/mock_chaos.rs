@@ -9,7 +9,7 @@
 //! ([`for_stream`]): a truncated body becomes a stream dropped after three
 //! chunks, a hang a stream stalled after its first chunk.
 
-use super::mock_server::Behavior;
+use super::mock_reply::Behavior;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The probabilities of each fault (the rest is a normal answer).

@@ -17,6 +17,7 @@ pub mod error;
 pub mod limiter;
 pub mod mock_batch;
 pub mod mock_chaos;
+pub mod mock_reply;
 pub mod mock_server;
 pub mod openai;
 pub mod provider;
