@@ -239,6 +239,26 @@ fn help_lists_every_key() {
 }
 
 #[test]
+fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
+    let mut app = app(DEFAULT_PAIR);
+    keys(&mut app, "?");
+    let first = text(&screen(&app, 60, 15));
+    assert!(first.contains("moving"), "{first}");
+    assert!(!first.contains("quit"), "the help is longer than 15 rows:\n{first}");
+    let mut seen = first;
+    for _ in 0..80 {
+        press(&mut app, KeyCode::Down);
+        seen.push_str(&text(&screen(&app, 60, 15)));
+    }
+    assert!(seen.contains("t  switch to the next template"), "{seen}");
+    assert!(seen.contains("q Ctrl-C  quit"), "{seen}");
+    let last = text(&screen(&app, 60, 15));
+    press(&mut app, KeyCode::Up);
+    assert_ne!(text(&screen(&app, 60, 15)), last, "Up scrolls back at once from the end");
+    insta::assert_snapshot!("help_small_end", last);
+}
+
+#[test]
 fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_provider() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "W");

@@ -235,6 +235,8 @@ pub struct App {
     /// A template file to open in `$EDITOR` (the event loop suspends the screen).
     pub external_edit: Option<PathBuf>,
     pub help: bool,
+    /// First line of the help shown (kept within the help by drawing).
+    pub help_scroll: Cell<usize>,
     pub status: Status,
     pub quit: bool,
     pub suspend_requested: bool,
@@ -310,6 +312,7 @@ impl App {
             vars_pending: None,
             external_edit: None,
             help: false,
+            help_scroll: Cell::new(0),
             status,
             quit: false,
             suspend_requested: false,
@@ -410,9 +413,22 @@ impl App {
             return;
         }
         if self.help {
-            if matches!(action, Action::ToggleHelp | Action::Escape | Action::Quit) {
-                self.help = false;
-            }
+            let rows = self.detail_rows.get().max(1);
+            let at = self.help_scroll.get();
+            let next = match action {
+                Action::ToggleHelp | Action::Escape | Action::Quit => {
+                    self.help = false;
+                    0
+                }
+                Action::Up => at.saturating_sub(1),
+                Action::Down => at + 1,
+                Action::PageUp => at.saturating_sub(rows),
+                Action::PageDown => at + rows,
+                Action::Top => 0,
+                Action::Bottom => usize::MAX / 2,
+                _ => at,
+            };
+            self.help_scroll.set(super::help::clamp(next, 1));
             return;
         }
         match action {

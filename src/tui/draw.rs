@@ -1,7 +1,6 @@
 //! Drawing: a pure function of the [`App`] state onto a ratatui frame.
 
 use super::app::{App, DetailTab, Focus, InputKind, Status, VerdictFilter};
-use super::keys::HELP;
 use super::scores::{self, Outcome};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -42,7 +41,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
         draw_picker(frame, app, body);
     }
     if app.help {
-        draw_help(frame, area);
+        super::help::draw(frame, area, &app.help_scroll);
     }
 }
 
@@ -285,46 +284,4 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
         },
     };
     frame.render_widget(Paragraph::new(line), area);
-}
-
-fn draw_help(frame: &mut Frame, area: Rect) {
-    let width = 104.min(area.width.saturating_sub(4));
-    let height = (HELP.len() as u16 + 6).min(area.height.saturating_sub(2));
-    let popup = Rect {
-        x: area.x + (area.width - width) / 2,
-        y: area.y + (area.height - height) / 2,
-        width,
-        height,
-    };
-    let mut lines: Vec<Line> = HELP
-        .iter()
-        .map(|h| {
-            Line::from(vec![
-                Span::styled(format!("{:>16}  ", h.keys), Style::new().fg(Color::Yellow)),
-                Span::raw(h.what),
-            ])
-        })
-        .collect();
-    lines.push(Line::from(vec![
-        Span::styled(
-            format!("{:>16}  ", "editor (i)"),
-            Style::new().fg(Color::Yellow),
-        ),
-        Span::raw(super::editor::KEYS),
-    ]));
-    lines.push(Line::raw(""));
-    lines.push(Line::styled(
-        "Every run is saved as a session (sessions/). Not built yet: export of the winner (issue #9).",
-        Style::new().fg(Color::DarkGray),
-    ));
-    frame.render_widget(Clear, popup);
-    frame.render_widget(
-        Paragraph::new(lines).wrap(Wrap { trim: false }).block(
-            Block::new()
-                .borders(Borders::ALL)
-                .title(" keys ")
-                .border_style(Style::new().fg(Color::Yellow)),
-        ),
-        popup,
-    );
 }

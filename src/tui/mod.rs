@@ -9,6 +9,7 @@
 pub mod app;
 pub mod draw;
 pub mod editor;
+pub mod help;
 pub mod inspect;
 pub mod keys;
 pub mod metrics;
