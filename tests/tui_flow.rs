@@ -683,3 +683,144 @@ fn behavior_simulated_scores_and_the_transition_planner_are_named() {
         }
     }
 }
+
+/// Applies events until `done` holds (or fails after a minute).
+fn until(app: &mut App, rx: &Receiver<AppEvent>, what: &str, done: impl Fn(&App) -> bool) {
+    let start = Instant::now();
+    while !done(app) {
+        assert!(start.elapsed() < Duration::from_secs(60), "never {what}");
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
+            handle(app, ev);
+        }
+    }
+}
+
+#[test]
+fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
+    let server = MockServer::start();
+    let dir = tempfile::tempdir().unwrap();
+    let sessions = dir.path().join("sessions");
+    let mut app = App::new(
+        data(),
+        DEFAULT_PAIR,
+        None,
+        Some(mock_connection(&server, dir.path())),
+        library(),
+    )
+    .unwrap();
+    app.store = Some(Store::new(&sessions));
+    let (tx, rx) = channel();
+    app.start(tx);
+    wait_prepared(&mut app, &rx);
+    keys(&mut app, "2");
+    let mut prompts = Vec::new();
+    for _ in 0..3 {
+        prompts.push(app.detail_text());
+        keys(&mut app, "j");
+    }
+    keys(&mut app, "gg");
+    // A line only the third prompt has: that request hangs.
+    let third = prompts[2]
+        .lines()
+        .find(|l| l.len() > 12 && !prompts[0].contains(l) && !prompts[1].contains(l))
+        .expect("a line of the third prompt alone")
+        .trim()
+        .to_string();
+    server.when_prompt_contains(&third, Behavior::Hang);
+    keys(&mut app, "mmm");
+    keys(&mut app, "r");
+    until(&mut app, &rx, "answered two", |a| {
+        a.progress
+            .as_ref()
+            .is_some_and(|p| p.replies.len() == 2 && p.progress.in_flight == 1)
+    });
+    keys(&mut app, "q");
+    assert!(!app.quit, "q during a run cancels it first");
+    until(&mut app, &rx, "quit", |a| a.quit);
+    let name = store_sessions(&sessions).pop().unwrap();
+    let session = Store::new(&sessions).load(&name).unwrap();
+    assert_eq!(session.meta.status, SessionStatus::Cancelled);
+    assert_eq!((session.done().len(), session.meta.instances.len()), (2, 3));
+
+    // Another sitting: the table says cancelled, R asks for the missing one.
+    server.clear_rules();
+    let mut app = App::new(
+        data(),
+        DEFAULT_PAIR,
+        None,
+        Some(mock_connection(&server, dir.path())),
+        library(),
+    )
+    .unwrap();
+    app.store = Some(Store::new(&sessions));
+    let (tx, rx) = channel();
+    app.start(tx);
+    wait_prepared(&mut app, &rx);
+    keys(&mut app, "S");
+    let s = screen(&app, 200, 12);
+    assert!(s.contains("cancelled"), "{s}");
+    let sent = server.requests();
+    keys(&mut app, "R");
+    assert!(app.progress.is_some(), "{:?}", app.status);
+    finish_run(&mut app, &rx);
+    assert_eq!(server.requests(), sent + 1, "only the missing instance is asked");
+    let session = Store::new(&sessions).load(&name).unwrap();
+    assert_eq!(session.meta.status, SessionStatus::Finished);
+    assert_eq!(session.done().len(), 3);
+    assert_eq!(app.current_run().unwrap().replies.len(), 3);
+}
+
+#[test]
+fn the_session_table_names_sessions_hides_empty_ones_and_archives_and_deletes() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("outputs.json");
+    std::fs::write(
+        &file,
+        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
+    )
+    .unwrap();
+    let sessions = dir.path().join("sessions");
+    let store = Store::new(&sessions);
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    app.store = Some(Store::new(&sessions));
+    app.import(&file.display().to_string());
+    app.import(&file.display().to_string());
+    let meta = eaiw::session::SessionMeta::new(
+        "cancelled-before-any-reply",
+        DEFAULT_PAIR,
+        eaiw::session::Source::Run,
+        eaiw::session::TemplateInfo::imported(),
+    );
+    let mut w = store.create(meta).unwrap();
+    w.update_meta(|m| m.status = SessionStatus::Cancelled)
+        .unwrap();
+    drop(w);
+
+    keys(&mut app, "S");
+    let rows = |app: &App| app.picker.as_ref().unwrap().table.rows.len();
+    assert_eq!(rows(&app), 2, "the empty session is hidden");
+    let s = redact(&screen(&app, 160, 12));
+    assert!(s.contains("1 empty hidden"), "{s}");
+    insta::assert_snapshot!("sessions_named", s);
+    keys(&mut app, "a");
+    assert_eq!(rows(&app), 3);
+    assert!(screen(&app, 160, 12).contains("cancelled-before-any-reply"));
+    keys(&mut app, "a");
+    assert_eq!(rows(&app), 2);
+
+    let first = app.picker.as_ref().unwrap().table.rows[0].name.clone();
+    keys(&mut app, "A");
+    assert!(
+        sessions.join(".archive").join(&first).join("meta.json").is_file(),
+        "{:?}",
+        app.status
+    );
+    assert!(!store_sessions(&sessions).contains(&first));
+    assert_eq!(rows(&app), 1);
+    let second = app.picker.as_ref().unwrap().table.rows[0].name.clone();
+    keys(&mut app, "D");
+    assert!(store.exists(&second), "one D only asks");
+    keys(&mut app, "D");
+    assert!(!store.exists(&second), "{:?}", app.status);
+    assert_eq!(store_sessions(&sessions), ["cancelled-before-any-reply"]);
+}

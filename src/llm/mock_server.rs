@@ -178,6 +178,11 @@ impl MockServer {
             .push((needle.to_string(), behavior));
     }
 
+    /// Drops the rules of [`MockServer::when_prompt_contains`].
+    pub fn clear_rules(&self) {
+        self.state.rules.lock().expect("rules lock").clear();
+    }
+
     /// Requests that no rule or script decides draw their behaviour from
     /// `chaos` (instead of [`Behavior::Echo`]).
     pub fn set_chaos(&self, chaos: Chaos) {

@@ -22,6 +22,8 @@ pub struct AblationRow {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub postprocess: Option<String>,
     pub model: String,
+    /// The provider's name in the config files (`-` for an import).
+    pub provider: String,
     pub created_ms: u64,
     pub status: SessionStatus,
     pub scored: usize,
@@ -57,8 +59,9 @@ pub struct Ablation {
 }
 
 /// The columns other than metrics that a table sorts by.
-pub const FIXED_COLUMNS: [&str; 7] = [
+pub const FIXED_COLUMNS: [&str; 8] = [
     "name",
+    "status",
     "template",
     "model",
     "date",
@@ -97,6 +100,7 @@ impl Ablation {
                     postprocess: (!m.postprocess.is_empty())
                         .then(|| crate::postprocess::describe(&m.postprocess)),
                     model: m.model().to_string(),
+                    provider: m.provider.as_ref().map_or("-".into(), |p| p.name.clone()),
                     created_ms: m.created_ms,
                     status: m.status,
                     scored,
@@ -129,6 +133,7 @@ impl Ablation {
         let key = |r: &AblationRow| -> (Option<f64>, String) {
             match column {
                 "name" => (None, r.name.clone()),
+                "status" => (None, r.status.shown(false).to_string()),
                 "template" => (None, r.template_label()),
                 "model" => (None, r.model.clone()),
                 "date" => (Some(r.created_ms as f64), String::new()),
@@ -138,7 +143,7 @@ impl Ablation {
                 m => (r.metrics.get(m).copied(), String::new()),
             }
         };
-        let numeric = is_metric || !matches!(column, "name" | "template" | "model");
+        let numeric = is_metric || !matches!(column, "name" | "status" | "template" | "model");
         self.rows.sort_by(|x, y| {
             let (kx, ky) = (key(x), key(y));
             let ord = if numeric {

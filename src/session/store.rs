@@ -19,6 +19,8 @@ pub const SESSIONS_ENV: &str = "EAIW_SESSIONS";
 
 const META: &str = "meta.json";
 const RECORDS: &str = "records.jsonl";
+/// Where archived sessions go (a dot name: never listed, never a session name).
+pub const ARCHIVE: &str = ".archive";
 
 /// A directory of sessions.
 #[derive(Debug, Clone)]
@@ -303,6 +305,52 @@ impl Store {
         write_meta(&self.session_dir(&meta.name), meta)
     }
 
+    /// Moves session `name` under `<store>/.archive/` (one rename, so it is
+    /// either here or there), out of listings; refused while a live process
+    /// writes it. Returns where it went (`name-2`, … when that name is taken).
+    pub fn archive(&self, name: &str) -> Result<PathBuf, SessionError> {
+        let (dir, lock) = self.take(name)?;
+        let archive = self.dir.join(ARCHIVE);
+        std::fs::create_dir_all(&archive).map_err(SessionError::io(&archive))?;
+        let to = (1..)
+            .map(|n| match n {
+                1 => archive.join(name),
+                n => archive.join(format!("{name}-{n}")),
+            })
+            .find(|p| !p.exists())
+            .expect("an unused name");
+        std::fs::rename(&dir, &to).map_err(SessionError::io(&dir))?;
+        drop(lock);
+        let _ = std::fs::remove_file(to.join(super::lock::LOCK));
+        Ok(to)
+    }
+
+    /// Deletes session `name` and its records; refused while a live process
+    /// writes it. The directory is first renamed aside, so a failure part-way
+    /// never leaves a half session that lists.
+    pub fn delete(&self, name: &str) -> Result<(), SessionError> {
+        let (dir, lock) = self.take(name)?;
+        let aside = self.dir.join(format!(".deleting-{name}"));
+        std::fs::rename(&dir, &aside).map_err(SessionError::io(&dir))?;
+        drop(lock);
+        std::fs::remove_dir_all(&aside).map_err(SessionError::io(&aside))
+    }
+
+    /// Session `name`'s directory with its lock held (an error when it does
+    /// not exist or a live process writes it).
+    fn take(&self, name: &str) -> Result<(PathBuf, SessionLock), SessionError> {
+        check_name(name)?;
+        let dir = self.session_dir(name);
+        if !dir.join(META).is_file() {
+            return Err(SessionError::NotFound {
+                name: name.to_string(),
+                dir: self.dir.clone(),
+            });
+        }
+        let lock = SessionLock::acquire(&dir, name)?;
+        Ok((dir, lock))
+    }
+
     /// The metadata of every session, oldest first; an unreadable one is its error.
     pub fn list(&self) -> Result<Vec<Result<SessionMeta, SessionError>>, SessionError> {
         let entries = match std::fs::read_dir(&self.dir) {
@@ -317,6 +365,8 @@ impl Store {
         };
         let mut out: Vec<Result<SessionMeta, SessionError>> = entries
             .flatten()
+            // Dot names are never sessions: the archive, a delete under way.
+            .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
             .map(|e| e.path().join(META))
             .filter(|p| p.is_file())
             .map(|p| read_meta(&p))

@@ -6,6 +6,7 @@ use super::AppEvent;
 mod export;
 mod flags;
 mod picker;
+pub use picker::SessionPicker;
 use super::editor::{self, Editor};
 use super::keys::Action;
 use super::prepared::VarsTable;
@@ -17,7 +18,6 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
-use crate::session::ablation::{Ablation, FIXED_COLUMNS};
 use crate::session::{Flags, Store};
 use crate::task::outputs::OutputEntry;
 use crate::template::select::{Choice, OFFICIAL, names};
@@ -93,64 +93,6 @@ pub struct Connection {
     pub config: ProviderConfig,
     pub provider: Arc<dyn Provider>,
     pub cache: Option<Arc<Cache>>,
-}
-
-/// The saved sessions of the pair as an ablation table, open for choosing
-/// one (`S`), sorted by one of its columns.
-pub struct SessionPicker {
-    pub table: Ablation,
-    pub cursor: usize,
-    /// Index into `columns()` of the sort column.
-    pub column: usize,
-    pub descending: bool,
-}
-
-impl SessionPicker {
-    /// Every column of the table in display order (what `<` / `>` step
-    /// through): template, model, cost, successes, the headline metric
-    /// (`session::compare::headline`) and the other metrics, then the
-    /// number scored, date and the session's name.
-    pub fn columns(&self) -> Vec<String> {
-        let probe: serde_json::Map<String, serde_json::Value> = self
-            .table
-            .columns
-            .iter()
-            .map(|c| (c.clone(), serde_json::Value::from(0.0)))
-            .collect();
-        let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
-        let metrics = headline
-            .iter()
-            .chain(
-                self.table
-                    .columns
-                    .iter()
-                    .filter(|c| Some(*c) != headline.as_ref()),
-            )
-            .cloned();
-        let fixed = |c: &str| {
-            debug_assert!(FIXED_COLUMNS.contains(&c));
-            c.to_string()
-        };
-        ["template", "model", "cost", "succeeded"]
-            .into_iter()
-            .map(fixed)
-            .chain(metrics)
-            .chain(["scored", "date", "name"].into_iter().map(fixed))
-            .collect()
-    }
-
-    /// The name of the sort column.
-    pub fn sort_column(&self) -> String {
-        self.columns().swap_remove(self.column)
-    }
-
-    fn sort(&mut self) {
-        let column = self.sort_column();
-        self.table
-            .sort_by(&column, self.descending)
-            .expect("sorting by one of the table's own columns");
-        self.cursor = 0;
-    }
 }
 
 /// A one-line input that is open at the bottom of the screen.
@@ -239,6 +181,9 @@ pub struct App {
     pub help_scroll: Cell<usize>,
     pub status: Status,
     pub quit: bool,
+    /// Quit asked for while a run went on: the run is cancelled, and the
+    /// app quits once it has saved what finished and marked its session.
+    pub quitting: bool,
     pub suspend_requested: bool,
     /// First visible row of the list, kept by the drawing code.
     pub list_offset: Cell<usize>,
@@ -315,6 +260,7 @@ impl App {
             help_scroll: Cell::new(0),
             status,
             quit: false,
+            quitting: false,
             suspend_requested: false,
             list_offset: Cell::new(0),
             list_rows: Cell::new(20),
@@ -432,7 +378,7 @@ impl App {
             return;
         }
         match action {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.request_quit(),
             Action::Suspend => self.suspend_requested = true,
             Action::ToggleHelp => self.help = true,
             Action::Escape => {
@@ -515,6 +461,23 @@ impl App {
             Action::Export => self.input = Some((InputKind::Export, "run.toml".into())),
             Action::Flag => self.flag_selected(),
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
+        }
+    }
+
+    /// `q` / Ctrl-C: quits, except during a run, which is cancelled first so
+    /// its session is saved as cancelled (the quit follows its end); asked
+    /// again, quits at once.
+    fn request_quit(&mut self) {
+        match &self.progress {
+            Some(p) if !self.quitting => {
+                p.cancel();
+                self.quitting = true;
+                self.status = Status::Info(
+                    "cancelling the run before quitting: what finished is saved (q again quits now)"
+                        .into(),
+                );
+            }
+            _ => self.quit = true,
         }
     }
 
@@ -826,10 +789,10 @@ impl App {
             self.status = Status::Error(NO_PROVIDER.to_string());
             return;
         };
-        let Some(tx) = self.events.clone() else {
+        if self.events.is_none() {
             self.status = Status::Error("runs need the event loop (internal)".into());
             return;
-        };
+        }
         let choice = match &self.choice {
             Ok(c) => c,
             Err(e) => {
@@ -878,6 +841,15 @@ impl App {
                 }
             }
         };
+        self.launch(plan, session);
+    }
+
+    /// Starts `plan` through the connection, writing `session` when there is one.
+    fn launch(&mut self, plan: RunPlan, session: Option<crate::session::SessionWriter>) {
+        let (Some(conn), Some(tx)) = (&self.connection, self.events.clone()) else {
+            return;
+        };
+        let mode = conn.cache.as_ref().map(|_| CacheMode::ReadWrite);
         if self.runtime.is_none() {
             match tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(2)
@@ -919,6 +891,73 @@ impl App {
         self.progress = Some(running);
     }
 
+    /// Resumes saved session `name` (a run that was cancelled, or ended
+    /// partial or failed): the same template, provider and finishing, asking
+    /// only for the planned instances without a reply, into the same session.
+    pub fn resume_session(&mut self, name: &str) {
+        if let Err(e) = self.try_resume(name) {
+            self.status = Status::Error(format!("resuming {name}: {e}"));
+        }
+    }
+
+    fn try_resume(&mut self, name: &str) -> Result<(), String> {
+        if self.progress.is_some() {
+            return Err("a run is in progress (x cancels it)".into());
+        }
+        let store = self.store.clone().ok_or("no session store")?;
+        let meta = store.load(name).map_err(|e| e.to_string())?.meta;
+        let Some(config) = self.connection.as_ref().map(|c| c.config.clone()) else {
+            return Err(format!("{NO_PROVIDER}; or eaiw run --session {name} with the same template"));
+        };
+        if meta.status == crate::session::SessionStatus::Finished {
+            return Err("it finished: every planned instance has a reply".into());
+        }
+        if meta.prompts.is_some() {
+            return Err(format!("its instances come from a prompt file: eaiw batch (or run) --session {name} --prompts {}", meta.prompts.as_deref().unwrap_or_default()));
+        }
+        let same = meta.provider.as_ref().is_some_and(|p| {
+            p.base_url == config.base_url && p.model == config.model
+        });
+        if !same {
+            return Err(format!(
+                "it ran through {}, this TUI runs {} ({}): start eaiw tui --provider with that endpoint and model, or eaiw run --session {name}",
+                meta.provider.as_ref().map_or("no provider".into(), |p| format!("{} ({})", p.model, p.base_url)),
+                config.model,
+                config.base_url,
+            ));
+        }
+        let pair = meta.pair();
+        if pair != self.pair {
+            self.switch_pair(pair);
+        }
+        let template = meta.template.name.clone();
+        let choice = Choice::resolve(&self.data, &self.library, pair, &template)?;
+        let plan = RunPlan::build(&self.data, pair, &template, &choice, &config, &meta.instances)
+            .map_err(|e| e.to_string())?
+            .with_scaffold(meta.scaffold.clone())
+            .map_err(|e| e.to_string())?
+            .with_postprocess(meta.postprocess.clone());
+        if plan.template.sha256 != meta.template.sha256 {
+            return Err(format!(
+                "template {template} changed since the session ran; the session keeps the old text (eaiw export {name} pins it)"
+            ));
+        }
+        let (writer, session) = store.reopen(name).map_err(|e| e.to_string())?;
+        let mut plan = plan;
+        plan.skip(&session.done());
+        if plan.is_empty() {
+            return Err("every planned instance already has a reply".into());
+        }
+        drop(session);
+        if self.template != template {
+            self.select_template(&template);
+        }
+        // Its earlier replies become the run the resumed replies extend.
+        self.open_session(name);
+        self.launch(plan, Some(writer));
+        Ok(())
+    }
+
     /// An event of the run in progress.
     pub fn apply_run(&mut self, event: RunEvent) {
         let Some(running) = self.progress.as_mut() else {
@@ -929,6 +968,9 @@ impl App {
             return;
         };
         let running = self.progress.take().expect("checked above");
+        if self.quitting {
+            self.quit = true;
+        }
         // The new run carries the replies of the template's earlier run of
         // this pair, so its metrics cover everything answered so far.
         let mut replies: std::collections::HashMap<String, String> = self
@@ -962,6 +1004,9 @@ impl App {
         let mut line = runner::line(what, running.planned, &summary.progress);
         if let Some(name) = &summary.session {
             line.push_str(&format!(" · saved as session {name}"));
+            if summary.cancelled {
+                line.push_str(" (cancelled: S, then R on it resumes it)");
+            }
         }
         self.status = match running.failures.first().or(running.warnings.first()) {
             Some(f) => Status::Error(format!("{line} · {f}")),
@@ -999,7 +1044,7 @@ impl App {
             return;
         };
         match action {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.request_quit(),
             Action::Escape => {
                 if kind == InputKind::Filter {
                     self.set_filter(String::new());

@@ -1,6 +1,6 @@
 //! Drawing the sessions picker: the ablation table of the pair's sessions,
 //! as many columns as fit the width (the sort column always among them),
-//! the sort column marked in its header.
+//! the sort column marked in its header, and the keys in its title.
 
 use super::app::SessionPicker;
 use crate::data::Pair;
@@ -12,12 +12,19 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Borders, Row, Table, TableState};
 
-/// The text of one cell of `row` in `column`.
-pub fn cell(row: &AblationRow, column: &str) -> String {
+/// The text of one cell of `row` of `pair`'s table in `column` (`held`: a
+/// live process writes it). Names lose the `<env>_<task>-` every row shares.
+pub fn cell(row: &AblationRow, pair: Pair, column: &str, held: bool) -> String {
     match column {
-        "name" => row.name.clone(),
+        "name" => row
+            .name
+            .strip_prefix(&format!("{}-", pair.file_stem()))
+            .unwrap_or(&row.name)
+            .to_string(),
+        "status" => row.status.shown(held).to_string(),
         "template" => row.template_label(),
-        "model" => row.model.clone(),
+        "model" if row.provider == "-" => row.model.clone(),
+        "model" => format!("{}/{}", row.provider, row.model),
         "date" => format_utc(row.created_ms),
         "cost" => format!("${:.4}", row.cost_usd),
         "scored" => row.scored.to_string(),
@@ -43,7 +50,7 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
             .table
             .rows
             .iter()
-            .map(|r| cell(r, c).chars().count())
+            .map(|r| cell(r, pair, c, p.held.contains(&r.name)).chars().count())
             .max()
             .unwrap_or(0);
         widest.max(c.chars().count() + 2).min(40)
@@ -92,7 +99,7 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
         .table
         .rows
         .iter()
-        .map(|r| Row::new(shown.iter().map(|&i| cell(r, &all[i]))));
+        .map(|r| Row::new(shown.iter().map(|&i| cell(r, pair, &all[i], p.held.contains(&r.name)))));
     let widths = shown
         .iter()
         .map(|&i| Constraint::Length(width(&all[i]) as u16));
@@ -104,13 +111,21 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
                 .borders(Borders::ALL)
                 .border_style(Style::new().fg(Color::Yellow))
                 .title(format!(
-                    " sessions of {pair} · sort: {} {arrow} (< > column, r reverse){} · Enter reopens · Esc closes ",
+                    " sessions of {pair} · sort: {} {arrow}{}{} ",
                     p.sort_column(),
                     if hidden > 0 {
                         format!(" · {hidden} columns off-screen")
                     } else {
                         String::new()
+                    },
+                    match p.hidden() {
+                        0 => String::new(),
+                        n => format!(" · {n} empty hidden"),
                     }
+                ))
+                .title_bottom(format!(
+                    " Enter reopens · R resumes · A archives · D deletes · < > column · r reverse · a {} empty · Esc ",
+                    if p.show_empty { "hides" } else { "shows" }
                 )),
         )
         .row_highlight_style(Style::new().add_modifier(Modifier::REVERSED));

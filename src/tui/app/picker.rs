@@ -1,14 +1,138 @@
 //! `S`: the saved sessions of the pair as an ablation table
-//! (`session::ablation::Ablation`: headline metrics, cost, counts), sorted by
-//! any column (`<` / `>` pick the column, `r` reverses), Enter reopens the
-//! chosen session as a run. Summaries computed under other flags are
-//! refreshed first, as `eaiw sessions` does.
+//! (`session::ablation::Ablation`: name, status, provider/model, template,
+//! cost, counts, headline metrics), sorted by any column (`<` / `>` pick the
+//! column, `r` reverses). Sessions without a scored reply are hidden until
+//! `a` shows them. Enter reopens the chosen session as a run, `R` resumes a
+//! stopped one, `A` archives it (`sessions/.archive/`), `D` twice deletes
+//! it. Summaries computed under other flags are refreshed first, as
+//! `eaiw sessions` does.
 
-use super::{App, SessionPicker, Status};
-use crate::session::ablation::Ablation;
+use super::{App, Status};
+use crate::session::ablation::{Ablation, AblationRow, FIXED_COLUMNS};
 use crate::session::summary::refresh;
 use crate::session::{SessionError, SessionMeta, SessionStatus};
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
+
+/// The saved sessions of the pair as an ablation table, open for choosing
+/// one (`S`), sorted by one of its columns.
+pub struct SessionPicker {
+    /// The rows shown (without the empty sessions unless `show_empty`).
+    pub table: Ablation,
+    /// Every row, shown or not.
+    all: Vec<AblationRow>,
+    pub show_empty: bool,
+    pub cursor: usize,
+    /// Index into `columns()` of the sort column.
+    pub column: usize,
+    pub descending: bool,
+    /// The session a first `D` asked to delete (a second `D` deletes it).
+    pub confirm_delete: Option<String>,
+    /// The `running` sessions a live process writes (the others were interrupted).
+    pub held: std::collections::HashSet<String>,
+}
+
+/// A session with no scored reply (a run cancelled before any answer).
+fn empty(row: &AblationRow) -> bool {
+    row.scored == 0 && row.status != SessionStatus::Running
+}
+
+impl SessionPicker {
+    fn new(table: Ablation, held: std::collections::HashSet<String>) -> SessionPicker {
+        let mut p = SessionPicker {
+            held,
+            all: table.rows.clone(),
+            table,
+            show_empty: false,
+            cursor: 0,
+            column: 0,
+            descending: true,
+            confirm_delete: None,
+        };
+        p.column = p
+            .columns()
+            .iter()
+            .position(|c| c == "date")
+            .expect("a date column");
+        p.filter();
+        p
+    }
+
+    /// How many sessions are hidden because nothing of them was scored.
+    pub fn hidden(&self) -> usize {
+        if self.show_empty {
+            0
+        } else {
+            self.all.iter().filter(|r| empty(r)).count()
+        }
+    }
+
+    fn filter(&mut self) {
+        self.table.rows = self
+            .all
+            .iter()
+            .filter(|r| self.show_empty || !empty(r))
+            .cloned()
+            .collect();
+        self.sort();
+    }
+
+    /// Every column of the table in display order (what `<` / `>` step
+    /// through): name, status, model (with the provider), template, cost,
+    /// successes, the headline metric (`session::compare::headline`) and
+    /// the other metrics, then the number scored and the date.
+    pub fn columns(&self) -> Vec<String> {
+        let probe: serde_json::Map<String, serde_json::Value> = self
+            .table
+            .columns
+            .iter()
+            .map(|c| (c.clone(), serde_json::Value::from(0.0)))
+            .collect();
+        let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
+        let metrics = headline
+            .iter()
+            .chain(
+                self.table
+                    .columns
+                    .iter()
+                    .filter(|c| Some(*c) != headline.as_ref()),
+            )
+            .cloned();
+        let fixed = |c: &str| {
+            debug_assert!(FIXED_COLUMNS.contains(&c));
+            c.to_string()
+        };
+        ["name", "status", "model", "template", "cost", "succeeded"]
+            .into_iter()
+            .map(fixed)
+            .chain(metrics)
+            .chain(["scored", "date"].into_iter().map(fixed))
+            .collect()
+    }
+
+    /// The name of the sort column.
+    pub fn sort_column(&self) -> String {
+        self.columns().swap_remove(self.column)
+    }
+
+    fn sort(&mut self) {
+        let column = self.sort_column();
+        self.table
+            .sort_by(&column, self.descending)
+            .expect("sorting by one of the table's own columns");
+        self.cursor = self.cursor.min(self.table.rows.len().saturating_sub(1));
+    }
+
+    /// The session under the cursor.
+    pub fn selected(&self) -> Option<&AblationRow> {
+        self.table.rows.get(self.cursor)
+    }
+
+    /// Takes session `name` out of the table (archived or deleted).
+    fn drop_row(&mut self, name: &str) {
+        self.all.retain(|r| r.name != name);
+        self.filter();
+    }
+}
 
 impl App {
     /// Lists the saved sessions of the pair, newest first, their summaries
@@ -57,28 +181,28 @@ impl App {
             self.status = Status::Info(format!("no saved session of {} in {dir}", self.pair));
             return;
         }
-        let mut picker = SessionPicker {
-            table,
-            cursor: 0,
-            column: 0,
-            descending: true,
+        let held = match &self.store {
+            Some(store) => table
+                .rows
+                .iter()
+                .filter(|r| r.status == SessionStatus::Running && store.held(&r.name))
+                .map(|r| r.name.clone())
+                .collect(),
+            None => Default::default(),
         };
-        picker.column = picker
-            .columns()
-            .iter()
-            .position(|c| c == "date")
-            .expect("a date column");
-        picker.sort();
-        self.picker = Some(picker);
+        self.picker = Some(SessionPicker::new(table, held));
     }
 
-    /// A key while the session table is open: move, sort, open (Enter), close (Esc).
+    /// A key while the session table is open: move, sort, show the empty
+    /// sessions, open (Enter), resume (`R`), archive (`A`), delete (`D`
+    /// twice), close (Esc).
     pub fn picker_key(&mut self, key: KeyEvent) {
         let Some(p) = self.picker.as_mut() else {
             return;
         };
         let last = p.table.rows.len().saturating_sub(1);
         let columns = p.columns().len();
+        let confirm = p.confirm_delete.take();
         match key.code {
             KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
             KeyCode::Down | KeyCode::Char('j') => p.cursor = (p.cursor + 1).min(last),
@@ -94,13 +218,72 @@ impl App {
                 p.descending = !p.descending;
                 p.sort();
             }
+            KeyCode::Char('a') => {
+                p.show_empty = !p.show_empty;
+                p.filter();
+            }
             KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
             KeyCode::Enter => {
-                let name = p.table.rows[p.cursor].name.clone();
-                self.picker = None;
-                self.open_session(&name);
+                if let Some(name) = p.selected().map(|r| r.name.clone()) {
+                    self.picker = None;
+                    self.open_session(&name);
+                }
+            }
+            KeyCode::Char('R') => {
+                if let Some(name) = p.selected().map(|r| r.name.clone()) {
+                    self.picker = None;
+                    self.resume_session(&name);
+                }
+            }
+            KeyCode::Char('A') => {
+                if let Some(name) = p.selected().map(|r| r.name.clone()) {
+                    self.archive_session(&name);
+                }
+            }
+            KeyCode::Char('D') => {
+                let Some(name) = p.selected().map(|r| r.name.clone()) else {
+                    return;
+                };
+                if confirm.as_deref() == Some(name.as_str()) {
+                    self.delete_session(&name);
+                } else {
+                    self.status = Status::Info(format!(
+                        "D again deletes session {name} and its replies (A archives it instead)"
+                    ));
+                    p.confirm_delete = Some(name);
+                }
             }
             _ => {}
+        }
+    }
+
+    fn archive_session(&mut self, name: &str) {
+        let Some(store) = &self.store else {
+            return;
+        };
+        match store.archive(name) {
+            Ok(to) => {
+                self.status = Status::Info(format!("session {name} archived to {}", to.display()));
+                if let Some(p) = self.picker.as_mut() {
+                    p.drop_row(name);
+                }
+            }
+            Err(e) => self.status = Status::Error(format!("archiving {name}: {e}")),
+        }
+    }
+
+    fn delete_session(&mut self, name: &str) {
+        let Some(store) = &self.store else {
+            return;
+        };
+        match store.delete(name) {
+            Ok(()) => {
+                self.status = Status::Info(format!("session {name} deleted"));
+                if let Some(p) = self.picker.as_mut() {
+                    p.drop_row(name);
+                }
+            }
+            Err(e) => self.status = Status::Error(format!("deleting {name}: {e}")),
         }
     }
 }
