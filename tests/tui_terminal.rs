@@ -199,3 +199,89 @@ fn the_binary_browses_and_quits_in_a_real_terminal() {
     tmux.keys(&["q"]);
     wait_quit(&tmux);
 }
+
+/// A line only the third instance's official prompt of VirtualHome goal
+/// interpretation has (its request is made to hang).
+fn third_prompt_line() -> String {
+    use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+    let data = eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
+    let mut app = eaiw::tui::app::App::new(
+        std::sync::Arc::new(data),
+        eaiw::tui::DEFAULT_PAIR,
+        None,
+        None,
+        eaiw::template::Library::default(),
+    )
+    .unwrap();
+    let prompt = |app: &mut eaiw::tui::app::App| {
+        let text = app.detail_text();
+        let down = KeyEvent::new(KeyCode::Char('j'), KeyModifiers::NONE);
+        eaiw::tui::handle(app, eaiw::tui::AppEvent::Key(down));
+        text
+    };
+    let two = KeyEvent::new(KeyCode::Char('2'), KeyModifiers::NONE);
+    eaiw::tui::handle(&mut app, eaiw::tui::AppEvent::Key(two));
+    let (a, b, c) = (prompt(&mut app), prompt(&mut app), prompt(&mut app));
+    c.lines()
+        .find(|l| l.len() > 12 && !a.contains(l) && !b.contains(l))
+        .expect("a line of the third prompt alone")
+        .trim()
+        .to_string()
+}
+
+#[test]
+fn q_during_a_run_saves_the_session_as_cancelled() {
+    if common::require_tmux().is_none() {
+        return;
+    }
+    use eaiw::llm::mock_server::{Behavior, MockServer};
+    let server = MockServer::start();
+    server.when_prompt_contains(&third_prompt_line(), Behavior::Hang);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("eaiw.toml"),
+        format!(
+            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 4\nmax_retries = 0\n",
+            server.base_url()
+        ),
+    )
+    .unwrap();
+    let sessions = dir.path().join("sessions");
+    let tmux = Tmux {
+        socket: format!("eaiw-test-q-{}", std::process::id()),
+    };
+    let command = format!("{} tui --provider mock", env!("CARGO_BIN_EXE_eaiw"));
+    let out = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "eaiw",
+        "-x",
+        "160",
+        "-y",
+        "32",
+        "-c",
+        &dir.path().display().to_string(),
+        "-e",
+        &format!("EAIW_SESSIONS={}", sessions.display()),
+        "-e",
+        &format!("EAIW_LLM_CACHE={}", dir.path().join("cache.sqlite").display()),
+        &command,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    tmux.wait_for("instances 342");
+    tmux.keys(&["m", "m", "m", "r"]);
+    tmux.wait_for("done 2/3 · in flight 1");
+    tmux.keys(&["q"]);
+    wait_quit(&tmux);
+    let store = eaiw::session::Store::new(&sessions);
+    let metas: Vec<_> = store.list().unwrap().into_iter().map(Result::unwrap).collect();
+    assert_eq!(metas.len(), 1);
+    assert_eq!(metas[0].status, eaiw::session::SessionStatus::Cancelled);
+    let session = store.load(&metas[0].name).unwrap();
+    assert_eq!(session.done().len(), 2);
+}
