@@ -797,3 +797,40 @@ fn empty_records_are_warned_about_and_not_compared() {
         "{stderr}"
     );
 }
+
+#[test]
+fn batch_config_narrows_to_ids_and_to_the_failures_of_a_session() {
+    let server = MockServer::start();
+    let work = Work::new(&server, 2);
+    let four = ids(4);
+    work.ok(&batch_args(&four, "out", "four"));
+    work.ok(&["export", "four", "--out", "run.toml"]);
+    let list: Vec<&str> = four.split(',').collect();
+    let two = format!("{},{}", list[0], list[1]);
+
+    let before = server.requests();
+    let args = ["batch", "--config", "run.toml", "--no-cache", "--ids", &two];
+    work.ok(&args);
+    assert_eq!(server.requests() - before, 2, "only the two ids");
+    let sessions: Vec<String> = std::fs::read_dir(work.path().join("sessions"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "four" && n != "flags")
+        .collect();
+    assert_eq!(sessions.len(), 1, "a narrowed run is a session of its own");
+
+    let fifth = ids(5).rsplit(',').next().unwrap().to_string();
+    let out = work
+        .cmd(&["batch", "--config", "run.toml", "--ids", &fifth])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not among the ids"), "{err}");
+
+    // Echoed prompts never succeed: the narrowed session's two fail again.
+    let before = server.requests();
+    let args = ["batch", "--config", "run.toml", "--no-cache", "--failed-from", &sessions[0]];
+    work.ok(&args);
+    assert_eq!(server.requests() - before, 2, "the failures of that session only");
+}

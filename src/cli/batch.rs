@@ -7,8 +7,8 @@
 
 use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
-    Display, Executed, batch_api, choose, connect, ending, execute, open_session, parse_cache_mode,
-    planner_for, postprocess_steps, provider_config, summary_lines,
+    Display, Executed, batch_api, choose, connect, ending, execute, failed_ids, open_session,
+    parse_cache_mode, planner_for, postprocess_steps, provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
 use crate::data::prompt_file::PromptFile;
@@ -38,6 +38,9 @@ struct Job {
     postprocess: Option<Vec<Step>>,
     /// The prompt file the instances come from (`None`: the package's dev set).
     prompts: Option<PromptFile>,
+    /// `--failed-from`'s session: part of the default session name, so the
+    /// retry is a session of its own (and a rerun of it resumes it).
+    retry_of: Option<String>,
 }
 
 pub fn run(args: &BatchArgs, out: &mut impl Write) -> Result<(), Failure> {
@@ -75,6 +78,9 @@ pub(super) fn run_pairs(
     };
     if instances == Instances::All {
         jobs.iter_mut().for_each(|j| j.ids.clear());
+    } else if let Some(line) = narrow(&data, &store, args, &mut jobs)? {
+        writeln!(out, "{line}")?;
+        return Ok((data, Vec::new()));
     }
     std::fs::create_dir_all(&dir)
         .map_err(|e| Failure::other(format!("creating {}: {e}", dir.display())))?;
@@ -88,6 +94,74 @@ pub(super) fn run_pairs(
         }
     }
     Ok((data, ran))
+}
+
+/// `--failed-from SESSION` (the pair of that session, only the instances
+/// whose latest reply did not succeed there) or, with `--config`, `--ids`
+/// (its one pair): the jobs narrowed, each to a session of its own (the
+/// config's `session =` is the whole run's). Ids outside a config's own
+/// `ids` are refused. `Some(line)` when nothing is left to run.
+fn narrow(
+    data: &EaiData,
+    store: &Store,
+    args: &BatchArgs,
+    jobs: &mut Vec<Job>,
+) -> Result<Option<String>, Failure> {
+    let config = args
+        .config
+        .as_ref()
+        .map_or("the flags".to_string(), |p| p.display().to_string());
+    let wanted = match &args.failed_from {
+        Some(name) => {
+            let pair = store.load(name)?.meta.pair();
+            jobs.retain(|j| j.pair == pair);
+            if jobs.is_empty() {
+                return Err(Failure::input(format!(
+                    "--failed-from {name}: that session is {pair}, which {config} does not run"
+                )));
+            }
+            let failed = failed_ids(store, name, pair)?;
+            if failed.is_empty() {
+                return Ok(Some(format!(
+                    "every instance of session {name} succeeded: nothing to run"
+                )));
+            }
+            failed
+        }
+        None if args.ids.is_empty() || args.config.is_none() => return Ok(None),
+        None if jobs.len() != 1 => {
+            return Err(Failure::input(format!(
+                "--ids narrows a config of one pair; {config} has {}: keep one [[pair]], or use --failed-from SESSION",
+                jobs.len()
+            )));
+        }
+        None => args.ids.clone(),
+    };
+    for job in jobs.iter_mut() {
+        if !job.ids.is_empty() && job.prompts.is_none() {
+            let set = data.pair(job.pair)?;
+            let canon = |id: &str| set.get(id).map(|i| i.id.to_string());
+            let allowed: std::collections::HashSet<String> =
+                job.ids.iter().filter_map(|i| canon(i)).collect();
+            let outside: Vec<&str> = wanted
+                .iter()
+                .filter(|i| canon(i).is_none_or(|c| !allowed.contains(&c)))
+                .map(String::as_str)
+                .collect();
+            if !outside.is_empty() {
+                return Err(Failure::input(format!(
+                    "{} {} not among the ids the {} [[pair]] of {config} runs",
+                    outside.join(", "),
+                    if outside.len() == 1 { "is" } else { "are" },
+                    job.pair,
+                )));
+            }
+        }
+        job.ids = wanted.clone();
+        job.session = None;
+        job.retry_of = args.failed_from.clone();
+    }
+    Ok(None)
 }
 
 type Resolved = (ProviderConfig, CacheMode, PathBuf, Vec<Job>);
@@ -114,6 +188,7 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         scaffold: args.scaffold.settings(env)?,
         postprocess: postprocess_steps(args.postprocess.as_ref())?,
         prompts: args.prompts.file(pair)?,
+        retry_of: None,
     };
     Ok((
         provider_config(&args.provider)?,
@@ -209,12 +284,13 @@ fn resolve_job(
         scaffold: job.scaffold.clone(),
         postprocess: job.postprocess.clone(),
         prompts: None,
+        retry_of: None,
     })
 }
 
 /// The session a batch writes when none is named: the same template text,
 /// endpoint, model and instance set give the same name, so a rerun resumes.
-fn default_name(plan: &RunPlan, dir: &Path) -> String {
+fn default_name(plan: &RunPlan, dir: &Path, retry_of: Option<&str>) -> String {
     let mut key = format!(
         "{}\n{}\n{}\n{}\n{}",
         plan.template.sha256,
@@ -225,6 +301,9 @@ fn default_name(plan: &RunPlan, dir: &Path) -> String {
     );
     if let Some(s) = &plan.scaffold {
         key.push_str(&format!("\nscaffold {}", s.describe()));
+    }
+    if let Some(name) = retry_of {
+        key.push_str(&format!("\nfailed from {name}"));
     }
     if !plan.postprocess.is_empty() {
         key.push_str(&format!(
@@ -280,7 +359,7 @@ fn run_job(
     let name = job
         .session
         .clone()
-        .unwrap_or_else(|| default_name(&plan, dir));
+        .unwrap_or_else(|| default_name(&plan, dir, job.retry_of.as_deref()));
     let planner = planner_for(job.pair, plan.scaffold.as_ref())?;
     let excluded = store.flags(job.pair)?.excluded();
     let provider = connect(config.clone(), mode)?;

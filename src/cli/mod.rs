@@ -307,9 +307,12 @@ pub struct BatchArgs {
     /// The output directory (`<env>_<task>_outputs.json`, `<env>_<task>_metrics.json`)
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Only these instances (comma-separated)
-    #[arg(long, value_delimiter = ',', conflicts_with = "config")]
+    /// Only these instances (comma-separated); with --config, narrows its one pair
+    #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
     pub ids: Vec<String>,
+    /// Only the instances that did not succeed in this session (with --config: its pair)
+    #[arg(long)]
+    pub failed_from: Option<String>,
     /// The session to write and resume (default derived from template, provider and instances)
     #[arg(long, conflicts_with = "config")]
     pub session: Option<String>,

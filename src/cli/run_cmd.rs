@@ -3,7 +3,7 @@
 
 use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
-    Display, batch_api, choose, connect, ending, execute, open_session, planner_for,
+    Display, batch_api, choose, connect, ending, execute, failed_ids, open_session, planner_for,
     postprocess_steps, provider_config, summary_lines,
 };
 use super::{Failure, RunArgs};
@@ -17,19 +17,7 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let store = args.store.store();
     let ids = match &args.failed_from {
         Some(name) => {
-            let s = store.load(name)?;
-            if s.meta.pair() != pair {
-                return Err(Failure::input(format!(
-                    "--failed-from {name}: that session is {}, not {pair}",
-                    s.meta.pair()
-                )));
-            }
-            let failed: Vec<String> = s
-                .latest()
-                .into_iter()
-                .filter(|r| !r.success())
-                .map(|r| r.identifier.clone())
-                .collect();
+            let failed = failed_ids(&store, name, pair)?;
             if failed.is_empty() {
                 writeln!(
                     out,

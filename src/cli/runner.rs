@@ -365,6 +365,23 @@ fn check_same(meta: &SessionMeta, plan: &RunPlan, name: &str) -> Result<(), Fail
     Ok(())
 }
 
+/// The instances whose latest record in session `name` did not succeed
+/// (`--failed-from`); an error when the session is of another pair.
+pub fn failed_ids(store: &Store, name: &str, pair: Pair) -> Result<Vec<String>, Failure> {
+    let s = store.load(name)?;
+    if s.meta.pair() != pair {
+        return Err(Failure::input(format!(
+            "--failed-from {name}: that session is {}, not {pair}",
+            s.meta.pair()
+        )));
+    }
+    Ok(s.latest()
+        .into_iter()
+        .filter(|r| !r.success())
+        .map(|r| r.identifier.clone())
+        .collect())
+}
+
 /// The planned instances of `session` without a reply, in plan order.
 pub fn missing(session: &Session) -> Vec<String> {
     let done = session.done();

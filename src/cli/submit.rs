@@ -41,6 +41,7 @@ pub fn run(args: &SubmitArgs, out: &mut impl Write) -> Result<(), Failure> {
         },
         out: Some(args.out.join("runs")),
         ids: Vec::new(),
+        failed_from: None,
         session: None,
         prompts: prompts.clone(),
         postprocess: None,
