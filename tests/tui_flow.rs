@@ -295,7 +295,10 @@ fn redact(screen: &str) -> String {
     // Column padding follows the longest session name, which gains a `-2`
     // suffix when two sessions start within one second: pad-independent.
     let padding = regex::Regex::new(r" {2,}│").unwrap();
-    padding.replace_all(&s, "  │").into_owned()
+    let s = padding.replace_all(&s, "  │");
+    // The name column's width follows the longest name, too.
+    let after_time = regex::Regex::new(r"<time> +").unwrap();
+    after_time.replace_all(&s, "<time> ").into_owned()
 }
 
 #[test]
@@ -543,8 +546,9 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     let out = dir.path().join("winner.toml");
     keys(&mut app, &out.display().to_string());
     press(&mut app, KeyCode::Enter);
+    until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
     assert!(
-        matches!(&app.status, Status::Info(m) if m.contains(&format!("winner {winner} exported")) && m.contains("eaiw batch --config")),
+        matches!(&app.status, Status::Info(m) if m.contains(&format!("(template {winner}, 1 ids) exported")) && m.contains("eaiw batch --config")),
         "{:?}",
         app.status
     );
@@ -580,6 +584,26 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     press(&mut app, KeyCode::Enter);
     assert!(matches!(&app.current_run().unwrap().source, Source::Session(n) if *n == first));
 
+    // W exports the reopened session, whatever template is chosen: named
+    // before writing, written in the background, with the session's ids.
+    let reopened = Store::new(&sessions).load(&first).unwrap().meta;
+    keys(&mut app, "W");
+    let s = screen(&app, 200, 20);
+    assert!(s.contains(&format!("export session {first} as a batch config")), "{s}");
+    clear_input(&mut app);
+    let out = dir.path().join("reopened.toml");
+    keys(&mut app, &out.display().to_string());
+    press(&mut app, KeyCode::Enter);
+    let s = screen(&app, 200, 20);
+    assert!(s.contains(&format!("exporting session {first} to")), "a spinner while it runs:\n{s}");
+    until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with(&format!("# Batch config exported from session `{first}`")), "{text}");
+    let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
+    assert_eq!(config.pairs[0].template, reopened.template.name);
+    assert_eq!(config.pairs[0].ids, reopened.instances);
+    assert!(!config.pairs[0].ids.is_empty());
+
     // Without a session of the template, W plans the template over every instance.
     while app.template != "official" {
         keys(&mut app, "t");
@@ -590,9 +614,12 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     let out = dir.path().join("official.toml");
     keys(&mut app, &out.display().to_string());
     press(&mut app, KeyCode::Enter);
+    until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
     let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
     assert_eq!(config.pairs[0].template, "official");
     assert!(config.pairs[0].ids.is_empty(), "every instance");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("# Batch config exported from template `official` (every instance; no session)"), "{text}");
 }
 
 #[test]
@@ -630,10 +657,13 @@ fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     assert_eq!(app.picker.as_ref().unwrap().table.rows.len(), 1);
     press(&mut app, KeyCode::Esc);
 
+    // Tab 6 reads the saved import; W exports it as `eaiw export` would: refused.
+    keys(&mut app, "6");
+    assert!(!app.detail_text().contains("not a saved session"), "{}", app.detail_text());
     keys(&mut app, "W");
     press(&mut app, KeyCode::Enter);
     assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("no run through a provider")),
+        matches!(&app.status, Status::Error(m) if m.contains("is an import (no provider)")),
         "{:?}",
         app.status
     );

@@ -264,7 +264,7 @@ fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_pro
     keys(&mut app, "W");
     let s = text(&screen(&app, 140, 20));
     assert!(
-        s.contains("export the winner's batch config to: run.toml"),
+        s.contains("export template official over every instance as a batch config to: run.toml"),
         "{s}"
     );
     press(&mut app, KeyCode::Enter);

@@ -231,6 +231,17 @@ pub fn export(
     out: &Path,
     batch_out: &str,
 ) -> Result<Vec<PathBuf>, SessionError> {
+    export_from(meta, out, batch_out, &format!("session `{}`", meta.name))
+}
+
+/// [`export`], the header naming `origin` as what the config was exported
+/// from (a session, or a template planned without one).
+pub fn export_from(
+    meta: &SessionMeta,
+    out: &Path,
+    batch_out: &str,
+    origin: &str,
+) -> Result<Vec<PathBuf>, SessionError> {
     let provider = meta.provider.clone().ok_or_else(|| SessionError::Config {
         path: out.to_path_buf(),
         message: format!(
@@ -297,8 +308,7 @@ pub fn export(
         message: format!("cannot write TOML: {e}"),
     })?;
     let text = format!(
-        "# Batch config exported from session `{}` by eaiw {}; run with `eaiw batch --config {}`.\n# Add [[pair]] tables for more pairs. The API key is read from the environment only.\n{text}",
-        meta.name,
+        "# Batch config exported from {origin} by eaiw {}; run with `eaiw batch --config {}`.\n# Add [[pair]] tables for more pairs. The API key is read from the environment only.\n{text}",
         super::meta::TOOL_VERSION,
         out.display()
     );

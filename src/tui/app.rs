@@ -165,6 +165,8 @@ pub struct App {
     flags_memo: RefCell<Option<(Pair, Flags)>>,
     /// The scorer, whose caches last as long as the app.
     scoring: ScoringService,
+    /// Background jobs (export, …) and their spinner.
+    pub jobs: super::jobs::Jobs,
     /// The async runtime runs go on, started with the first run.
     runtime: Option<tokio::runtime::Runtime>,
     /// Where background work sends its events (set by the event loop's owner).
@@ -250,6 +252,7 @@ impl App {
             picker: None,
             flags_memo: RefCell::new(None),
             runtime: None,
+            jobs: Default::default(),
             scoring,
             events: None,
             editor: None,
@@ -347,6 +350,20 @@ impl App {
         }
     }
 
+    /// A background job reported back (dropped when it was cancelled).
+    pub fn apply_job(&mut self, done: super::jobs::Done) {
+        if let Some(outcome) = self.jobs.finish(done) {
+            self.apply_outcome(outcome);
+        }
+    }
+
+    fn apply_outcome(&mut self, outcome: super::jobs::Outcome) {
+        match outcome {
+            super::jobs::Outcome::Exported(Ok(line)) => self.status = Status::Info(line),
+            super::jobs::Outcome::Exported(Err(e)) => self.status = Status::Error(e),
+        }
+    }
+
     /// The selected instance, if the filter leaves any.
     pub fn selected(&self) -> Option<&Instance> {
         self.visible.get(self.cursor).and_then(|&i| self.set.at(i))
@@ -382,7 +399,10 @@ impl App {
             Action::Suspend => self.suspend_requested = true,
             Action::ToggleHelp => self.help = true,
             Action::Escape => {
-                if !self.filter.is_empty() {
+                let n = self.jobs.cancel_all();
+                if n > 0 {
+                    self.status = Status::Info(format!("cancelled {n} background job(s)"));
+                } else if !self.filter.is_empty() {
                     self.set_filter(String::new());
                 }
             }
@@ -716,6 +736,10 @@ impl App {
             Ok(n) => {
                 if let Status::Info(line) = &mut self.status {
                     line.push_str(&format!(" · saved as session {name} ({n} records)"));
+                }
+                // From now on the run is that session (tabs 4 and 6, W read it).
+                if let Some(i) = self.current_index() {
+                    self.runs[i].source = Source::Session(name);
                 }
             }
             Err(e) => self.status = Status::Error(format!("saving the import as a session: {e}")),

@@ -266,11 +266,13 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
     let line = match &app.input {
         Some((kind, text)) => {
             let prompt = match kind {
-                InputKind::Filter => "filter: ",
-                InputKind::Jump => "jump to: ",
-                InputKind::Import => "outputs file to score: ",
-                InputKind::Export => "export the winner's batch config to: ",
-                InputKind::Flag => "annotation error, note: ",
+                InputKind::Filter => "filter: ".to_string(),
+                InputKind::Jump => "jump to: ".to_string(),
+                InputKind::Import => "outputs file to score: ".to_string(),
+                InputKind::Export => {
+                    format!("export {} as a batch config to: ", app.export_subject())
+                }
+                InputKind::Flag => "annotation error, note: ".to_string(),
             };
             Line::from(vec![
                 Span::styled(prompt, Style::new().fg(Color::Yellow)),
@@ -278,6 +280,10 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
                 Span::styled("█", Style::new().fg(Color::Yellow)),
             ])
         }
+        None if !app.jobs.is_empty() => Line::styled(
+            app.jobs.line().unwrap_or_default(),
+            Style::new().fg(Color::Yellow),
+        ),
         None => match &app.status {
             Status::Info(m) => Line::styled(m.clone(), Style::new().fg(Color::DarkGray)),
             Status::Error(m) => Line::styled(m.clone(), Style::new().fg(Color::Red)),

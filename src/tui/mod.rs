@@ -11,6 +11,7 @@ pub mod draw;
 pub mod editor;
 pub mod help;
 pub mod inspect;
+pub mod jobs;
 pub mod keys;
 pub mod metrics;
 pub mod picker;
@@ -47,6 +48,8 @@ pub enum AppEvent {
     Run(crate::run::RunEvent),
     /// The template variables of a pair's instances, prepared in the background.
     Vars(Result<Arc<prepared::VarsTable>, String>),
+    /// A background job finished.
+    Job(jobs::Done),
 }
 
 /// What the event loop hands the real terminal's owner to do outside the screen.
@@ -213,7 +216,16 @@ where
 {
     loop {
         terminal.draw(|f| draw::draw(f, app))?;
-        let Ok(first) = events.recv() else {
+        // While a job runs the screen is redrawn ten times a second (its spinner).
+        let first = if app.jobs.is_empty() {
+            events.recv().map_err(|_| ())
+        } else {
+            match events.recv_timeout(Duration::from_millis(100)) {
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+                other => other.map_err(|_| ()),
+            }
+        };
+        let Ok(first) = first else {
             return Ok(());
         };
         for ev in std::iter::once(first).chain(events.try_iter()) {
@@ -247,6 +259,7 @@ pub fn handle(app: &mut App, ev: AppEvent) {
         AppEvent::Template(reload) => return app.apply_reload(*reload),
         AppEvent::Run(msg) => return app.apply_run(msg),
         AppEvent::Vars(table) => return app.apply_vars(table),
+        AppEvent::Job(done) => return app.apply_job(done),
         AppEvent::Resize => return,
     };
     if app.editor.is_some() {

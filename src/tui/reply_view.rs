@@ -28,14 +28,7 @@ fn text(out: &mut Vec<Line<'static>>, s: &str) {
 /// The latest record of `id` in the session of a run from `source`, with the
 /// session's pair (`None` for runs not saved as sessions).
 pub fn record(store: Option<&Store>, source: &Source, id: &str) -> Option<(Pair, SessionRecord)> {
-    let name = match source {
-        Source::Session(name)
-        | Source::Live {
-            session: Some(name),
-            ..
-        } => name,
-        _ => return None,
-    };
+    let name = source.session()?;
     let session = store?.load(name).ok()?;
     let pair = session.meta.pair();
     let record = session

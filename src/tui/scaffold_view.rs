@@ -54,17 +54,10 @@ pub fn from_session(store: &Store, name: &str, id: &str) -> Result<ScaffoldResul
 /// The tab for instance `id` of a run from `source`: the scaffold result
 /// from the run's session, or a line saying why there is none.
 pub fn tab_lines(store: Option<&Store>, source: &Source, id: &str) -> Vec<Line<'static>> {
-    let name = match source {
-        Source::Session(name)
-        | Source::Live {
-            session: Some(name),
-            ..
-        } => name,
-        _ => {
-            return vec![dim(format!(
-                "the current run ({source}) is not a saved session: the scaffold tab shows scaffold runs saved as sessions"
-            ))];
-        }
+    let Some(name) = source.session() else {
+        return vec![dim(format!(
+            "the current run ({source}) is not a saved session: the scaffold tab shows scaffold runs saved as sessions"
+        ))];
     };
     let Some(store) = store else {
         return vec![dim(

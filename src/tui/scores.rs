@@ -26,6 +26,20 @@ pub enum Source {
     Session(String),
 }
 
+impl Source {
+    /// The session the run is saved as, if it is one.
+    pub fn session(&self) -> Option<&str> {
+        match self {
+            Source::Session(name)
+            | Source::Live {
+                session: Some(name),
+                ..
+            } => Some(name),
+            _ => None,
+        }
+    }
+}
+
 impl std::fmt::Display for Source {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
