@@ -102,6 +102,12 @@ fn an_imported_outputs_file_is_scored_and_inspected_offline() {
     assert!(text.contains("verdict  scored · not a success"), "{text}");
     assert!(text.contains("  = node"), "a matched node goal:\n{text}");
     assert!(text.contains("  - "), "missing goals listed:\n{text}");
+    assert!(
+        text.contains("  - edge           soap.1002 ON washing_machine.1001")
+            && text.contains("  - node           washing_machine.1001 is CLOSED")
+            && !text.contains("to_id"),
+        "missing items by name, as matched ones:\n{text}"
+    );
     keys(&mut app, ":27_2");
     press(&mut app, KeyCode::Enter);
     insta::assert_snapshot!("import_diff", screen(&app, 120, 32));
@@ -853,4 +859,33 @@ fn the_session_table_names_sessions_hides_empty_ones_and_archives_and_deletes() 
     keys(&mut app, "D");
     assert!(!store.exists(&second), "{:?}", app.status);
     assert_eq!(store_sessions(&sessions), ["cancelled-before-any-reply"]);
+}
+
+#[test]
+fn behavior_steps_read_like_virtualhome_ones_with_their_state_changes() {
+    use eaiw::data::{Env, InstanceData, Pair, Task};
+    let pair = Pair::new(Env::Behavior, Task::ActionSequencing);
+    let mut app = App::new(data(), pair, None, None, library()).unwrap();
+    let inst = app.set.at(0).unwrap().clone();
+    let InstanceData::BehaviorActionSequencing(a) = &inst.data else {
+        panic!("BEHAVIOR action sequencing")
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bh.json");
+    let reply = serde_json::to_string(&a.human_actions).unwrap();
+    std::fs::write(
+        &file,
+        json!([{"identifier": inst.id.package_form(pair.task), "llm_output": reply}]).to_string(),
+    )
+    .unwrap();
+    app.import(&file.display().to_string());
+    keys(&mut app, "3");
+    let text = app.detail_text();
+    let steps = text.split("Executed steps").nth(1).unwrap_or_default();
+    assert!(steps.contains("    0 ") && steps.contains("  ✓"), "{text}");
+    assert!(!steps.contains("\"execution_success\""), "not raw JSON:\n{text}");
+    assert!(
+        steps.lines().any(|l| l.starts_with("        ") && (l.contains(": +") || l.contains("        + ") || l.contains("        - "))),
+        "the state changes under the steps:\n{text}"
+    );
 }

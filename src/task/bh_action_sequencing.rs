@@ -10,6 +10,7 @@
 
 use crate::py::literal::{LiteralError, PyVal, eval_literal};
 use crate::py::{round, strip};
+use crate::sim::behavior::graph::StateDict;
 use crate::sim::behavior::{Action, Scene, World};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
@@ -39,6 +40,58 @@ pub struct Step {
     pub execution_success: Option<bool>,
     /// `(error_type, error_reason)` as printed, or `unknown_execution_error`.
     pub errors: Vec<(String, String)>,
+    /// What the step changed in the state dict (empty when it failed).
+    pub change: StepChange,
+}
+
+/// The net effect of one step on the state dict, as VirtualHome's steps
+/// report theirs: relations that appeared or went, states gained and lost.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StepChange {
+    /// `(from, relation, to)`, sorted.
+    pub edges_added: Vec<(String, String, String)>,
+    pub edges_removed: Vec<(String, String, String)>,
+    pub nodes: Vec<NodeChange>,
+}
+
+/// The states one object gained and lost.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NodeChange {
+    pub name: String,
+    pub added: Vec<String>,
+    pub removed: Vec<String>,
+}
+
+impl StepChange {
+    fn between(before: &StateDict, after: &StateDict) -> StepChange {
+        let sorted = |a: &StateDict, b: &StateDict| {
+            let mut v: Vec<(String, String, String)> = a.edges.difference(&b.edges).cloned().collect();
+            v.sort();
+            v
+        };
+        let mut nodes: Vec<NodeChange> = after
+            .nodes
+            .iter()
+            .filter_map(|(name, now)| {
+                let was = before.nodes.get(name)?;
+                let mut added: Vec<String> = now.states.difference(&was.states).cloned().collect();
+                let mut removed: Vec<String> = was.states.difference(&now.states).cloned().collect();
+                added.sort();
+                removed.sort();
+                (!added.is_empty() || !removed.is_empty()).then(|| NodeChange {
+                    name: name.clone(),
+                    added,
+                    removed,
+                })
+            })
+            .collect();
+        nodes.sort_by(|a, b| a.name.cmp(&b.name));
+        StepChange {
+            edges_added: sorted(after, before),
+            edges_removed: sorted(before, after),
+            nodes,
+        }
+    }
 }
 
 /// `goal_rst` of the official log (weights from `get_goal_state`).
@@ -255,11 +308,14 @@ pub fn score(scene: &Scene, identifier: &str, reply: Option<&str>) -> AsResult {
             object: objects.clone(),
             execution_success: None,
             errors: Vec::new(),
+            change: StepChange::default(),
         };
         let mut ok = true;
+        let before = world.cur.state_dict();
         match world.apply(action, &idx) {
             Ok(out) => {
                 s.execution_success = Some(out.success);
+                s.change = StepChange::between(&before, &world.cur.state_dict());
                 if !out.success {
                     ok = false;
                     s.errors = out

@@ -122,6 +122,8 @@ pub struct Detail {
     pub truth: Result<String, String>,
     /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
+    /// Its scene's objects by identifier (VirtualHome), for the diff tab.
+    pub names: super::trace_view::Names,
 }
 
 /// What the status line says when no provider is configured.
@@ -1353,16 +1355,18 @@ impl App {
             return;
         }
         let inst = self.set.at(index).expect("visible indices are in range");
-        let truth = (|| {
-            let scene = match inst.data.vh_script() {
-                Some(s) => Some(self.data.vh_scene(&s.file_id)?),
-                None => None,
-            };
-            let mut text = String::new();
-            render(&mut text, self.pair, inst, scene.as_ref());
-            Ok::<_, DataError>(text)
-        })()
-        .map_err(|e| e.to_string());
+        let scene = match inst.data.vh_script() {
+            Some(s) => self.data.vh_scene(&s.file_id).map(Some),
+            None => Ok(None),
+        };
+        let names = super::trace_view::Names::of(scene.as_ref().ok().and_then(Option::as_ref));
+        let truth = scene
+            .map(|scene| {
+                let mut text = String::new();
+                render(&mut text, self.pair, inst, scene.as_ref());
+                text
+            })
+            .map_err(|e| e.to_string());
         let prompt = match &self.choice {
             Err(e) => Err(e.clone()),
             Ok(choice) => Variables::new(&self.data, self.pair)
@@ -1380,6 +1384,7 @@ impl App {
             index,
             truth,
             prompt,
+            names,
         }));
     }
 
@@ -1453,7 +1458,7 @@ impl App {
             },
             DetailTab::Prompt => text_lines(&d.prompt, false),
             DetailTab::Diff => match self.current_run().and_then(|r| r.record(&id)) {
-                Some(rec) => inspect::diff_lines(rec),
+                Some(rec) => inspect::diff_lines(rec, &d.names),
                 None => not_run(),
             },
             DetailTab::Reply => match self.current_run() {

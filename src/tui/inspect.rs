@@ -4,6 +4,7 @@
 //! simulated tasks' executed steps with the first failing one highlighted, and
 //! the raw reply with a text diff (`similar`) against an earlier run's reply.
 
+use super::trace_view::{Names, readable, step_lines};
 use crate::task::record::{InstanceRecord, MatchStatus, Verdict};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -14,8 +15,8 @@ fn heading(text: &str) -> Line<'static> {
     Line::styled(text.to_string(), Style::new().bold())
 }
 
-/// The diff tab: verdict, items, lenient note, trace.
-pub fn diff_lines(record: &InstanceRecord) -> Vec<Line<'static>> {
+/// The diff tab: verdict, items (objects by name), lenient note, trace.
+pub fn diff_lines(record: &InstanceRecord, names: &Names) -> Vec<Line<'static>> {
     let mut out = Vec::new();
     let verdict = match record.verdict {
         Verdict::Scored if record.success => ("scored · success", Color::Green),
@@ -65,7 +66,7 @@ pub fn diff_lines(record: &InstanceRecord) -> Vec<Line<'static>> {
                 format!("{:<14} ", item.kind),
                 Style::new().fg(Color::DarkGray),
             ),
-            Span::styled(item.item.clone(), style),
+            Span::styled(readable(&item.item, names), style),
         ];
         if let Some(c) = &item.category {
             spans.push(Span::styled(
@@ -101,7 +102,7 @@ pub fn diff_lines(record: &InstanceRecord) -> Vec<Line<'static>> {
     }
     if let Some(trace) = &record.trace {
         out.push(Line::raw(""));
-        trace_lines(trace, first_failure(record), &mut out);
+        trace_lines(trace, first_failure(record), names, &mut out);
     }
     out
 }
@@ -115,24 +116,19 @@ fn first_failure(record: &InstanceRecord) -> Option<usize> {
         .map(|n| n as usize)
 }
 
-fn trace_lines(trace: &Value, failing: Option<usize>, out: &mut Vec<Line<'static>>) {
+fn trace_lines(
+    trace: &Value,
+    failing: Option<usize>,
+    names: &Names,
+    out: &mut Vec<Line<'static>>,
+) {
     let steps = trace.as_array().map(Vec::as_slice).unwrap_or_default();
     out.push(heading(&format!(
         "Executed steps: {}{}",
         steps.len(),
         failing.map_or(String::new(), |n| format!(" · step {n} fails first"))
     )));
-    for (n, step) in steps.iter().enumerate() {
-        let text = serde_json::to_string(step).unwrap_or_default();
-        if Some(n) == failing {
-            out.push(Line::styled(
-                format!("▶ {n:>3} {text}"),
-                Style::new().fg(Color::Red).add_modifier(Modifier::BOLD),
-            ));
-        } else {
-            out.push(Line::raw(format!("  {n:>3} {text}")));
-        }
-    }
+    out.extend(step_lines(steps, failing, names));
     if let Some(n) = failing.filter(|&n| n >= steps.len()) {
         out.push(Line::styled(
             format!("▶ {n:>3} (the failing step did not execute)"),
@@ -211,7 +207,7 @@ pub(in crate::tui) mod tests {
             lenient: None,
             trace: Some(json!(["walk", "grab"])),
         };
-        let lines = diff_lines(&record);
+        let lines = diff_lines(&record, &Names::default());
         let text = plain(&lines);
         assert!(text.contains("1 matched · 1 extra · 0 missing"), "{text}");
         assert!(

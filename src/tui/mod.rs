@@ -21,6 +21,7 @@ pub mod runner;
 pub mod scaffold_view;
 pub mod scores;
 pub mod scoring;
+pub mod trace_view;
 
 use crate::data::{self, DataError, EaiData, Env, Pair, Task};
 use crate::llm::{Cache, CacheMode, Config, LlmError, connect};
