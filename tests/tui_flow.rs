@@ -701,6 +701,20 @@ fn behavior_simulated_scores_and_the_transition_planner_are_named() {
         };
         keys(&mut app, "5");
         let metrics = app.detail_text();
+        // Every metric's value lines up under the header, however long its name.
+        let header = metrics
+            .lines()
+            .find(|l| l.starts_with("official metric"))
+            .unwrap();
+        let dot = header.find("value").unwrap();
+        for line in metrics
+            .lines()
+            .skip_while(|l| !l.starts_with("official metric"))
+            .skip(1)
+            .take_while(|l| !l.is_empty())
+        {
+            assert_eq!(line.chars().nth(dot), Some('.'), "misaligned:\n{metrics}");
+        }
         if pair.env == Env::Behavior {
             for text in [&status, &metrics] {
                 assert!(

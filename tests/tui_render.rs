@@ -310,3 +310,30 @@ fn scrolling_never_leaves_the_list() {
         "the last demo is in view:\n{s}"
     );
 }
+
+#[test]
+fn every_status_message_is_kept_in_the_log_and_wrapping_toggles() {
+    let mut app = app(DEFAULT_PAIR);
+    keys(&mut app, ":429_1");
+    press(&mut app, KeyCode::Enter);
+    keys(&mut app, "v");
+    keys(&mut app, "vvvv");
+    keys(&mut app, "L");
+    let log = app.detail_text();
+    assert!(log.contains("jumped to 429_1"), "{log}");
+    assert!(log.contains("verdict filter: failed"), "{log}");
+    assert!(log.contains("offline, no provider"), "the first message too:\n{log}");
+    assert!(text(&screen(&app, 110, 30)).contains("L log"));
+    keys(&mut app, "L");
+    assert!(!app.detail_text().contains("jumped to 429_1"), "L goes back");
+
+    keys(&mut app, "2");
+    let wrapped = text(&screen(&app, 80, 30));
+    keys(&mut app, "w");
+    let cut = text(&screen(&app, 80, 30));
+    assert_ne!(wrapped, cut, "long prompt lines wrap, then are cut");
+    keys(&mut app, "w");
+    // The same screen again, but for the status line saying so.
+    let body = |s: &str| s.lines().take(29).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&text(&screen(&app, 80, 30))), body(&wrapped));
+}

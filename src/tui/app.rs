@@ -51,6 +51,8 @@ pub enum DetailTab {
     Metrics,
     /// A scaffold run's files, plan, Fast Downward verdict and conversion.
     Scaffold,
+    /// Every status message of this sitting, oldest first (`L`).
+    Log,
 }
 
 /// Which instances the verdict filter keeps (cycled with `v`).
@@ -126,6 +128,9 @@ pub struct Detail {
     pub names: super::trace_view::Names,
 }
 
+/// How many status messages the log (`L`) keeps.
+pub const LOG_LIMIT: usize = 1000;
+
 /// What the status line says when no provider is configured.
 pub const NO_PROVIDER: &str = "offline, no provider: add [providers.NAME] to ./eaiw.toml, start eaiw tui --provider NAME · o imports outputs";
 
@@ -180,6 +185,13 @@ pub struct App {
     vars_pending: Option<Pair>,
     /// A template file to open in `$EDITOR` (the event loop suspends the screen).
     pub external_edit: Option<PathBuf>,
+    /// Whether long lines of the detail pane wrap (`w`).
+    pub wrap: bool,
+    /// Every status message of this sitting with its UTC time, oldest first
+    /// (kept by the event handling; the last [`LOG_LIMIT`]).
+    pub log: std::collections::VecDeque<(u64, Status)>,
+    /// The tab to go back to when the log (`L`) closes.
+    log_back: DetailTab,
     pub help: bool,
     /// First line of the help shown (kept within the help by drawing).
     pub help_scroll: Cell<usize>,
@@ -261,6 +273,9 @@ impl App {
             vars: None,
             vars_pending: None,
             external_edit: None,
+            wrap: true,
+            log: Default::default(),
+            log_back: DetailTab::Truth,
             help: false,
             help_scroll: Cell::new(0),
             status,
@@ -274,6 +289,7 @@ impl App {
             lines_memo: RefCell::new(None),
         };
         app.refresh_detail();
+        app.log_status();
         Ok(app)
     }
 
@@ -366,6 +382,18 @@ impl App {
         }
     }
 
+    /// Adds the status line to the log when it changed since the last entry.
+    pub fn log_status(&mut self) {
+        if self.log.back().is_some_and(|(_, s)| *s == self.status) {
+            return;
+        }
+        if self.log.len() == LOG_LIMIT {
+            self.log.pop_front();
+        }
+        self.log
+            .push_back((crate::session::time::now_ms(), self.status.clone()));
+    }
+
     /// The selected instance, if the filter leaves any.
     pub fn selected(&self) -> Option<&Instance> {
         self.visible.get(self.cursor).and_then(|&i| self.set.at(i))
@@ -426,6 +454,21 @@ impl App {
             Action::ShowReply => self.set_tab(DetailTab::Reply),
             Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
             Action::ShowScaffold => self.set_tab(DetailTab::Scaffold),
+            Action::ToggleWrap => {
+                self.wrap = !self.wrap;
+                self.status = Status::Info(format!(
+                    "long lines {}",
+                    if self.wrap { "wrap" } else { "are cut at the edge (w wraps)" }
+                ));
+            }
+            Action::MessageLog => {
+                if self.tab == DetailTab::Log {
+                    self.set_tab(self.log_back);
+                } else {
+                    self.log_back = self.tab;
+                    self.set_tab(DetailTab::Log);
+                }
+            }
             Action::CycleVerdictFilter => {
                 self.verdict_filter = self.verdict_filter.next();
                 self.apply_filters();
@@ -1396,6 +1439,9 @@ impl App {
     /// The lines the detail pane shows for the current tab (built once per
     /// change of what they show).
     pub fn detail_lines(&self) -> Arc<Vec<Line<'static>>> {
+        if self.tab == DetailTab::Log {
+            return Arc::new(self.log_lines());
+        }
         let key = (
             self.tab,
             self.detail_gen,
@@ -1410,6 +1456,22 @@ impl App {
         let lines = Arc::new(self.build_detail_lines());
         *self.lines_memo.borrow_mut() = Some((key, lines.clone()));
         lines
+    }
+
+    fn log_lines(&self) -> Vec<Line<'static>> {
+        let mut out = vec![Line::styled(
+            format!("Messages of this sitting ({}, oldest first; L goes back)", self.log.len()),
+            Style::new().bold(),
+        )];
+        for (ms, status) in &self.log {
+            let time = crate::session::time::format_utc(*ms);
+            let clock = time.get(11..).unwrap_or(&time).to_string();
+            out.push(match status {
+                Status::Info(m) => Line::raw(format!("{clock}  {m}")),
+                Status::Error(m) => Line::styled(format!("{clock}  {m}"), Style::new().fg(Color::Red)),
+            });
+        }
+        out
     }
 
     fn build_detail_lines(&self) -> Vec<Line<'static>> {
@@ -1484,6 +1546,7 @@ impl App {
                 Some(r) => scaffold_view::tab_lines(self.store.as_ref(), &r.source, &id),
                 None => not_run(),
             },
+            DetailTab::Log => self.log_lines(),
         }
     }
 

@@ -182,13 +182,17 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("4 reply", DetailTab::Reply),
         ("5 metrics", DetailTab::Metrics),
         ("6 scaffold", DetailTab::Scaffold),
+        ("L log", DetailTab::Log),
     ]
     .into_iter()
     // The scaffold tab is named where it applies (action sequencing) or is open.
-    .filter(|(_, t)| {
-        *t != DetailTab::Scaffold
-            || app.pair.task == crate::data::Task::ActionSequencing
-            || app.tab == DetailTab::Scaffold
+    .filter(|(_, t)| match t {
+        DetailTab::Scaffold => {
+            app.pair.task == crate::data::Task::ActionSequencing || app.tab == DetailTab::Scaffold
+        }
+        // The log is named while it is open.
+        DetailTab::Log => app.tab == DetailTab::Log,
+        _ => true,
     })
     .enumerate()
     {
@@ -211,10 +215,13 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         .take(rows)
         .cloned()
         .collect();
+    let paragraph = Paragraph::new(lines).block(block);
     frame.render_widget(
-        Paragraph::new(lines)
-            .block(block)
-            .wrap(Wrap { trim: false }),
+        if app.wrap {
+            paragraph.wrap(Wrap { trim: false })
+        } else {
+            paragraph
+        },
         area,
     );
 }

@@ -1,14 +1,60 @@
 //! The in-TUI template editor: a multi-line text area (ratatui-textarea: undo,
 //! redo, selection, search) over one template file, saved atomically so the
 //! template reloads through the same path an outside editor's save takes.
+//! Undo and redo go by groups as editors do: a word with the spaces after
+//! it, a run of deletions, or whatever was typed before a pause.
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::style::{Color, Modifier, Style};
-use ratatui_textarea::TextArea;
+use ratatui_textarea::{TextArea, WrapMode};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// A pause this long between two edits starts a new undo group.
+pub const UNDO_PAUSE: Duration = Duration::from_millis(800);
+
+/// What an edit was, for grouping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EditKind {
+    Word,
+    Space,
+    Other(KeyCode),
+}
+
+/// The edits of the text area, grouped: each group is how many of the
+/// area's own undo steps it spans.
+#[derive(Debug, Default)]
+struct UndoGroups {
+    done: Vec<usize>,
+    undone: Vec<usize>,
+    last: Option<(EditKind, Instant)>,
+}
+
+impl UndoGroups {
+    fn edited(&mut self, kind: EditKind, at: Instant) {
+        let joins = match self.last {
+            Some((prev, when)) => {
+                at.duration_since(when) < UNDO_PAUSE
+                    && match (prev, kind) {
+                        (EditKind::Word, EditKind::Word) => true,
+                        (EditKind::Word | EditKind::Space, EditKind::Space) => true,
+                        (EditKind::Other(a), EditKind::Other(b)) => a == b,
+                        _ => false,
+                    }
+            }
+            None => false,
+        };
+        match self.done.last_mut() {
+            Some(n) if joins => *n += 1,
+            _ => self.done.push(1),
+        }
+        self.undone.clear();
+        self.last = Some((kind, at));
+    }
+}
 
 /// The editor's keys, for the help overlay and its title bar.
-pub const KEYS: &str = "Ctrl-S save · Ctrl-Z undo · Ctrl-Y redo · Ctrl-F search · F3/Ctrl-G next · Shift-F3 previous · Esc close";
+pub const KEYS: &str = "Ctrl-S save · Ctrl-Z undo · Ctrl-Y redo · Ctrl-F search · F3/Ctrl-G next · Shift-F3 previous · Ctrl-W wrap · Esc close";
 
 /// What a key did.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -32,6 +78,7 @@ pub struct Editor {
     pub confirm_discard: bool,
     /// A message for the editor's status line (search misses, bad patterns).
     pub note: Option<String>,
+    groups: UndoGroups,
 }
 
 impl Editor {
@@ -45,6 +92,7 @@ impl Editor {
         area.set_cursor_line_style(Style::new().add_modifier(Modifier::UNDERLINED));
         area.set_search_style(Style::new().bg(Color::Yellow).fg(Color::Black));
         area.set_max_histories(1000);
+        area.set_wrap_mode(WrapMode::WordOrGlyph);
         Ok(Editor {
             path: path.to_path_buf(),
             area,
@@ -52,6 +100,7 @@ impl Editor {
             search: None,
             confirm_discard: false,
             note: None,
+            groups: UndoGroups::default(),
         })
     }
 
@@ -77,6 +126,11 @@ impl Editor {
 
     /// Applies one key.
     pub fn key(&mut self, key: KeyEvent) -> Outcome {
+        self.key_at(key, Instant::now())
+    }
+
+    /// Applies one key pressed at `at` (undo groups split at pauses).
+    pub fn key_at(&mut self, key: KeyEvent, at: Instant) -> Outcome {
         let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
         if let Some(pattern) = self.search.as_mut() {
             match key.code {
@@ -105,22 +159,53 @@ impl Editor {
             KeyCode::Esc => self.close(),
             KeyCode::Char('c') if ctrl => self.close(),
             KeyCode::Char('z') if ctrl => {
-                self.area.undo();
+                if let Some(n) = self.groups.done.pop() {
+                    (0..n).for_each(|_| {
+                        self.area.undo();
+                    });
+                    self.groups.undone.push(n);
+                }
+                self.groups.last = None;
                 Outcome::Stay
             }
             KeyCode::Char('y') if ctrl => {
-                self.area.redo();
+                if let Some(n) = self.groups.undone.pop() {
+                    (0..n).for_each(|_| {
+                        self.area.redo();
+                    });
+                    self.groups.done.push(n);
+                }
+                self.groups.last = None;
                 Outcome::Stay
             }
             KeyCode::Char('f') if ctrl => {
                 self.search = Some(String::new());
                 Outcome::Stay
             }
+            KeyCode::Char('w') if ctrl => {
+                let (mode, word) = match self.area.wrap_mode() {
+                    WrapMode::None => (WrapMode::WordOrGlyph, "on"),
+                    _ => (WrapMode::None, "off"),
+                };
+                self.area.set_wrap_mode(mode);
+                self.note = Some(format!("long lines wrap: {word} (Ctrl-W)"));
+                Outcome::Stay
+            }
             KeyCode::Char('g') if ctrl => self.next(true),
             KeyCode::F(3) if key.modifiers.contains(KeyModifiers::SHIFT) => self.next(false),
             KeyCode::F(3) => self.next(true),
             _ => {
-                self.area.input(key);
+                if self.area.input(key) {
+                    let kind = match key.code {
+                        KeyCode::Char(c) if c.is_whitespace() => EditKind::Space,
+                        KeyCode::Char(_) if !ctrl => EditKind::Word,
+                        code => EditKind::Other(code),
+                    };
+                    self.groups.edited(kind, at);
+                } else {
+                    // Moving the cursor ends the group being typed.
+                    self.groups.last = None;
+                }
                 Outcome::Stay
             }
         }
@@ -175,6 +260,32 @@ mod tests {
         for c in text.chars() {
             ed.key(key(KeyCode::Char(c), KeyModifiers::NONE));
         }
+    }
+
+    #[test]
+    fn undo_goes_by_word_and_by_pause() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("t.md");
+        std::fs::write(&file, "x\n").unwrap();
+        let mut ed = Editor::open(&file).unwrap();
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        for (i, c) in "Our Goal".chars().enumerate() {
+            ed.key_at(key(KeyCode::Char(c), KeyModifiers::NONE), at(i as u64 * 50));
+        }
+        for (i, c) in "ie".chars().enumerate() {
+            ed.key_at(key(KeyCode::Char(c), KeyModifiers::NONE), at(2_000 + i as u64 * 50));
+        }
+        assert_eq!(ed.area.lines()[0], "Our Goaliex");
+        let undo = |ed: &mut Editor| ed.key(key(KeyCode::Char('z'), KeyModifiers::CONTROL));
+        undo(&mut ed);
+        assert_eq!(ed.area.lines()[0], "Our Goalx", "the pause split the word");
+        undo(&mut ed);
+        assert_eq!(ed.area.lines()[0], "Our x", "a word at once");
+        undo(&mut ed);
+        assert_eq!(ed.area.lines()[0], "x", "a word with its space");
+        ed.key(key(KeyCode::Char('y'), KeyModifiers::CONTROL));
+        assert_eq!(ed.area.lines()[0], "Our x");
     }
 
     #[test]

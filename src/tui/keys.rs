@@ -23,6 +23,10 @@ pub enum Action {
     ShowReply,
     ShowMetrics,
     ShowScaffold,
+    /// Long lines of the detail pane wrap, or are cut at its edge.
+    ToggleWrap,
+    /// The log of every status message of this sitting.
+    MessageLog,
     CycleVerdictFilter,
     CycleCategoryFilter,
     ToggleMark,
@@ -182,6 +186,7 @@ pub const BINDINGS: &[Binding] = &[
     bind(&[k('4')], Action::ShowReply, Group::View, "reply: post-processing steps, change against the baseline"),
     bind(&[k('5')], Action::ShowMetrics, Group::View, "metrics against the baseline, McNemar"),
     bind(&[k('6')], Action::ShowScaffold, Group::View, "scaffold: PDDL files, plan, Fast Downward verdict"),
+    bind(&[k('w')], Action::ToggleWrap, Group::View, "wrap long lines of the detail, or cut them"),
     bind(&[k(']')], Action::NextTask, Group::View, "next task"),
     bind(&[k('[')], Action::PrevTask, Group::View, "previous task"),
     bind(&[k('e')], Action::SwitchEnv, Group::View, "switch environment (VirtualHome ↔ BEHAVIOR)"),
@@ -201,6 +206,7 @@ pub const BINDINGS: &[Binding] = &[
     bind(&[k('S')], Action::Sessions, Group::Sessions, "sessions of the pair as an ablation table"),
     bind(&[k('W')], Action::Export, Group::Sessions, "export the session looked at as a batch config (asks the path)"),
     bind(&[k('?')], Action::ToggleHelp, Group::App, "this help (↑ ↓ scroll, Esc or ? closes)"),
+    bind(&[k('L')], Action::MessageLog, Group::App, "the log of every message of this sitting (again: back)"),
     bind(&[ctrl('z')], Action::Suspend, Group::App, "suspend to the shell (fg returns)"),
     bind(&[k('q'), ctrl('c')], Action::Quit, Group::App, "quit (a run in progress is cancelled and saved first)"),
     bind(&[code(KeyCode::Esc)], Action::Escape, Group::App, "clear the text filter"),

@@ -66,9 +66,17 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         out.push(Line::styled(note, Style::new().fg(Color::Yellow)));
     }
     out.push(Line::raw(""));
+    let metrics = flat_metrics(current.metrics());
+    // One width for every name (BEHAVIOR's are longer than VirtualHome's).
+    let width = metrics
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .chain(["official metric".len()])
+        .max()
+        .unwrap_or(0);
     out.push(Line::styled(
         format!(
-            "{:<32} {:>10} {:>10}  runs 1..{}",
+            "{:<width$} {:>10} {:>10}  runs 1..{}",
             "official metric",
             "value",
             "Δ baseline",
@@ -79,7 +87,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
     let before = baseline
         .map(|(_, b)| flat_metrics(b.metrics()))
         .unwrap_or_default();
-    for (key, value) in flat_metrics(current.metrics()) {
+    for (key, value) in metrics {
         let delta = before
             .iter()
             .find(|(k, _)| *k == key)
@@ -104,7 +112,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
             })
             .collect();
         out.push(Line::from(vec![
-            Span::raw(format!("{key:<32} {value:>10.4} ")),
+            Span::raw(format!("{key:<width$} {value:>10.4} ")),
             delta_span,
             Span::styled(
                 format!("  {}", sparkline(&series)),

@@ -253,8 +253,13 @@ where
     }
 }
 
-/// Applies one event to the app.
+/// Applies one event to the app; the status line it leaves goes to the log.
 pub fn handle(app: &mut App, ev: AppEvent) {
+    apply(app, ev);
+    app.log_status();
+}
+
+fn apply(app: &mut App, ev: AppEvent) {
     let key = match ev {
         AppEvent::Key(key) => key,
         AppEvent::Template(reload) => return app.apply_reload(*reload),
