@@ -1,7 +1,12 @@
 //! Time to the TUI's first frame (open the cached data, load the default pair,
 //! render the selected instance, draw), to redraw after a key, and from a
 //! template save to the redrawn screen with all 342 VirtualHome goal
-//! interpretation prompts re-rendered and their cached replies rescored.
+//! interpretation prompts re-rendered and their cached replies rescored; and
+//! the key-to-redraw latency while a background job runs — scoring 342
+//! imported replies, and scoring a transition-modeling import with the Fast
+//! Downward planner (when one is found) — whose maximum over every key is
+//! printed (the bar: under 100 ms). Replies come from `../shared/peer-outputs`
+//! (`$EAIW_SHARED_DIR` instead), else a short one for every instance.
 //! Run: `cargo bench --bench tui_frame`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -25,10 +30,18 @@ use std::time::Duration;
 /// The template the save benchmark edits (a copy in a temporary library).
 const TEMPLATE: &str = "templates/virtualhome/goal_interpretation/persistent_actions.md";
 
+/// `../shared/peer-outputs/v2/<stem>_outputs.json` (or under `$EAIW_SHARED_DIR`).
+fn peer_outputs(stem: &str) -> std::path::PathBuf {
+    let root = match std::env::var_os("EAIW_SHARED_DIR") {
+        Some(d) if !d.is_empty() => std::path::PathBuf::from(d),
+        _ => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"),
+    };
+    root.join(format!("peer-outputs/v2/{stem}_outputs.json"))
+}
+
 /// Real replies where the shared peer outputs are present, else one valid reply for all.
 fn replies() -> HashMap<String, String> {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/peer-outputs/v2/virtualhome_goal_interpretation_outputs.json");
+    let file = peer_outputs("virtualhome_goal_interpretation");
     match eaiw::task::outputs::read_outputs(&file) {
         Ok(entries) => entries
             .into_iter()
@@ -167,5 +180,126 @@ fn frames(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, frames);
+/// Keys and redraws while background jobs (each an import of `file`,
+/// scored off the UI thread) run one after another; the time of each
+/// key + redraw, measured only while a job is in flight.
+fn latency_during_jobs(pair: eaiw::data::Pair, file: &Path, keys: usize) -> Vec<Duration> {
+    use eaiw::tui::{AppEvent, handle};
+    use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+    let data = Arc::new(EaiData::open_cached().unwrap());
+    let mut app = App::new(data, pair, None, None, Library::default()).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    app.start(tx);
+    let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
+    let mut times = Vec::with_capacity(keys);
+    let mut jobs = 0;
+    while times.len() < keys {
+        if app.jobs.is_empty() {
+            app.import(&file.display().to_string());
+            jobs += 1;
+            assert!(!app.jobs.is_empty(), "the import scores in the background");
+        }
+        for ev in rx.try_iter() {
+            handle(&mut app, ev);
+        }
+        if app.jobs.is_empty() {
+            continue;
+        }
+        let key = KeyEvent::new(
+            if times.len() % 40 < 20 {
+                KeyCode::Down
+            } else {
+                KeyCode::Up
+            },
+            KeyModifiers::NONE,
+        );
+        let t0 = std::time::Instant::now();
+        handle(&mut app, AppEvent::Key(key));
+        terminal.draw(|f| draw::draw(f, &app)).unwrap();
+        times.push(t0.elapsed());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    eprintln!("  ({jobs} jobs started)");
+    times
+}
+
+fn report(what: &str, mut times: Vec<Duration>) {
+    times.sort();
+    let ms = |d: Duration| d.as_secs_f64() * 1000.0;
+    eprintln!(
+        "key-to-redraw during {what}: {} keys · median {:.2} ms · p99 {:.2} ms · max {:.2} ms (bar: < 100 ms)",
+        times.len(),
+        ms(times[times.len() / 2]),
+        ms(times[times.len() * 99 / 100]),
+        ms(*times.last().unwrap()),
+    );
+}
+
+/// An outputs file of `pair`: the shared peer outputs, else `reply` for every instance.
+fn outputs_file(dir: &Path, pair: eaiw::data::Pair, reply: &str) -> std::path::PathBuf {
+    let peer = peer_outputs(&pair.file_stem());
+    if peer.is_file() {
+        return peer;
+    }
+    eprintln!("note: {} absent; every reply is the same", peer.display());
+    let data = EaiData::open_cached().unwrap();
+    let entries: Vec<serde_json::Value> = data
+        .pair(pair)
+        .unwrap()
+        .iter()
+        .map(|i| serde_json::json!({"identifier": i.id.package_form(pair.task), "llm_output": reply}))
+        .collect();
+    let file = dir.join(format!("{}.json", pair.file_stem()));
+    std::fs::write(&file, serde_json::Value::from(entries).to_string()).unwrap();
+    file
+}
+
+fn latency(c: &mut Criterion) {
+    use eaiw::data::{Env, Pair, Task};
+    EaiData::fetch_and_open().expect("the EAI package");
+    let dir = tempfile::tempdir().unwrap();
+    let gi = outputs_file(
+        dir.path(),
+        DEFAULT_PAIR,
+        r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#,
+    );
+    report(
+        "a scoring job (342 VH goal interpretation replies)",
+        latency_during_jobs(DEFAULT_PAIR, &gi, 600),
+    );
+    let tm = Pair::new(Env::VirtualHome, Task::TransitionModeling);
+    if eaiw::pddl::fast_downward::FastDownward::from_env().is_ok() {
+        let file = outputs_file(dir.path(), tm, "(:action walk_towards)");
+        report(
+            "a planner job (VH transition modeling, Fast Downward)",
+            latency_during_jobs(tm, &file, 300),
+        );
+    } else {
+        eprintln!(
+            "note: no Fast Downward (EAIW_FAST_DOWNWARD, or eaiw data fetch): the planner job is not measured"
+        );
+    }
+    let mut group = c.benchmark_group("tui");
+    group.sample_size(20);
+    let data = Arc::new(EaiData::open_cached().unwrap());
+    let mut app = App::new(data, DEFAULT_PAIR, None, None, Library::default()).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    app.start(tx);
+    let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
+    group.bench_function("key + redraw while a scoring job runs", |b| {
+        b.iter(|| {
+            for ev in rx.try_iter() {
+                eaiw::tui::handle(&mut app, ev);
+            }
+            if app.jobs.is_empty() {
+                app.import(&gi.display().to_string());
+            }
+            app.update(Action::Down);
+            terminal.draw(|f| draw::draw(f, &app)).unwrap();
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, frames, latency);
 criterion_main!(benches);

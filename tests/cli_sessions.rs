@@ -830,7 +830,18 @@ fn batch_config_narrows_to_ids_and_to_the_failures_of_a_session() {
 
     // Echoed prompts never succeed: the narrowed session's two fail again.
     let before = server.requests();
-    let args = ["batch", "--config", "run.toml", "--no-cache", "--failed-from", &sessions[0]];
+    let args = [
+        "batch",
+        "--config",
+        "run.toml",
+        "--no-cache",
+        "--failed-from",
+        &sessions[0],
+    ];
     work.ok(&args);
-    assert_eq!(server.requests() - before, 2, "the failures of that session only");
+    assert_eq!(
+        server.requests() - before,
+        2,
+        "the failures of that session only"
+    );
 }

@@ -61,10 +61,36 @@ fn completion(content: &str) -> Behavior {
     )
 }
 
-/// Applies events until the run in progress ends.
+/// Keys, each followed by the background work it starts (scoring, loading).
+fn settled_keys(app: &mut App, rx: &Receiver<AppEvent>, text: &str) {
+    for c in text.chars() {
+        live_press(app, rx, KeyCode::Char(c));
+    }
+}
+
+fn live_press(app: &mut App, rx: &Receiver<AppEvent>, code: KeyCode) {
+    press(app, code);
+    settle(app, rx);
+}
+
+/// Applies events until no background job runs.
+fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
+    let start = Instant::now();
+    while !app.jobs.is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "a job never ended"
+        );
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
+            handle(app, ev);
+        }
+    }
+}
+
+/// Applies events until the run in progress ends and its replies are scored.
 fn finish_run(app: &mut App, rx: &Receiver<AppEvent>) {
     let start = Instant::now();
-    while app.progress.is_some() {
+    while app.progress.is_some() || !app.jobs.is_empty() {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "the run never ended"
@@ -176,13 +202,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     let (tx, rx) = channel();
     app.start(tx);
     assert!(app.preparing(), "prompts are prepared in the background");
-    let start = Instant::now();
-    while app.preparing() {
-        assert!(start.elapsed() < Duration::from_secs(120), "never prepared");
-        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
-            handle(&mut app, ev);
-        }
-    }
+    wait_prepared(&mut app, &rx);
     assert!(app.runs.is_empty(), "an empty cache scores nothing");
     assert!(
         matches!(&app.status, Status::Info(m) if m == "prompts ready · no cached replies for template official"),
@@ -190,7 +210,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
         app.status
     );
 
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     assert!(app.progress.is_some(), "{:?}", app.status);
     finish_run(&mut app, &rx);
     assert!(
@@ -205,20 +225,20 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     assert_eq!(session.meta.status, SessionStatus::Finished);
     assert_eq!(session.records.len(), 1);
     assert_eq!(session.records[0].reply_text(), Some(WASHER_ON));
-    keys(&mut app, "3");
+    settled_keys(&mut app, &rx, "3");
     let first = app.detail_text();
     assert!(first.contains("Items: 1 matched"), "{first}");
 
     // A second template: another prompt, so another request and reply.
-    keys(&mut app, "t");
+    settled_keys(&mut app, &rx, "t");
     let template = app.template.clone();
     assert_ne!(template, "official");
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     finish_run(&mut app, &rx);
     assert_eq!(server.requests(), 2);
     let second = app.detail_text();
     assert!(second.contains("Items: 4 matched"), "{second}");
-    keys(&mut app, "5");
+    settled_keys(&mut app, &rx, "5");
     let metrics = app.detail_text();
     assert!(metrics.contains("baseline run 1"), "{metrics}");
     assert!(
@@ -229,9 +249,9 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
         metrics.lines().any(|l| l.contains('+') && l.contains('▁')),
         "a rising metric with its sparkline:\n{metrics}"
     );
-    keys(&mut app, "b");
+    settled_keys(&mut app, &rx, "b");
     insta::assert_snapshot!("run_metrics", screen(&app, 120, 36));
-    keys(&mut app, "4");
+    settled_keys(&mut app, &rx, "4");
     assert!(
         app.detail_text().contains("Changes since run 1"),
         "{}",
@@ -241,12 +261,12 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     // Back to the official template: its reply is cached, rescored at once.
     let runs = app.runs.len();
     while app.template != "official" {
-        keys(&mut app, "t");
+        settled_keys(&mut app, &rx, "t");
     }
     assert_eq!(app.runs.len(), runs + 1);
     assert_eq!(app.current_run().unwrap().source, Source::Cache);
     assert_eq!(server.requests(), 2, "nothing sent for a cached prompt");
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     finish_run(&mut app, &rx);
     assert_eq!(
         server.requests(),
@@ -262,11 +282,11 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     // Saved sessions reopen as runs: the first one, compared with the last.
     assert_eq!(store_sessions(&sessions).len(), 3);
     let runs = app.runs.len();
-    keys(&mut app, "S");
+    settled_keys(&mut app, &rx, "S");
     assert!(app.picker.is_some());
     insta::assert_snapshot!("sessions", redact(&screen(&app, 120, 12)));
-    keys(&mut app, "jj");
-    press(&mut app, KeyCode::Enter);
+    settled_keys(&mut app, &rx, "jj");
+    live_press(&mut app, &rx, KeyCode::Enter);
     assert!(app.picker.is_none());
     assert_eq!(app.runs.len(), runs + 1);
     let reopened = app.current_run().unwrap();
@@ -325,9 +345,9 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
         !app.preparing(),
         "no cache, nothing to rescore, nothing prepared"
     );
-    keys(&mut app, "mmm");
+    settled_keys(&mut app, &rx, "mmm");
     assert_eq!(app.marked.len(), 3);
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     let start = Instant::now();
     while app
         .progress
@@ -341,7 +361,7 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
     }
     let s = screen(&app, 160, 20);
     assert!(s.contains("running: done 0/3 · in flight"), "{s}");
-    keys(&mut app, "x");
+    settled_keys(&mut app, &rx, "x");
     finish_run(&mut app, &rx);
     assert!(
         matches!(&app.status, Status::Info(m) if m.starts_with("run cancelled: done 0/3")),
@@ -441,7 +461,7 @@ fn mock_connection(server: &MockServer, dir: &Path) -> Connection {
 
 fn wait_prepared(app: &mut App, rx: &Receiver<AppEvent>) {
     let start = Instant::now();
-    while app.preparing() {
+    while app.preparing() || !app.jobs.is_empty() {
         assert!(start.elapsed() < Duration::from_secs(120), "never prepared");
         if let Ok(ev) = rx.recv_timeout(Duration::from_millis(200)) {
             handle(app, ev);
@@ -475,16 +495,16 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     let (tx, rx) = channel();
     app.start(tx);
     wait_prepared(&mut app, &rx);
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     finish_run(&mut app, &rx);
-    keys(&mut app, "t");
+    settled_keys(&mut app, &rx, "t");
     let winner = app.template.clone();
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     finish_run(&mut app, &rx);
     assert_eq!(server.requests(), 2);
 
     // McNemar over the one paired instance: it failed both times, p = 1.
-    keys(&mut app, "5");
+    settled_keys(&mut app, &rx, "5");
     let metrics = app.detail_text();
     assert!(
         metrics.contains("McNemar exact p = 1.0000 · 0 fixed vs 0 broke among 1 paired"),
@@ -493,9 +513,9 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
 
     // Flag the instance: a note, excluded, marked in the list, counted again, unflagged.
     let id = app.selected().unwrap().id.to_string();
-    keys(&mut app, "F");
-    keys(&mut app, "the goal names the wrong washer");
-    press(&mut app, KeyCode::Enter);
+    settled_keys(&mut app, &rx, "F");
+    settled_keys(&mut app, &rx, "the goal names the wrong washer");
+    live_press(&mut app, &rx, KeyCode::Enter);
     assert!(
         matches!(&app.status, Status::Info(m) if m.contains("flagged as an annotation error")),
         "{:?}",
@@ -520,7 +540,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     let s = screen(&app, 120, 20);
     assert!(s.contains(&format!("⚑✗  80% {id}")), "{s}");
     // The ablation table's summaries follow the flags (refreshed on opening).
-    keys(&mut app, "S");
+    settled_keys(&mut app, &rx, "S");
     let rows = &app.picker.as_ref().unwrap().table.rows;
     assert_eq!(rows.len(), 2);
     assert!(
@@ -528,12 +548,12 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
         "{:?}",
         rows.iter().map(|r| r.excluded).collect::<Vec<_>>()
     );
-    press(&mut app, KeyCode::Esc);
-    keys(&mut app, "F");
+    live_press(&mut app, &rx, KeyCode::Esc);
+    settled_keys(&mut app, &rx, "F");
     assert!(!app.excluded().contains(&id));
     assert!(app.current_run().unwrap().excluded.is_empty());
     assert!(!app.detail_text().contains("excluded 1 flagged"));
-    keys(&mut app, "F");
+    settled_keys(&mut app, &rx, "F");
     assert!(
         Store::new(&sessions)
             .flags(DEFAULT_PAIR)
@@ -543,15 +563,15 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     );
 
     // W: the winner's session (a run through the provider) becomes a batch config.
-    keys(&mut app, "W");
+    settled_keys(&mut app, &rx, "W");
     assert_eq!(
         app.input.as_ref().map(|(_, t)| t.as_str()),
         Some("run.toml")
     );
     clear_input(&mut app);
     let out = dir.path().join("winner.toml");
-    keys(&mut app, &out.display().to_string());
-    press(&mut app, KeyCode::Enter);
+    settled_keys(&mut app, &rx, &out.display().to_string());
+    live_press(&mut app, &rx, KeyCode::Enter);
     until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
     assert!(
         matches!(&app.status, Status::Info(m) if m.contains(&format!("(template {winner}, 1 ids) exported")) && m.contains("eaiw batch --config")),
@@ -564,7 +584,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     assert_eq!(config.provider.name, "mock");
 
     // S: the ablation table, newest first, sorted by another column and reversed.
-    keys(&mut app, "S");
+    settled_keys(&mut app, &rx, "S");
     let p = app.picker.as_ref().unwrap();
     assert_eq!(p.table.rows.len(), 2);
     assert!(
@@ -574,37 +594,46 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     assert_eq!(p.sort_column(), "date");
     assert_eq!(p.table.rows[0].template, winner);
     insta::assert_snapshot!("ablation", redact(&screen(&app, 160, 12)));
-    keys(&mut app, "<");
+    settled_keys(&mut app, &rx, "<");
     assert_eq!(app.picker.as_ref().unwrap().sort_column(), "scored");
-    keys(&mut app, ">>");
+    settled_keys(&mut app, &rx, ">>");
     assert_eq!(app.picker.as_ref().unwrap().sort_column(), "name");
     assert!(
         screen(&app, 100, 12).contains("name ▼"),
         "the sort column stays on screen"
     );
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "r");
     let p = app.picker.as_ref().unwrap();
     assert!(!p.descending);
     assert!(p.table.rows[0].name < p.table.rows[1].name);
     let first = p.table.rows[0].name.clone();
-    press(&mut app, KeyCode::Enter);
+    live_press(&mut app, &rx, KeyCode::Enter);
     assert!(matches!(&app.current_run().unwrap().source, Source::Session(n) if *n == first));
 
     // W exports the reopened session, whatever template is chosen: named
     // before writing, written in the background, with the session's ids.
     let reopened = Store::new(&sessions).load(&first).unwrap().meta;
-    keys(&mut app, "W");
+    settled_keys(&mut app, &rx, "W");
     let s = screen(&app, 200, 20);
-    assert!(s.contains(&format!("export session {first} as a batch config")), "{s}");
+    assert!(
+        s.contains(&format!("export session {first} as a batch config")),
+        "{s}"
+    );
     clear_input(&mut app);
     let out = dir.path().join("reopened.toml");
-    keys(&mut app, &out.display().to_string());
+    settled_keys(&mut app, &rx, &out.display().to_string());
     press(&mut app, KeyCode::Enter);
     let s = screen(&app, 200, 20);
-    assert!(s.contains(&format!("exporting session {first} to")), "a spinner while it runs:\n{s}");
+    assert!(
+        s.contains(&format!("exporting session {first} to")),
+        "a spinner while it runs:\n{s}"
+    );
     until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
     let text = std::fs::read_to_string(&out).unwrap();
-    assert!(text.starts_with(&format!("# Batch config exported from session `{first}`")), "{text}");
+    assert!(
+        text.starts_with(&format!("# Batch config exported from session `{first}`")),
+        "{text}"
+    );
     let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
     assert_eq!(config.pairs[0].template, reopened.template.name);
     assert_eq!(config.pairs[0].ids, reopened.instances);
@@ -612,20 +641,25 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
 
     // Without a session of the template, W plans the template over every instance.
     while app.template != "official" {
-        keys(&mut app, "t");
+        settled_keys(&mut app, &rx, "t");
     }
     assert_eq!(app.current_run().unwrap().source, Source::Cache);
-    keys(&mut app, "W");
+    settled_keys(&mut app, &rx, "W");
     clear_input(&mut app);
     let out = dir.path().join("official.toml");
-    keys(&mut app, &out.display().to_string());
-    press(&mut app, KeyCode::Enter);
+    settled_keys(&mut app, &rx, &out.display().to_string());
+    live_press(&mut app, &rx, KeyCode::Enter);
     until(&mut app, &rx, "exported", |a| a.jobs.is_empty());
     let config = eaiw::session::export::BatchConfig::read(&out).unwrap();
     assert_eq!(config.pairs[0].template, "official");
     assert!(config.pairs[0].ids.is_empty(), "every instance");
     let text = std::fs::read_to_string(&out).unwrap();
-    assert!(text.starts_with("# Batch config exported from template `official` (every instance; no session)"), "{text}");
+    assert!(
+        text.starts_with(
+            "# Batch config exported from template `official` (every instance; no session)"
+        ),
+        "{text}"
+    );
 }
 
 #[test]
@@ -665,7 +699,11 @@ fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
 
     // Tab 6 reads the saved import; W exports it as `eaiw export` would: refused.
     keys(&mut app, "6");
-    assert!(!app.detail_text().contains("not a saved session"), "{}", app.detail_text());
+    assert!(
+        !app.detail_text().contains("not a saved session"),
+        "{}",
+        app.detail_text()
+    );
     keys(&mut app, "W");
     press(&mut app, KeyCode::Enter);
     assert!(
@@ -762,13 +800,13 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
     let (tx, rx) = channel();
     app.start(tx);
     wait_prepared(&mut app, &rx);
-    keys(&mut app, "2");
+    settled_keys(&mut app, &rx, "2");
     let mut prompts = Vec::new();
     for _ in 0..3 {
         prompts.push(app.detail_text());
-        keys(&mut app, "j");
+        settled_keys(&mut app, &rx, "j");
     }
-    keys(&mut app, "gg");
+    settled_keys(&mut app, &rx, "gg");
     // A line only the third prompt has: that request hangs.
     let third = prompts[2]
         .lines()
@@ -777,14 +815,14 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
         .trim()
         .to_string();
     server.when_prompt_contains(&third, Behavior::Hang);
-    keys(&mut app, "mmm");
-    keys(&mut app, "r");
+    settled_keys(&mut app, &rx, "mmm");
+    settled_keys(&mut app, &rx, "r");
     until(&mut app, &rx, "answered two", |a| {
         a.progress
             .as_ref()
             .is_some_and(|p| p.replies.len() == 2 && p.progress.in_flight == 1)
     });
-    keys(&mut app, "q");
+    settled_keys(&mut app, &rx, "q");
     assert!(!app.quit, "q during a run cancels it first");
     until(&mut app, &rx, "quit", |a| a.quit);
     let name = store_sessions(&sessions).pop().unwrap();
@@ -806,14 +844,18 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
     let (tx, rx) = channel();
     app.start(tx);
     wait_prepared(&mut app, &rx);
-    keys(&mut app, "S");
+    settled_keys(&mut app, &rx, "S");
     let s = screen(&app, 200, 12);
     assert!(s.contains("cancelled"), "{s}");
     let sent = server.requests();
-    keys(&mut app, "R");
+    settled_keys(&mut app, &rx, "R");
     assert!(app.progress.is_some(), "{:?}", app.status);
     finish_run(&mut app, &rx);
-    assert_eq!(server.requests(), sent + 1, "only the missing instance is asked");
+    assert_eq!(
+        server.requests(),
+        sent + 1,
+        "only the missing instance is asked"
+    );
     let session = Store::new(&sessions).load(&name).unwrap();
     assert_eq!(session.meta.status, SessionStatus::Finished);
     assert_eq!(session.done().len(), 3);
@@ -861,7 +903,11 @@ fn the_session_table_names_sessions_hides_empty_ones_and_archives_and_deletes() 
     let first = app.picker.as_ref().unwrap().table.rows[0].name.clone();
     keys(&mut app, "A");
     assert!(
-        sessions.join(".archive").join(&first).join("meta.json").is_file(),
+        sessions
+            .join(".archive")
+            .join(&first)
+            .join("meta.json")
+            .is_file(),
         "{:?}",
         app.status
     );
@@ -897,9 +943,13 @@ fn behavior_steps_read_like_virtualhome_ones_with_their_state_changes() {
     let text = app.detail_text();
     let steps = text.split("Executed steps").nth(1).unwrap_or_default();
     assert!(steps.contains("    0 ") && steps.contains("  ✓"), "{text}");
-    assert!(!steps.contains("\"execution_success\""), "not raw JSON:\n{text}");
     assert!(
-        steps.lines().any(|l| l.starts_with("        ") && (l.contains(": +") || l.contains("        + ") || l.contains("        - "))),
+        !steps.contains("\"execution_success\""),
+        "not raw JSON:\n{text}"
+    );
+    assert!(
+        steps.lines().any(|l| l.starts_with("        ")
+            && (l.contains(": +") || l.contains("        + ") || l.contains("        - "))),
         "the state changes under the steps:\n{text}"
     );
 }

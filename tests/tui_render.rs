@@ -244,7 +244,10 @@ fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
     keys(&mut app, "?");
     let first = text(&screen(&app, 60, 15));
     assert!(first.contains("moving"), "{first}");
-    assert!(!first.contains("quit"), "the help is longer than 15 rows:\n{first}");
+    assert!(
+        !first.contains("quit"),
+        "the help is longer than 15 rows:\n{first}"
+    );
     let mut seen = first;
     for _ in 0..80 {
         press(&mut app, KeyCode::Down);
@@ -254,7 +257,11 @@ fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
     assert!(seen.contains("q Ctrl-C  quit"), "{seen}");
     let last = text(&screen(&app, 60, 15));
     press(&mut app, KeyCode::Up);
-    assert_ne!(text(&screen(&app, 60, 15)), last, "Up scrolls back at once from the end");
+    assert_ne!(
+        text(&screen(&app, 60, 15)),
+        last,
+        "Up scrolls back at once from the end"
+    );
     insta::assert_snapshot!("help_small_end", last);
 }
 
@@ -322,10 +329,16 @@ fn every_status_message_is_kept_in_the_log_and_wrapping_toggles() {
     let log = app.detail_text();
     assert!(log.contains("jumped to 429_1"), "{log}");
     assert!(log.contains("verdict filter: failed"), "{log}");
-    assert!(log.contains("offline, no provider"), "the first message too:\n{log}");
+    assert!(
+        log.contains("offline, no provider"),
+        "the first message too:\n{log}"
+    );
     assert!(text(&screen(&app, 110, 30)).contains("L log"));
     keys(&mut app, "L");
-    assert!(!app.detail_text().contains("jumped to 429_1"), "L goes back");
+    assert!(
+        !app.detail_text().contains("jumped to 429_1"),
+        "L goes back"
+    );
 
     keys(&mut app, "2");
     let wrapped = text(&screen(&app, 80, 30));

@@ -265,7 +265,10 @@ fn q_during_a_run_saves_the_session_as_cancelled() {
         "-e",
         &format!("EAIW_SESSIONS={}", sessions.display()),
         "-e",
-        &format!("EAIW_LLM_CACHE={}", dir.path().join("cache.sqlite").display()),
+        &format!(
+            "EAIW_LLM_CACHE={}",
+            dir.path().join("cache.sqlite").display()
+        ),
         &command,
     ]);
     assert!(
@@ -279,7 +282,12 @@ fn q_during_a_run_saves_the_session_as_cancelled() {
     tmux.keys(&["q"]);
     wait_quit(&tmux);
     let store = eaiw::session::Store::new(&sessions);
-    let metas: Vec<_> = store.list().unwrap().into_iter().map(Result::unwrap).collect();
+    let metas: Vec<_> = store
+        .list()
+        .unwrap()
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
     assert_eq!(metas.len(), 1);
     assert_eq!(metas[0].status, eaiw::session::SessionStatus::Cancelled);
     let session = store.load(&metas[0].name).unwrap();

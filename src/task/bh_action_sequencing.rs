@@ -65,7 +65,8 @@ pub struct NodeChange {
 impl StepChange {
     fn between(before: &StateDict, after: &StateDict) -> StepChange {
         let sorted = |a: &StateDict, b: &StateDict| {
-            let mut v: Vec<(String, String, String)> = a.edges.difference(&b.edges).cloned().collect();
+            let mut v: Vec<(String, String, String)> =
+                a.edges.difference(&b.edges).cloned().collect();
             v.sort();
             v
         };
@@ -75,7 +76,8 @@ impl StepChange {
             .filter_map(|(name, now)| {
                 let was = before.nodes.get(name)?;
                 let mut added: Vec<String> = now.states.difference(&was.states).cloned().collect();
-                let mut removed: Vec<String> = was.states.difference(&now.states).cloned().collect();
+                let mut removed: Vec<String> =
+                    was.states.difference(&now.states).cloned().collect();
                 added.sort();
                 removed.sort();
                 (!added.is_empty() || !removed.is_empty()).then(|| NodeChange {

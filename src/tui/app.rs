@@ -1,13 +1,13 @@
 //! The TUI's state and how each action changes it. Drawing reads this state
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
-use super::AppEvent;
+use super::event::AppEvent;
 
 mod export;
 mod flags;
 mod picker;
-pub use picker::SessionPicker;
 use super::editor::{self, Editor};
+use super::jobs::{Cancel, Outcome};
 use super::keys::Action;
 use super::prepared::VarsTable;
 use super::runner::{self, Running};
@@ -23,6 +23,7 @@ use crate::task::outputs::OutputEntry;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
+pub use picker::SessionPicker;
 use ratatui::style::{Color, Style};
 use ratatui::text::Line;
 use std::cell::{Cell, RefCell};
@@ -165,6 +166,8 @@ pub struct App {
     pub baseline: Option<usize>,
     pub connection: Option<Connection>,
     pub progress: Option<Running>,
+    /// The replies of the session a run resumes, carried into its scored run.
+    carried: Option<Vec<(String, String)>>,
     /// Where every run is saved as a session (`None`: runs are not saved).
     pub store: Option<Store>,
     pub picker: Option<SessionPicker>,
@@ -262,6 +265,7 @@ impl App {
             baseline: None,
             connection,
             progress: None,
+            carried: None,
             store: None,
             picker: None,
             flags_memo: RefCell::new(None),
@@ -298,7 +302,7 @@ impl App {
     /// cached replies of the template are scored once the prompts are ready.
     pub fn start(&mut self, events: Sender<AppEvent>) {
         self.events = Some(events);
-        self.rescore_from_cache();
+        self.rescore_from_cache(None);
     }
 
     /// The prepared variables of the pair, or `None` while they are being
@@ -354,12 +358,12 @@ impl App {
                     self.vars_pending = None;
                 }
                 self.vars = Some(t);
-                if self.rescore_from_cache() == 0 {
-                    self.status = Status::Info(format!(
-                        "prompts ready · no cached replies for template {}",
-                        self.template
-                    ));
-                }
+                self.status = Status::Info("prompts ready".into());
+                let nothing = format!(
+                    "prompts ready · no cached replies for template {}",
+                    self.template
+                );
+                self.rescore_from_cache(Some(nothing));
             }
             Err(e) => {
                 self.vars_pending = None;
@@ -375,10 +379,14 @@ impl App {
         }
     }
 
-    fn apply_outcome(&mut self, outcome: super::jobs::Outcome) {
+    fn apply_outcome(&mut self, outcome: Outcome) {
         match outcome {
-            super::jobs::Outcome::Exported(Ok(line)) => self.status = Status::Info(line),
-            super::jobs::Outcome::Exported(Err(e)) => self.status = Status::Error(e),
+            Outcome::Exported(Ok(line)) => self.status = Status::Info(line),
+            Outcome::Exported(Err(e)) => self.status = Status::Error(e),
+            Outcome::Scored { run, line } => self.apply_scored(*run, line),
+            Outcome::Nothing(Some(line)) => self.status = Status::Info(line),
+            Outcome::Nothing(None) => {}
+            Outcome::Sessions(listed) => self.show_sessions(listed),
         }
     }
 
@@ -458,7 +466,11 @@ impl App {
                 self.wrap = !self.wrap;
                 self.status = Status::Info(format!(
                     "long lines {}",
-                    if self.wrap { "wrap" } else { "are cut at the edge (w wraps)" }
+                    if self.wrap {
+                        "wrap"
+                    } else {
+                        "are cut at the edge (w wraps)"
+                    }
                 ));
             }
             Action::MessageLog => {
@@ -663,51 +675,87 @@ impl App {
         Some((i, &self.runs[i]))
     }
 
-    /// Scores `replies` and makes them the current run; errors go to the status line.
+    /// Scores `replies` in the background; the run becomes the current one
+    /// when it arrives (errors go to the status line). `line` is the status
+    /// line to show then (`None`: `scored …`).
     pub fn add_run(
         &mut self,
         source: Source,
         template: &str,
         replies: Vec<(String, String)>,
-    ) -> bool {
-        let excluded = self.flags().excluded();
-        match Run::score(
-            &self.data,
-            &self.scoring,
-            self.pair,
-            template,
-            source,
-            replies,
-            &excluded,
-        ) {
-            Ok(run) => {
-                let mut line = format!("scored {}", run.label());
-                if let Some(note) = metrics::score_note(self.pair, self.scoring.planner) {
-                    line.push_str(&format!(" · {note}"));
-                }
-                self.status = Status::Info(line);
-                // A save that leaves every prompt as it was scores the same
-                // replies again: that is the same run, not a new one.
-                match self.current_index() {
-                    Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
-                    _ => self.runs.push(run),
-                }
-                self.apply_filters();
-                true
-            }
+        line: Option<String>,
+    ) {
+        let score = self.scorer(template, source);
+        let label = format!("scoring {} replies of {}", replies.len(), self.pair);
+        self.spawn(label, move |_| Outcome::Scored {
+            run: Box::new(score(replies)),
+            line: line.map(Ok),
+        });
+    }
+
+    /// What scoring needs, as a function to run off the UI thread.
+    fn scorer(
+        &self,
+        template: &str,
+        source: Source,
+    ) -> impl FnOnce(Vec<(String, String)>) -> Result<Run, String> + Send + 'static {
+        let (data, scoring, pair) = (self.data.clone(), self.scoring.clone(), self.pair);
+        let (template, excluded) = (template.to_string(), self.flags().excluded());
+        move |replies| Run::score(&data, &scoring, pair, &template, source, replies, &excluded)
+    }
+
+    /// Starts a background job; without an event channel it runs here.
+    fn spawn(&mut self, label: String, work: impl FnOnce(&Cancel) -> Outcome + Send + 'static) {
+        if let Some(outcome) = self
+            .jobs
+            .spawn(self.events.as_ref(), AppEvent::Job, label, work)
+        {
+            self.apply_outcome(outcome);
+        }
+    }
+
+    /// A run scored in the background arrived.
+    fn apply_scored(&mut self, run: Result<Run, String>, line: Option<Result<String, String>>) {
+        let run = match run {
+            Ok(run) => run,
             Err(e) => {
                 self.status = Status::Error(format!("scoring {}: {e}", self.pair));
-                false
+                return;
             }
+        };
+        if matches!(run.source, Source::Session(_)) && run.pair != self.pair {
+            self.switch_pair(run.pair);
+        }
+        let live = matches!(run.source, Source::Live { .. });
+        self.status = match line {
+            Some(Ok(l)) => Status::Info(l),
+            Some(Err(e)) => Status::Error(e),
+            None => {
+                let mut line = format!("scored {}", run.label());
+                if let Some(note) = metrics::score_note(run.pair, self.scoring.planner) {
+                    line.push_str(&format!(" · {note}"));
+                }
+                Status::Info(line)
+            }
+        };
+        // A save that leaves every prompt as it was scores the same
+        // replies again: that is the same run, not a new one.
+        match self.runs.iter().rposition(|r| r.pair == run.pair) {
+            Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
+            _ => self.runs.push(run),
+        }
+        self.apply_filters();
+        if live {
+            self.rerender();
         }
     }
 
     /// Imports an outputs file (the official submission shape) as a run,
-    /// saved as a session (an import, as `eaiw eval --session` saves one)
-    /// when there is a store.
+    /// scored and saved as a session (an import, as `eaiw eval --session`
+    /// saves one) in the background when there is a store.
     pub fn import(&mut self, path: &str) {
-        let path = path.trim();
-        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+        let path = path.trim().to_string();
+        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(&path)) {
             Err(e) => {
                 self.status = Status::Error(e.to_string());
                 return;
@@ -726,92 +774,80 @@ impl App {
                 })
             })
             .collect();
-        let replies = entries
+        let replies: Vec<(String, String)> = entries
             .iter()
             .filter_map(|e| {
                 let id = self.set.get(&e.identifier)?.id.to_string();
                 Some((id, e.llm_output.clone()?))
             })
             .collect();
-        if !self.add_run(Source::Replay(path.to_string()), "imported", replies) {
-            return;
-        }
-        if let Some(store) = self.store.clone() {
-            self.save_import(store, path, entries);
-        }
-    }
-
-    /// Saves the current run, just imported from `path`, as a session.
-    fn save_import(&mut self, store: Store, path: &str, entries: Vec<OutputEntry>) {
-        let stem: String = std::path::Path::new(path)
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("outputs")
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '-'
+        let score = self.scorer("imported", Source::Replay(path.clone()));
+        let planner = self.scoring.planner;
+        let save = self.store.clone().map(|store| {
+            let name = unused_name(&store, &import_name(self.pair, &path));
+            (store, name, self.scoring.clone())
+        });
+        let (pair, label) = (self.pair, format!("scoring {path}"));
+        self.spawn(label, move |_| {
+            let mut run = match score(replies) {
+                Ok(run) => run,
+                Err(e) => {
+                    return Outcome::Scored {
+                        run: Box::new(Err(e)),
+                        line: None,
+                    };
                 }
-            })
-            .collect();
-        let base = format!(
-            "{}-import-{stem}-{}",
-            self.pair.file_stem(),
-            crate::session::time::compact_utc(crate::session::time::now_ms())
-        );
-        let name = unused_name(&store, &base);
-        let report = self.current_run().expect("just added").report.clone();
-        let (pair, file) = (self.pair, std::path::PathBuf::from(path));
-        let saved = {
-            let name = name.clone();
-            self.scoring.with(move |scorer| {
-                let file = crate::session::import::OutputsFile {
-                    path: &file,
-                    entries: &entries,
-                    steps: &[],
-                };
-                crate::session::import::import(&store, scorer, &name, pair, file, &report)
-                    .map(|s| s.records.len())
-                    .map_err(|e| e.to_string())
-            })
-        };
-        match saved.and_then(|r| r) {
-            Ok(n) => {
-                if let Status::Info(line) = &mut self.status {
-                    line.push_str(&format!(" · saved as session {name} ({n} records)"));
-                }
-                // From now on the run is that session (tabs 4 and 6, W read it).
-                if let Some(i) = self.current_index() {
-                    self.runs[i].source = Source::Session(name);
-                }
+            };
+            let mut line = format!("scored {}", run.label());
+            if let Some(note) = metrics::score_note(pair, planner) {
+                line.push_str(&format!(" · {note}"));
             }
-            Err(e) => self.status = Status::Error(format!("saving the import as a session: {e}")),
-        }
-    }
-
-    /// Renders the chosen template for the instance at `index` of `set`
-    /// from its prepared variables.
-    fn render_at(&self, table: &VarsTable, index: usize) -> Result<Prompt, String> {
-        let inst = self.set.at(index).expect("index in range");
-        let vars = table.vars[index].as_ref().map_err(String::clone)?;
-        match &self.choice {
-            Err(e) => Err(e.clone()),
-            Ok(choice) => choice.render_with(vars, inst),
-        }
+            let Some((store, name, scoring)) = save else {
+                return Outcome::Scored {
+                    run: Box::new(Ok(run)),
+                    line: Some(Ok(line)),
+                };
+            };
+            let report = run.report.clone();
+            let file = std::path::PathBuf::from(&path);
+            let saved = {
+                let name = name.clone();
+                scoring.with(move |scorer| {
+                    let file = crate::session::import::OutputsFile {
+                        path: &file,
+                        entries: &entries,
+                        steps: &[],
+                    };
+                    crate::session::import::import(&store, scorer, &name, pair, file, &report)
+                        .map(|s| s.records.len())
+                        .map_err(|e| e.to_string())
+                })
+            };
+            let line = match saved.and_then(|r| r) {
+                Ok(n) => {
+                    // From now on the run is that session (tabs 4 and 6, W read it).
+                    run.source = Source::Session(name.clone());
+                    Ok(format!("{line} · saved as session {name} ({n} records)"))
+                }
+                Err(e) => Err(format!("{line} · saving the import as a session: {e}")),
+            };
+            Outcome::Scored {
+                run: Box::new(Ok(run)),
+                line: Some(line),
+            }
+        });
     }
 
     /// With a provider and a cache: renders every instance's prompt and
     /// scores the replies the cache holds for them, post-processed as the
-    /// template says (as a run would), as a run. Returns the
-    /// number of cached replies found.
-    pub fn rescore_from_cache(&mut self) -> usize {
+    /// template says (as a run would), as a run — all in the background.
+    /// `nothing` is the status line when the cache holds none of them.
+    pub fn rescore_from_cache(&mut self, nothing: Option<String>) {
         if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
-            return 0;
+            return;
         }
         let Some(table) = self.prepared() else {
-            return 0;
+            return;
         };
         let Some(Connection {
             provider,
@@ -819,32 +855,46 @@ impl App {
             ..
         }) = &self.connection
         else {
-            return 0;
+            return;
         };
-        let Ok(choice) = &self.choice else {
-            return 0;
+        let Ok(choice) = self.choice.clone() else {
+            return;
         };
-        let (pair, task) = (self.pair, self.pair.task);
-        let steps = crate::run::plan::template_postprocess(choice);
-        let replies: Vec<(String, String)> = (0..self.set.len())
-            .filter_map(|i| {
-                let prompt = self.render_at(&table, i).ok()?;
-                let inst = self.set.at(i)?;
-                let request = runner::request(choice, &inst.id.package_form(task), &prompt);
-                let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
-                let scored = crate::postprocess::apply(&steps, pair, &reply).output;
-                Some((inst.id.to_string(), scored))
-            })
-            .collect();
-        let n = replies.len();
-        let template = self.template.clone();
-        if n > 0 && self.add_run(Source::Cache, &template, replies) {
-            self.status = Status::Info(format!(
-                "{n} cached replies for template {} scored",
-                self.template
-            ));
-        }
-        n
+        let (provider, cache, set) = (provider.clone(), cache.clone(), self.set.clone());
+        let (pair, template) = (self.pair, self.template.clone());
+        let score = self.scorer(&template, Source::Cache);
+        let label = format!(
+            "rendering {} prompts of template {template} for cached replies",
+            set.len()
+        );
+        self.spawn(label, move |cancel| {
+            let steps = crate::run::plan::template_postprocess(&choice);
+            let mut replies: Vec<(String, String)> = Vec::new();
+            for (i, inst) in set.iter().enumerate() {
+                if cancel.is_cancelled() {
+                    return Outcome::Nothing(None);
+                }
+                let Ok(vars) = &table.vars[i] else { continue };
+                let Ok(prompt) = choice.render_with(vars, inst) else {
+                    continue;
+                };
+                let request = runner::request(&choice, &inst.id.package_form(pair.task), &prompt);
+                if let Some(reply) = runner::cached_reply(provider.as_ref(), &cache, &request) {
+                    let scored = crate::postprocess::apply(&steps, pair, &reply).output;
+                    replies.push((inst.id.to_string(), scored));
+                }
+            }
+            let n = replies.len();
+            if n == 0 {
+                return Outcome::Nothing(nothing);
+            }
+            Outcome::Scored {
+                run: Box::new(score(replies)),
+                line: Some(Ok(format!(
+                    "{n} cached replies for template {template} scored"
+                ))),
+            }
+        });
     }
 
     /// Runs the marked instances (or the selected one) through the provider,
@@ -976,21 +1026,32 @@ impl App {
         let store = self.store.clone().ok_or("no session store")?;
         let meta = store.load(name).map_err(|e| e.to_string())?.meta;
         let Some(config) = self.connection.as_ref().map(|c| c.config.clone()) else {
-            return Err(format!("{NO_PROVIDER}; or eaiw run --session {name} with the same template"));
+            return Err(format!(
+                "{NO_PROVIDER}; or eaiw run --session {name} with the same template"
+            ));
         };
         if meta.status == crate::session::SessionStatus::Finished {
             return Err("it finished: every planned instance has a reply".into());
         }
         if meta.prompts.is_some() {
-            return Err(format!("its instances come from a prompt file: eaiw batch (or run) --session {name} --prompts {}", meta.prompts.as_deref().unwrap_or_default()));
+            return Err(format!(
+                "its instances come from a prompt file: eaiw batch (or run) --session {name} --prompts {}",
+                meta.prompts.as_deref().unwrap_or_default()
+            ));
         }
-        let same = meta.provider.as_ref().is_some_and(|p| {
-            p.base_url == config.base_url && p.model == config.model
-        });
+        let same = meta
+            .provider
+            .as_ref()
+            .is_some_and(|p| p.base_url == config.base_url && p.model == config.model);
         if !same {
             return Err(format!(
                 "it ran through {}, this TUI runs {} ({}): start eaiw tui --provider with that endpoint and model, or eaiw run --session {name}",
-                meta.provider.as_ref().map_or("no provider".into(), |p| format!("{} ({})", p.model, p.base_url)),
+                meta.provider
+                    .as_ref()
+                    .map_or("no provider".into(), |p| format!(
+                        "{} ({})",
+                        p.model, p.base_url
+                    )),
                 config.model,
                 config.base_url,
             ));
@@ -1001,11 +1062,18 @@ impl App {
         }
         let template = meta.template.name.clone();
         let choice = Choice::resolve(&self.data, &self.library, pair, &template)?;
-        let plan = RunPlan::build(&self.data, pair, &template, &choice, &config, &meta.instances)
-            .map_err(|e| e.to_string())?
-            .with_scaffold(meta.scaffold.clone())
-            .map_err(|e| e.to_string())?
-            .with_postprocess(meta.postprocess.clone());
+        let plan = RunPlan::build(
+            &self.data,
+            pair,
+            &template,
+            &choice,
+            &config,
+            &meta.instances,
+        )
+        .map_err(|e| e.to_string())?
+        .with_scaffold(meta.scaffold.clone())
+        .map_err(|e| e.to_string())?
+        .with_postprocess(meta.postprocess.clone());
         if plan.template.sha256 != meta.template.sha256 {
             return Err(format!(
                 "template {template} changed since the session ran; the session keeps the old text (eaiw export {name} pins it)"
@@ -1017,12 +1085,17 @@ impl App {
         if plan.is_empty() {
             return Err("every planned instance already has a reply".into());
         }
-        drop(session);
         if self.template != template {
             self.select_template(&template);
         }
-        // Its earlier replies become the run the resumed replies extend.
-        self.open_session(name);
+        // Its earlier replies join the resumed ones in the scored run.
+        self.carried = Some(
+            session
+                .latest()
+                .into_iter()
+                .filter_map(|r| Some((r.identifier.clone(), r.scored_output()?.to_string())))
+                .collect(),
+        );
         self.launch(plan, Some(writer));
         Ok(())
     }
@@ -1040,15 +1113,19 @@ impl App {
         if self.quitting {
             self.quit = true;
         }
-        // The new run carries the replies of the template's earlier run of
-        // this pair, so its metrics cover everything answered so far.
-        let mut replies: std::collections::HashMap<String, String> = self
-            .runs
-            .iter()
-            .rev()
-            .find(|r| r.pair == self.pair && r.template == self.template)
-            .map(|r| r.replies.clone())
-            .unwrap_or_default();
+        // The new run carries the replies of the session it resumed, else
+        // of the template's earlier run of this pair, so its metrics cover
+        // everything answered so far.
+        let mut replies: std::collections::HashMap<String, String> = match self.carried.take() {
+            Some(carried) => carried.into_iter().collect(),
+            None => self
+                .runs
+                .iter()
+                .rev()
+                .find(|r| r.pair == self.pair && r.template == self.template)
+                .map(|r| r.replies.clone())
+                .unwrap_or_default(),
+        };
         let fresh = running.replies.len();
         replies.extend(running.replies);
         let mut replies: Vec<(String, String)> = replies.into_iter().collect();
@@ -1061,10 +1138,6 @@ impl App {
                 .unwrap_or_default(),
             session: summary.session.clone(),
         };
-        let template = self.template.clone();
-        if fresh > 0 && !self.add_run(source, &template, replies) {
-            return;
-        }
         let what = if summary.cancelled {
             "run cancelled"
         } else {
@@ -1077,35 +1150,64 @@ impl App {
                 line.push_str(" (cancelled: S, then R on it resumes it)");
             }
         }
-        self.status = match running.failures.first().or(running.warnings.first()) {
-            Some(f) => Status::Error(format!("{line} · {f}")),
-            None => Status::Info(line),
+        let line = match running.failures.first().or(running.warnings.first()) {
+            Some(f) => Err(format!("{line} · {f}")),
+            None => Ok(line),
         };
-        self.rerender();
+        if fresh == 0 {
+            self.status = match line {
+                Ok(l) => Status::Info(l),
+                Err(e) => Status::Error(e),
+            };
+            self.rerender();
+            return;
+        }
+        let score = self.scorer(&self.template.clone(), source);
+        let label = format!("scoring the run's {} replies", replies.len());
+        self.spawn(label, move |_| Outcome::Scored {
+            run: Box::new(score(replies)),
+            line: Some(line),
+        });
     }
 
-    /// Loads a saved session as a run (its latest reply per instance, rescored).
+    /// Loads a saved session as a run (its latest reply per instance,
+    /// rescored), in the background.
     pub fn open_session(&mut self, name: &str) {
-        let Some(store) = &self.store else {
+        let Some(store) = self.store.clone() else {
             return;
         };
-        let session = match store.load(name) {
-            Ok(s) => s,
-            Err(e) => {
-                self.status = Status::Error(e.to_string());
-                return;
+        let (data, scoring, name) = (self.data.clone(), self.scoring.clone(), name.to_string());
+        self.spawn(format!("loading session {name}"), move |_| {
+            let run = store
+                .load(&name)
+                .map_err(|e| e.to_string())
+                .and_then(|session| {
+                    let excluded = store
+                        .flags(session.meta.pair())
+                        .map(|f| f.excluded())
+                        .unwrap_or_default();
+                    let replies: Vec<(String, String)> = session
+                        .latest()
+                        .into_iter()
+                        .filter_map(|r| {
+                            Some((r.identifier.clone(), r.scored_output()?.to_string()))
+                        })
+                        .collect();
+                    Run::score(
+                        &data,
+                        &scoring,
+                        session.meta.pair(),
+                        &session.meta.template.name,
+                        Source::Session(name.clone()),
+                        replies,
+                        &excluded,
+                    )
+                });
+            Outcome::Scored {
+                run: Box::new(run),
+                line: None,
             }
-        };
-        if session.meta.pair() != self.pair {
-            self.switch_pair(session.meta.pair());
-        }
-        let replies: Vec<(String, String)> = session
-            .latest()
-            .into_iter()
-            .filter_map(|r| Some((r.identifier.clone(), r.scored_output()?.to_string())))
-            .collect();
-        let template = session.meta.template.name.clone();
-        self.add_run(Source::Session(name.to_string()), &template, replies);
+        });
     }
 
     fn update_input(&mut self, action: Action) {
@@ -1244,18 +1346,14 @@ impl App {
             }
             Reload::WatchError(e) => self.status = Status::Error(format!("template watcher: {e}")),
         }
-        let status = self.status.clone();
-        if self.retemplate() == 0 {
-            self.status = status;
-        }
+        self.retemplate();
     }
 
     /// Re-renders the selection and rescores the cached replies of the
     /// template as it is now (a template save or switch).
-    fn retemplate(&mut self) -> usize {
-        let n = self.rescore_from_cache();
+    fn retemplate(&mut self) {
+        self.rescore_from_cache(None);
         self.rerender();
-        n
     }
 
     fn rerender(&mut self) {
@@ -1460,7 +1558,10 @@ impl App {
 
     fn log_lines(&self) -> Vec<Line<'static>> {
         let mut out = vec![Line::styled(
-            format!("Messages of this sitting ({}, oldest first; L goes back)", self.log.len()),
+            format!(
+                "Messages of this sitting ({}, oldest first; L goes back)",
+                self.log.len()
+            ),
             Style::new().bold(),
         )];
         for (ms, status) in &self.log {
@@ -1468,7 +1569,9 @@ impl App {
             let clock = time.get(11..).unwrap_or(&time).to_string();
             out.push(match status {
                 Status::Info(m) => Line::raw(format!("{clock}  {m}")),
-                Status::Error(m) => Line::styled(format!("{clock}  {m}"), Style::new().fg(Color::Red)),
+                Status::Error(m) => {
+                    Line::styled(format!("{clock}  {m}"), Style::new().fg(Color::Red))
+                }
             });
         }
         out
@@ -1541,7 +1644,15 @@ impl App {
                 }
                 _ => not_run(),
             },
-            DetailTab::Metrics => metrics::lines(self),
+            DetailTab::Metrics => metrics::lines(&metrics::MetricsView {
+                pair: self.pair,
+                runs: &self.runs,
+                current: self.current_index(),
+                baseline: self.baseline_run(),
+                set: &self.set,
+                excluded: self.excluded(),
+                planner: self.scoring.planner,
+            }),
             DetailTab::Scaffold => match self.current_run() {
                 Some(r) => scaffold_view::tab_lines(self.store.as_ref(), &r.source, &id),
                 None => not_run(),
@@ -1577,6 +1688,28 @@ fn unused_name(store: &Store, base: &str) -> String {
         })
         .find(|n| !store.exists(n))
         .expect("an unused name")
+}
+
+/// `<env>_<task>-import-<file stem>-<UTC time>`: the session an import of `path` is saved as.
+fn import_name(pair: Pair, path: &str) -> String {
+    let stem: String = std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("outputs")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    format!(
+        "{}-import-{stem}-{}",
+        pair.file_stem(),
+        crate::session::time::compact_utc(crate::session::time::now_ms())
+    )
 }
 
 /// Two spellings of one template file (relative as scanned, absolute from the watcher).

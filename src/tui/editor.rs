@@ -274,7 +274,10 @@ mod tests {
             ed.key_at(key(KeyCode::Char(c), KeyModifiers::NONE), at(i as u64 * 50));
         }
         for (i, c) in "ie".chars().enumerate() {
-            ed.key_at(key(KeyCode::Char(c), KeyModifiers::NONE), at(2_000 + i as u64 * 50));
+            ed.key_at(
+                key(KeyCode::Char(c), KeyModifiers::NONE),
+                at(2_000 + i as u64 * 50),
+            );
         }
         assert_eq!(ed.area.lines()[0], "Our Goaliex");
         let undo = |ed: &mut Editor| ed.key(key(KeyCode::Char('z'), KeyModifiers::CONTROL));

@@ -20,7 +20,10 @@ pub fn lines() -> Vec<Line<'static>> {
         out.push(Line::styled(group.title(), Style::new().bold()));
         for b in BINDINGS.iter().filter(|b| b.group == group) {
             out.push(Line::from(vec![
-                Span::styled(format!("{:>16}  ", b.label()), Style::new().fg(Color::Yellow)),
+                Span::styled(
+                    format!("{:>16}  ", b.label()),
+                    Style::new().fg(Color::Yellow),
+                ),
                 Span::raw(b.what),
             ]));
         }

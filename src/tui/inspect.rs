@@ -116,12 +116,7 @@ fn first_failure(record: &InstanceRecord) -> Option<usize> {
         .map(|n| n as usize)
 }
 
-fn trace_lines(
-    trace: &Value,
-    failing: Option<usize>,
-    names: &Names,
-    out: &mut Vec<Line<'static>>,
-) {
+fn trace_lines(trace: &Value, failing: Option<usize>, names: &Names, out: &mut Vec<Line<'static>>) {
     let steps = trace.as_array().map(Vec::as_slice).unwrap_or_default();
     out.push(heading(&format!(
         "Executed steps: {}{}",

@@ -5,6 +5,8 @@
 //! look at, and its outcome is dropped when it arrives). Without an event
 //! channel (tests that drive the app directly) a job runs at once.
 
+use super::scores::Run;
+use crate::session::SessionMeta;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
@@ -15,6 +17,16 @@ use std::time::Instant;
 pub enum Outcome {
     /// `W`: the batch config written (the status line), or why not.
     Exported(Result<String, String>),
+    /// A run scored (an import, a reopened session, cached replies, a run's
+    /// replies), with the status line to show (`None`: `scored …`; `Err`: in red).
+    Scored {
+        run: Box<Result<Run, String>>,
+        line: Option<Result<String, String>>,
+    },
+    /// Nothing came of it; the status line to show, if any.
+    Nothing(Option<String>),
+    /// `S`: the store's directory and the pair's sessions, summaries refreshed.
+    Sessions(Result<(String, Vec<SessionMeta>), String>),
 }
 
 /// A finished job: which one, and what it gave.
@@ -129,9 +141,12 @@ mod tests {
     fn a_job_reports_once_and_a_cancelled_one_is_dropped() {
         let (tx, rx) = channel();
         let mut jobs = Jobs::default();
-        let now = jobs.spawn(Some(&tx), |d| d, "one".into(), |_| {
-            Outcome::Exported(Ok("done".into()))
-        });
+        let now = jobs.spawn(
+            Some(&tx),
+            |d| d,
+            "one".into(),
+            |_| Outcome::Exported(Ok("done".into())),
+        );
         assert!(now.is_none() && !jobs.is_empty());
         assert!(jobs.line().unwrap().contains("one"));
         let done = rx.recv().unwrap();
@@ -139,21 +154,34 @@ mod tests {
         assert!(jobs.is_empty());
 
         let (go, wait) = channel::<()>();
-        jobs.spawn(Some(&tx), |d| d, "two".into(), move |c| {
-            wait.recv().unwrap();
-            Outcome::Exported(Err(format!("cancelled {}", c.is_cancelled())))
-        });
+        jobs.spawn(
+            Some(&tx),
+            |d| d,
+            "two".into(),
+            move |c| {
+                wait.recv().unwrap();
+                Outcome::Exported(Err(format!("cancelled {}", c.is_cancelled())))
+            },
+        );
         assert_eq!(jobs.cancel_all(), 1);
         go.send(()).unwrap();
         let done = rx.recv().unwrap();
         assert!(matches!(&done.outcome, Outcome::Exported(Err(m)) if m == "cancelled true"));
-        assert!(jobs.finish(done).is_none(), "a cancelled job's outcome is dropped");
+        assert!(
+            jobs.finish(done).is_none(),
+            "a cancelled job's outcome is dropped"
+        );
     }
 
     #[test]
     fn without_a_channel_a_job_runs_at_once() {
         let mut jobs = Jobs::default();
-        let out = jobs.spawn::<Done>(None, |d| d, "x".into(), |_| Outcome::Exported(Ok("y".into())));
+        let out = jobs.spawn::<Done>(
+            None,
+            |d| d,
+            "x".into(),
+            |_| Outcome::Exported(Ok("y".into())),
+        );
         assert!(matches!(out, Some(Outcome::Exported(Ok(_)))));
         assert!(jobs.is_empty());
     }

@@ -137,7 +137,11 @@ impl Key {
             KeyCode::Esc => "Esc".into(),
             other => format!("{other:?}"),
         };
-        if self.ctrl { format!("Ctrl-{base}") } else { base }
+        if self.ctrl {
+            format!("Ctrl-{base}")
+        } else {
+            base
+        }
     }
 }
 
@@ -172,44 +176,219 @@ const fn bind(keys: &'static [Key], action: Action, group: Group, what: &'static
 /// Every key of the normal mode: what `normal` answers and what the help
 /// overlay lists, grouped, in this order.
 pub const BINDINGS: &[Binding] = &[
-    bind(&[code(KeyCode::Up), k('k')], Action::Up, Group::Move, "up in the list / scroll the detail up"),
-    bind(&[code(KeyCode::Down), k('j')], Action::Down, Group::Move, "down in the list / scroll the detail down"),
-    bind(&[code(KeyCode::PageUp)], Action::PageUp, Group::Move, "page up"),
-    bind(&[code(KeyCode::PageDown), k(' ')], Action::PageDown, Group::Move, "page down"),
-    bind(&[code(KeyCode::Home), k('g')], Action::Top, Group::Move, "first instance / top of the detail"),
-    bind(&[code(KeyCode::End), k('G')], Action::Bottom, Group::Move, "last instance / end of the detail"),
-    bind(&[code(KeyCode::Tab), code(KeyCode::BackTab)], Action::SwitchFocus, Group::Move, "switch focus: instance list ↔ detail"),
-    bind(&[k(':')], Action::StartJump, Group::Move, "jump to an identifier (scene_1_429_1 or 429_1)"),
+    bind(
+        &[code(KeyCode::Up), k('k')],
+        Action::Up,
+        Group::Move,
+        "up in the list / scroll the detail up",
+    ),
+    bind(
+        &[code(KeyCode::Down), k('j')],
+        Action::Down,
+        Group::Move,
+        "down in the list / scroll the detail down",
+    ),
+    bind(
+        &[code(KeyCode::PageUp)],
+        Action::PageUp,
+        Group::Move,
+        "page up",
+    ),
+    bind(
+        &[code(KeyCode::PageDown), k(' ')],
+        Action::PageDown,
+        Group::Move,
+        "page down",
+    ),
+    bind(
+        &[code(KeyCode::Home), k('g')],
+        Action::Top,
+        Group::Move,
+        "first instance / top of the detail",
+    ),
+    bind(
+        &[code(KeyCode::End), k('G')],
+        Action::Bottom,
+        Group::Move,
+        "last instance / end of the detail",
+    ),
+    bind(
+        &[code(KeyCode::Tab), code(KeyCode::BackTab)],
+        Action::SwitchFocus,
+        Group::Move,
+        "switch focus: instance list ↔ detail",
+    ),
+    bind(
+        &[k(':')],
+        Action::StartJump,
+        Group::Move,
+        "jump to an identifier (scene_1_429_1 or 429_1)",
+    ),
     bind(&[k('1')], Action::ShowTruth, Group::View, "ground truth"),
-    bind(&[k('2')], Action::ShowPrompt, Group::View, "the prompt the template renders"),
-    bind(&[k('3')], Action::ShowDiff, Group::View, "diff: items, error categories, step trace"),
-    bind(&[k('4')], Action::ShowReply, Group::View, "reply: post-processing steps, change against the baseline"),
-    bind(&[k('5')], Action::ShowMetrics, Group::View, "metrics against the baseline, McNemar"),
-    bind(&[k('6')], Action::ShowScaffold, Group::View, "scaffold: PDDL files, plan, Fast Downward verdict"),
-    bind(&[k('w')], Action::ToggleWrap, Group::View, "wrap long lines of the detail, or cut them"),
+    bind(
+        &[k('2')],
+        Action::ShowPrompt,
+        Group::View,
+        "the prompt the template renders",
+    ),
+    bind(
+        &[k('3')],
+        Action::ShowDiff,
+        Group::View,
+        "diff: items, error categories, step trace",
+    ),
+    bind(
+        &[k('4')],
+        Action::ShowReply,
+        Group::View,
+        "reply: post-processing steps, change against the baseline",
+    ),
+    bind(
+        &[k('5')],
+        Action::ShowMetrics,
+        Group::View,
+        "metrics against the baseline, McNemar",
+    ),
+    bind(
+        &[k('6')],
+        Action::ShowScaffold,
+        Group::View,
+        "scaffold: PDDL files, plan, Fast Downward verdict",
+    ),
+    bind(
+        &[k('w')],
+        Action::ToggleWrap,
+        Group::View,
+        "wrap long lines of the detail, or cut them",
+    ),
     bind(&[k(']')], Action::NextTask, Group::View, "next task"),
     bind(&[k('[')], Action::PrevTask, Group::View, "previous task"),
-    bind(&[k('e')], Action::SwitchEnv, Group::View, "switch environment (VirtualHome ↔ BEHAVIOR)"),
-    bind(&[k('/')], Action::StartFilter, Group::Filter, "filter instances by text (Enter keeps, Esc clears)"),
-    bind(&[k('v')], Action::CycleVerdictFilter, Group::Filter, "filter by verdict: failed, passed, changed, not scored"),
-    bind(&[k('c')], Action::CycleCategoryFilter, Group::Filter, "filter by error category"),
-    bind(&[k('m')], Action::ToggleMark, Group::Filter, "mark the instance for a run"),
-    bind(&[k('M')], Action::MarkAllVisible, Group::Filter, "mark all shown (again: none)"),
-    bind(&[k('r')], Action::Run, Group::Run, "run the marked instances (else the selected)"),
-    bind(&[k('x')], Action::Cancel, Group::Run, "cancel the run (what finished is saved)"),
-    bind(&[k('o')], Action::StartImport, Group::Run, "import an outputs file and score it"),
-    bind(&[k('b')], Action::CycleBaseline, Group::Run, "pick the baseline run"),
-    bind(&[k('F')], Action::Flag, Group::Run, "flag an annotation error with a note (excluded); again: count it; again: unflag"),
-    bind(&[k('t')], Action::NextTemplate, Group::Templates, "switch to the next template of the pair"),
-    bind(&[k('i')], Action::EditTemplate, Group::Templates, "edit the template here (reloads on save)"),
-    bind(&[k('E')], Action::EditExternal, Group::Templates, "edit the template in $EDITOR (reloads on save)"),
-    bind(&[k('S')], Action::Sessions, Group::Sessions, "sessions of the pair as an ablation table"),
-    bind(&[k('W')], Action::Export, Group::Sessions, "export the session looked at as a batch config (asks the path)"),
-    bind(&[k('?')], Action::ToggleHelp, Group::App, "this help (↑ ↓ scroll, Esc or ? closes)"),
-    bind(&[k('L')], Action::MessageLog, Group::App, "the log of every message of this sitting (again: back)"),
-    bind(&[ctrl('z')], Action::Suspend, Group::App, "suspend to the shell (fg returns)"),
-    bind(&[k('q'), ctrl('c')], Action::Quit, Group::App, "quit (a run in progress is cancelled and saved first)"),
-    bind(&[code(KeyCode::Esc)], Action::Escape, Group::App, "clear the text filter"),
+    bind(
+        &[k('e')],
+        Action::SwitchEnv,
+        Group::View,
+        "switch environment (VirtualHome ↔ BEHAVIOR)",
+    ),
+    bind(
+        &[k('/')],
+        Action::StartFilter,
+        Group::Filter,
+        "filter instances by text (Enter keeps, Esc clears)",
+    ),
+    bind(
+        &[k('v')],
+        Action::CycleVerdictFilter,
+        Group::Filter,
+        "filter by verdict: failed, passed, changed, not scored",
+    ),
+    bind(
+        &[k('c')],
+        Action::CycleCategoryFilter,
+        Group::Filter,
+        "filter by error category",
+    ),
+    bind(
+        &[k('m')],
+        Action::ToggleMark,
+        Group::Filter,
+        "mark the instance for a run",
+    ),
+    bind(
+        &[k('M')],
+        Action::MarkAllVisible,
+        Group::Filter,
+        "mark all shown (again: none)",
+    ),
+    bind(
+        &[k('r')],
+        Action::Run,
+        Group::Run,
+        "run the marked instances (else the selected)",
+    ),
+    bind(
+        &[k('x')],
+        Action::Cancel,
+        Group::Run,
+        "cancel the run (what finished is saved)",
+    ),
+    bind(
+        &[k('o')],
+        Action::StartImport,
+        Group::Run,
+        "import an outputs file and score it",
+    ),
+    bind(
+        &[k('b')],
+        Action::CycleBaseline,
+        Group::Run,
+        "pick the baseline run",
+    ),
+    bind(
+        &[k('F')],
+        Action::Flag,
+        Group::Run,
+        "flag an annotation error with a note (excluded); again: count it; again: unflag",
+    ),
+    bind(
+        &[k('t')],
+        Action::NextTemplate,
+        Group::Templates,
+        "switch to the next template of the pair",
+    ),
+    bind(
+        &[k('i')],
+        Action::EditTemplate,
+        Group::Templates,
+        "edit the template here (reloads on save)",
+    ),
+    bind(
+        &[k('E')],
+        Action::EditExternal,
+        Group::Templates,
+        "edit the template in $EDITOR (reloads on save)",
+    ),
+    bind(
+        &[k('S')],
+        Action::Sessions,
+        Group::Sessions,
+        "sessions of the pair as an ablation table",
+    ),
+    bind(
+        &[k('W')],
+        Action::Export,
+        Group::Sessions,
+        "export the session looked at as a batch config (asks the path)",
+    ),
+    bind(
+        &[k('?')],
+        Action::ToggleHelp,
+        Group::App,
+        "this help (↑ ↓ scroll, Esc or ? closes)",
+    ),
+    bind(
+        &[k('L')],
+        Action::MessageLog,
+        Group::App,
+        "the log of every message of this sitting (again: back)",
+    ),
+    bind(
+        &[ctrl('z')],
+        Action::Suspend,
+        Group::App,
+        "suspend to the shell (fg returns)",
+    ),
+    bind(
+        &[k('q'), ctrl('c')],
+        Action::Quit,
+        Group::App,
+        "quit (a run in progress is cancelled and saved first)",
+    ),
+    bind(
+        &[code(KeyCode::Esc)],
+        Action::Escape,
+        Group::App,
+        "clear the text filter",
+    ),
 ];
 
 /// The action for a key in normal mode.
@@ -264,7 +443,10 @@ mod tests {
                 } else {
                     KeyModifiers::NONE
                 };
-                assert_eq!(normal(KeyEvent::new(key.code, mods)), Some(b.action.clone()));
+                assert_eq!(
+                    normal(KeyEvent::new(key.code, mods)),
+                    Some(b.action.clone())
+                );
             }
         }
         assert!(seen.contains(&Action::NextTemplate), "t is listed");
@@ -280,6 +462,9 @@ mod tests {
             normal(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL)),
             Some(Action::Quit)
         );
-        assert_eq!(normal(key(KeyCode::Char('c'))), Some(Action::CycleCategoryFilter));
+        assert_eq!(
+            normal(key(KeyCode::Char('c'))),
+            Some(Action::CycleCategoryFilter)
+        );
     }
 }

@@ -6,16 +6,31 @@
 //! scores are not the official evaluator's: BEHAVIOR's simulated tasks, and
 //! transition modeling without a planner.
 
-use super::app::App;
-use super::scores::{self, flat_metrics, sparkline};
-use crate::data::{Env, Pair, Task};
+use super::scores::{self, Run, flat_metrics, sparkline};
+use crate::data::{Env, InstanceSet, Pair, Task};
 use crate::session::stats::mcnemar_exact;
 use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 
+/// What the tab is drawn from (a snapshot of the app's state).
+pub struct MetricsView<'a> {
+    pub pair: Pair,
+    /// Every run of this sitting, oldest first.
+    pub runs: &'a [Run],
+    /// Index into `runs` of the current run of the pair.
+    pub current: Option<usize>,
+    /// The run compared against, and its index.
+    pub baseline: Option<(usize, &'a Run)>,
+    pub set: &'a InstanceSet,
+    /// Instances flagged as annotation errors and excluded.
+    pub excluded: std::collections::BTreeSet<String>,
+    /// Whether transition modeling's planner success is scored.
+    pub planner: bool,
+}
+
 /// The tab's lines.
-pub fn lines(app: &App) -> Vec<Line<'static>> {
-    let Some(current) = app.current_run() else {
+pub fn lines(app: &MetricsView) -> Vec<Line<'static>> {
+    let Some(current) = app.current.map(|i| &app.runs[i]) else {
         return vec![Line::styled(
             format!(
                 "No run of {} yet: o imports an outputs file, r runs the selection through a provider.",
@@ -30,12 +45,12 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         .enumerate()
         .filter(|(_, r)| r.pair == app.pair)
         .collect();
-    let baseline = app.baseline_run();
+    let baseline = app.baseline;
     let mut out = vec![Line::from(vec![
         Span::styled("current  ", Style::new().bold()),
         Span::raw(format!(
             "run {} · {}",
-            app.current_index().map_or(0, |i| i + 1),
+            app.current.map_or(0, |i| i + 1),
             current.label()
         )),
     ])];
@@ -62,7 +77,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
             Style::new().fg(Color::Magenta),
         ));
     }
-    if let Some(note) = score_note(app.pair, app.planner()) {
+    if let Some(note) = score_note(app.pair, app.planner) {
         out.push(Line::styled(note, Style::new().fg(Color::Yellow)));
     }
     out.push(Line::raw(""));
@@ -121,7 +136,7 @@ pub fn lines(app: &App) -> Vec<Line<'static>> {
         ]));
     }
     if let Some((_, b)) = baseline {
-        let excluded = app.excluded();
+        let excluded = &app.excluded;
         let mut fixed = Vec::new();
         let mut broke = Vec::new();
         let (mut paired, mut b_only, mut c_only) = (0, 0u64, 0u64);

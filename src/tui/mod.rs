@@ -9,6 +9,7 @@
 pub mod app;
 pub mod draw;
 pub mod editor;
+pub mod event;
 pub mod help;
 pub mod inspect;
 pub mod jobs;
@@ -27,31 +28,17 @@ use crate::data::{self, DataError, EaiData, Env, Pair, Task};
 use crate::llm::{Cache, CacheMode, Config, LlmError, connect};
 use crate::template::Library;
 use crate::template::library::DEFAULT_DIR;
-use crate::template::watch::{Reload, TemplateWatcher};
+use crate::template::watch::TemplateWatcher;
 use app::{App, Connection};
+pub use event::AppEvent;
 use ratatui::Terminal;
 use ratatui::backend::Backend;
-use ratatui::crossterm::event::{self, Event, KeyEvent, KeyEventKind};
+use ratatui::crossterm::event::{self as term, Event, KeyEventKind};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::Duration;
-
-/// What reaches the event loop.
-#[derive(Debug)]
-pub enum AppEvent {
-    Key(KeyEvent),
-    Resize,
-    /// A template file changed on disk.
-    Template(Box<Reload>),
-    /// Progress or the end of a background run.
-    Run(crate::run::RunEvent),
-    /// The template variables of a pair's instances, prepared in the background.
-    Vars(Result<Arc<prepared::VarsTable>, String>),
-    /// A background job finished.
-    Job(jobs::Done),
-}
 
 /// What the event loop hands the real terminal's owner to do outside the screen.
 pub enum Outside<'a> {
@@ -186,12 +173,12 @@ fn spawn_input(tx: Sender<AppEvent>) {
                 std::thread::sleep(Duration::from_millis(20));
                 continue;
             }
-            match event::poll(Duration::from_millis(50)) {
+            match term::poll(Duration::from_millis(50)) {
                 Ok(true) => {}
                 Ok(false) => continue,
                 Err(_) => break,
             }
-            let ev = match event::read() {
+            let ev = match term::read() {
                 Ok(Event::Key(k)) if k.kind != KeyEventKind::Release => AppEvent::Key(k),
                 Ok(Event::Resize(..)) => AppEvent::Resize,
                 Ok(_) => continue,

@@ -95,11 +95,13 @@ pub fn draw(frame: &mut Frame, p: &SessionPicker, pair: Pair, area: Rect) {
             },
         )
     }));
-    let rows = p
-        .table
-        .rows
-        .iter()
-        .map(|r| Row::new(shown.iter().map(|&i| cell(r, pair, &all[i], p.held.contains(&r.name)))));
+    let rows = p.table.rows.iter().map(|r| {
+        Row::new(
+            shown
+                .iter()
+                .map(|&i| cell(r, pair, &all[i], p.held.contains(&r.name))),
+        )
+    });
     let widths = shown
         .iter()
         .map(|&i| Constraint::Length(width(&all[i]) as u16));

@@ -14,7 +14,8 @@ use std::sync::mpsc::{Sender, channel};
 
 type Job = Box<dyn FnOnce(&Scorer<'_>) + Send>;
 
-/// The handle of the scoring thread.
+/// The handle of the scoring thread (clones send to the same thread).
+#[derive(Clone)]
 pub struct ScoringService {
     jobs: Sender<Job>,
     /// Whether transition modeling's planner success is scored.

@@ -132,10 +132,20 @@ fn describe(step: &Value, names: &Names) -> (String, Vec<String>) {
     if let Some(e) = o.get("error_type").and_then(Value::as_str) {
         why.push(e.to_string());
     }
-    for m in o.get("messages").and_then(Value::as_array).into_iter().flatten() {
+    for m in o
+        .get("messages")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
         why.push(plain(m));
     }
-    for e in o.get("errors").and_then(Value::as_array).into_iter().flatten() {
+    for e in o
+        .get("errors")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
         match e.as_array().map(Vec::as_slice) {
             Some([kind, reason]) => why.push(format!("{}: {}", plain(kind), plain(reason))),
             _ => why.push(plain(e)),
@@ -151,13 +161,19 @@ fn describe(step: &Value, names: &Names) -> (String, Vec<String>) {
     } else {
         format!("{action}  {verdict} {}", why.join("; "))
     };
-    (head, o.get("change").map_or(Vec::new(), |c| change_lines(c, names)))
+    (
+        head,
+        o.get("change")
+            .map_or(Vec::new(), |c| change_lines(c, names)),
+    )
 }
 
 fn change_lines(change: &Value, names: &Names) -> Vec<String> {
     let mut out = Vec::new();
     let edge = |e: &Value| match e {
-        Value::Array(a) if a.len() == 3 => format!("{} {} {}", plain(&a[0]), plain(&a[1]), plain(&a[2])),
+        Value::Array(a) if a.len() == 3 => {
+            format!("{} {} {}", plain(&a[0]), plain(&a[1]), plain(&a[2]))
+        }
         Value::Object(o) => format!(
             "{} {} {}",
             o.get("from_id").map_or("?".into(), |v| names.label(v)),
@@ -167,11 +183,21 @@ fn change_lines(change: &Value, names: &Names) -> Vec<String> {
         other => plain(other),
     };
     for (key, sign) in [("edges_added", '+'), ("edges_removed", '-')] {
-        for e in change.get(key).and_then(Value::as_array).into_iter().flatten() {
+        for e in change
+            .get(key)
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
             out.push(format!("{sign} {}", edge(e)));
         }
     }
-    for node in change.get("nodes").and_then(Value::as_array).into_iter().flatten() {
+    for node in change
+        .get("nodes")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
         let name = match (node.get("id"), node.get("name")) {
             (Some(id), _) => names.label(id),
             (None, Some(n)) => plain(n),
@@ -195,11 +221,26 @@ fn change_lines(change: &Value, names: &Names) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tui::inspect::tests::plain as text;
     use serde_json::json;
 
+    fn text(lines: &[Line]) -> String {
+        lines
+            .iter()
+            .map(|l| {
+                l.spans
+                    .iter()
+                    .map(|s| s.content.as_ref())
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     fn names() -> Names {
-        Names(HashMap::from([(1003, "soap.1003".to_string()), (1001, "washing_machine.1001".to_string())]))
+        Names(HashMap::from([
+            (1003, "soap.1003".to_string()),
+            (1001, "washing_machine.1001".to_string()),
+        ]))
     }
 
     #[test]
@@ -210,11 +251,17 @@ mod tests {
             "soap.1003 ON washing_machine.1001"
         );
         assert_eq!(
-            readable(r#"{"id":1001,"class_name":"washing_machine","state":"CLOSED"}"#, &n),
+            readable(
+                r#"{"id":1001,"class_name":"washing_machine","state":"CLOSED"}"#,
+                &n
+            ),
             "washing_machine.1001 is CLOSED"
         );
         assert_eq!(readable(r#"{"name":"tv","state":"ON"}"#, &n), "tv is ON");
-        assert_eq!(readable("1003 ON 1001", &n), "soap.1003 ON washing_machine.1001");
+        assert_eq!(
+            readable("1003 ON 1001", &n),
+            "soap.1003 ON washing_machine.1001"
+        );
         assert_eq!(readable("7 ON 8", &n), "7 ON 8", "unknown ids stay");
         assert_eq!(readable("ontop apple table", &n), "ontop apple table");
     }
@@ -228,11 +275,25 @@ mod tests {
             "errors": [["ErrorType.AFFORDANCE_ERROR", "not reachable"]],
             "change": {"edges_added": [], "edges_removed": [["apple.n.01_1", "ontop", "table.n.02_1"]], "nodes": [{"name": "apple.n.01_1", "added": ["cooked"], "removed": []}]}});
         let t = text(&step_lines(&[vh, bh], Some(1), &names()));
-        assert!(t.contains("    0 [SWITCHON] <washing_machine> (1001)  ✓"), "{t}");
-        assert!(t.contains("        + soap.1003 ON washing_machine.1001"), "{t}");
+        assert!(
+            t.contains("    0 [SWITCHON] <washing_machine> (1001)  ✓"),
+            "{t}"
+        );
+        assert!(
+            t.contains("        + soap.1003 ON washing_machine.1001"),
+            "{t}"
+        );
         assert!(t.contains("        washing_machine.1001: +ON -OFF"), "{t}");
-        assert!(t.contains("▶   1 RIGHT_GRASP apple.n.01_1  ✗ ErrorType.AFFORDANCE_ERROR: not reachable"), "{t}");
-        assert!(t.contains("        - apple.n.01_1 ontop table.n.02_1"), "{t}");
+        assert!(
+            t.contains(
+                "▶   1 RIGHT_GRASP apple.n.01_1  ✗ ErrorType.AFFORDANCE_ERROR: not reachable"
+            ),
+            "{t}"
+        );
+        assert!(
+            t.contains("        - apple.n.01_1 ontop table.n.02_1"),
+            "{t}"
+        );
         assert!(t.contains("        apple.n.01_1: +cooked"), "{t}");
     }
 }

@@ -9,7 +9,7 @@ use super::{App, Status};
 use crate::llm::CacheMode;
 use crate::run::RunPlan;
 use crate::session::export::export_from;
-use crate::tui::AppEvent;
+use crate::tui::event::AppEvent;
 use crate::tui::jobs::Outcome;
 use std::path::PathBuf;
 
@@ -85,12 +85,11 @@ impl App {
                 })
             }
         };
-        let done = self.jobs.spawn(
-            self.events.as_ref(),
-            AppEvent::Job,
-            label,
-            move |_| Outcome::Exported(work()),
-        );
+        let done = self
+            .jobs
+            .spawn(self.events.as_ref(), AppEvent::Job, label, move |_| {
+                Outcome::Exported(work())
+            });
         if let Some(outcome) = done {
             self.apply_outcome(outcome);
         }

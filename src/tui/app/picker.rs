@@ -11,6 +11,7 @@ use super::{App, Status};
 use crate::session::ablation::{Ablation, AblationRow, FIXED_COLUMNS};
 use crate::session::summary::refresh;
 use crate::session::{SessionError, SessionMeta, SessionStatus};
+use crate::tui::jobs::Outcome;
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
 /// The saved sessions of the pair as an ablation table, open for choosing
@@ -136,47 +137,56 @@ impl SessionPicker {
 
 impl App {
     /// Lists the saved sessions of the pair, newest first, their summaries
-    /// first brought up to date with the flags (on the scoring thread).
+    /// first brought up to date with the flags (in the background, on the
+    /// scoring thread).
     pub(super) fn open_picker(&mut self) {
         let Some(store) = self.store.clone() else {
             self.status =
                 Status::Error("no session store (runs are not saved in this mode)".into());
             return;
         };
-        let (pair, excluded) = (self.pair, self.excluded());
-        let listed = self.scoring.with(move |scorer| {
-            let metas: Vec<SessionMeta> = store
-                .list()?
-                .into_iter()
-                .filter_map(Result::ok)
-                .filter(|m| m.pair() == pair)
-                .collect();
-            let mut refreshed = Vec::with_capacity(metas.len());
-            for meta in metas {
-                // A session being written is left as it is.
-                if meta.status != SessionStatus::Running
-                    && let Ok(mut session) = store.load(&meta.name)
-                {
-                    refresh(&store, scorer, &mut session, &excluded)?;
-                    refreshed.push(session.meta);
-                } else {
-                    refreshed.push(meta);
+        let (pair, excluded, scoring) = (self.pair, self.excluded(), self.scoring.clone());
+        self.spawn(format!("reading the sessions of {pair}"), move |_| {
+            let listed = scoring.with(move |scorer| {
+                let metas: Vec<SessionMeta> = store
+                    .list()?
+                    .into_iter()
+                    .filter_map(Result::ok)
+                    .filter(|m| m.pair() == pair)
+                    .collect();
+                let mut refreshed = Vec::with_capacity(metas.len());
+                for meta in metas {
+                    // A session being written is left as it is.
+                    if meta.status != SessionStatus::Running
+                        && let Ok(mut session) = store.load(&meta.name)
+                    {
+                        refresh(&store, scorer, &mut session, &excluded)?;
+                        refreshed.push(session.meta);
+                    } else {
+                        refreshed.push(meta);
+                    }
                 }
-            }
-            Ok::<_, SessionError>((store.dir().display().to_string(), refreshed))
+                Ok::<_, SessionError>((store.dir().display().to_string(), refreshed))
+            });
+            Outcome::Sessions(match listed {
+                Ok(Ok(found)) => Ok(found),
+                Ok(Err(e)) => Err(format!("reading the sessions: {e}")),
+                Err(e) => Err(e),
+            })
         });
+    }
+
+    /// The sessions arrived: the table opens on them.
+    pub(super) fn show_sessions(&mut self, listed: Result<(String, Vec<SessionMeta>), String>) {
         let (dir, metas) = match listed {
-            Ok(Ok(found)) => found,
-            Ok(Err(e)) => {
-                self.status = Status::Error(format!("reading the sessions: {e}"));
-                return;
-            }
+            Ok(found) => found,
             Err(e) => {
                 self.status = Status::Error(e);
                 return;
             }
         };
-        let table = Ablation::build(self.pair, &metas);
+        let pair = metas.first().map_or(self.pair, SessionMeta::pair);
+        let table = Ablation::build(pair, &metas);
         if table.rows.is_empty() {
             self.status = Status::Info(format!("no saved session of {} in {dir}", self.pair));
             return;
