@@ -251,6 +251,36 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     );
     settled_keys(&mut app, &rx, "b");
     insta::assert_snapshot!("run_metrics", screen(&app, 120, 36));
+    // Pictures: the headline metric per run (baseline and current marked),
+    // the error categories against the baseline, the per-instance strip.
+    settled_keys(&mut app, &rx, "7");
+    let s = screen(&app, 120, 36);
+    assert!(
+        s.contains("b baseline") && s.contains("error categories"),
+        "{s}"
+    );
+    assert!(
+        s.contains("✗✗ scene_1_27_2"),
+        "the strip: failed in both runs:\n{s}"
+    );
+    let charts = app.detail_text();
+    assert!(
+        charts.contains("all_f1 over the runs: run 1b 33.3 · run 2* 88.9"),
+        "{charts}"
+    );
+    insta::assert_snapshot!("charts", s);
+    settled_keys(&mut app, &rx, "c");
+    let category = app
+        .category_filter
+        .clone()
+        .expect("c picks the first category");
+    assert!(app.visible.len() < app.set.len());
+    insta::assert_snapshot!("charts_category", screen(&app, 120, 36));
+    assert!(charts.contains(&category), "{charts}");
+    settled_keys(&mut app, &rx, "c");
+    while app.category_filter.is_some() {
+        settled_keys(&mut app, &rx, "c");
+    }
     settled_keys(&mut app, &rx, "4");
     assert!(
         app.detail_text().contains("Changes since run 1"),
@@ -538,7 +568,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
         "{metrics}"
     );
     let s = screen(&app, 120, 20);
-    assert!(s.contains(&format!("⚑✗  80% {id}")), "{s}");
+    assert!(s.contains(&format!("⚑✗  80% ✗✗ {id}")), "{s}");
     // The ablation table's summaries follow the flags (refreshed on opening).
     settled_keys(&mut app, &rx, "S");
     let rows = &app.picker.as_ref().unwrap().table.rows;

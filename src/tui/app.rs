@@ -54,6 +54,8 @@ pub enum DetailTab {
     Scaffold,
     /// Every status message of this sitting, oldest first (`L`).
     Log,
+    /// The headline metric over the runs and the error categories, as bar charts.
+    Charts,
 }
 
 /// Which instances the verdict filter keeps (cycled with `v`).
@@ -462,6 +464,7 @@ impl App {
             Action::ShowReply => self.set_tab(DetailTab::Reply),
             Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
             Action::ShowScaffold => self.set_tab(DetailTab::Scaffold),
+            Action::ShowCharts => self.set_tab(DetailTab::Charts),
             Action::ToggleWrap => {
                 self.wrap = !self.wrap;
                 self.status = Status::Info(format!(
@@ -1658,6 +1661,18 @@ impl App {
                 None => not_run(),
             },
             DetailTab::Log => self.log_lines(),
+            DetailTab::Charts => super::charts::lines(&self.charts_view()),
+        }
+    }
+
+    /// What the charts tab draws.
+    pub fn charts_view(&self) -> super::charts::ChartsView<'_> {
+        super::charts::ChartsView {
+            pair: self.pair,
+            runs: &self.runs,
+            current: self.current_index(),
+            baseline: self.baseline_run().map(|(i, _)| i),
+            category: self.category_filter.as_deref(),
         }
     }
 

@@ -12,6 +12,9 @@ use ratatui::widgets::{Block, Borders, Clear, List, ListItem, ListState, Paragra
 pub const MIN_WIDTH: u16 = 60;
 pub const MIN_HEIGHT: u16 = 12;
 
+/// How many of the last runs the instance list's pass/fail strip shows.
+pub const STRIP: usize = 8;
+
 pub fn draw(frame: &mut Frame, app: &App) {
     let area = frame.area();
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
@@ -114,6 +117,12 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
     app.list_offset.set(offset);
     let run = app.current_run();
     let flags = app.flags();
+    // The pass/fail strip over the last runs, once there are two to compare.
+    let mut recent: Vec<&scores::Run> = app.runs.iter().filter(|r| r.pair == app.pair).collect();
+    recent.drain(..recent.len().saturating_sub(STRIP));
+    if recent.len() < 2 {
+        recent.clear();
+    }
     // Only the rows in view are built: the list stays cheap for any length.
     let items: Vec<ListItem> = app
         .visible
@@ -135,27 +144,35 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
                 .map_or("    ".to_string(), |s| {
                     format!("{:>3}%", (s * 100.0).round())
                 });
-            ListItem::new(Line::from(vec![
-                Span::styled(
-                    if app.marked.contains(&i) {
-                        "● "
-                    } else {
-                        "  "
+            ListItem::new(Line::from(
+                [
+                    Span::styled(
+                        if app.marked.contains(&i) {
+                            "● "
+                        } else {
+                            "  "
+                        },
+                        Style::new().fg(Color::Yellow),
+                    ),
+                    match flags.get(&id) {
+                        Some(f) if f.exclude => Span::styled("⚑", Style::new().fg(Color::Magenta)),
+                        Some(_) => Span::styled("⚐", Style::new().fg(Color::Magenta)),
+                        None => Span::raw(" "),
                     },
-                    Style::new().fg(Color::Yellow),
-                ),
-                match flags.get(&id) {
-                    Some(f) if f.exclude => Span::styled("⚑", Style::new().fg(Color::Magenta)),
-                    Some(_) => Span::styled("⚐", Style::new().fg(Color::Magenta)),
-                    None => Span::raw(" "),
-                },
-                Span::styled(format!("{mark} "), Style::new().fg(colour)),
-                Span::styled(score, Style::new().fg(colour)),
-                Span::raw(" "),
-                Span::raw(id),
-                Span::raw("  "),
-                Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
-            ]))
+                    Span::styled(format!("{mark} "), Style::new().fg(colour)),
+                    Span::styled(score, Style::new().fg(colour)),
+                    Span::raw(" "),
+                ]
+                .into_iter()
+                .chain(super::charts::strip(&recent, &id))
+                .chain([
+                    Span::raw(if recent.is_empty() { "" } else { " " }),
+                    Span::raw(id),
+                    Span::raw("  "),
+                    Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
+                ])
+                .collect::<Vec<_>>(),
+            ))
         })
         .collect();
     let list = List::new(items)
@@ -182,6 +199,7 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("4 reply", DetailTab::Reply),
         ("5 metrics", DetailTab::Metrics),
         ("6 scaffold", DetailTab::Scaffold),
+        ("7 charts", DetailTab::Charts),
         ("L log", DetailTab::Log),
     ]
     .into_iter()
@@ -190,8 +208,9 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         DetailTab::Scaffold => {
             app.pair.task == crate::data::Task::ActionSequencing || app.tab == DetailTab::Scaffold
         }
-        // The log is named while it is open.
+        // The log is named while it is open, the charts once there is a run.
         DetailTab::Log => app.tab == DetailTab::Log,
+        DetailTab::Charts => app.current_run().is_some() || app.tab == DetailTab::Charts,
         _ => true,
     })
     .enumerate()
@@ -204,6 +223,10 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
     spans.push(Span::raw(" "));
     let block = pane(String::new(), app.focus == Focus::Detail).title(Line::from(spans));
     let inner = block.inner(area);
+    if app.tab == DetailTab::Charts {
+        frame.render_widget(block, area);
+        return super::charts::draw(frame, inner, &app.charts_view());
+    }
     let rows = inner.height as usize;
     app.detail_rows.set(rows);
     // Scrolling is by logical line and only the lines in view are drawn, so

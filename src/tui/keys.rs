@@ -23,6 +23,7 @@ pub enum Action {
     ShowReply,
     ShowMetrics,
     ShowScaffold,
+    ShowCharts,
     /// Long lines of the detail pane wrap, or are cut at its edge.
     ToggleWrap,
     /// The log of every status message of this sitting.
@@ -254,6 +255,12 @@ pub const BINDINGS: &[Binding] = &[
         Action::ShowScaffold,
         Group::View,
         "scaffold: PDDL files, plan, Fast Downward verdict",
+    ),
+    bind(
+        &[k('7')],
+        Action::ShowCharts,
+        Group::View,
+        "charts: the metric over the runs, error categories against the baseline",
     ),
     bind(
         &[k('w')],

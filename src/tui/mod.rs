@@ -7,6 +7,7 @@
 //! of events is drawn.
 
 pub mod app;
+pub mod charts;
 pub mod draw;
 pub mod editor;
 pub mod event;
