@@ -983,3 +983,44 @@ fn behavior_steps_read_like_virtualhome_ones_with_their_state_changes() {
         "the state changes under the steps:\n{text}"
     );
 }
+
+#[test]
+fn an_import_scores_in_the_background_while_keys_keep_working() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("outputs.json");
+    let set = data().pair(DEFAULT_PAIR).unwrap();
+    let all: Vec<serde_json::Value> = set
+        .iter()
+        .map(|i| json!({"identifier": i.id.to_string(), "llm_output": WASHER_ON}))
+        .collect();
+    std::fs::write(&file, serde_json::Value::from(all).to_string()).unwrap();
+    let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
+    let (tx, rx) = channel();
+    app.start(tx);
+    app.import(&file.display().to_string());
+    assert!(!app.jobs.is_empty(), "scoring is a background job");
+    assert!(app.runs.is_empty(), "nothing scored on the UI thread");
+    let s = screen(&app, 140, 20);
+    assert!(
+        s.contains(&format!("scoring {}", file.display())) && s.contains("Esc cancels"),
+        "{s}"
+    );
+    keys(&mut app, "jj");
+    assert_eq!(app.cursor, 2, "keys move the list while it scores");
+    settle(&mut app, &rx);
+    assert_eq!(app.current_run().unwrap().report.scored, set.len());
+
+    // Esc cancels a job: its outcome is dropped.
+    app.import(&file.display().to_string());
+    press(&mut app, KeyCode::Esc);
+    assert!(app.jobs.is_empty());
+    std::thread::sleep(Duration::from_millis(200));
+    for ev in rx.try_iter() {
+        handle(&mut app, ev);
+    }
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains("cancelled 1 background job")),
+        "{:?}",
+        app.status
+    );
+}
