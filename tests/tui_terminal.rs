@@ -192,6 +192,8 @@ fn the_binary_browses_and_quits_in_a_real_terminal() {
     );
 
     tmux.keys(&["?"]);
+    tmux.wait_for("moving");
+    tmux.keys(&["End"]);
     tmux.wait_for("suspend to the shell");
     tmux.keys(&["?", "]"]);
     tmux.wait_for("virtualhome · subgoal_decomposition");
