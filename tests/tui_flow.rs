@@ -354,7 +354,11 @@ fn redact(screen: &str) -> String {
     let s = padding.replace_all(&s, "  │");
     // The name column's width follows the longest name, too.
     let after_time = regex::Regex::new(r"<time> +").unwrap();
-    after_time.replace_all(&s, "<time> ").into_owned()
+    let s = after_time.replace_all(&s, "<time> ");
+    let header = regex::Regex::new(r"name +status").unwrap();
+    let s = header.replace_all(&s, "name status");
+    let trailing = regex::Regex::new(r#"(?m) +"$"#).unwrap();
+    trailing.replace_all(&s, "\"").into_owned()
 }
 
 #[test]

@@ -326,6 +326,16 @@ impl App {
                 }
             };
         };
+        self.prepare_in_background(tx);
+        self.status = Status::Info(format!(
+            "preparing the prompts of {} instances…",
+            self.set.len()
+        ));
+        None
+    }
+
+    /// Starts preparing the pair's variables off the loop (once per pair).
+    fn prepare_in_background(&mut self, tx: Sender<AppEvent>) {
         if self.vars_pending != Some(self.pair) {
             self.vars_pending = Some(self.pair);
             let data = self.data.clone();
@@ -335,11 +345,6 @@ impl App {
                 let _ = tx.send(AppEvent::Vars(table));
             });
         }
-        self.status = Status::Info(format!(
-            "preparing the prompts of {} instances…",
-            self.set.len()
-        ));
-        None
     }
 
     /// Whether transition modeling's planner success is scored.
@@ -360,12 +365,16 @@ impl App {
                     self.vars_pending = None;
                 }
                 self.vars = Some(t);
-                self.status = Status::Info("prompts ready".into());
-                let nothing = format!(
-                    "prompts ready · no cached replies for template {}",
-                    self.template
-                );
-                self.rescore_from_cache(Some(nothing));
+                // Only a cache has replies to rescore; otherwise the table
+                // just makes rendering the selected prompt cheap.
+                if matches!(&self.connection, Some(c) if c.cache.is_some()) {
+                    self.status = Status::Info("prompts ready".into());
+                    let nothing = format!(
+                        "prompts ready · no cached replies for template {}",
+                        self.template
+                    );
+                    self.rescore_from_cache(Some(nothing));
+                }
             }
             Err(e) => {
                 self.vars_pending = None;
@@ -1498,6 +1507,12 @@ impl App {
         if self.detail.as_ref().is_some_and(|d| d.index == index) {
             return;
         }
+        // The prepared variables make the prompt string work; until they
+        // are ready (prepared off the loop) it is computed here.
+        let table = self.vars.clone().filter(|t| t.pair == self.pair);
+        if let (None, Some(tx)) = (&table, self.events.clone()) {
+            self.prepare_in_background(tx);
+        }
         let inst = self.set.at(index).expect("visible indices are in range");
         let scene = match inst.data.vh_script() {
             Some(s) => self.data.vh_scene(&s.file_id).map(Some),
@@ -1511,9 +1526,11 @@ impl App {
                 text
             })
             .map_err(|e| e.to_string());
-        let prompt = match &self.choice {
-            Err(e) => Err(e.clone()),
-            Ok(choice) => Variables::new(&self.data, self.pair)
+        let prepared = table.as_ref().and_then(|t| t.vars[index].as_ref().ok());
+        let prompt = match (&self.choice, prepared) {
+            (Err(e), _) => Err(e.clone()),
+            (Ok(choice), Some(vars)) => choice.render_with(vars, inst),
+            (Ok(choice), None) => Variables::new(&self.data, self.pair)
                 .map_err(|e| e.to_string())
                 .and_then(|vars| choice.render(&vars, inst)),
         }
