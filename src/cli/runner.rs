@@ -31,8 +31,11 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
 }
 
 impl ProviderArgs {
-    /// The overrides of `--concurrency`, `--timeout` and `--provider-batch`.
+    /// The overrides of `--concurrency`, `--timeout`, `--stream` and `--provider-batch`.
     pub fn apply(&self, p: &mut ProviderConfig) {
+        if self.stream {
+            p.stream = true;
+        }
         if self.provider_batch {
             p.mode = crate::llm::batch_api::Mode::Batch;
         }
@@ -233,11 +236,16 @@ pub fn execute(
                     if let Some(b) = &bar {
                         b.set_position(p.done as u64);
                         b.set_message(format!(
-                            "{} in flight, {} failed, {} cached, {} tok, ${:.4}{}",
+                            "{} in flight, {} failed, {} cached, {} tok{}, ${:.4}{}",
                             p.in_flight,
                             p.failed,
                             p.cached,
                             p.usage.prompt_tokens + p.usage.completion_tokens,
+                            if p.streamed_chunks > 0 {
+                                format!(" (+{} streaming)", p.streamed_chunks)
+                            } else {
+                                String::new()
+                            },
                             p.usage.cost_usd,
                             p.jobs.as_ref().map_or(String::new(), jobs_text)
                         ));
@@ -254,7 +262,7 @@ pub fn execute(
                 }
                 RunEvent::Record(r) => {
                     if bar.is_none() {
-                        eprintln!("  {}", record_line(&r));
+                        eprintln!("  {}", super::format::record_line(&r));
                     }
                 }
                 RunEvent::Warning(w) => say(bar.as_ref(), &format!("warning: {w}")),
@@ -271,7 +279,7 @@ pub fn execute(
 }
 
 /// The batch jobs part of a progress line: `; 2 job(s) (in_progress ×2) 120/342 done, 0 failed`.
-pub fn jobs_text(j: &crate::llm::batch_api::JobsProgress) -> String {
+pub fn jobs_text(j: &crate::llm::batch::JobsProgress) -> String {
     if j.pending == 0 {
         return String::new();
     }
@@ -482,33 +490,6 @@ fn say(bar: Option<&ProgressBar>, line: &str) {
     }
 }
 
-/// One finished instance as a line: identifier, outcome, verdict and errors.
-pub fn record_line(r: &SessionRecord) -> String {
-    match (&r.error, &r.score, &r.score_error) {
-        (Some(e), _, _) => format!("{}  error  {e}", r.identifier),
-        (None, Some(s), _) => {
-            let cached = if r.reply.as_ref().is_some_and(|x| x.cached) {
-                " (cached)"
-            } else {
-                ""
-            };
-            format!(
-                "{}  {}  {:?}{}{cached}",
-                r.identifier,
-                if s.success { "pass" } else { "fail" },
-                s.verdict,
-                if s.errors.is_empty() {
-                    String::new()
-                } else {
-                    format!("  {}", s.errors.join(", "))
-                }
-            )
-        }
-        (None, None, Some(e)) => format!("{}  unscored  {e}", r.identifier),
-        (None, None, None) => format!("{}  unscored", r.identifier),
-    }
-}
-
 impl super::StoreArgs {
     /// The session store these flags name.
     pub fn store(&self) -> crate::session::Store {
@@ -544,7 +525,7 @@ pub fn summary_lines(s: &RunSummary) -> Vec<String> {
         if s.cancelled { "; cancelled" } else { "" },
     )];
     if let Some(sum) = &s.summary {
-        out.extend(super::sessions::summary_text(sum));
+        out.extend(super::format::summary_text(sum));
     }
     if let Some(name) = &s.session {
         out.push(format!("session: {name}"));

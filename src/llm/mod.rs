@@ -1,5 +1,6 @@
 //! Model providers: the [`Provider`] trait, the OpenAI-compatible client
-//! ([`OpenAiCompatible`]) with its limiter, retries and timeouts, the response
+//! ([`OpenAiCompatible`]) with its limiter, retries and timeouts and its
+//! streamed replies ([`sse`]), the response
 //! [`Cache`], the [`Replay`] provider for outputs files, usage and cost
 //! accounting, provider config, the batch executor the run module and the
 //! TUI drive, and the providers' batch APIs ([`batch_api`]). It knows nothing of EAI.
@@ -24,6 +25,7 @@ pub mod reply;
 pub mod request;
 pub mod retry;
 pub mod secret;
+pub mod sse;
 pub mod usage;
 
 pub use batch::{BatchEvent, BatchResult, run_batch};
@@ -32,7 +34,7 @@ pub use cached::CachedProvider;
 pub use config::{Config, Limits, Price, ProviderConfig};
 pub use error::{ConfigError, LlmError};
 pub use openai::OpenAiCompatible;
-pub use provider::{BoxFuture, Provider, RetryNotice, RetryObserver};
+pub use provider::{BoxFuture, Notice, Observer, Provider, RetryNotice, StreamNotice};
 pub use replay::Replay;
 pub use reply::{Reply, Usage};
 pub use request::{ChatRequest, MaxTokensField, Message, Params, Role};

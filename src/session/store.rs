@@ -130,7 +130,7 @@ impl SessionWriter {
     /// Changes the metadata and writes it atomically (stamping `updated_ms`).
     pub fn update_meta(&mut self, f: impl FnOnce(&mut SessionMeta)) -> Result<(), SessionError> {
         f(&mut self.meta);
-        self.meta.updated_ms = super::time::now_ms();
+        self.meta.updated_ms = crate::clock::now_ms();
         write_meta(&self.dir, &self.meta)
     }
 }
@@ -161,6 +161,21 @@ pub fn check_name(name: &str) -> Result<(), SessionError> {
     } else {
         Err(SessionError::BadName(name.to_string()))
     }
+}
+
+/// `text` as a part of a session name: every character `check_name` would
+/// refuse (or that could start a hidden name) becomes `-`. Templates, outputs
+/// files and prompt files name sessions through it.
+pub fn name_part(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
 }
 
 impl Store {

@@ -410,7 +410,7 @@ impl App {
             self.log.pop_front();
         }
         self.log
-            .push_back((crate::session::time::now_ms(), self.status.clone()));
+            .push_back((crate::clock::now_ms(), self.status.clone()));
     }
 
     /// The selected instance, if the filter leaves any.
@@ -1585,7 +1585,7 @@ impl App {
             Style::new().bold(),
         )];
         for (ms, status) in &self.log {
-            let time = crate::session::time::format_utc(*ms);
+            let time = crate::clock::format_utc(*ms);
             let clock = time.get(11..).unwrap_or(&time).to_string();
             out.push(match status {
                 Status::Info(m) => Line::raw(format!("{clock}  {m}")),
@@ -1740,7 +1740,7 @@ fn import_name(pair: Pair, path: &str) -> String {
     format!(
         "{}-import-{stem}-{}",
         pair.file_stem(),
-        crate::session::time::compact_utc(crate::session::time::now_ms())
+        crate::clock::compact_utc(crate::clock::now_ms())
     )
 }
 

@@ -20,7 +20,8 @@ use super::client::{BatchClient, ProviderJob};
 use super::ledger::{Ledger, LedgerJob, LedgerLine};
 use super::lines::{LineResult, read_results, request_line, split};
 use super::{BatchSettings, Requeue};
-use crate::llm::batch::{BatchEvent, BatchResult, run_batch};
+use crate::clock::now_ms;
+use crate::llm::batch::{BatchEvent, BatchResult, JobsProgress, run_batch};
 use crate::llm::cache::{Cache, CacheMode};
 use crate::llm::config::ProviderConfig;
 use crate::llm::error::LlmError;
@@ -30,8 +31,6 @@ use crate::llm::reply::{BodyParse, Reply, parse_body};
 use crate::llm::request::ChatRequest;
 use crate::llm::retry::retryable_status;
 use crate::llm::usage::RunUsage;
-use crate::session::time::now_ms;
-use serde::Serialize;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -39,19 +38,6 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc::{UnboundedSender, unbounded_channel};
 use tokio_util::sync::CancellationToken;
-
-/// The jobs of a run as last polled, for progress lines.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct JobsProgress {
-    /// Jobs the provider is still working on.
-    pub pending: usize,
-    /// Their statuses with counts (`in_progress ×2, validating`).
-    pub statuses: String,
-    /// Lines of those jobs: all, done, failed.
-    pub total: u64,
-    pub completed: u64,
-    pub failed: u64,
-}
 
 /// A provider's batch API, ready to run requests for one session.
 pub struct BatchApiRun {
@@ -698,7 +684,7 @@ impl<'a> Run<'a> {
 /// Whether asking again later may succeed (the provider still has the job).
 fn transient(e: &LlmError) -> bool {
     match e {
-        LlmError::Connection { .. } | LlmError::Timeout { .. } => true,
+        LlmError::Connection { .. } | LlmError::Timeout { .. } | LlmError::Stalled { .. } => true,
         LlmError::Api { status, .. } => retryable_status(*status),
         _ => false,
     }
