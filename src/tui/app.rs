@@ -398,6 +398,20 @@ impl App {
             Outcome::Nothing(Some(line)) => self.status = Status::Info(line),
             Outcome::Nothing(None) => {}
             Outcome::Sessions(listed) => self.show_sessions(listed),
+            Outcome::Rescored { runs, line } => {
+                for (i, run) in runs {
+                    // Unless the run was replaced meanwhile.
+                    if self.runs.get(i).is_some_and(|r| r.same_replies(&run)) {
+                        self.runs[i] = run;
+                    }
+                }
+                self.status = match line {
+                    Ok(l) => Status::Info(l),
+                    Err(e) => Status::Error(e),
+                };
+                self.lines_memo.replace(None);
+                self.apply_filters();
+            }
         }
     }
 

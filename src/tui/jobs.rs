@@ -23,6 +23,12 @@ pub enum Outcome {
         run: Box<Result<Run, String>>,
         line: Option<Result<String, String>>,
     },
+    /// Runs rescored under new flags, by their index into the app's runs,
+    /// and the status line (`Err`: in red).
+    Rescored {
+        runs: Vec<(usize, Run)>,
+        line: Result<String, String>,
+    },
     /// Nothing came of it; the status line to show, if any.
     Nothing(Option<String>),
     /// `S`: the store's directory and the pair's sessions, summaries refreshed.

@@ -2,11 +2,14 @@
 //! suspected annotation error with a note (excluded from the metrics), a
 //! second `F` keeps the flag but counts the instance again, a third removes
 //! the flag. Flags live in the session store, per pair, shared with
-//! `eaiw sessions flag`; every run of the pair is rescored without them.
+//! `eaiw sessions flag`; every run of the pair is rescored without them, in
+//! the background.
 
 use super::{App, InputKind, Status};
 use crate::clock::now_ms;
 use crate::session::{Flag, Flags};
+use crate::tui::jobs::Outcome;
+use crate::tui::scores::Run;
 use std::collections::BTreeSet;
 
 impl App {
@@ -96,16 +99,35 @@ impl App {
             Ok(flags) => {
                 let excluded = flags.excluded();
                 *self.flags_memo.borrow_mut() = Some((self.pair, flags));
-                for run in self.runs.iter_mut().filter(|r| r.pair == self.pair) {
-                    if let Err(e) = run.exclude(&self.data, &self.scoring, &excluded) {
-                        self.status =
-                            Status::Error(format!("rescoring without flagged instances: {e}"));
-                        return;
-                    }
-                }
-                self.status = Status::Info(done);
+                self.status = Status::Info(done.clone());
                 self.set_detail(None);
                 self.refresh_detail();
+                // The pair's runs are rescored without the excluded in the background.
+                let runs: Vec<(usize, Run)> = self
+                    .runs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| r.pair == self.pair)
+                    .map(|(i, r)| (i, r.clone()))
+                    .collect();
+                let (data, scoring) = (self.data.clone(), self.scoring.clone());
+                let label = format!("rescoring {} run(s) without the flagged", runs.len());
+                self.spawn(label, move |_| {
+                    let mut rescored = Vec::with_capacity(runs.len());
+                    for (i, mut run) in runs {
+                        if let Err(e) = run.exclude(&data, &scoring, &excluded) {
+                            return Outcome::Rescored {
+                                runs: rescored,
+                                line: Err(format!("rescoring without flagged instances: {e}")),
+                            };
+                        }
+                        rescored.push((i, run));
+                    }
+                    Outcome::Rescored {
+                        runs: rescored,
+                        line: Ok(done),
+                    }
+                });
             }
         }
     }
