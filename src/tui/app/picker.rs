@@ -5,7 +5,9 @@
 //! `a` shows them. Enter reopens the chosen session as a run, `R` resumes a
 //! stopped one, `A` archives it (`sessions/.archive/`), `D` twice deletes
 //! it. Summaries computed under other flags are refreshed first, as
-//! `eaiw sessions` does.
+//! `eaiw sessions` does. The table is a component: it owns its rows,
+//! cursor and sort, handles its keys (`SessionPicker::handle_key`) and
+//! hands back what needs the app ([`Asked`]); `tui::picker` draws it.
 
 use super::{App, Status};
 use crate::session::ablation::{Ablation, AblationRow, FIXED_COLUMNS};
@@ -30,6 +32,20 @@ pub struct SessionPicker {
     pub confirm_delete: Option<String>,
     /// The `running` sessions a live process writes (the others were interrupted).
     pub held: std::collections::HashSet<String>,
+}
+
+/// What a key in the table asks of the app.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Asked {
+    Stay,
+    Close,
+    /// Reopen the session as a run.
+    Open(String),
+    Resume(String),
+    Archive(String),
+    /// The first `D`: say that a second one deletes.
+    ConfirmDelete(String),
+    Delete(String),
 }
 
 /// A session with no scored reply (a run cancelled before any answer).
@@ -128,6 +144,51 @@ impl SessionPicker {
         self.table.rows.get(self.cursor)
     }
 
+    /// A key: moving, sorting and the empty-session toggle change the
+    /// table itself; what needs the store or the app is handed back.
+    pub fn handle_key(&mut self, key: KeyEvent) -> Asked {
+        let last = self.table.rows.len().saturating_sub(1);
+        let columns = self.columns().len();
+        let confirm = self.confirm_delete.take();
+        let selected = self.selected().map(|r| r.name.clone());
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => self.cursor = (self.cursor + 1).min(last),
+            KeyCode::Char('>') | KeyCode::Right | KeyCode::Char('l') => {
+                self.column = (self.column + 1) % columns;
+                self.sort();
+            }
+            KeyCode::Char('<') | KeyCode::Left | KeyCode::Char('h') => {
+                self.column = (self.column + columns - 1) % columns;
+                self.sort();
+            }
+            KeyCode::Char('r') => {
+                self.descending = !self.descending;
+                self.sort();
+            }
+            KeyCode::Char('a') => {
+                self.show_empty = !self.show_empty;
+                self.filter();
+            }
+            KeyCode::Esc | KeyCode::Char('q') => return Asked::Close,
+            KeyCode::Enter => return selected.map_or(Asked::Stay, Asked::Open),
+            KeyCode::Char('R') => return selected.map_or(Asked::Stay, Asked::Resume),
+            KeyCode::Char('A') => return selected.map_or(Asked::Stay, Asked::Archive),
+            KeyCode::Char('D') => match selected {
+                Some(name) if confirm.as_deref() == Some(name.as_str()) => {
+                    return Asked::Delete(name);
+                }
+                Some(name) => {
+                    self.confirm_delete = Some(name.clone());
+                    return Asked::ConfirmDelete(name);
+                }
+                None => {}
+            },
+            _ => {}
+        }
+        Asked::Stay
+    }
+
     /// Takes session `name` out of the table (archived or deleted).
     fn drop_row(&mut self, name: &str) {
         self.all.retain(|r| r.name != name);
@@ -210,60 +271,24 @@ impl App {
         let Some(p) = self.picker.as_mut() else {
             return;
         };
-        let last = p.table.rows.len().saturating_sub(1);
-        let columns = p.columns().len();
-        let confirm = p.confirm_delete.take();
-        match key.code {
-            KeyCode::Up | KeyCode::Char('k') => p.cursor = p.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => p.cursor = (p.cursor + 1).min(last),
-            KeyCode::Char('>') | KeyCode::Right | KeyCode::Char('l') => {
-                p.column = (p.column + 1) % columns;
-                p.sort();
+        match p.handle_key(key) {
+            Asked::Stay => {}
+            Asked::Close => self.picker = None,
+            Asked::Open(name) => {
+                self.picker = None;
+                self.open_session(&name);
             }
-            KeyCode::Char('<') | KeyCode::Left | KeyCode::Char('h') => {
-                p.column = (p.column + columns - 1) % columns;
-                p.sort();
+            Asked::Resume(name) => {
+                self.picker = None;
+                self.resume_session(&name);
             }
-            KeyCode::Char('r') => {
-                p.descending = !p.descending;
-                p.sort();
+            Asked::Archive(name) => self.archive_session(&name),
+            Asked::ConfirmDelete(name) => {
+                self.status = Status::Info(format!(
+                    "D again deletes session {name} and its replies (A archives it instead)"
+                ));
             }
-            KeyCode::Char('a') => {
-                p.show_empty = !p.show_empty;
-                p.filter();
-            }
-            KeyCode::Esc | KeyCode::Char('q') => self.picker = None,
-            KeyCode::Enter => {
-                if let Some(name) = p.selected().map(|r| r.name.clone()) {
-                    self.picker = None;
-                    self.open_session(&name);
-                }
-            }
-            KeyCode::Char('R') => {
-                if let Some(name) = p.selected().map(|r| r.name.clone()) {
-                    self.picker = None;
-                    self.resume_session(&name);
-                }
-            }
-            KeyCode::Char('A') => {
-                if let Some(name) = p.selected().map(|r| r.name.clone()) {
-                    self.archive_session(&name);
-                }
-            }
-            KeyCode::Char('D') => {
-                let Some(name) = p.selected().map(|r| r.name.clone()) else {
-                    return;
-                };
-                if confirm.as_deref() == Some(name.as_str()) {
-                    self.delete_session(&name);
-                } else {
-                    self.status = Status::Info(format!(
-                        "D again deletes session {name} and its replies (A archives it instead)"
-                    ));
-                    p.confirm_delete = Some(name);
-                }
-            }
-            _ => {}
+            Asked::Delete(name) => self.delete_session(&name),
         }
     }
 
