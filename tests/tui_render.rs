@@ -235,7 +235,7 @@ fn help_lists_every_key() {
     keys(&mut app, "?");
     insta::assert_snapshot!("help", screen(&app, 110, 30).backend());
     keys(&mut app, "q");
-    assert!(!app.help && !app.quit, "q closes the overlay first");
+    assert!(!app.help.open && !app.quit, "q closes the overlay first");
 }
 
 #[test]

@@ -197,9 +197,8 @@ pub struct App {
     pub log: std::collections::VecDeque<(u64, Status)>,
     /// The tab to go back to when the log (`L`) closes.
     log_back: DetailTab,
-    pub help: bool,
-    /// First line of the help shown (kept within the help by drawing).
-    pub help_scroll: Cell<usize>,
+    /// The `?` overlay (a component: its own state, keys and drawing).
+    pub help: super::help::Help,
     pub status: Status,
     pub quit: bool,
     /// Quit asked for while a run went on: the run is cancelled, and the
@@ -282,8 +281,7 @@ impl App {
             wrap: true,
             log: Default::default(),
             log_back: DetailTab::Truth,
-            help: false,
-            help_scroll: Cell::new(0),
+            help: Default::default(),
             status,
             quit: false,
             quitting: false,
@@ -438,29 +436,14 @@ impl App {
             self.update_input(action);
             return;
         }
-        if self.help {
-            let rows = self.detail_rows.get().max(1);
-            let at = self.help_scroll.get();
-            let next = match action {
-                Action::ToggleHelp | Action::Escape | Action::Quit => {
-                    self.help = false;
-                    0
-                }
-                Action::Up => at.saturating_sub(1),
-                Action::Down => at + 1,
-                Action::PageUp => at.saturating_sub(rows),
-                Action::PageDown => at + rows,
-                Action::Top => 0,
-                Action::Bottom => usize::MAX / 2,
-                _ => at,
-            };
-            self.help_scroll.set(super::help::clamp(next, 1));
+        if self.help.open {
+            self.help.handle(&action, self.detail_rows.get());
             return;
         }
         match action {
             Action::Quit => self.request_quit(),
             Action::Suspend => self.suspend_requested = true,
-            Action::ToggleHelp => self.help = true,
+            Action::ToggleHelp => self.help.open = true,
             Action::Escape => {
                 let n = self.jobs.cancel_all();
                 if n > 0 {

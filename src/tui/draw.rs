@@ -43,8 +43,8 @@ pub fn draw(frame: &mut Frame, app: &App) {
     if app.picker.is_some() {
         draw_picker(frame, app, body);
     }
-    if app.help {
-        super::help::draw(frame, area, &app.help_scroll);
+    if app.help.open {
+        app.help.draw(frame, area);
     }
 }
 

@@ -1,8 +1,9 @@
 //! The help overlay (`?`): generated from the one key table
 //! (`keys::BINDINGS`), grouped, and scrollable so it fits any screen the
-//! layout works in.
+//! layout works in. A component: it owns whether it is open and its
+//! scroll, takes its keys (`handle`) and draws itself.
 
-use super::keys::{BINDINGS, Group};
+use super::keys::{Action, BINDINGS, Group};
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
@@ -40,13 +41,45 @@ pub fn lines() -> Vec<Line<'static>> {
 }
 
 /// The first line shown when the help is scrolled by `scroll` in `rows` rows.
-pub fn clamp(scroll: usize, rows: usize) -> usize {
+fn clamp(scroll: usize, rows: usize) -> usize {
     scroll.min(lines().len().saturating_sub(rows))
 }
 
-/// Draws the help over `area`, scrolled by `scroll` lines (kept within the
-/// help: the last page stops at the last line).
-pub fn draw(frame: &mut Frame, area: Rect, scroll: &Cell<usize>) {
+/// The overlay's state.
+#[derive(Debug, Default)]
+pub struct Help {
+    pub open: bool,
+    /// First line shown (kept within the help by drawing).
+    scroll: Cell<usize>,
+}
+
+impl Help {
+    /// An action while the help is open: scroll (`page` rows a page) or close.
+    pub fn handle(&mut self, action: &Action, page: usize) {
+        let at = self.scroll.get();
+        let next = match action {
+            Action::ToggleHelp | Action::Escape | Action::Quit => {
+                self.open = false;
+                0
+            }
+            Action::Up => at.saturating_sub(1),
+            Action::Down => at + 1,
+            Action::PageUp => at.saturating_sub(page.max(1)),
+            Action::PageDown => at + page.max(1),
+            Action::Top => 0,
+            Action::Bottom => usize::MAX / 2,
+            _ => at,
+        };
+        self.scroll.set(clamp(next, 1));
+    }
+
+    /// Draws the help over `area` (the last page stops at the last line).
+    pub fn draw(&self, frame: &mut Frame, area: Rect) {
+        draw(frame, area, &self.scroll)
+    }
+}
+
+fn draw(frame: &mut Frame, area: Rect, scroll: &Cell<usize>) {
     let all = lines();
     let width = 104.min(area.width.saturating_sub(4));
     let height = (all.len() as u16 + 2).min(area.height.saturating_sub(2));
