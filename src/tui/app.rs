@@ -684,24 +684,6 @@ impl App {
         Some((i, &self.runs[i]))
     }
 
-    /// Scores `replies` in the background; the run becomes the current one
-    /// when it arrives (errors go to the status line). `line` is the status
-    /// line to show then (`None`: `scored …`).
-    pub fn add_run(
-        &mut self,
-        source: Source,
-        template: &str,
-        replies: Vec<(String, String)>,
-        line: Option<String>,
-    ) {
-        let score = self.scorer(template, source);
-        let label = format!("scoring {} replies of {}", replies.len(), self.pair);
-        self.spawn(label, move |_| Outcome::Scored {
-            run: Box::new(score(replies)),
-            line: line.map(Ok),
-        });
-    }
-
     /// What scoring needs, as a function to run off the UI thread.
     fn scorer(
         &self,
