@@ -235,7 +235,34 @@ fn help_lists_every_key() {
     keys(&mut app, "?");
     insta::assert_snapshot!("help", screen(&app, 110, 30).backend());
     keys(&mut app, "q");
-    assert!(!app.help && !app.quit, "q closes the overlay first");
+    assert!(!app.help.open && !app.quit, "q closes the overlay first");
+}
+
+#[test]
+fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
+    let mut app = app(DEFAULT_PAIR);
+    keys(&mut app, "?");
+    let first = text(&screen(&app, 60, 15));
+    assert!(first.contains("moving"), "{first}");
+    assert!(
+        !first.contains("quit"),
+        "the help is longer than 15 rows:\n{first}"
+    );
+    let mut seen = first;
+    for _ in 0..80 {
+        press(&mut app, KeyCode::Down);
+        seen.push_str(&text(&screen(&app, 60, 15)));
+    }
+    assert!(seen.contains("t  switch to the next template"), "{seen}");
+    assert!(seen.contains("q Ctrl-C  quit"), "{seen}");
+    let last = text(&screen(&app, 60, 15));
+    press(&mut app, KeyCode::Up);
+    assert_ne!(
+        text(&screen(&app, 60, 15)),
+        last,
+        "Up scrolls back at once from the end"
+    );
+    insta::assert_snapshot!("help_small_end", last);
 }
 
 #[test]
@@ -244,7 +271,7 @@ fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_pro
     keys(&mut app, "W");
     let s = text(&screen(&app, 140, 20));
     assert!(
-        s.contains("export the winner's batch config to: run.toml"),
+        s.contains("export template official over every instance as a batch config to: run.toml"),
         "{s}"
     );
     press(&mut app, KeyCode::Enter);
@@ -289,4 +316,37 @@ fn scrolling_never_leaves_the_list() {
         s.contains(&format!("│{last}")),
         "the last demo is in view:\n{s}"
     );
+}
+
+#[test]
+fn every_status_message_is_kept_in_the_log_and_wrapping_toggles() {
+    let mut app = app(DEFAULT_PAIR);
+    keys(&mut app, ":429_1");
+    press(&mut app, KeyCode::Enter);
+    keys(&mut app, "v");
+    keys(&mut app, "vvvv");
+    keys(&mut app, "L");
+    let log = app.detail_text();
+    assert!(log.contains("jumped to 429_1"), "{log}");
+    assert!(log.contains("verdict filter: failed"), "{log}");
+    assert!(
+        log.contains("offline, no provider"),
+        "the first message too:\n{log}"
+    );
+    assert!(text(&screen(&app, 110, 30)).contains("L log"));
+    keys(&mut app, "L");
+    assert!(
+        !app.detail_text().contains("jumped to 429_1"),
+        "L goes back"
+    );
+
+    keys(&mut app, "2");
+    let wrapped = text(&screen(&app, 80, 30));
+    keys(&mut app, "w");
+    let cut = text(&screen(&app, 80, 30));
+    assert_ne!(wrapped, cut, "long prompt lines wrap, then are cut");
+    keys(&mut app, "w");
+    // The same screen again, but for the status line saying so.
+    let body = |s: &str| s.lines().take(29).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&text(&screen(&app, 80, 30))), body(&wrapped));
 }

@@ -1,12 +1,13 @@
 //! The TUI's state and how each action changes it. Drawing reads this state
 //! and never changes it (scroll offsets computed while drawing live in `Cell`s).
 
-use super::AppEvent;
+use super::event::AppEvent;
 
 mod export;
 mod flags;
 mod picker;
 use super::editor::{self, Editor};
+use super::jobs::{Cancel, Outcome};
 use super::keys::Action;
 use super::prepared::VarsTable;
 use super::runner::{self, Running};
@@ -17,12 +18,12 @@ use crate::data::describe::render;
 use crate::data::{DataError, EaiData, Env, Instance, InstanceSet, Pair, Task};
 use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
-use crate::session::ablation::{Ablation, FIXED_COLUMNS};
 use crate::session::{Flags, Store};
 use crate::task::outputs::OutputEntry;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
+pub use picker::SessionPicker;
 use ratatui::style::{Color, Style};
 use ratatui::text::Line;
 use std::cell::{Cell, RefCell};
@@ -51,6 +52,10 @@ pub enum DetailTab {
     Metrics,
     /// A scaffold run's files, plan, Fast Downward verdict and conversion.
     Scaffold,
+    /// Every status message of this sitting, oldest first (`L`).
+    Log,
+    /// The headline metric over the runs and the error categories, as bar charts.
+    Charts,
 }
 
 /// Which instances the verdict filter keeps (cycled with `v`).
@@ -95,64 +100,6 @@ pub struct Connection {
     pub cache: Option<Arc<Cache>>,
 }
 
-/// The saved sessions of the pair as an ablation table, open for choosing
-/// one (`S`), sorted by one of its columns.
-pub struct SessionPicker {
-    pub table: Ablation,
-    pub cursor: usize,
-    /// Index into `columns()` of the sort column.
-    pub column: usize,
-    pub descending: bool,
-}
-
-impl SessionPicker {
-    /// Every column of the table in display order (what `<` / `>` step
-    /// through): template, model, cost, successes, the headline metric
-    /// (`session::compare::headline`) and the other metrics, then the
-    /// number scored, date and the session's name.
-    pub fn columns(&self) -> Vec<String> {
-        let probe: serde_json::Map<String, serde_json::Value> = self
-            .table
-            .columns
-            .iter()
-            .map(|c| (c.clone(), serde_json::Value::from(0.0)))
-            .collect();
-        let headline = crate::session::compare::headline(&probe.into()).map(|(k, _)| k);
-        let metrics = headline
-            .iter()
-            .chain(
-                self.table
-                    .columns
-                    .iter()
-                    .filter(|c| Some(*c) != headline.as_ref()),
-            )
-            .cloned();
-        let fixed = |c: &str| {
-            debug_assert!(FIXED_COLUMNS.contains(&c));
-            c.to_string()
-        };
-        ["template", "model", "cost", "succeeded"]
-            .into_iter()
-            .map(fixed)
-            .chain(metrics)
-            .chain(["scored", "date", "name"].into_iter().map(fixed))
-            .collect()
-    }
-
-    /// The name of the sort column.
-    pub fn sort_column(&self) -> String {
-        self.columns().swap_remove(self.column)
-    }
-
-    fn sort(&mut self) {
-        let column = self.sort_column();
-        self.table
-            .sort_by(&column, self.descending)
-            .expect("sorting by one of the table's own columns");
-        self.cursor = 0;
-    }
-}
-
 /// A one-line input that is open at the bottom of the screen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputKind {
@@ -180,7 +127,12 @@ pub struct Detail {
     pub truth: Result<String, String>,
     /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
+    /// Its scene's objects by identifier (VirtualHome), for the diff tab.
+    pub names: super::trace_view::Names,
 }
+
+/// How many status messages the log (`L`) keeps.
+pub const LOG_LIMIT: usize = 1000;
 
 /// What the status line says when no provider is configured.
 pub const NO_PROVIDER: &str = "offline, no provider: add [providers.NAME] to ./eaiw.toml, start eaiw tui --provider NAME · o imports outputs";
@@ -216,6 +168,8 @@ pub struct App {
     pub baseline: Option<usize>,
     pub connection: Option<Connection>,
     pub progress: Option<Running>,
+    /// The replies of the session a run resumes, carried into its scored run.
+    carried: Option<Vec<(String, String)>>,
     /// Where every run is saved as a session (`None`: runs are not saved).
     pub store: Option<Store>,
     pub picker: Option<SessionPicker>,
@@ -223,6 +177,8 @@ pub struct App {
     flags_memo: RefCell<Option<(Pair, Flags)>>,
     /// The scorer, whose caches last as long as the app.
     scoring: ScoringService,
+    /// Background jobs (export, …) and their spinner.
+    pub jobs: super::jobs::Jobs,
     /// The async runtime runs go on, started with the first run.
     runtime: Option<tokio::runtime::Runtime>,
     /// Where background work sends its events (set by the event loop's owner).
@@ -234,9 +190,20 @@ pub struct App {
     vars_pending: Option<Pair>,
     /// A template file to open in `$EDITOR` (the event loop suspends the screen).
     pub external_edit: Option<PathBuf>,
-    pub help: bool,
+    /// Whether long lines of the detail pane wrap (`w`).
+    pub wrap: bool,
+    /// Every status message of this sitting with its UTC time, oldest first
+    /// (kept by the event handling; the last [`LOG_LIMIT`]).
+    pub log: std::collections::VecDeque<(u64, Status)>,
+    /// The tab to go back to when the log (`L`) closes.
+    log_back: DetailTab,
+    /// The `?` overlay (a component: its own state, keys and drawing).
+    pub help: super::help::Help,
     pub status: Status,
     pub quit: bool,
+    /// Quit asked for while a run went on: the run is cancelled, and the
+    /// app quits once it has saved what finished and marked its session.
+    pub quitting: bool,
     pub suspend_requested: bool,
     /// First visible row of the list, kept by the drawing code.
     pub list_offset: Cell<usize>,
@@ -299,19 +266,25 @@ impl App {
             baseline: None,
             connection,
             progress: None,
+            carried: None,
             store: None,
             picker: None,
             flags_memo: RefCell::new(None),
             runtime: None,
+            jobs: Default::default(),
             scoring,
             events: None,
             editor: None,
             vars: None,
             vars_pending: None,
             external_edit: None,
-            help: false,
+            wrap: true,
+            log: Default::default(),
+            log_back: DetailTab::Truth,
+            help: Default::default(),
             status,
             quit: false,
+            quitting: false,
             suspend_requested: false,
             list_offset: Cell::new(0),
             list_rows: Cell::new(20),
@@ -320,6 +293,7 @@ impl App {
             lines_memo: RefCell::new(None),
         };
         app.refresh_detail();
+        app.log_status();
         Ok(app)
     }
 
@@ -328,7 +302,7 @@ impl App {
     /// cached replies of the template are scored once the prompts are ready.
     pub fn start(&mut self, events: Sender<AppEvent>) {
         self.events = Some(events);
-        self.rescore_from_cache();
+        self.rescore_from_cache(None);
     }
 
     /// The prepared variables of the pair, or `None` while they are being
@@ -350,6 +324,16 @@ impl App {
                 }
             };
         };
+        self.prepare_in_background(tx);
+        self.status = Status::Info(format!(
+            "preparing the prompts of {} instances…",
+            self.set.len()
+        ));
+        None
+    }
+
+    /// Starts preparing the pair's variables off the loop (once per pair).
+    fn prepare_in_background(&mut self, tx: Sender<AppEvent>) {
         if self.vars_pending != Some(self.pair) {
             self.vars_pending = Some(self.pair);
             let data = self.data.clone();
@@ -359,11 +343,6 @@ impl App {
                 let _ = tx.send(AppEvent::Vars(table));
             });
         }
-        self.status = Status::Info(format!(
-            "preparing the prompts of {} instances…",
-            self.set.len()
-        ));
-        None
     }
 
     /// Whether transition modeling's planner success is scored.
@@ -384,11 +363,15 @@ impl App {
                     self.vars_pending = None;
                 }
                 self.vars = Some(t);
-                if self.rescore_from_cache() == 0 {
-                    self.status = Status::Info(format!(
+                // Only a cache has replies to rescore; otherwise the table
+                // just makes rendering the selected prompt cheap.
+                if matches!(&self.connection, Some(c) if c.cache.is_some()) {
+                    self.status = Status::Info("prompts ready".into());
+                    let nothing = format!(
                         "prompts ready · no cached replies for template {}",
                         self.template
-                    ));
+                    );
+                    self.rescore_from_cache(Some(nothing));
                 }
             }
             Err(e) => {
@@ -396,6 +379,50 @@ impl App {
                 self.status = Status::Error(format!("preparing prompts: {e}"));
             }
         }
+    }
+
+    /// A background job reported back (dropped when it was cancelled).
+    pub fn apply_job(&mut self, done: super::jobs::Done) {
+        if let Some(outcome) = self.jobs.finish(done) {
+            self.apply_outcome(outcome);
+        }
+    }
+
+    fn apply_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Exported(Ok(line)) => self.status = Status::Info(line),
+            Outcome::Exported(Err(e)) => self.status = Status::Error(e),
+            Outcome::Scored { run, line } => self.apply_scored(*run, line),
+            Outcome::Nothing(Some(line)) => self.status = Status::Info(line),
+            Outcome::Nothing(None) => {}
+            Outcome::Sessions(listed) => self.show_sessions(listed),
+            Outcome::Rescored { runs, line } => {
+                for (i, run) in runs {
+                    // Unless the run was replaced meanwhile.
+                    if self.runs.get(i).is_some_and(|r| r.same_replies(&run)) {
+                        self.runs[i] = run;
+                    }
+                }
+                self.status = match line {
+                    Ok(l) => Status::Info(l),
+                    Err(e) => Status::Error(e),
+                };
+                self.lines_memo.replace(None);
+                self.apply_filters();
+            }
+        }
+    }
+
+    /// Adds the status line to the log when it changed since the last entry.
+    pub fn log_status(&mut self) {
+        if self.log.back().is_some_and(|(_, s)| *s == self.status) {
+            return;
+        }
+        if self.log.len() == LOG_LIMIT {
+            self.log.pop_front();
+        }
+        self.log
+            .push_back((crate::clock::now_ms(), self.status.clone()));
     }
 
     /// The selected instance, if the filter leaves any.
@@ -409,18 +436,19 @@ impl App {
             self.update_input(action);
             return;
         }
-        if self.help {
-            if matches!(action, Action::ToggleHelp | Action::Escape | Action::Quit) {
-                self.help = false;
-            }
+        if self.help.open {
+            self.help.handle(&action, self.detail_rows.get());
             return;
         }
         match action {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.request_quit(),
             Action::Suspend => self.suspend_requested = true,
-            Action::ToggleHelp => self.help = true,
+            Action::ToggleHelp => self.help.open = true,
             Action::Escape => {
-                if !self.filter.is_empty() {
+                let n = self.jobs.cancel_all();
+                if n > 0 {
+                    self.status = Status::Info(format!("cancelled {n} background job(s)"));
+                } else if !self.filter.is_empty() {
                     self.set_filter(String::new());
                 }
             }
@@ -442,6 +470,26 @@ impl App {
             Action::ShowReply => self.set_tab(DetailTab::Reply),
             Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
             Action::ShowScaffold => self.set_tab(DetailTab::Scaffold),
+            Action::ShowCharts => self.set_tab(DetailTab::Charts),
+            Action::ToggleWrap => {
+                self.wrap = !self.wrap;
+                self.status = Status::Info(format!(
+                    "long lines {}",
+                    if self.wrap {
+                        "wrap"
+                    } else {
+                        "are cut at the edge (w wraps)"
+                    }
+                ));
+            }
+            Action::MessageLog => {
+                if self.tab == DetailTab::Log {
+                    self.set_tab(self.log_back);
+                } else {
+                    self.log_back = self.tab;
+                    self.set_tab(DetailTab::Log);
+                }
+            }
             Action::CycleVerdictFilter => {
                 self.verdict_filter = self.verdict_filter.next();
                 self.apply_filters();
@@ -499,6 +547,23 @@ impl App {
             Action::Export => self.input = Some((InputKind::Export, "run.toml".into())),
             Action::Flag => self.flag_selected(),
             Action::InputChar(_) | Action::InputBackspace | Action::InputSubmit => {}
+        }
+    }
+
+    /// `q` / Ctrl-C: quits, except during a run, which is cancelled first so
+    /// its session is saved as cancelled (the quit follows its end); asked
+    /// again, quits at once.
+    fn request_quit(&mut self) {
+        match &self.progress {
+            Some(p) if !self.quitting => {
+                p.cancel();
+                self.quitting = true;
+                self.status = Status::Info(
+                    "cancelling the run before quitting: what finished is saved (q again quits now)"
+                        .into(),
+                );
+            }
+            _ => self.quit = true,
         }
     }
 
@@ -619,51 +684,69 @@ impl App {
         Some((i, &self.runs[i]))
     }
 
-    /// Scores `replies` and makes them the current run; errors go to the status line.
-    pub fn add_run(
-        &mut self,
-        source: Source,
+    /// What scoring needs, as a function to run off the UI thread.
+    fn scorer(
+        &self,
         template: &str,
-        replies: Vec<(String, String)>,
-    ) -> bool {
-        let excluded = self.flags().excluded();
-        match Run::score(
-            &self.data,
-            &self.scoring,
-            self.pair,
-            template,
-            source,
-            replies,
-            &excluded,
-        ) {
-            Ok(run) => {
-                let mut line = format!("scored {}", run.label());
-                if let Some(note) = metrics::score_note(self.pair, self.scoring.planner) {
-                    line.push_str(&format!(" · {note}"));
-                }
-                self.status = Status::Info(line);
-                // A save that leaves every prompt as it was scores the same
-                // replies again: that is the same run, not a new one.
-                match self.current_index() {
-                    Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
-                    _ => self.runs.push(run),
-                }
-                self.apply_filters();
-                true
-            }
+        source: Source,
+    ) -> impl FnOnce(Vec<(String, String)>) -> Result<Run, String> + Send + 'static {
+        let (data, scoring, pair) = (self.data.clone(), self.scoring.clone(), self.pair);
+        let (template, excluded) = (template.to_string(), self.flags().excluded());
+        move |replies| Run::score(&data, &scoring, pair, &template, source, replies, &excluded)
+    }
+
+    /// Starts a background job; without an event channel it runs here.
+    fn spawn(&mut self, label: String, work: impl FnOnce(&Cancel) -> Outcome + Send + 'static) {
+        if let Some(outcome) = self
+            .jobs
+            .spawn(self.events.as_ref(), AppEvent::Job, label, work)
+        {
+            self.apply_outcome(outcome);
+        }
+    }
+
+    /// A run scored in the background arrived.
+    fn apply_scored(&mut self, run: Result<Run, String>, line: Option<Result<String, String>>) {
+        let run = match run {
+            Ok(run) => run,
             Err(e) => {
                 self.status = Status::Error(format!("scoring {}: {e}", self.pair));
-                false
+                return;
             }
+        };
+        if matches!(run.source, Source::Session(_)) && run.pair != self.pair {
+            self.switch_pair(run.pair);
+        }
+        let live = matches!(run.source, Source::Live { .. });
+        self.status = match line {
+            Some(Ok(l)) => Status::Info(l),
+            Some(Err(e)) => Status::Error(e),
+            None => {
+                let mut line = format!("scored {}", run.label());
+                if let Some(note) = metrics::score_note(run.pair, self.scoring.planner) {
+                    line.push_str(&format!(" · {note}"));
+                }
+                Status::Info(line)
+            }
+        };
+        // A save that leaves every prompt as it was scores the same
+        // replies again: that is the same run, not a new one.
+        match self.runs.iter().rposition(|r| r.pair == run.pair) {
+            Some(i) if self.runs[i].same_replies(&run) => self.runs[i] = run,
+            _ => self.runs.push(run),
+        }
+        self.apply_filters();
+        if live {
+            self.rerender();
         }
     }
 
     /// Imports an outputs file (the official submission shape) as a run,
-    /// saved as a session (an import, as `eaiw eval --session` saves one)
-    /// when there is a store.
+    /// scored and saved as a session (an import, as `eaiw eval --session`
+    /// saves one) in the background when there is a store.
     pub fn import(&mut self, path: &str) {
-        let path = path.trim();
-        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(path)) {
+        let path = path.trim().to_string();
+        let entries = match crate::task::outputs::read_outputs(std::path::Path::new(&path)) {
             Err(e) => {
                 self.status = Status::Error(e.to_string());
                 return;
@@ -682,88 +765,80 @@ impl App {
                 })
             })
             .collect();
-        let replies = entries
+        let replies: Vec<(String, String)> = entries
             .iter()
             .filter_map(|e| {
                 let id = self.set.get(&e.identifier)?.id.to_string();
                 Some((id, e.llm_output.clone()?))
             })
             .collect();
-        if !self.add_run(Source::Replay(path.to_string()), "imported", replies) {
-            return;
-        }
-        if let Some(store) = self.store.clone() {
-            self.save_import(store, path, entries);
-        }
-    }
-
-    /// Saves the current run, just imported from `path`, as a session.
-    fn save_import(&mut self, store: Store, path: &str, entries: Vec<OutputEntry>) {
-        let stem: String = std::path::Path::new(path)
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("outputs")
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '-'
+        let score = self.scorer("imported", Source::Replay(path.clone()));
+        let planner = self.scoring.planner;
+        let save = self.store.clone().map(|store| {
+            let name = unused_name(&store, &import_name(self.pair, &path));
+            (store, name, self.scoring.clone())
+        });
+        let (pair, label) = (self.pair, format!("scoring {path}"));
+        self.spawn(label, move |_| {
+            let mut run = match score(replies) {
+                Ok(run) => run,
+                Err(e) => {
+                    return Outcome::Scored {
+                        run: Box::new(Err(e)),
+                        line: None,
+                    };
                 }
-            })
-            .collect();
-        let base = format!(
-            "{}-import-{stem}-{}",
-            self.pair.file_stem(),
-            crate::clock::compact_utc(crate::clock::now_ms())
-        );
-        let name = unused_name(&store, &base);
-        let report = self.current_run().expect("just added").report.clone();
-        let (pair, file) = (self.pair, std::path::PathBuf::from(path));
-        let saved = {
-            let name = name.clone();
-            self.scoring.with(move |scorer| {
-                let file = crate::session::import::OutputsFile {
-                    path: &file,
-                    entries: &entries,
-                    steps: &[],
-                };
-                crate::session::import::import(&store, scorer, &name, pair, file, &report)
-                    .map(|s| s.records.len())
-                    .map_err(|e| e.to_string())
-            })
-        };
-        match saved.and_then(|r| r) {
-            Ok(n) => {
-                if let Status::Info(line) = &mut self.status {
-                    line.push_str(&format!(" · saved as session {name} ({n} records)"));
-                }
+            };
+            let mut line = format!("scored {}", run.label());
+            if let Some(note) = metrics::score_note(pair, planner) {
+                line.push_str(&format!(" · {note}"));
             }
-            Err(e) => self.status = Status::Error(format!("saving the import as a session: {e}")),
-        }
-    }
-
-    /// Renders the chosen template for the instance at `index` of `set`
-    /// from its prepared variables.
-    fn render_at(&self, table: &VarsTable, index: usize) -> Result<Prompt, String> {
-        let inst = self.set.at(index).expect("index in range");
-        let vars = table.vars[index].as_ref().map_err(String::clone)?;
-        match &self.choice {
-            Err(e) => Err(e.clone()),
-            Ok(choice) => choice.render_with(vars, inst),
-        }
+            let Some((store, name, scoring)) = save else {
+                return Outcome::Scored {
+                    run: Box::new(Ok(run)),
+                    line: Some(Ok(line)),
+                };
+            };
+            let report = run.report.clone();
+            let file = std::path::PathBuf::from(&path);
+            let saved = {
+                let name = name.clone();
+                scoring.with(move |scorer| {
+                    let file = crate::session::import::OutputsFile {
+                        path: &file,
+                        entries: &entries,
+                        steps: &[],
+                    };
+                    crate::session::import::import(&store, scorer, &name, pair, file, &report)
+                        .map(|s| s.records.len())
+                        .map_err(|e| e.to_string())
+                })
+            };
+            let line = match saved.and_then(|r| r) {
+                Ok(n) => {
+                    // From now on the run is that session (tabs 4 and 6, W read it).
+                    run.source = Source::Session(name.clone());
+                    Ok(format!("{line} · saved as session {name} ({n} records)"))
+                }
+                Err(e) => Err(format!("{line} · saving the import as a session: {e}")),
+            };
+            Outcome::Scored {
+                run: Box::new(Ok(run)),
+                line: Some(line),
+            }
+        });
     }
 
     /// With a provider and a cache: renders every instance's prompt and
     /// scores the replies the cache holds for them, post-processed as the
-    /// template says (as a run would), as a run. Returns the
-    /// number of cached replies found.
-    pub fn rescore_from_cache(&mut self) -> usize {
+    /// template says (as a run would), as a run — all in the background.
+    /// `nothing` is the status line when the cache holds none of them.
+    pub fn rescore_from_cache(&mut self, nothing: Option<String>) {
         if !matches!(&self.connection, Some(c) if c.cache.is_some()) {
-            return 0;
+            return;
         }
         let Some(table) = self.prepared() else {
-            return 0;
+            return;
         };
         let Some(Connection {
             provider,
@@ -771,32 +846,46 @@ impl App {
             ..
         }) = &self.connection
         else {
-            return 0;
+            return;
         };
-        let Ok(choice) = &self.choice else {
-            return 0;
+        let Ok(choice) = self.choice.clone() else {
+            return;
         };
-        let (pair, task) = (self.pair, self.pair.task);
-        let steps = crate::run::plan::template_postprocess(choice);
-        let replies: Vec<(String, String)> = (0..self.set.len())
-            .filter_map(|i| {
-                let prompt = self.render_at(&table, i).ok()?;
-                let inst = self.set.at(i)?;
-                let request = runner::request(choice, &inst.id.package_form(task), &prompt);
-                let reply = runner::cached_reply(provider.as_ref(), cache, &request)?;
-                let scored = crate::postprocess::apply(&steps, pair, &reply).output;
-                Some((inst.id.to_string(), scored))
-            })
-            .collect();
-        let n = replies.len();
-        let template = self.template.clone();
-        if n > 0 && self.add_run(Source::Cache, &template, replies) {
-            self.status = Status::Info(format!(
-                "{n} cached replies for template {} scored",
-                self.template
-            ));
-        }
-        n
+        let (provider, cache, set) = (provider.clone(), cache.clone(), self.set.clone());
+        let (pair, template) = (self.pair, self.template.clone());
+        let score = self.scorer(&template, Source::Cache);
+        let label = format!(
+            "rendering {} prompts of template {template} for cached replies",
+            set.len()
+        );
+        self.spawn(label, move |cancel| {
+            let steps = crate::run::plan::template_postprocess(&choice);
+            let mut replies: Vec<(String, String)> = Vec::new();
+            for (i, inst) in set.iter().enumerate() {
+                if cancel.is_cancelled() {
+                    return Outcome::Nothing(None);
+                }
+                let Ok(vars) = &table.vars[i] else { continue };
+                let Ok(prompt) = choice.render_with(vars, inst) else {
+                    continue;
+                };
+                let request = runner::request(&choice, &inst.id.package_form(pair.task), &prompt);
+                if let Some(reply) = runner::cached_reply(provider.as_ref(), &cache, &request) {
+                    let scored = crate::postprocess::apply(&steps, pair, &reply).output;
+                    replies.push((inst.id.to_string(), scored));
+                }
+            }
+            let n = replies.len();
+            if n == 0 {
+                return Outcome::Nothing(nothing);
+            }
+            Outcome::Scored {
+                run: Box::new(score(replies)),
+                line: Some(Ok(format!(
+                    "{n} cached replies for template {template} scored"
+                ))),
+            }
+        });
     }
 
     /// Runs the marked instances (or the selected one) through the provider,
@@ -810,10 +899,10 @@ impl App {
             self.status = Status::Error(NO_PROVIDER.to_string());
             return;
         };
-        let Some(tx) = self.events.clone() else {
+        if self.events.is_none() {
             self.status = Status::Error("runs need the event loop (internal)".into());
             return;
-        };
+        }
         let choice = match &self.choice {
             Ok(c) => c,
             Err(e) => {
@@ -862,6 +951,15 @@ impl App {
                 }
             }
         };
+        self.launch(plan, session);
+    }
+
+    /// Starts `plan` through the connection, writing `session` when there is one.
+    fn launch(&mut self, plan: RunPlan, session: Option<crate::session::SessionWriter>) {
+        let (Some(conn), Some(tx)) = (&self.connection, self.events.clone()) else {
+            return;
+        };
+        let mode = conn.cache.as_ref().map(|_| CacheMode::ReadWrite);
         if self.runtime.is_none() {
             match tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(2)
@@ -903,6 +1001,96 @@ impl App {
         self.progress = Some(running);
     }
 
+    /// Resumes saved session `name` (a run that was cancelled, or ended
+    /// partial or failed): the same template, provider and finishing, asking
+    /// only for the planned instances without a reply, into the same session.
+    pub fn resume_session(&mut self, name: &str) {
+        if let Err(e) = self.try_resume(name) {
+            self.status = Status::Error(format!("resuming {name}: {e}"));
+        }
+    }
+
+    fn try_resume(&mut self, name: &str) -> Result<(), String> {
+        if self.progress.is_some() {
+            return Err("a run is in progress (x cancels it)".into());
+        }
+        let store = self.store.clone().ok_or("no session store")?;
+        let meta = store.load(name).map_err(|e| e.to_string())?.meta;
+        let Some(config) = self.connection.as_ref().map(|c| c.config.clone()) else {
+            return Err(format!(
+                "{NO_PROVIDER}; or eaiw run --session {name} with the same template"
+            ));
+        };
+        if meta.status == crate::session::SessionStatus::Finished {
+            return Err("it finished: every planned instance has a reply".into());
+        }
+        if meta.prompts.is_some() {
+            return Err(format!(
+                "its instances come from a prompt file: eaiw batch (or run) --session {name} --prompts {}",
+                meta.prompts.as_deref().unwrap_or_default()
+            ));
+        }
+        let same = meta
+            .provider
+            .as_ref()
+            .is_some_and(|p| p.base_url == config.base_url && p.model == config.model);
+        if !same {
+            return Err(format!(
+                "it ran through {}, this TUI runs {} ({}): start eaiw tui --provider with that endpoint and model, or eaiw run --session {name}",
+                meta.provider
+                    .as_ref()
+                    .map_or("no provider".into(), |p| format!(
+                        "{} ({})",
+                        p.model, p.base_url
+                    )),
+                config.model,
+                config.base_url,
+            ));
+        }
+        let pair = meta.pair();
+        if pair != self.pair {
+            self.switch_pair(pair);
+        }
+        let template = meta.template.name.clone();
+        let choice = Choice::resolve(&self.data, &self.library, pair, &template)?;
+        let plan = RunPlan::build(
+            &self.data,
+            pair,
+            &template,
+            &choice,
+            &config,
+            &meta.instances,
+        )
+        .map_err(|e| e.to_string())?
+        .with_scaffold(meta.scaffold.clone())
+        .map_err(|e| e.to_string())?
+        .with_postprocess(meta.postprocess.clone());
+        if plan.template.sha256 != meta.template.sha256 {
+            return Err(format!(
+                "template {template} changed since the session ran; the session keeps the old text (eaiw export {name} pins it)"
+            ));
+        }
+        let (writer, session) = store.reopen(name).map_err(|e| e.to_string())?;
+        let mut plan = plan;
+        plan.skip(&session.done());
+        if plan.is_empty() {
+            return Err("every planned instance already has a reply".into());
+        }
+        if self.template != template {
+            self.select_template(&template);
+        }
+        // Its earlier replies join the resumed ones in the scored run.
+        self.carried = Some(
+            session
+                .latest()
+                .into_iter()
+                .filter_map(|r| Some((r.identifier.clone(), r.scored_output()?.to_string())))
+                .collect(),
+        );
+        self.launch(plan, Some(writer));
+        Ok(())
+    }
+
     /// An event of the run in progress.
     pub fn apply_run(&mut self, event: RunEvent) {
         let Some(running) = self.progress.as_mut() else {
@@ -913,15 +1101,22 @@ impl App {
             return;
         };
         let running = self.progress.take().expect("checked above");
-        // The new run carries the replies of the template's earlier run of
-        // this pair, so its metrics cover everything answered so far.
-        let mut replies: std::collections::HashMap<String, String> = self
-            .runs
-            .iter()
-            .rev()
-            .find(|r| r.pair == self.pair && r.template == self.template)
-            .map(|r| r.replies.clone())
-            .unwrap_or_default();
+        if self.quitting {
+            self.quit = true;
+        }
+        // The new run carries the replies of the session it resumed, else
+        // of the template's earlier run of this pair, so its metrics cover
+        // everything answered so far.
+        let mut replies: std::collections::HashMap<String, String> = match self.carried.take() {
+            Some(carried) => carried.into_iter().collect(),
+            None => self
+                .runs
+                .iter()
+                .rev()
+                .find(|r| r.pair == self.pair && r.template == self.template)
+                .map(|r| r.replies.clone())
+                .unwrap_or_default(),
+        };
         let fresh = running.replies.len();
         replies.extend(running.replies);
         let mut replies: Vec<(String, String)> = replies.into_iter().collect();
@@ -934,10 +1129,6 @@ impl App {
                 .unwrap_or_default(),
             session: summary.session.clone(),
         };
-        let template = self.template.clone();
-        if fresh > 0 && !self.add_run(source, &template, replies) {
-            return;
-        }
         let what = if summary.cancelled {
             "run cancelled"
         } else {
@@ -946,36 +1137,68 @@ impl App {
         let mut line = runner::line(what, running.planned, &summary.progress);
         if let Some(name) = &summary.session {
             line.push_str(&format!(" · saved as session {name}"));
+            if summary.cancelled {
+                line.push_str(" (cancelled: S, then R on it resumes it)");
+            }
         }
-        self.status = match running.failures.first().or(running.warnings.first()) {
-            Some(f) => Status::Error(format!("{line} · {f}")),
-            None => Status::Info(line),
+        let line = match running.failures.first().or(running.warnings.first()) {
+            Some(f) => Err(format!("{line} · {f}")),
+            None => Ok(line),
         };
-        self.rerender();
+        if fresh == 0 {
+            self.status = match line {
+                Ok(l) => Status::Info(l),
+                Err(e) => Status::Error(e),
+            };
+            self.rerender();
+            return;
+        }
+        let score = self.scorer(&self.template.clone(), source);
+        let label = format!("scoring the run's {} replies", replies.len());
+        self.spawn(label, move |_| Outcome::Scored {
+            run: Box::new(score(replies)),
+            line: Some(line),
+        });
     }
 
-    /// Loads a saved session as a run (its latest reply per instance, rescored).
+    /// Loads a saved session as a run (its latest reply per instance,
+    /// rescored), in the background.
     pub fn open_session(&mut self, name: &str) {
-        let Some(store) = &self.store else {
+        let Some(store) = self.store.clone() else {
             return;
         };
-        let session = match store.load(name) {
-            Ok(s) => s,
-            Err(e) => {
-                self.status = Status::Error(e.to_string());
-                return;
+        let (data, scoring, name) = (self.data.clone(), self.scoring.clone(), name.to_string());
+        self.spawn(format!("loading session {name}"), move |_| {
+            let run = store
+                .load(&name)
+                .map_err(|e| e.to_string())
+                .and_then(|session| {
+                    let excluded = store
+                        .flags(session.meta.pair())
+                        .map(|f| f.excluded())
+                        .unwrap_or_default();
+                    let replies: Vec<(String, String)> = session
+                        .latest()
+                        .into_iter()
+                        .filter_map(|r| {
+                            Some((r.identifier.clone(), r.scored_output()?.to_string()))
+                        })
+                        .collect();
+                    Run::score(
+                        &data,
+                        &scoring,
+                        session.meta.pair(),
+                        &session.meta.template.name,
+                        Source::Session(name.clone()),
+                        replies,
+                        &excluded,
+                    )
+                });
+            Outcome::Scored {
+                run: Box::new(run),
+                line: None,
             }
-        };
-        if session.meta.pair() != self.pair {
-            self.switch_pair(session.meta.pair());
-        }
-        let replies: Vec<(String, String)> = session
-            .latest()
-            .into_iter()
-            .filter_map(|r| Some((r.identifier.clone(), r.scored_output()?.to_string())))
-            .collect();
-        let template = session.meta.template.name.clone();
-        self.add_run(Source::Session(name.to_string()), &template, replies);
+        });
     }
 
     fn update_input(&mut self, action: Action) {
@@ -983,7 +1206,7 @@ impl App {
             return;
         };
         match action {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.request_quit(),
             Action::Escape => {
                 if kind == InputKind::Filter {
                     self.set_filter(String::new());
@@ -1114,18 +1337,14 @@ impl App {
             }
             Reload::WatchError(e) => self.status = Status::Error(format!("template watcher: {e}")),
         }
-        let status = self.status.clone();
-        if self.retemplate() == 0 {
-            self.status = status;
-        }
+        self.retemplate();
     }
 
     /// Re-renders the selection and rescores the cached replies of the
     /// template as it is now (a template save or switch).
-    fn retemplate(&mut self) -> usize {
-        let n = self.rescore_from_cache();
+    fn retemplate(&mut self) {
+        self.rescore_from_cache(None);
         self.rerender();
-        n
     }
 
     fn rerender(&mut self) {
@@ -1267,20 +1486,30 @@ impl App {
         if self.detail.as_ref().is_some_and(|d| d.index == index) {
             return;
         }
+        // The prepared variables make the prompt string work; until they
+        // are ready (prepared off the loop) it is computed here.
+        let table = self.vars.clone().filter(|t| t.pair == self.pair);
+        if let (None, Some(tx)) = (&table, self.events.clone()) {
+            self.prepare_in_background(tx);
+        }
         let inst = self.set.at(index).expect("visible indices are in range");
-        let truth = (|| {
-            let scene = match inst.data.vh_script() {
-                Some(s) => Some(self.data.vh_scene(&s.file_id)?),
-                None => None,
-            };
-            let mut text = String::new();
-            render(&mut text, self.pair, inst, scene.as_ref());
-            Ok::<_, DataError>(text)
-        })()
-        .map_err(|e| e.to_string());
-        let prompt = match &self.choice {
-            Err(e) => Err(e.clone()),
-            Ok(choice) => Variables::new(&self.data, self.pair)
+        let scene = match inst.data.vh_script() {
+            Some(s) => self.data.vh_scene(&s.file_id).map(Some),
+            None => Ok(None),
+        };
+        let names = super::trace_view::Names::of(scene.as_ref().ok().and_then(Option::as_ref));
+        let truth = scene
+            .map(|scene| {
+                let mut text = String::new();
+                render(&mut text, self.pair, inst, scene.as_ref());
+                text
+            })
+            .map_err(|e| e.to_string());
+        let prepared = table.as_ref().and_then(|t| t.vars[index].as_ref().ok());
+        let prompt = match (&self.choice, prepared) {
+            (Err(e), _) => Err(e.clone()),
+            (Ok(choice), Some(vars)) => choice.render_with(vars, inst),
+            (Ok(choice), None) => Variables::new(&self.data, self.pair)
                 .map_err(|e| e.to_string())
                 .and_then(|vars| choice.render(&vars, inst)),
         }
@@ -1295,6 +1524,7 @@ impl App {
             index,
             truth,
             prompt,
+            names,
         }));
     }
 
@@ -1306,6 +1536,9 @@ impl App {
     /// The lines the detail pane shows for the current tab (built once per
     /// change of what they show).
     pub fn detail_lines(&self) -> Arc<Vec<Line<'static>>> {
+        if self.tab == DetailTab::Log {
+            return Arc::new(self.log_lines());
+        }
         let key = (
             self.tab,
             self.detail_gen,
@@ -1320,6 +1553,27 @@ impl App {
         let lines = Arc::new(self.build_detail_lines());
         *self.lines_memo.borrow_mut() = Some((key, lines.clone()));
         lines
+    }
+
+    fn log_lines(&self) -> Vec<Line<'static>> {
+        let mut out = vec![Line::styled(
+            format!(
+                "Messages of this sitting ({}, oldest first; L goes back)",
+                self.log.len()
+            ),
+            Style::new().bold(),
+        )];
+        for (ms, status) in &self.log {
+            let time = crate::clock::format_utc(*ms);
+            let clock = time.get(11..).unwrap_or(&time).to_string();
+            out.push(match status {
+                Status::Info(m) => Line::raw(format!("{clock}  {m}")),
+                Status::Error(m) => {
+                    Line::styled(format!("{clock}  {m}"), Style::new().fg(Color::Red))
+                }
+            });
+        }
+        out
     }
 
     fn build_detail_lines(&self) -> Vec<Line<'static>> {
@@ -1368,7 +1622,7 @@ impl App {
             },
             DetailTab::Prompt => text_lines(&d.prompt, false),
             DetailTab::Diff => match self.current_run().and_then(|r| r.record(&id)) {
-                Some(rec) => inspect::diff_lines(rec),
+                Some(rec) => inspect::diff_lines(rec, &d.names),
                 None => not_run(),
             },
             DetailTab::Reply => match self.current_run() {
@@ -1389,11 +1643,32 @@ impl App {
                 }
                 _ => not_run(),
             },
-            DetailTab::Metrics => metrics::lines(self),
+            DetailTab::Metrics => metrics::lines(&metrics::MetricsView {
+                pair: self.pair,
+                runs: &self.runs,
+                current: self.current_index(),
+                baseline: self.baseline_run(),
+                set: &self.set,
+                excluded: self.excluded(),
+                planner: self.scoring.planner,
+            }),
             DetailTab::Scaffold => match self.current_run() {
                 Some(r) => scaffold_view::tab_lines(self.store.as_ref(), &r.source, &id),
                 None => not_run(),
             },
+            DetailTab::Log => self.log_lines(),
+            DetailTab::Charts => super::charts::lines(&self.charts_view()),
+        }
+    }
+
+    /// What the charts tab draws.
+    pub fn charts_view(&self) -> super::charts::ChartsView<'_> {
+        super::charts::ChartsView {
+            pair: self.pair,
+            runs: &self.runs,
+            current: self.current_index(),
+            baseline: self.baseline_run().map(|(i, _)| i),
+            category: self.category_filter.as_deref(),
         }
     }
 
@@ -1424,6 +1699,28 @@ fn unused_name(store: &Store, base: &str) -> String {
         })
         .find(|n| !store.exists(n))
         .expect("an unused name")
+}
+
+/// `<env>_<task>-import-<file stem>-<UTC time>`: the session an import of `path` is saved as.
+fn import_name(pair: Pair, path: &str) -> String {
+    let stem: String = std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("outputs")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    format!(
+        "{}-import-{stem}-{}",
+        pair.file_stem(),
+        crate::clock::compact_utc(crate::clock::now_ms())
+    )
 }
 
 /// Two spellings of one template file (relative as scanned, absolute from the watcher).

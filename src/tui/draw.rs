@@ -1,7 +1,6 @@
 //! Drawing: a pure function of the [`App`] state onto a ratatui frame.
 
 use super::app::{App, DetailTab, Focus, InputKind, Status, VerdictFilter};
-use super::keys::HELP;
 use super::scores::{self, Outcome};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -12,6 +11,9 @@ use ratatui::widgets::{Block, Borders, Clear, List, ListItem, ListState, Paragra
 /// The smallest screen the layout works in.
 pub const MIN_WIDTH: u16 = 60;
 pub const MIN_HEIGHT: u16 = 12;
+
+/// How many of the last runs the instance list's pass/fail strip shows.
+pub const STRIP: usize = 8;
 
 pub fn draw(frame: &mut Frame, app: &App) {
     let area = frame.area();
@@ -41,8 +43,8 @@ pub fn draw(frame: &mut Frame, app: &App) {
     if app.picker.is_some() {
         draw_picker(frame, app, body);
     }
-    if app.help {
-        draw_help(frame, area);
+    if app.help.open {
+        app.help.draw(frame, area);
     }
 }
 
@@ -115,6 +117,12 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
     app.list_offset.set(offset);
     let run = app.current_run();
     let flags = app.flags();
+    // The pass/fail strip over the last runs, once there are two to compare.
+    let mut recent: Vec<&scores::Run> = app.runs.iter().filter(|r| r.pair == app.pair).collect();
+    recent.drain(..recent.len().saturating_sub(STRIP));
+    if recent.len() < 2 {
+        recent.clear();
+    }
     // Only the rows in view are built: the list stays cheap for any length.
     let items: Vec<ListItem> = app
         .visible
@@ -136,27 +144,35 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
                 .map_or("    ".to_string(), |s| {
                     format!("{:>3}%", (s * 100.0).round())
                 });
-            ListItem::new(Line::from(vec![
-                Span::styled(
-                    if app.marked.contains(&i) {
-                        "● "
-                    } else {
-                        "  "
+            ListItem::new(Line::from(
+                [
+                    Span::styled(
+                        if app.marked.contains(&i) {
+                            "● "
+                        } else {
+                            "  "
+                        },
+                        Style::new().fg(Color::Yellow),
+                    ),
+                    match flags.get(&id) {
+                        Some(f) if f.exclude => Span::styled("⚑", Style::new().fg(Color::Magenta)),
+                        Some(_) => Span::styled("⚐", Style::new().fg(Color::Magenta)),
+                        None => Span::raw(" "),
                     },
-                    Style::new().fg(Color::Yellow),
-                ),
-                match flags.get(&id) {
-                    Some(f) if f.exclude => Span::styled("⚑", Style::new().fg(Color::Magenta)),
-                    Some(_) => Span::styled("⚐", Style::new().fg(Color::Magenta)),
-                    None => Span::raw(" "),
-                },
-                Span::styled(format!("{mark} "), Style::new().fg(colour)),
-                Span::styled(score, Style::new().fg(colour)),
-                Span::raw(" "),
-                Span::raw(id),
-                Span::raw("  "),
-                Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
-            ]))
+                    Span::styled(format!("{mark} "), Style::new().fg(colour)),
+                    Span::styled(score, Style::new().fg(colour)),
+                    Span::raw(" "),
+                ]
+                .into_iter()
+                .chain(super::charts::strip(&recent, &id))
+                .chain([
+                    Span::raw(if recent.is_empty() { "" } else { " " }),
+                    Span::raw(id),
+                    Span::raw("  "),
+                    Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
+                ])
+                .collect::<Vec<_>>(),
+            ))
         })
         .collect();
     let list = List::new(items)
@@ -183,13 +199,19 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("4 reply", DetailTab::Reply),
         ("5 metrics", DetailTab::Metrics),
         ("6 scaffold", DetailTab::Scaffold),
+        ("7 charts", DetailTab::Charts),
+        ("L log", DetailTab::Log),
     ]
     .into_iter()
     // The scaffold tab is named where it applies (action sequencing) or is open.
-    .filter(|(_, t)| {
-        *t != DetailTab::Scaffold
-            || app.pair.task == crate::data::Task::ActionSequencing
-            || app.tab == DetailTab::Scaffold
+    .filter(|(_, t)| match t {
+        DetailTab::Scaffold => {
+            app.pair.task == crate::data::Task::ActionSequencing || app.tab == DetailTab::Scaffold
+        }
+        // The log is named while it is open, the charts once there is a run.
+        DetailTab::Log => app.tab == DetailTab::Log,
+        DetailTab::Charts => app.current_run().is_some() || app.tab == DetailTab::Charts,
+        _ => true,
     })
     .enumerate()
     {
@@ -201,6 +223,10 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
     spans.push(Span::raw(" "));
     let block = pane(String::new(), app.focus == Focus::Detail).title(Line::from(spans));
     let inner = block.inner(area);
+    if app.tab == DetailTab::Charts {
+        frame.render_widget(block, area);
+        return super::charts::draw(frame, inner, &app.charts_view());
+    }
     let rows = inner.height as usize;
     app.detail_rows.set(rows);
     // Scrolling is by logical line and only the lines in view are drawn, so
@@ -212,10 +238,13 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         .take(rows)
         .cloned()
         .collect();
+    let paragraph = Paragraph::new(lines).block(block);
     frame.render_widget(
-        Paragraph::new(lines)
-            .block(block)
-            .wrap(Wrap { trim: false }),
+        if app.wrap {
+            paragraph.wrap(Wrap { trim: false })
+        } else {
+            paragraph
+        },
         area,
     );
 }
@@ -267,11 +296,13 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
     let line = match &app.input {
         Some((kind, text)) => {
             let prompt = match kind {
-                InputKind::Filter => "filter: ",
-                InputKind::Jump => "jump to: ",
-                InputKind::Import => "outputs file to score: ",
-                InputKind::Export => "export the winner's batch config to: ",
-                InputKind::Flag => "annotation error, note: ",
+                InputKind::Filter => "filter: ".to_string(),
+                InputKind::Jump => "jump to: ".to_string(),
+                InputKind::Import => "outputs file to score: ".to_string(),
+                InputKind::Export => {
+                    format!("export {} as a batch config to: ", app.export_subject())
+                }
+                InputKind::Flag => "annotation error, note: ".to_string(),
             };
             Line::from(vec![
                 Span::styled(prompt, Style::new().fg(Color::Yellow)),
@@ -279,52 +310,14 @@ fn draw_status(frame: &mut Frame, app: &App, area: Rect) {
                 Span::styled("█", Style::new().fg(Color::Yellow)),
             ])
         }
+        None if !app.jobs.is_empty() => Line::styled(
+            app.jobs.line().unwrap_or_default(),
+            Style::new().fg(Color::Yellow),
+        ),
         None => match &app.status {
             Status::Info(m) => Line::styled(m.clone(), Style::new().fg(Color::DarkGray)),
             Status::Error(m) => Line::styled(m.clone(), Style::new().fg(Color::Red)),
         },
     };
     frame.render_widget(Paragraph::new(line), area);
-}
-
-fn draw_help(frame: &mut Frame, area: Rect) {
-    let width = 104.min(area.width.saturating_sub(4));
-    let height = (HELP.len() as u16 + 6).min(area.height.saturating_sub(2));
-    let popup = Rect {
-        x: area.x + (area.width - width) / 2,
-        y: area.y + (area.height - height) / 2,
-        width,
-        height,
-    };
-    let mut lines: Vec<Line> = HELP
-        .iter()
-        .map(|h| {
-            Line::from(vec![
-                Span::styled(format!("{:>16}  ", h.keys), Style::new().fg(Color::Yellow)),
-                Span::raw(h.what),
-            ])
-        })
-        .collect();
-    lines.push(Line::from(vec![
-        Span::styled(
-            format!("{:>16}  ", "editor (i)"),
-            Style::new().fg(Color::Yellow),
-        ),
-        Span::raw(super::editor::KEYS),
-    ]));
-    lines.push(Line::raw(""));
-    lines.push(Line::styled(
-        "Every run is saved as a session (sessions/). Not built yet: export of the winner (issue #9).",
-        Style::new().fg(Color::DarkGray),
-    ));
-    frame.render_widget(Clear, popup);
-    frame.render_widget(
-        Paragraph::new(lines).wrap(Wrap { trim: false }).block(
-            Block::new()
-                .borders(Borders::ALL)
-                .title(" keys ")
-                .border_style(Style::new().fg(Color::Yellow)),
-        ),
-        popup,
-    );
 }

@@ -7,9 +7,13 @@
 //! of events is drawn.
 
 pub mod app;
+pub mod charts;
 pub mod draw;
 pub mod editor;
+pub mod event;
+pub mod help;
 pub mod inspect;
+pub mod jobs;
 pub mod keys;
 pub mod metrics;
 pub mod picker;
@@ -20,34 +24,23 @@ pub mod scaffold_view;
 pub mod scores;
 pub mod scoring;
 pub mod sweep_view;
+pub mod trace_view;
 
 use crate::data::{self, DataError, EaiData, Env, Pair, Task};
 use crate::llm::{Cache, CacheMode, Config, LlmError, connect};
 use crate::template::Library;
 use crate::template::library::DEFAULT_DIR;
-use crate::template::watch::{Reload, TemplateWatcher};
+use crate::template::watch::TemplateWatcher;
 use app::{App, Connection};
+pub use event::AppEvent;
 use ratatui::Terminal;
 use ratatui::backend::Backend;
-use ratatui::crossterm::event::{self, Event, KeyEvent, KeyEventKind};
+use ratatui::crossterm::event::{self as term, Event, KeyEventKind};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::Duration;
-
-/// What reaches the event loop.
-#[derive(Debug)]
-pub enum AppEvent {
-    Key(KeyEvent),
-    Resize,
-    /// A template file changed on disk.
-    Template(Box<Reload>),
-    /// Progress or the end of a background run.
-    Run(crate::run::RunEvent),
-    /// The template variables of a pair's instances, prepared in the background.
-    Vars(Result<Arc<prepared::VarsTable>, String>),
-}
 
 /// What the event loop hands the real terminal's owner to do outside the screen.
 pub enum Outside<'a> {
@@ -182,12 +175,12 @@ fn spawn_input(tx: Sender<AppEvent>) {
                 std::thread::sleep(Duration::from_millis(20));
                 continue;
             }
-            match event::poll(Duration::from_millis(50)) {
+            match term::poll(Duration::from_millis(50)) {
                 Ok(true) => {}
                 Ok(false) => continue,
                 Err(_) => break,
             }
-            let ev = match event::read() {
+            let ev = match term::read() {
                 Ok(Event::Key(k)) if k.kind != KeyEventKind::Release => AppEvent::Key(k),
                 Ok(Event::Resize(..)) => AppEvent::Resize,
                 Ok(_) => continue,
@@ -213,7 +206,16 @@ where
 {
     loop {
         terminal.draw(|f| draw::draw(f, app))?;
-        let Ok(first) = events.recv() else {
+        // While a job runs the screen is redrawn ten times a second (its spinner).
+        let first = if app.jobs.is_empty() {
+            events.recv().map_err(|_| ())
+        } else {
+            match events.recv_timeout(Duration::from_millis(100)) {
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+                other => other.map_err(|_| ()),
+            }
+        };
+        let Ok(first) = first else {
             return Ok(());
         };
         for ev in std::iter::once(first).chain(events.try_iter()) {
@@ -240,13 +242,19 @@ where
     }
 }
 
-/// Applies one event to the app.
+/// Applies one event to the app; the status line it leaves goes to the log.
 pub fn handle(app: &mut App, ev: AppEvent) {
+    apply(app, ev);
+    app.log_status();
+}
+
+fn apply(app: &mut App, ev: AppEvent) {
     let key = match ev {
         AppEvent::Key(key) => key,
         AppEvent::Template(reload) => return app.apply_reload(*reload),
         AppEvent::Run(msg) => return app.apply_run(msg),
         AppEvent::Vars(table) => return app.apply_vars(table),
+        AppEvent::Job(done) => return app.apply_job(done),
         AppEvent::Resize => return,
     };
     if app.editor.is_some() {
