@@ -6,7 +6,8 @@
 #
 # usage: tools/differential/run_tm.sh ENV SEED PER_INSTANCE PLANNER_PER_INSTANCE [pack]
 #   ENV: virtualhome | behavior; `pack` only packs what is decided so far.
-# Sizes of the committed corpus: virtualhome 1 12 2, behavior 1 30 6.
+# Sizes of the committed corpus: virtualhome 1 12 2; behavior 1 30 6 and
+# 2 6 0 (logic-form only). `pack` packs every seed decided for ENV.
 # Needs the official evaluator's venv and Fast Downward under target/ (.ci/run
 # installs both; EAIW_EAI_EVAL_VENV overrides the venv). Work files go to
 # target/differential/tm/; a rerun resumes where the official run stopped.
@@ -27,17 +28,21 @@ replies=$work/$env-$seed.jsonl
   "$py" tools/differential/official_tm.py --dataset "$env" "$replies" "$work/$env-$seed.dec.jsonl"
 
 mkdir -p tests/fixtures/differential
-"$py" - "$replies" "$work/$env-$seed.dec.jsonl" "tests/fixtures/differential/${env}_transition_modeling.jsonl.gz" <<'PY'
-import gzip, json, sys
-replies, decisions, dest = sys.argv[1:]
-gens = [json.loads(l)["gen"] for l in open(replies)]
+# Packs every seed decided so far for this environment (seed order).
+"$py" - "$work" "$env" "tests/fixtures/differential/${env}_transition_modeling.jsonl.gz" <<'PY'
+import glob, gzip, json, re, sys
+work, env, dest = sys.argv[1:]
 count = planned = 0
+seeds = sorted(int(m.group(1)) for f in glob.glob(f"{work}/{env}-*.dec.jsonl")
+               if (m := re.search(rf"{env}-(\d+)\.dec\.jsonl$", f)))
 with gzip.open(dest, "wt") as out:
-    for i, l in enumerate(open(decisions)):
-        d = json.loads(l)
-        d["gen"] = gens[i]
-        planned += d["official"]["planner"] is not None
-        out.write(json.dumps(d) + "\n")
-        count += 1
-print(f"{dest}: {count} replies, {planned} with a planner verdict")
+    for seed in seeds:
+        gens = [json.loads(l)["gen"] for l in open(f"{work}/{env}-{seed}.jsonl")]
+        for i, l in enumerate(open(f"{work}/{env}-{seed}.dec.jsonl")):
+            d = json.loads(l)
+            d["gen"] = gens[i]
+            planned += d["official"]["planner"] is not None
+            out.write(json.dumps(d) + "\n")
+            count += 1
+print(f"{dest}: {count} replies (seeds {seeds}), {planned} with a planner verdict")
 PY
