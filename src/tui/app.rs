@@ -1703,19 +1703,12 @@ fn unused_name(store: &Store, base: &str) -> String {
 
 /// `<env>_<task>-import-<file stem>-<UTC time>`: the session an import of `path` is saved as.
 fn import_name(pair: Pair, path: &str) -> String {
-    let stem: String = std::path::Path::new(path)
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("outputs")
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '-'
-            }
-        })
-        .collect();
+    let stem = crate::session::store::name_part(
+        std::path::Path::new(path)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("outputs"),
+    );
     format!(
         "{}-import-{stem}-{}",
         pair.file_stem(),
