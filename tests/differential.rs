@@ -686,7 +686,7 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
         report(
             &format!("{name} planner"),
             cases.len(),
-            500,
+            min,
             0,
             &disagreements,
         );

@@ -51,6 +51,12 @@ const MEASURED: &[(&str, &str, &str, [usize; 4])] = &[
     ),
     (
         "virtualhome_goal_interpretation",
+        "package",
+        "relevance_family.md",
+        [342, 0, 0, 0],
+    ),
+    (
+        "virtualhome_goal_interpretation",
         "starter kit",
         "persistent_actions.md",
         [342, 0, 0, 0],
@@ -59,6 +65,12 @@ const MEASURED: &[(&str, &str, &str, [usize; 4])] = &[
         "virtualhome_goal_interpretation",
         "starter kit",
         "relevance_rules.md",
+        [342, 0, 0, 0],
+    ),
+    (
+        "virtualhome_goal_interpretation",
+        "starter kit",
+        "relevance_family.md",
         [342, 0, 0, 0],
     ),
     (

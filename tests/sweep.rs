@@ -499,6 +499,49 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         table.contains("stopped worse at look") && table.contains("best arm: fam+good@t0"),
         "{table}"
     );
+    tui_shows_the_sweep(dir.path());
+}
+
+/// The TUI's tab 8 on the store the sweep wrote: the arms, the winner, an
+/// arm selected with the detail pane's keys, drawn as bars.
+fn tui_shows_the_sweep(dir: &Path) {
+    use eaiw::tui::app::{App, Focus};
+    use eaiw::tui::{AppEvent, draw, handle};
+    use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+    let library = eaiw::template::Library::scan(&dir.join("templates"));
+    let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
+    let data = std::sync::Arc::new(EaiData::fetch_and_open().expect("EAI data"));
+    let mut app = App::new(data, pair, None, None, library).unwrap();
+    app.store = Some(eaiw::session::Store::new(dir.join("sessions")));
+    let press =
+        |app: &mut App, code| handle(app, AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE)));
+    press(&mut app, KeyCode::Char('8'));
+    let text = app.detail_text();
+    assert!(
+        text.contains("sweep acc:")
+            && text.contains("winner fam+good@t0")
+            && text.contains("> fam@t0"),
+        "{text}"
+    );
+    app.focus = Focus::Detail;
+    press(&mut app, KeyCode::Down);
+    assert_eq!(
+        app.sweep_arm, 1,
+        "Down in the detail pane selects the next arm"
+    );
+    let second = app.sweeps[0].arms[1].arm.clone();
+    assert!(
+        app.detail_text().contains(&format!("> {second}")),
+        "{}",
+        app.detail_text()
+    );
+    let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(120, 30)).unwrap();
+    terminal.draw(|f| draw::draw(f, &app)).unwrap();
+    let screen = terminal.backend().to_string();
+    assert!(
+        screen.contains("8 sweeps") && screen.contains('┃'),
+        "{screen}"
+    );
 }
 
 #[test]

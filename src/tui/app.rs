@@ -6,6 +6,7 @@ use super::event::AppEvent;
 mod export;
 mod flags;
 mod picker;
+mod sweeps;
 use super::editor::{self, Editor};
 use super::jobs::{Cancel, Outcome};
 use super::keys::Action;
@@ -56,6 +57,8 @@ pub enum DetailTab {
     Log,
     /// The headline metric over the runs and the error categories, as bar charts.
     Charts,
+    /// The pair's sweeps: arms as bars with intervals, fixed / broken (`8`).
+    Sweeps,
 }
 
 /// Which instances the verdict filter keeps (cycled with `v`).
@@ -156,6 +159,10 @@ pub struct App {
     pub tab: DetailTab,
     pub detail: Option<Detail>,
     pub detail_scroll: usize,
+    /// The pair's sweeps as `8` last read them, newest first.
+    pub sweeps: Vec<crate::sweep::summary::SweepSummary>,
+    /// The arm selected in the sweep tab.
+    pub sweep_arm: usize,
     pub input: Option<(InputKind, String)>,
     pub verdict_filter: VerdictFilter,
     pub category_filter: Option<String>,
@@ -268,6 +275,8 @@ impl App {
             progress: None,
             carried: None,
             store: None,
+            sweeps: Vec::new(),
+            sweep_arm: 0,
             picker: None,
             flags_memo: RefCell::new(None),
             runtime: None,
@@ -471,6 +480,7 @@ impl App {
             Action::ShowMetrics => self.set_tab(DetailTab::Metrics),
             Action::ShowScaffold => self.set_tab(DetailTab::Scaffold),
             Action::ShowCharts => self.set_tab(DetailTab::Charts),
+            Action::ShowSweeps => self.show_sweeps(),
             Action::ToggleWrap => {
                 self.wrap = !self.wrap;
                 self.status = Status::Info(format!(
@@ -1257,6 +1267,7 @@ impl App {
                     self.refresh_detail();
                 }
             }
+            Focus::Detail if self.tab == DetailTab::Sweeps => self.move_sweep_arm(delta),
             Focus::Detail => {
                 let lines = self.detail_lines().len();
                 let max = lines.saturating_sub(self.detail_rows.get().max(1));
@@ -1539,6 +1550,9 @@ impl App {
         if self.tab == DetailTab::Log {
             return Arc::new(self.log_lines());
         }
+        if self.tab == DetailTab::Sweeps {
+            return Arc::new(self.sweep_lines().into_iter().map(Line::from).collect());
+        }
         let key = (
             self.tab,
             self.detail_gen,
@@ -1658,6 +1672,7 @@ impl App {
             },
             DetailTab::Log => self.log_lines(),
             DetailTab::Charts => super::charts::lines(&self.charts_view()),
+            DetailTab::Sweeps => self.sweep_lines().into_iter().map(Line::from).collect(),
         }
     }
 

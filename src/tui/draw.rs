@@ -200,6 +200,7 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         ("5 metrics", DetailTab::Metrics),
         ("6 scaffold", DetailTab::Scaffold),
         ("7 charts", DetailTab::Charts),
+        ("8 sweeps", DetailTab::Sweeps),
         ("L log", DetailTab::Log),
     ]
     .into_iter()
@@ -211,6 +212,7 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
         // The log is named while it is open, the charts once there is a run.
         DetailTab::Log => app.tab == DetailTab::Log,
         DetailTab::Charts => app.current_run().is_some() || app.tab == DetailTab::Charts,
+        DetailTab::Sweeps => app.tab == DetailTab::Sweeps,
         _ => true,
     })
     .enumerate()
@@ -226,6 +228,10 @@ fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {
     if app.tab == DetailTab::Charts {
         frame.render_widget(block, area);
         return super::charts::draw(frame, inner, &app.charts_view());
+    }
+    if let (DetailTab::Sweeps, Some(sweep)) = (app.tab, app.sweeps.first()) {
+        frame.render_widget(block, area);
+        return super::sweep_view::draw(frame, sweep, app.sweep_arm, inner);
     }
     let rows = inner.height as usize;
     app.detail_rows.set(rows);

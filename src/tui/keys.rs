@@ -24,6 +24,7 @@ pub enum Action {
     ShowMetrics,
     ShowScaffold,
     ShowCharts,
+    ShowSweeps,
     /// Long lines of the detail pane wrap, or are cut at its edge.
     ToggleWrap,
     /// The log of every status message of this sitting.
@@ -261,6 +262,12 @@ pub const BINDINGS: &[Binding] = &[
         Action::ShowCharts,
         Group::View,
         "charts: the metric over the runs, error categories against the baseline",
+    ),
+    bind(
+        &[k('8')],
+        Action::ShowSweeps,
+        Group::View,
+        "sweeps of this pair: arms as bars with intervals, what the selected arm fixed or broke",
     ),
     bind(
         &[k('w')],
