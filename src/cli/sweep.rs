@@ -407,17 +407,7 @@ fn report(
     json: bool,
     out: &mut impl Write,
 ) -> Result<(), Failure> {
-    let sessions = st
-        .arms
-        .iter()
-        .map(|a| {
-            store
-                .exists(&a.arm.session)
-                .then(|| store.load(&a.arm.session))
-                .transpose()
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let s = summary::build(st, &sessions, excluded);
+    let s = summary::load(store, st, excluded)?;
     if json {
         let v = serde_json::json!({"summary": s, "estimate": est, "estimate_check": calibration});
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;

@@ -8,8 +8,8 @@
 
 use super::sequential::{self, Stop};
 use super::state::SweepState;
-use crate::session::Session;
 use crate::session::compare::compare;
+use crate::session::{Session, SessionError, Store};
 use crate::task::record::Verdict;
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -96,6 +96,26 @@ fn spent(s: &Session) -> Spent {
         }
     }
     out
+}
+
+/// The summary of `state` from the arms' sessions in `store` (an arm not
+/// started yet has none).
+pub fn load(
+    store: &Store,
+    state: &SweepState,
+    excluded: &BTreeSet<String>,
+) -> Result<SweepSummary, SessionError> {
+    let sessions = state
+        .arms
+        .iter()
+        .map(|a| {
+            store
+                .exists(&a.arm.session)
+                .then(|| store.load(&a.arm.session))
+                .transpose()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(build(state, &sessions, excluded))
 }
 
 /// The summary of `state` with its arms' sessions (same order; `None`: not started).

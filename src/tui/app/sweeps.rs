@@ -39,18 +39,7 @@ pub fn load(
         if st.spec.pair() != pair {
             continue;
         }
-        let sessions = st
-            .arms
-            .iter()
-            .map(|a| {
-                store
-                    .exists(&a.arm.session)
-                    .then(|| store.load(&a.arm.session))
-                    .transpose()
-                    .map_err(|e| e.to_string())
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        out.push(summary::build(&st, &sessions, excluded));
+        out.push(summary::load(store, &st, excluded).map_err(|e| e.to_string())?);
     }
     Ok(out)
 }
