@@ -632,9 +632,7 @@ fn virtualhome_transition_modeling_agrees_with_the_official_scorer() {
 
 #[test]
 fn behavior_transition_modeling_agrees_with_the_official_scorer() {
-    // Planner verdicts: the bar is 500; the BEHAVIOR ones take
-    // seconds to minutes each and are decided so far for 190 replies.
-    tm_agrees(Env::Behavior, "behavior_transition_modeling", 3000, 190);
+    tm_agrees(Env::Behavior, "behavior_transition_modeling", 3000, 500);
 }
 
 /// The planner verdicts of the fixtures: eaiw's Fast Downward adapter on the
@@ -649,11 +647,9 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
     let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let fd = FastDownward::new(new, Some(old), Some(cache));
     let data = EaiData::fetch_and_open().expect("data");
-    // BEHAVIOR: the planned replies decided so far (the bar is 500;
-    // each takes seconds to minutes of Fast Downward).
     for (env, name, min) in [
         (Env::VirtualHome, "virtualhome_transition_modeling", 500),
-        (Env::Behavior, "behavior_transition_modeling", 190),
+        (Env::Behavior, "behavior_transition_modeling", 500),
     ] {
         let pair = Pair::new(env, Task::TransitionModeling);
         let tables = transition::tables(&data, env).expect("tables");
