@@ -70,7 +70,10 @@ def main():
     for p in (FD_NEW, FD_OLD):
         if not os.path.exists(p):
             sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
+    a.replies, a.out, a.work = (os.path.abspath(p) for p in (a.replies, a.out, a.work))
     os.makedirs(a.work, exist_ok=True)
+    # Fast Downward writes `sas_plan` into the working directory.
+    os.chdir(a.work)
     driver = os.path.join(a.work, "fast-downward.py")
     with open(driver, "w") as f:
         f.write(DRIVER)
