@@ -6,6 +6,8 @@
 
 mod llm_common;
 
+mod cli_common;
+use cli_common::ok_in as eaiw;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::{Behavior, MockServer};
@@ -13,8 +15,7 @@ use eaiw::llm::{BatchEvent, ChatRequest, LlmError, ProviderConfig, Reply, run_ba
 use eaiw::session::Store;
 use llm_common::{config, prompts, provider};
 use serde_json::Value;
-use std::path::Path;
-use std::process::{Command, Stdio};
+
 use std::time::{Duration, Instant};
 use tokio_util::sync::CancellationToken;
 
@@ -230,24 +231,6 @@ const PAIR: Pair = Pair {
     env: Env::VirtualHome,
     task: Task::GoalInterpretation,
 };
-
-fn eaiw(dir: &Path, args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args(args)
-        .current_dir(dir)
-        .env("EAIW_SESSIONS", dir.join("sessions"))
-        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "eaiw {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// A session's records as JSON by identifier, without what differs between
 /// any two runs: the timestamps and the latency.

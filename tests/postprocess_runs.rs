@@ -7,6 +7,8 @@
 //! template's `postprocess:` front matter is applied and exported; the TUI's
 //! reply tab shows reasoning, raw reply, each step and the scored text.
 
+mod cli_common;
+use cli_common::ok_in as eaiw;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::postprocess::Step;
@@ -17,7 +19,6 @@ use eaiw::task::scorer::Scorer;
 use eaiw::template::Library;
 use eaiw::tui::app::{App, DetailTab};
 use serde_json::Value;
-use std::path::Path;
 use std::process::{Command, Stdio};
 
 const PAIR: Pair = Pair {
@@ -45,24 +46,6 @@ fn completion(content: &str) -> Behavior {
         })
         .to_string(),
     )
-}
-
-fn eaiw(dir: &Path, args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args(args)
-        .current_dir(dir)
-        .env("EAIW_SESSIONS", dir.join("sessions"))
-        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "eaiw {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 /// The official parse and score of `text` for each instance, by output id.

@@ -12,6 +12,8 @@
 
 mod common;
 
+mod cli_common;
+use cli_common::ok_in as eaiw;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::session::{Session, Store};
 use serde_json::{Value, json};
@@ -156,24 +158,6 @@ fn provider_table(base_url: &str, schema: Value, stream: bool) -> toml::Value {
         "response_format": {"type": "json_schema", "json_schema": {"name": "answer", "schema": schema}},
     });
     toml::Value::try_from(v).unwrap()
-}
-
-fn eaiw(dir: &Path, args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args(args)
-        .current_dir(dir)
-        .env("EAIW_SESSIONS", dir.join("sessions"))
-        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "eaiw {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 /// Every record of `s` holds a live reply of the model, post-processed

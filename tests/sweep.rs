@@ -5,6 +5,8 @@
 //! better one, stops the worse ones early, estimates the prompt tokens the
 //! server counts, exports the winner, and resumes after `kill -9`.
 
+mod cli_common;
+use cli_common::cmd_in as eaiw;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::sweep::sequential::{Design, Rule, Verdict};
@@ -13,7 +15,7 @@ use eaiw::task::scorer::Scorer;
 use eaiw::template::Variables;
 use serde_json::{Value, json};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 
 const PAIR: Pair = Pair {
@@ -196,16 +198,6 @@ fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir
     )
     .unwrap();
     dir
-}
-
-fn eaiw(dir: &Path, args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
-    c.args(args)
-        .current_dir(dir)
-        .env("EAIW_SESSIONS", dir.join("sessions"))
-        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
-        .stdin(Stdio::null());
-    c
 }
 
 fn sweep_json(dir: &Path) -> Value {

@@ -37,26 +37,37 @@ impl Work {
     }
 
     pub fn cmd(&self, args: &[&str]) -> Command {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
-        c.args(args)
-            .current_dir(self.path())
-            .env("EAIW_SESSIONS", self.path().join("sessions"))
-            .env("EAIW_LLM_CACHE", self.path().join("cache.sqlite3"))
-            .stdin(Stdio::null());
-        c
+        cmd_in(self.path(), args)
     }
 
     /// Runs `eaiw args`, which must succeed; its stdout.
     pub fn ok(&self, args: &[&str]) -> String {
-        let out = self.cmd(args).output().unwrap();
-        assert_ok(&out, args);
-        String::from_utf8(out.stdout).unwrap()
+        ok_in(self.path(), args)
     }
 
     /// Runs `eaiw args`, which must succeed; its stdout as JSON.
     pub fn json(&self, args: &[&str]) -> serde_json::Value {
         serde_json::from_str(&self.ok(args)).unwrap()
     }
+}
+
+/// `eaiw args` run in `dir`, with `dir`'s own sessions directory and
+/// response cache.
+pub fn cmd_in(dir: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_eaiw"));
+    c.args(args)
+        .current_dir(dir)
+        .env("EAIW_SESSIONS", dir.join("sessions"))
+        .env("EAIW_LLM_CACHE", dir.join("cache.sqlite3"))
+        .stdin(Stdio::null());
+    c
+}
+
+/// Runs `eaiw args` in `dir`, which must succeed; its stdout.
+pub fn ok_in(dir: &Path, args: &[&str]) -> String {
+    let out = cmd_in(dir, args).output().unwrap();
+    assert_ok(&out, args);
+    String::from_utf8(out.stdout).unwrap()
 }
 
 pub fn assert_ok(out: &Output, args: &[&str]) {
