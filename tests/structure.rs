@@ -122,10 +122,8 @@ fn imports() -> BTreeMap<String, BTreeSet<String>> {
             ),
         ] {
             for (i, _) in code.match_indices(marker) {
-                if marker == "crate::" && code[..i].ends_with("::") {
-                    continue;
-                }
-                if marker == "super::" && code[..i].ends_with("::") {
+                // `a::crate::` / `super::super::`: the path's head is elsewhere.
+                if code[..i].ends_with("::") {
                     continue;
                 }
                 for p in paths(&code[i + marker.len()..]) {

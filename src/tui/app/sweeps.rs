@@ -63,9 +63,8 @@ impl App {
             Ok(sweeps) => {
                 self.status = Status::Info(match sweeps.first() {
                     Some(s) => format!(
-                        "sweep {} ({} of the pair's {} sweep(s)): ↑/↓ in the detail pane select an arm",
+                        "sweep {}, the newest of the pair's {}: ↑/↓ in the detail pane select an arm",
                         s.name,
-                        1,
                         sweeps.len()
                     ),
                     None => format!(
