@@ -275,16 +275,11 @@ fn streamed_and_plain_runs_write_identical_records_and_share_the_cache() {
         .map(|i| i.id.to_string())
         .collect();
     let server = MockServer::start();
-    let work = tempfile::tempdir().unwrap();
+    let work = cli_common::Work::with_config(&format!(
+        "[providers.mock]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\n\n[providers.mock_stream]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\nstream = true\nstream_idle_secs = 5\n",
+        server.base_url()
+    ));
     let dir = work.path();
-    std::fs::write(
-        dir.join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\n\n[providers.mock_stream]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\nstream = true\nstream_idle_secs = 5\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
     let id_list = ids.join(",");
     let run = |session: &str, extra: &[&str]| {
         let mut args = vec![
@@ -348,16 +343,11 @@ fn a_dropped_stream_is_retried_without_a_duplicate_record() {
         .map(|i| i.id.to_string())
         .collect();
     let server = MockServer::start();
-    let work = tempfile::tempdir().unwrap();
+    let work = cli_common::Work::with_config(&format!(
+        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nretry_base_ms = 5\nstream = true\n",
+        server.base_url()
+    ));
     let dir = work.path();
-    std::fs::write(
-        dir.join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nretry_base_ms = 5\nstream = true\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
     let id_list = ids.join(",");
     let args = |session: &'static str, provider: &'static str| {
         vec![

@@ -97,16 +97,11 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
     assert_ne!(clean_scores, raw_scores);
 
     let server = MockServer::start();
-    let work = tempfile::tempdir().unwrap();
+    let work = cli_common::Work::with_config(&format!(
+        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 0\n",
+        server.base_url()
+    ));
     let dir = work.path();
-    std::fs::write(
-        dir.join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 0\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
     let id_list = ids.join(",");
     let run = |session: &str, extra: &[&str]| {
         for _ in 0..ids.len() {
@@ -312,16 +307,11 @@ fn a_template_names_its_steps_and_the_export_pins_them() {
         .id
         .to_string();
     let server = MockServer::start();
-    let work = tempfile::tempdir().unwrap();
+    let work = cli_common::Work::with_config(&format!(
+        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nmax_retries = 0\n",
+        server.base_url()
+    ));
     let dir = work.path();
-    std::fs::write(
-        dir.join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nmax_retries = 0\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
     let tdir = dir.join("templates/virtualhome/goal_interpretation");
     std::fs::create_dir_all(&tdir).unwrap();
     std::fs::write(
