@@ -11,7 +11,8 @@
 mod common;
 
 use eaiw::data::{EaiData, Env, InstanceData, Pair, Task};
-use eaiw::pddl::fast_downward::FastDownward;
+use eaiw::pddl::fast_downward::{FastDownward, PlanJob};
+use eaiw::pddl::shortcut;
 use eaiw::sim::behavior::{InitRules, Scene};
 use eaiw::task::outputs::OutputEntry;
 use eaiw::task::record;
@@ -645,7 +646,7 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
         return;
     };
     let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
-    let fd = FastDownward::new(new, Some(old), Some(cache));
+    let fd = FastDownward::new(new, Some(old), Some(cache)).without_shortcuts();
     let data = EaiData::fetch_and_open().expect("data");
     for (env, name, min) in [
         (Env::VirtualHome, "virtualhome_transition_modeling", 500),
@@ -657,12 +658,16 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
             .into_iter()
             .filter(|c| c.official["planner"].is_boolean())
             .collect();
-        let jobs: Vec<(String, String)> = cases
+        let jobs: Vec<PlanJob> = cases
             .iter()
             .map(|c| {
                 let (names, problem) = tm_instance(&data, pair, &c.identifier);
                 let s = transition::score(&c.identifier, &names, &tables, &c.llm_output);
-                (s.domain.expect("a planned reply has a domain"), problem)
+                PlanJob {
+                    domain: s.domain.expect("a planned reply has a domain"),
+                    problem,
+                    candidates: Vec::new(),
+                }
             })
             .collect();
         let verdicts = fd.plan_all(&jobs, eaiw::task::scorer::planner_timeout(env));
@@ -685,6 +690,81 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
             min,
             0,
             &disagreements,
+        );
+    }
+}
+
+/// The planner shortcut (`pddl::shortcut`: a gold plan validated, or the
+/// goal unreachable in the delete relaxation) on every planned fixture reply:
+/// each verdict it proves is the official one. Seconds, no Fast Downward.
+#[test]
+fn planner_shortcut_proofs_agree_with_the_official_verdicts() {
+    let data = EaiData::fetch_and_open().expect("data");
+    for (env, name, min_proved) in [
+        (Env::VirtualHome, "virtualhome_transition_modeling", 580),
+        (Env::Behavior, "behavior_transition_modeling", 270),
+    ] {
+        let pair = Pair::new(env, Task::TransitionModeling);
+        let tables = transition::tables(&data, env).expect("tables");
+        let cases: Vec<Case> = fixture(name)
+            .into_iter()
+            .filter(|c| c.official["planner"].is_boolean())
+            .collect();
+        let set = data.pair(pair).expect("pair");
+        let proofs = par_map(&cases, |c| {
+            let (names, problem) = tm_instance(&data, pair, &c.identifier);
+            let plan = match &set.get(&c.identifier).expect("instance").data {
+                InstanceData::VirtualhomeTransitionModeling { transition: t, .. } => {
+                    t.planner_plan.clone()
+                }
+                InstanceData::BehaviorTransitionModeling(t) => t.planner_plan.clone(),
+                _ => unreachable!("a transition-modeling instance"),
+            };
+            let s = transition::score(&c.identifier, &names, &tables, &c.llm_output);
+            let domain = s.domain.expect("a planned reply has a domain");
+            shortcut::prove(&domain, &problem, &[&plan])
+        });
+        let (mut plans, mut none) = (0, 0);
+        let mut disagreements = Vec::new();
+        for (i, (c, p)) in cases.iter().zip(&proofs).enumerate() {
+            let solved = match p {
+                Some(shortcut::Proof::Plan(_)) => {
+                    plans += 1;
+                    true
+                }
+                Some(shortcut::Proof::NoPlan(_)) => {
+                    none += 1;
+                    false
+                }
+                None => continue,
+            };
+            if c.official["planner"] != json!(solved) {
+                disagreements.push(describe(
+                    i,
+                    c,
+                    &[format!(
+                        "official {}, shortcut {p:?}",
+                        c.official["planner"]
+                    )],
+                ));
+            }
+        }
+        eprintln!(
+            "{name}: {} planned replies, {plans} proved solvable, {none} proved unsolvable, {} left to Fast Downward",
+            cases.len(),
+            cases.len() - plans - none
+        );
+        report(
+            &format!("{name} shortcut"),
+            cases.len(),
+            500,
+            0,
+            &disagreements,
+        );
+        assert!(
+            plans + none >= min_proved,
+            "{name}: the shortcut proved {} verdicts (expected {min_proved} or more)",
+            plans + none
         );
     }
 }

@@ -97,6 +97,10 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
     } else {
         super::runner::planner(pair)?
     };
+    let planner = match planner {
+        Some(fd) if args.no_shortcuts => Some(fd.without_shortcuts()),
+        other => other,
+    };
     let planned = planner.is_some();
     if pair.env == Env::VirtualHome
         && matches!(

@@ -213,6 +213,10 @@ pub struct EvalArgs {
     /// (the planner success rates are null)
     #[arg(long)]
     pub no_planner: bool,
+    /// Every planner verdict from Fast Downward itself: no verdict proved by
+    /// validating the gold plan or by the delete relaxation
+    #[arg(long, conflicts_with = "no_planner")]
+    pub no_shortcuts: bool,
 
     /// Compare with the official evaluator's output folder for this file
     /// instead of printing the report; exit 1 on any disagreement

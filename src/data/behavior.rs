@@ -211,6 +211,7 @@ enum TaskFiles {
         problems: HashMap<String, TmProblem>,
         id2action: HashMap<String, Vec<String>>,
         id2category: HashMap<String, Vec<String>>,
+        plans: HashMap<String, Vec<String>>,
     },
 }
 
@@ -238,6 +239,7 @@ impl TaskFiles {
                 problems: pkg.read_json(TM_PROBLEMS)?,
                 id2action: pkg.read_json(&format!("{TM_SCORING}id2action.json"))?,
                 id2category: pkg.read_json(&format!("{TM_SCORING}id2category_2.json"))?,
+                plans: pkg.read_json(&format!("{TM_SCORING}gold_pddl_plan.json"))?,
             },
         })
     }
@@ -279,11 +281,13 @@ impl TaskFiles {
                 problems,
                 id2action,
                 id2category,
+                plans,
             } => {
                 let problem = entry(pkg, problems, TM_PROBLEMS, demo)?;
                 InstanceData::BehaviorTransitionModeling(BhTransition {
                     problem_pddl: problem.problem_pddl.clone(),
                     gold_plan: problem.actions.clone(),
+                    planner_plan: plans.get(demo).cloned().unwrap_or_default(),
                     planner_problem: pkg
                         .read_text(&format!("{TM_SCORING}problem_pddl/{demo}.pddl"))?,
                     gold_actions: entry(

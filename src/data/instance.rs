@@ -142,6 +142,10 @@ impl std::fmt::Display for ProgramStep {
 pub struct VhTransition {
     /// The PDDL problem (`problem_pddl/<Task_Name>/<ID>.pddl`).
     pub problem_pddl: String,
+    /// A plan for that problem under the gold domain, one step per entry
+    /// (`gold_pddl_plan.json`; empty when the file has none): the candidate
+    /// the planner shortcut validates first.
+    pub planner_plan: Vec<String>,
     /// Names of the gold actions the instance needs (`id2action.json`).
     pub gold_actions: Vec<String>,
     /// Predicate categories the instance is scored in (`id2category_2.json`).
@@ -248,6 +252,9 @@ pub struct BhTransition {
     pub gold_plan: Vec<String>,
     /// The planner problem the scorer uses (`resources/behavior/problem_pddl/<demo>.pddl`).
     pub planner_problem: String,
+    /// A plan for the planner problem under the gold domain
+    /// (`resources/behavior/gold_pddl_plan.json`; empty when it has none).
+    pub planner_plan: Vec<String>,
     /// Names of the gold actions the instance needs (`id2action.json`).
     pub gold_actions: Vec<String>,
     /// Predicate categories the instance is scored in (`id2category_2.json`).

@@ -26,7 +26,11 @@ pub const PYTHON_ENV: &str = "EAIW_PYTHON";
 /// The directory that holds the cached wheel: `$EAIW_DATA`, else `<cache>/eaiw`.
 pub fn cache_dir() -> Result<PathBuf, DataError> {
     if let Some(dir) = std::env::var_os(DATA_DIR_ENV).filter(|d| !d.is_empty()) {
-        return Ok(PathBuf::from(dir));
+        // Absolute, so tools started in another directory (Fast Downward runs
+        // in a temporary one) find what the cache holds.
+        return std::path::absolute(&dir).map_err(|e| DataError::Fetch {
+            message: format!("{DATA_DIR_ENV}={}: {e}", PathBuf::from(&dir).display()),
+        });
     }
     dirs::cache_dir()
         .map(|d| d.join("eaiw"))

@@ -290,6 +290,7 @@ pub(crate) fn load_task(
 struct TransitionFiles {
     id2action: HashMap<String, Vec<String>>,
     id2category: HashMap<String, Vec<String>>,
+    plans: HashMap<String, Vec<String>>,
 }
 
 impl TransitionFiles {
@@ -297,6 +298,7 @@ impl TransitionFiles {
         Ok(TransitionFiles {
             id2action: pkg.read_json(&format!("{RESOURCES}id2action.json"))?,
             id2category: pkg.read_json(&format!("{RESOURCES}id2category_2.json"))?,
+            plans: pkg.read_json(&format!("{RESOURCES}gold_pddl_plan.json"))?,
         })
     }
 
@@ -318,6 +320,7 @@ impl TransitionFiles {
         );
         Ok(VhTransition {
             problem_pddl: pkg.read_text(&problem)?,
+            planner_plan: self.plans.get(file_id).cloned().unwrap_or_default(),
             gold_actions: self
                 .id2action
                 .get(file_id)

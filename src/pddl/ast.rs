@@ -75,6 +75,9 @@ pub struct Problem {
     pub domain: String,
     pub objects: Vec<Typed>,
     pub init: Vec<Fact>,
+    /// `(not atom)` facts of `:init`: false anyway (closed world), written
+    /// down by some files; Fast Downward accepts them, and so does the reader.
+    pub false_init: Vec<Fact>,
     pub goal: Expr,
 }
 
@@ -359,6 +362,7 @@ impl Problem {
             domain: String::new(),
             objects: Vec::new(),
             init: Vec::new(),
+            false_init: Vec::new(),
             goal: Expr::Empty,
         };
         for s in secs {
@@ -372,10 +376,15 @@ impl Problem {
                     for f in items {
                         match expr(f)? {
                             Expr::Atom(atom, pos) => p.init.push(Fact { atom, pos }),
+                            Expr::Not(x) if matches!(*x, Expr::Atom(..)) => {
+                                if let Expr::Atom(atom, pos) = *x {
+                                    p.false_init.push(Fact { atom, pos });
+                                }
+                            }
                             _ => {
                                 return shape(
                                     f.pos(),
-                                    "`:init` holds only positive ground atoms (closed world: leave false facts out)",
+                                    "`:init` holds only ground atoms and negated ground atoms",
                                 );
                             }
                         }
@@ -454,16 +463,17 @@ mod tests {
     }
 
     #[test]
-    fn reads_a_problem_and_rejects_negative_init() {
+    fn reads_a_problem_with_false_facts_and_rejects_other_init_forms() {
         let p = Problem::parse(
             "(define (problem p) (:domain d) (:objects a - item b - box)
-             (:init (held a)) (:goal (in a b)))",
+             (:init (held a) (not (in a b))) (:goal (in a b)))",
         )
         .unwrap();
         assert_eq!(p.objects[1].ty, "box");
         assert_eq!(p.init[0].atom.pred, "held");
-        let e = Problem::parse("(define (problem p) (:init (not (held a))))").unwrap_err();
-        assert!(e.to_string().contains("positive ground atoms"), "{e}");
+        assert_eq!(p.false_init[0].atom.args, ["a", "b"]);
+        let e = Problem::parse("(define (problem p) (:init (or (held a))))").unwrap_err();
+        assert!(e.to_string().contains("ground atoms and negated"), "{e}");
         assert!(e.to_string().starts_with("1:28"), "{e}");
     }
 

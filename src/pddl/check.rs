@@ -23,6 +23,10 @@ pub struct Diagnostic {
     pub file: File,
     pub pos: Pos,
     pub message: String,
+    /// Only an argument of the wrong type: Fast Downward's translator does not
+    /// check these (an atom is its name and its objects).
+    #[serde(skip)]
+    pub argument_type: bool,
 }
 
 impl std::fmt::Display for Diagnostic {
@@ -70,6 +74,7 @@ impl<'a> Checker<'a> {
             file: self.file,
             pos,
             message,
+            argument_type: false,
         });
     }
 
@@ -190,6 +195,9 @@ impl<'a> Checker<'a> {
                             "`{form}`: `{arg}` has type `{ty}`, but this argument needs `{want}`"
                         ),
                     );
+                    if let Some(d) = self.out.last_mut() {
+                        d.argument_type = true;
+                    }
                 }
             }
         }
@@ -262,8 +270,16 @@ pub fn check_problem(d: &Domain, p: &Problem) -> Vec<Diagnostic> {
     );
     let mut scope = constants(d);
     scope.extend(p.objects.iter().map(|o| (o.name.clone(), o.ty.clone())));
-    for f in &p.init {
+    for f in p.init.iter().chain(&p.false_init) {
         c.formula(&Expr::Atom(f.atom.clone(), f.pos), &scope);
+    }
+    for f in &p.false_init {
+        if p.init.iter().any(|t| t.atom == f.atom) {
+            c.say(
+                f.pos,
+                format!("`{}` is both true and false in `:init`", f.atom),
+            );
+        }
     }
     c.formula(&p.goal, &scope);
     c.out

@@ -16,6 +16,7 @@
 //! ([`Search`]), with every exit code mapped to a typed [`FdError`].
 
 use super::install::{FALLBACK, InstallError, PRIMARY, RELEASES, Release};
+use super::shortcut;
 use sha2::{Digest, Sha256};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -126,6 +127,17 @@ pub struct FastDownward {
     fallback: Option<PathBuf>,
     python: PathBuf,
     cache: Option<PathBuf>,
+    /// Whether verdicts [`shortcut`] proves skip the planner.
+    shortcuts: bool,
+}
+
+/// One (domain, problem) to plan, with candidate plans the shortcut may
+/// validate instead of running the planner (the dataset's gold plan).
+#[derive(Debug, Clone, Default)]
+pub struct PlanJob {
+    pub domain: String,
+    pub problem: String,
+    pub candidates: Vec<Vec<String>>,
 }
 
 fn driver_at(p: &Path) -> Option<PathBuf> {
@@ -171,6 +183,16 @@ impl FastDownward {
             fallback,
             python,
             cache,
+            shortcuts: true,
+        }
+    }
+
+    /// The same planner with every verdict from Fast Downward itself, none
+    /// proved by [`shortcut`].
+    pub fn without_shortcuts(self) -> Self {
+        FastDownward {
+            shortcuts: false,
+            ..self
         }
     }
 
@@ -203,6 +225,21 @@ impl FastDownward {
 
     /// Plans one (domain, problem), from the cache when it was planned before.
     pub fn plan(&self, domain: &str, problem: &str, timeout: Duration) -> Verdict {
+        self.plan_job(
+            &PlanJob {
+                domain: domain.into(),
+                problem: problem.into(),
+                candidates: Vec::new(),
+            },
+            timeout,
+        )
+    }
+
+    /// Plans one job: from the cache when it was planned before, else from a
+    /// [`shortcut`] proof when one applies (not cached: it takes
+    /// milliseconds), else by running Fast Downward.
+    pub fn plan_job(&self, job: &PlanJob, timeout: Duration) -> Verdict {
+        let (domain, problem) = (job.domain.as_str(), job.problem.as_str());
         let key = self.key(domain, problem, timeout);
         let cached = self.cache.as_ref().map(|d| d.join(format!("{key}.json")));
         if let Some(v) = cached
@@ -212,20 +249,35 @@ impl FastDownward {
         {
             return v;
         }
-        let mut verdict = self.run(&self.driver, domain, problem, timeout);
+        if self.shortcuts {
+            let candidates: Vec<&[String]> = job.candidates.iter().map(Vec::as_slice).collect();
+            match shortcut::prove(domain, problem, &candidates) {
+                Some(shortcut::Proof::Plan(_)) => return Verdict::Solved,
+                Some(shortcut::Proof::NoPlan(why)) => {
+                    return Verdict::Failed(format!(
+                        "no plan exists (proved without the planner): {why}"
+                    ));
+                }
+                None => {}
+            }
+        }
+        let (mut verdict, mut ran) = self.run(&self.driver, domain, problem, timeout);
         if let (Verdict::Failed(out), Some(old)) = (&verdict, &self.fallback)
             && (out.contains("Undefined object") || out.contains("translate exit code: 31"))
         {
-            verdict = self.run(old, domain, problem, timeout);
+            (verdict, ran) = self.run(old, domain, problem, timeout);
         }
-        if let (Some(path), false) = (cached, matches!(verdict, Verdict::TimedOut)) {
+        // Only what the planner decided is kept: not a time-out, and not a
+        // failure to start it (a missing driver, a full disk), which would
+        // otherwise stay a failure after the cause is fixed.
+        if let (Some(path), true, false) = (cached, ran, matches!(verdict, Verdict::TimedOut)) {
             write_atomic(&path, &serde_json::to_string(&verdict).unwrap_or_default());
         }
         verdict
     }
 
     /// Plans many jobs, at most one per core at a time; results in job order.
-    pub fn plan_all(&self, jobs: &[(String, String)], timeout: Duration) -> Vec<Verdict> {
+    pub fn plan_all(&self, jobs: &[PlanJob], timeout: Duration) -> Vec<Verdict> {
         let workers = std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
@@ -237,8 +289,8 @@ impl FastDownward {
                 s.spawn(|| {
                     loop {
                         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some((d, p)) = jobs.get(i) else { break };
-                        let v = self.plan(d, p, timeout);
+                        let Some(job) = jobs.get(i) else { break };
+                        let v = self.plan_job(job, timeout);
                         results.lock().expect("planner results")[i] = Some(v);
                     }
                 });
@@ -252,18 +304,28 @@ impl FastDownward {
             .collect()
     }
 
-    fn run(&self, driver: &Path, domain: &str, problem: &str, timeout: Duration) -> Verdict {
+    /// One driver run: the verdict, and whether the planner itself decided it
+    /// (its driver reports each component's `exit code:`).
+    fn run(
+        &self,
+        driver: &Path,
+        domain: &str,
+        problem: &str,
+        timeout: Duration,
+    ) -> (Verdict, bool) {
         let args = ["--alias", "lama-first", "--sas-file", "output.sas"];
         let out = match self.exec(driver, &args, &[], domain, problem, timeout) {
             Ok(o) => o,
-            Err(e) => return Verdict::Failed(e),
+            Err(e) => return (Verdict::Failed(e), false),
         };
-        match out.code {
+        let ran = out.text.contains(" exit code: ");
+        let verdict = match out.code {
             None => Verdict::TimedOut,
             Some(_) if out.elapsed > timeout => Verdict::TimedOut,
             Some(_) if out.text.contains("Solution found!") => Verdict::Solved,
             Some(code) => Verdict::Failed(format!("exit {code:?}: {}", tail(&out.text, 6))),
-        }
+        };
+        (verdict, ran)
     }
 
     /// Runs the driver on (domain, problem) in a fresh directory; `code` is

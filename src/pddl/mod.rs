@@ -10,5 +10,8 @@ pub mod check;
 pub mod fast_downward;
 pub mod install;
 pub mod print;
+pub mod relaxed;
 pub mod sexp;
+pub mod shortcut;
 pub mod validate;
+pub mod world;

@@ -151,6 +151,9 @@ impl Display for Problem {
         for f in &self.init {
             write!(out, "\n    {}", f.atom)?;
         }
+        for f in &self.false_init {
+            write!(out, "\n    (not {})", f.atom)?;
+        }
         out.push_str(")\n");
         let mut goal = String::new();
         write_expr(&mut goal, &self.goal, 2)?;
@@ -178,7 +181,7 @@ mod tests {
         assert_eq!(again.predicates.len(), 2);
         assert_eq!(super::typed(&again.actions[0].params), "?x - box");
         let p = Problem::parse(
-            "(define (problem q) (:domain d) (:objects a b - box c) (:init (in a b)) (:goal (or (p) (in b a))))",
+            "(define (problem q) (:domain d) (:objects a b - box c) (:init (in a b) (not (in b a))) (:goal (or (p) (in b a))))",
         )
         .unwrap();
         let text = p.to_string();

@@ -4,9 +4,11 @@
 //! deletes before adds). The first inapplicable step is reported with the
 //! part of its precondition that is false; at the end, the unmet goal parts.
 
-use super::ast::{Atom, Domain, Expr, Problem, TypeTree, Typed};
+use super::ast::{Domain, Expr, Problem};
+use super::world::{Bind, Reading, State, World};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeSet, HashMap};
+
+const EXACT: Reading = Reading::Exact;
 
 /// One plan step as text: `(grab cup_1)` or `grab cup_1`.
 pub fn parse_step(text: &str) -> Option<(String, Vec<String>)> {
@@ -40,69 +42,7 @@ impl Validation {
     }
 }
 
-type State = BTreeSet<Atom>;
-type Bind = HashMap<String, String>;
-
-struct World<'a> {
-    d: &'a Domain,
-    /// Object → type, and type → objects of it or below it.
-    objects: Vec<(String, String)>,
-    types: TypeTree<'a>,
-}
-
-impl<'a> World<'a> {
-    fn of_type(&self, ty: &str) -> impl Iterator<Item = &str> {
-        self.objects
-            .iter()
-            .filter(move |(_, t)| self.types.is_a(t, ty))
-            .map(|(o, _)| o.as_str())
-    }
-
-    fn ground(a: &Atom, b: &Bind) -> Atom {
-        Atom {
-            pred: a.pred.clone(),
-            args: a
-                .args
-                .iter()
-                .map(|x| b.get(x).cloned().unwrap_or_else(|| x.clone()))
-                .collect(),
-        }
-    }
-
-    /// Every binding of `vars` to objects of their types, extending `b`.
-    fn bindings(&self, vars: &[Typed], b: &Bind) -> Vec<Bind> {
-        let mut out = vec![b.clone()];
-        for v in vars {
-            let objs: Vec<&str> = self.of_type(&v.ty).collect();
-            out = out
-                .into_iter()
-                .flat_map(|b| {
-                    objs.iter().map(move |o| {
-                        let mut n = b.clone();
-                        n.insert(v.name.clone(), o.to_string());
-                        n
-                    })
-                })
-                .collect();
-        }
-        out
-    }
-
-    fn holds(&self, e: &Expr, b: &Bind, s: &State) -> bool {
-        match e {
-            Expr::Empty => true,
-            Expr::Atom(a, _) => s.contains(&Self::ground(a, b)),
-            Expr::Eq(x, y, _) => b.get(x).unwrap_or(x) == b.get(y).unwrap_or(y),
-            Expr::And(v) => v.iter().all(|x| self.holds(x, b, s)),
-            Expr::Or(v) => v.iter().any(|x| self.holds(x, b, s)),
-            Expr::Not(x) => !self.holds(x, b, s),
-            Expr::Imply(x, y) => !self.holds(x, b, s) || self.holds(y, b, s),
-            Expr::Forall(v, x) => self.bindings(v, b).iter().all(|b| self.holds(x, b, s)),
-            Expr::Exists(v, x) => self.bindings(v, b).iter().any(|b| self.holds(x, b, s)),
-            Expr::When(..) => false,
-        }
-    }
-
+impl World<'_> {
     /// A short account of why `e` is false under `b` in `s`.
     fn why(&self, e: &Expr, b: &Bind, s: &State) -> String {
         match e {
@@ -113,7 +53,7 @@ impl<'a> World<'a> {
             },
             Expr::And(v) => v
                 .iter()
-                .find(|x| !self.holds(x, b, s))
+                .find(|x| !self.holds(x, b, s, EXACT))
                 .map(|x| self.why(x, b, s))
                 .unwrap_or_default(),
             Expr::Or(v) => format!(
@@ -126,7 +66,7 @@ impl<'a> World<'a> {
             Expr::Forall(v, x) => self
                 .bindings(v, b)
                 .into_iter()
-                .find(|nb| !self.holds(x, nb, s))
+                .find(|nb| !self.holds(x, nb, s, EXACT))
                 .map(|nb| {
                     let at: Vec<String> = v
                         .iter()
@@ -143,27 +83,6 @@ impl<'a> World<'a> {
                     .join(", ")
             ),
             other => format!("{other} is false"),
-        }
-    }
-
-    fn effects(&self, e: &Expr, b: &Bind, s: &State, add: &mut State, del: &mut State) {
-        match e {
-            Expr::Atom(a, _) => {
-                add.insert(Self::ground(a, b));
-            }
-            Expr::Not(x) => {
-                if let Expr::Atom(a, _) = &**x {
-                    del.insert(Self::ground(a, b));
-                }
-            }
-            Expr::And(v) => v.iter().for_each(|x| self.effects(x, b, s, add, del)),
-            Expr::Forall(v, x) => {
-                for nb in self.bindings(v, b) {
-                    self.effects(x, &nb, s, add, del);
-                }
-            }
-            Expr::When(c, x) if self.holds(c, b, s) => self.effects(x, b, s, add, del),
-            _ => {}
         }
     }
 
@@ -201,14 +120,14 @@ impl<'a> World<'a> {
             }
             b.insert(p.name.clone(), arg.clone());
         }
-        if !self.holds(&a.precondition, &b, s) {
+        if !self.holds(&a.precondition, &b, s, EXACT) {
             return Err(format!(
                 "precondition not met: {}",
                 self.why(&a.precondition, &b, s)
             ));
         }
         let (mut add, mut del) = (State::new(), State::new());
-        self.effects(&a.effect, &b, s, &mut add, &mut del);
+        self.effects(&a.effect, &b, s, EXACT, &mut add, &mut del);
         for x in &del {
             s.remove(x);
         }
@@ -219,16 +138,7 @@ impl<'a> World<'a> {
 
 /// Simulates `plan` (one step per entry) from the problem's initial state.
 pub fn validate(d: &Domain, p: &Problem, plan: &[String]) -> Validation {
-    let w = World {
-        d,
-        objects: p
-            .objects
-            .iter()
-            .chain(&d.constants)
-            .map(|o| (o.name.clone(), o.ty.clone()))
-            .collect(),
-        types: TypeTree::new(d),
-    };
+    let w = World::new(d, p);
     let mut s: State = p.init.iter().map(|f| f.atom.clone()).collect();
     let mut steps = Vec::new();
     let mut failed_at = None;
@@ -250,7 +160,7 @@ pub fn validate(d: &Domain, p: &Problem, plan: &[String]) -> Validation {
             }
         }
     }
-    let goal_reached = w.holds(&p.goal, &Bind::new(), &s);
+    let goal_reached = w.holds(&p.goal, &Bind::new(), &s, EXACT);
     Validation {
         steps,
         failed_at,

@@ -276,6 +276,7 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         domain: domain.name.clone(),
         objects,
         init,
+        false_init: Vec::new(),
         goal,
     };
     let mut notes = g.notes;

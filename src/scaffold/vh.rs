@@ -222,6 +222,7 @@ pub(super) fn draft(inst: &Instance, scene: &VhScene) -> Result<Draft, ScaffoldE
                 pos: Pos::default(),
             })
             .collect(),
+        false_init: Vec::new(),
         goal: match goal.len() {
             0 => Expr::Empty,
             _ => Expr::And(goal),

@@ -12,7 +12,7 @@ use super::outputs::OutputEntry;
 use super::record::{InstanceRecord, Report, Verdict};
 use super::{bh_goal, lenient, transition, vh_goal};
 use crate::data::{EaiData, Env, InstanceData, Pair, Task};
-use crate::pddl::fast_downward::FastDownward;
+use crate::pddl::fast_downward::{FastDownward, PlanJob};
 use crate::sim::behavior::InitRules;
 use serde_json::{Value, json};
 use std::collections::HashMap;
@@ -344,13 +344,19 @@ impl<'a> Scorer<'a> {
                 skipped.push(e.identifier.clone());
                 continue;
             };
-            let (gold_names, categories, problem) = match &inst.data {
-                InstanceData::VirtualhomeTransitionModeling { transition: t, .. } => {
-                    (&t.gold_actions, &t.categories, &t.problem_pddl)
-                }
-                InstanceData::BehaviorTransitionModeling(t) => {
-                    (&t.gold_actions, &t.categories, &t.planner_problem)
-                }
+            let (gold_names, categories, problem, plan) = match &inst.data {
+                InstanceData::VirtualhomeTransitionModeling { transition: t, .. } => (
+                    &t.gold_actions,
+                    &t.categories,
+                    &t.problem_pddl,
+                    &t.planner_plan,
+                ),
+                InstanceData::BehaviorTransitionModeling(t) => (
+                    &t.gold_actions,
+                    &t.categories,
+                    &t.planner_problem,
+                    &t.planner_plan,
+                ),
                 _ => continue,
             };
             let Some(reply) = e.llm_output.as_deref() else {
@@ -367,12 +373,14 @@ impl<'a> Scorer<'a> {
                     s.record.detail.clone().unwrap_or_default()
                 ));
             }
-            scored.push((s, categories.clone(), problem.clone()));
+            let job = s.domain.clone().map(|domain| PlanJob {
+                domain,
+                problem: problem.clone(),
+                candidates: vec![plan.clone()],
+            });
+            scored.push((s, categories.clone(), job));
         }
-        let jobs: Vec<(String, String)> = scored
-            .iter()
-            .filter_map(|(s, _, p)| s.domain.clone().map(|d| (d, p.clone())))
-            .collect();
+        let jobs: Vec<PlanJob> = scored.iter().filter_map(|(_, _, j)| j.clone()).collect();
         let verdicts = match (&self.planner, jobs.is_empty()) {
             (_, true) => Vec::new(),
             (Some(fd), false) => fd.plan_all(&jobs, planner_timeout(pair.env)),

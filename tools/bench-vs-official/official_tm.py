@@ -1,0 +1,76 @@
+"""The official transition-modeling `evaluate_results` (eai-eval 1.0.5,
+unchanged) for the benchmark, with the harness-only changes any offline run
+needs: Fast Downward is the PyPI build eaiw also runs (FD 24.06, and FD 23.06
+when the newer translator refuses an undefined object), placed where the
+official wrapper would otherwise clone and build it, and the worker pool is
+capped at this machine's core count (the official code asks for 32 processes;
+eaiw runs one planner per core).
+
+usage: python official_tm.py ENV LLM_RESPONSE_ROOT OUTPUT_DIR
+  LLM_RESPONSE_ROOT holds ENV/transition_modeling/<model>_outputs.json
+"""
+import multiprocessing.pool
+import os
+import sys
+from types import SimpleNamespace
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "../.."))
+FD_NEW = os.path.join(ROOT, "target/fd/0.5.2/up_fast_downward/downward/fast-downward.py")
+FD_OLD = os.path.join(ROOT, "target/fd/0.4.2/up_fast_downward/downward/fast-downward.py")
+
+DRIVER = f"""#!{sys.executable}
+import subprocess, sys
+args = sys.argv[1:]
+r = subprocess.run([sys.executable, {FD_NEW!r}] + args, capture_output=True, text=True)
+out = r.stdout + r.stderr
+if "--cleanup" not in args and ("Undefined object" in out or "translate exit code: 31" in out):
+    r = subprocess.run([sys.executable, {FD_OLD!r}] + args, capture_output=True, text=True)
+    out = r.stdout + r.stderr
+sys.stdout.write(out)
+sys.exit(r.returncode)
+"""
+
+
+def main():
+    env, responses, out = sys.argv[1], os.path.abspath(sys.argv[2]), os.path.abspath(sys.argv[3])
+    for p in (FD_NEW, FD_OLD):
+        if not os.path.exists(p):
+            sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
+    work = os.path.join(out, "cwd")
+    os.makedirs(work, exist_ok=True)
+    os.chdir(work)  # Fast Downward writes its files into the working directory
+    driver = os.path.join(work, "fast-downward.py")
+    with open(driver, "w") as f:
+        f.write(DRIVER)
+    os.chmod(driver, 0o755)
+
+    import virtualhome_eval
+    from virtualhome_eval.evaluation.transition_modeling.scripts import evaluate_results as er
+    from virtualhome_eval.simulation.evolving_graph.pddlgym_planners.fd import FD
+
+    class LocalFD(FD):
+        def __init__(self, *args, **kw):
+            super(FD, self).__init__()  # FD's own __init__ would clone FD from GitHub
+            self._exec = driver
+            self._alias_flag = "--alias lama-first"
+            self._final_flags = ""
+
+    cores = os.cpu_count() or 1
+
+    class CappedPool(multiprocessing.pool.Pool):
+        def __init__(self, processes=None, *a, **k):
+            super().__init__(min(processes or cores, cores), *a, **k)
+
+    er.FD = LocalFD
+    er.Pool = CappedPool
+    args = SimpleNamespace(
+        dataset=env,
+        output_dir=out,
+        llm_response_path=responses,
+        resource_dir=os.path.join(os.path.dirname(virtualhome_eval.__file__), "resources"),
+    )
+    er.evaluate_results(args)
+
+
+if __name__ == "__main__":
+    main()
