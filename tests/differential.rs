@@ -701,8 +701,8 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
 fn planner_shortcut_proofs_agree_with_the_official_verdicts() {
     let data = EaiData::fetch_and_open().expect("data");
     for (env, name, min_proved) in [
-        (Env::VirtualHome, "virtualhome_transition_modeling", 580),
-        (Env::Behavior, "behavior_transition_modeling", 270),
+        (Env::VirtualHome, "virtualhome_transition_modeling", 585),
+        (Env::Behavior, "behavior_transition_modeling", 380),
     ] {
         let pair = Pair::new(env, Task::TransitionModeling);
         let tables = transition::tables(&data, env).expect("tables");

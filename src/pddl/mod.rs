@@ -1,6 +1,8 @@
 //! PDDL: the action-block extractor the official transition-modeling scorer
 //! uses and domain completion; a tolerant reader (`sexp`, `ast`), a printer,
-//! checks of a problem against its domain, plan validation by simulation, and
+//! checks of a problem against its domain, one evaluator of formulas in a
+//! state (`world`) read by plan validation by simulation and by the delete
+//! relaxation, planner verdicts proved without the planner (`shortcut`), and
 //! the Fast Downward adapter and its provisioning (pinned releases installed
 //! into the eaiw cache).
 
@@ -11,6 +13,8 @@ pub mod fast_downward;
 pub mod install;
 pub mod print;
 pub mod relaxed;
+pub mod repair;
+pub mod search;
 pub mod sexp;
 pub mod shortcut;
 pub mod validate;

@@ -4,8 +4,8 @@
 //! superset of the atoms of every state any plan can reach, so a goal that
 //! does not hold over them proves the problem has no plan at all.
 
-use super::ast::{Action, Atom, Domain, Expr, Problem};
-use super::world::{Bind, Reading, State, World};
+use super::ast::{Atom, Domain, Expr, Problem};
+use super::world::{Bind, Grounding, Reading, State, World};
 use std::collections::HashSet;
 
 const RELAXED: Reading = Reading::Relaxed;
@@ -18,7 +18,7 @@ pub fn reachable(d: &Domain, p: &Problem) -> HashSet<Atom> {
     loop {
         let mut new = State::new();
         for g in &plans {
-            g.each_applicable(&w, &reach, &mut |b| {
+            g.each_applicable(&w, &reach, RELAXED, &mut |b| {
                 let (mut add, mut del) = (State::new(), State::new());
                 w.effects(&g.action.effect, b, &reach, RELAXED, &mut add, &mut del);
                 new.extend(add.into_iter().filter(|x| !reach.contains(x)));
@@ -51,88 +51,6 @@ pub fn unreachable_goal(d: &Domain, p: &Problem) -> Option<String> {
     Some(format!(
         "the goal part {part} cannot become true even with every delete effect and negative precondition ignored"
     ))
-}
-
-/// One action's parameters with the objects each may take, and the positive
-/// atoms of its precondition's top-level conjunction used to cut bindings
-/// early (each checked as soon as its last parameter is bound).
-struct Grounding<'a> {
-    action: &'a Action,
-    candidates: Vec<Vec<String>>,
-    /// For each parameter index, the atoms whose last parameter it is.
-    cuts: Vec<Vec<&'a Atom>>,
-}
-
-fn top_atoms<'a>(e: &'a Expr, out: &mut Vec<&'a Atom>) {
-    match e {
-        Expr::Atom(a, _) => out.push(a),
-        Expr::And(v) => v.iter().for_each(|x| top_atoms(x, out)),
-        _ => {}
-    }
-}
-
-impl<'a> Grounding<'a> {
-    fn new(w: &World, action: &'a Action) -> Self {
-        let index = |x: &str| action.params.iter().position(|p| p.name == x);
-        let mut atoms = Vec::new();
-        top_atoms(&action.precondition, &mut atoms);
-        let mut cuts = vec![Vec::new(); action.params.len()];
-        for a in atoms {
-            // An atom naming a variable that is not a parameter is left to
-            // the full check.
-            if a.args
-                .iter()
-                .any(|x| x.starts_with('?') && index(x).is_none())
-            {
-                continue;
-            }
-            if let Some(last) = a.args.iter().filter_map(|x| index(x)).max() {
-                cuts[last].push(a);
-            }
-        }
-        Grounding {
-            action,
-            candidates: action
-                .params
-                .iter()
-                .map(|p| w.of_type(&p.ty).map(str::to_string).collect())
-                .collect(),
-            cuts,
-        }
-    }
-
-    /// Calls `f` with every binding under which the precondition holds relaxed.
-    fn each_applicable(&self, w: &World, reach: &HashSet<Atom>, f: &mut impl FnMut(&Bind)) {
-        let mut b = Bind::new();
-        self.extend(0, w, reach, &mut b, f);
-    }
-
-    fn extend(
-        &self,
-        i: usize,
-        w: &World,
-        reach: &HashSet<Atom>,
-        b: &mut Bind,
-        f: &mut impl FnMut(&Bind),
-    ) {
-        if i == self.candidates.len() {
-            if w.holds(&self.action.precondition, b, reach, RELAXED) {
-                f(b);
-            }
-            return;
-        }
-        let name = &self.action.params[i].name;
-        for o in &self.candidates[i] {
-            b.insert(name.clone(), o.clone());
-            if self.cuts[i]
-                .iter()
-                .all(|a| reach.contains(&World::ground(a, b)))
-            {
-                self.extend(i + 1, w, reach, b, f);
-            }
-        }
-        b.remove(name);
-    }
 }
 
 #[cfg(test)]

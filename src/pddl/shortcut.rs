@@ -5,8 +5,10 @@
 //! - **no plan**: the goal does not hold even in the delete relaxation
 //!   ([`relaxed`](super::relaxed)); no plan exists, so Fast Downward finds
 //!   none either, whatever its time limit;
-//! - **a plan**: a candidate plan (the dataset's gold plan) passes
-//!   [`validate`](super::validate) under this domain; a plan exists, and
+//! - **a plan**: a candidate plan (the dataset's gold plan) as it is, or
+//!   mended by [`repair`](super::repair) and completed by a bounded
+//!   [`search`](super::search), or a plan that search finds on its own,
+//!   passes [`validate`](super::validate) under this domain; a plan exists, and
 //!   Fast Downward's `lama-first` (complete) finds one given time. Only a
 //!   planner that runs out of its time limit could still say no.
 //!
@@ -22,7 +24,8 @@
 //! Downward.
 
 use super::ast::{Domain, Expr, Problem, Typed};
-use super::{check, relaxed, validate};
+use super::world::{Grounding, State, World};
+use super::{check, relaxed, repair, search, validate};
 
 /// What was proved.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -93,16 +96,45 @@ fn effect(e: &Expr, in_when: bool) -> Result<(), String> {
     }
 }
 
-/// Proves the verdict for (domain, problem) from the relaxation or one of
-/// `candidates`, when either proof applies; `None` leaves it to Fast Downward.
+/// How many states the bounded search may expand per start.
+const SEARCH_BUDGET: usize = 800;
+
+/// Proves the verdict for (domain, problem) when one of the proofs applies:
+/// a candidate valid as it is; no plan by the relaxation; a candidate
+/// mended; a bounded search from where the mended candidate ends, then from
+/// the initial state. `None` leaves it to Fast Downward.
 pub fn prove(domain: &str, problem: &str, candidates: &[&[String]]) -> Option<Proof> {
     let (d, p) = outside_fragment(domain, problem).ok()?;
+    let valid = |plan: &[String]| validate::validate(&d, &p, plan).valid();
+    if let Some(plan) = candidates.iter().find(|c| valid(c)) {
+        return Some(Proof::Plan(plan.to_vec()));
+    }
+    if let Some(why) = relaxed::unreachable_goal(&d, &p) {
+        return Some(Proof::NoPlan(why));
+    }
+    let w = World::new(&d, &p);
+    let groundings: Vec<Grounding> = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
+    let init: State = p.init.iter().map(|f| f.atom.clone()).collect();
     for plan in candidates {
-        if validate::validate(&d, &p, plan).valid() {
-            return Some(Proof::Plan(plan.to_vec()));
+        let mut mended = repair::repair(&d, &p, plan);
+        if valid(&mended) {
+            return Some(Proof::Plan(mended));
+        }
+        let end = mended
+            .iter()
+            .try_fold(init.clone(), |s, step| search::applied(&w, &s, step));
+        if let Some(rest) =
+            end.and_then(|end| search::search(&w, &groundings, &end, &p.goal, SEARCH_BUDGET))
+        {
+            mended.extend(rest);
+            if valid(&mended) {
+                return Some(Proof::Plan(mended));
+            }
         }
     }
-    relaxed::unreachable_goal(&d, &p).map(Proof::NoPlan)
+    search::search(&w, &groundings, &init, &p.goal, SEARCH_BUDGET)
+        .filter(|plan| valid(plan))
+        .map(Proof::Plan)
 }
 
 #[cfg(test)]
@@ -137,11 +169,22 @@ mod tests {
             prove(&domain(&[OPEN, &no_held]), P, &[&plan]),
             Some(Proof::NoPlan(_))
         ));
-        // The candidate fails (open needs its box closed, which no state
-        // has), but the relaxation cannot tell: Fast Downward decides.
-        let strict_open = OPEN.replace("()", "(not (open ?b))");
-        let wrong = vec!["grab cup fridge".to_string()];
-        assert_eq!(prove(&domain(&[&strict_open, GRAB]), P, &[&wrong]), None);
+        // One missing step is mended; two missing, the search finds them.
+        let one_short = vec!["grab cup fridge".to_string()];
+        assert_eq!(
+            prove(&domain(&[OPEN, GRAB]), P, &[&one_short]),
+            Some(Proof::Plan(plan.clone()))
+        );
+        let none: &[String] = &[];
+        assert_eq!(
+            prove(&domain(&[OPEN, GRAB]), P, &[none]),
+            Some(Proof::Plan(plan.clone())),
+            "the search finds it"
+        );
+        // Unsolvable, but not in the relaxation: the search runs out of
+        // states and Fast Downward decides.
+        let never = GRAB.replace("(open ?b))", "(open ?b) (not (open ?b)))");
+        assert_eq!(prove(&domain(&[OPEN, &never]), P, &[&plan]), None);
     }
 
     #[test]

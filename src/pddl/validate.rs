@@ -4,7 +4,7 @@
 //! deletes before adds). The first inapplicable step is reported with the
 //! part of its precondition that is false; at the end, the unmet goal parts.
 
-use super::ast::{Domain, Expr, Problem};
+use super::ast::{Action, Domain, Expr, Problem};
 use super::world::{Bind, Reading, State, World};
 use serde::{Deserialize, Serialize};
 
@@ -86,7 +86,8 @@ impl World<'_> {
         }
     }
 
-    fn apply(&self, s: &mut State, step: &str) -> Result<(), String> {
+    /// The action a step names and its parameters bound to the step's objects.
+    fn bind(&self, step: &str) -> Result<(&Action, Bind), String> {
         let (name, args) = parse_step(step).ok_or("an empty step")?;
         let a = self.d.action(&name).ok_or_else(|| {
             format!(
@@ -120,6 +121,19 @@ impl World<'_> {
             }
             b.insert(p.name.clone(), arg.clone());
         }
+        Ok((a, b))
+    }
+
+    /// What a step would add and delete in `s`, its precondition aside.
+    pub(super) fn changes(&self, s: &State, step: &str) -> Result<(State, State), String> {
+        let (a, b) = self.bind(step)?;
+        let (mut add, mut del) = (State::new(), State::new());
+        self.effects(&a.effect, &b, s, EXACT, &mut add, &mut del);
+        Ok((add, del))
+    }
+
+    pub(super) fn apply(&self, s: &mut State, step: &str) -> Result<(), String> {
+        let (a, b) = self.bind(step)?;
         if !self.holds(&a.precondition, &b, s, EXACT) {
             return Err(format!(
                 "precondition not met: {}",

@@ -1,11 +1,12 @@
 //! A domain and a problem as a world to evaluate in: the objects with their
 //! types, bindings of typed variables, formulas evaluated in a state
 //! (exactly, or relaxed: every negative part taken as true) and effects
-//! collected into add and delete sets. Plan validation and the relaxed
+//! collected into add and delete sets, and the applicable bindings of an
+//! action enumerated. Plan validation, plan repair and the relaxed
 //! reachability analysis read formulas through this one evaluator, so they
 //! cannot disagree on what a formula means.
 
-use super::ast::{Atom, Domain, Expr, Problem, TypeTree, Typed};
+use super::ast::{Action, Atom, Domain, Expr, Problem, TypeTree, Typed};
 use std::collections::{BTreeSet, HashMap, HashSet};
 
 /// A state: the ground atoms that hold (closed world).
@@ -144,5 +145,93 @@ impl<'a> World<'a> {
             Expr::When(c, x) if self.holds(c, b, s, how) => self.effects(x, b, s, how, add, del),
             _ => {}
         }
+    }
+}
+
+/// One action's parameters with the objects each may take, and the positive
+/// atoms of its precondition's top-level conjunction used to cut bindings
+/// early (each checked as soon as its last parameter is bound: an atom that
+/// must hold and does not ends the branch, in either reading).
+pub struct Grounding<'a> {
+    pub action: &'a Action,
+    candidates: Vec<Vec<String>>,
+    /// For each parameter index, the atoms whose last parameter it is.
+    cuts: Vec<Vec<&'a Atom>>,
+}
+
+fn top_atoms<'a>(e: &'a Expr, out: &mut Vec<&'a Atom>) {
+    match e {
+        Expr::Atom(a, _) => out.push(a),
+        Expr::And(v) => v.iter().for_each(|x| top_atoms(x, out)),
+        _ => {}
+    }
+}
+
+impl<'a> Grounding<'a> {
+    pub fn new(w: &World, action: &'a Action) -> Self {
+        let index = |x: &str| action.params.iter().position(|p| p.name == x);
+        let mut atoms = Vec::new();
+        top_atoms(&action.precondition, &mut atoms);
+        let mut cuts = vec![Vec::new(); action.params.len()];
+        for a in atoms {
+            // An atom naming a variable that is not a parameter is left to
+            // the full check.
+            if a.args
+                .iter()
+                .any(|x| x.starts_with('?') && index(x).is_none())
+            {
+                continue;
+            }
+            if let Some(last) = a.args.iter().filter_map(|x| index(x)).max() {
+                cuts[last].push(a);
+            }
+        }
+        Grounding {
+            action,
+            candidates: action
+                .params
+                .iter()
+                .map(|p| w.of_type(&p.ty).map(str::to_string).collect())
+                .collect(),
+            cuts,
+        }
+    }
+
+    /// Calls `f` with every binding under which the precondition holds in
+    /// `facts`, read as `how` says.
+    pub fn each_applicable(
+        &self,
+        w: &World,
+        facts: &impl Facts,
+        how: Reading,
+        f: &mut impl FnMut(&Bind),
+    ) {
+        let mut b = Bind::new();
+        self.extend(0, w, facts, how, &mut b, f);
+    }
+
+    fn extend(
+        &self,
+        i: usize,
+        w: &World,
+        facts: &impl Facts,
+        how: Reading,
+        b: &mut Bind,
+        f: &mut impl FnMut(&Bind),
+    ) {
+        if i == self.candidates.len() {
+            if w.holds(&self.action.precondition, b, facts, how) {
+                f(b);
+            }
+            return;
+        }
+        let name = &self.action.params[i].name;
+        for o in &self.candidates[i] {
+            b.insert(name.clone(), o.clone());
+            if self.cuts[i].iter().all(|a| facts.has(&World::ground(a, b))) {
+                self.extend(i + 1, w, facts, how, b, f);
+            }
+        }
+        b.remove(name);
     }
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Times `eaiw eval` and the official evaluator (eai-eval 1.0.5) on the same
 outputs file for each of the 8 pairs, on this machine, in one run, and prints
-one table: pair, replies, official s, eaiw cold s, eaiw warm s, ratios.
+one table: pair, replies, official s, eaiw cold s, eaiw warm s, ratios, and
+whether every number of the official summary equals eaiw's.
 
 - eaiw: the release binary (`cargo build --release` first). Cold: a fresh
   eaiw cache holding only the verified wheel and Fast Downward (no derived
@@ -79,6 +80,36 @@ def timed(cmd, env=None, cwd=None, log=None):
     return took
 
 
+def leaves(v, path=()):
+    if isinstance(v, dict):
+        for k, x in v.items():
+            yield from leaves(x, path + (k,))
+    elif isinstance(v, (int, float)) and not isinstance(v, bool):
+        yield path, v
+
+
+def same_numbers(official_dir, eaiw_json):
+    """Compares every number of the official summary.json with eaiw's metric
+    at the same key path: "yes", "no: KEY official X eaiw Y", or "–" when
+    the official run wrote no summary."""
+    found = [os.path.join(d, "summary.json") for d, _, files in os.walk(official_dir) if "summary.json" in files]
+    if not found:
+        return "–"
+    official = json.load(open(found[0]))
+    mine = json.load(open(eaiw_json))["metrics"]
+    compared = 0
+    for path, x in leaves(official):
+        y = mine
+        for k in path:
+            y = y.get(k) if isinstance(y, dict) else None
+        if y is None:
+            continue
+        compared += 1
+        if abs(float(x) - float(y)) > 1e-6:
+            return f"no: {'.'.join(path)} official {x} eaiw {y}"
+    return f"yes ({compared} numbers)" if compared else "–"
+
+
 def official_cmd(pair, venv, work):
     env, task = pair.split("_", 1)
     py = os.path.join(venv, "bin", "python")
@@ -135,20 +166,24 @@ def main():
         log = os.path.join(a.work, "logs", f"{pair}.eaiw")
         t_cold = timed(cmd, env=e, log=log + ".cold")
         t_warm = min(timed(cmd, env=e, log=log + ".warm") for _ in range(max(a.runs, 1)))
-        t_off = None
+        report = log + ".json"
+        with open(report, "w") as f:
+            subprocess.run(cmd + ["--json"], env=e, stdout=f, stderr=subprocess.DEVNULL, check=True)
+        t_off, same = None, "–"
         if not a.skip_official:
             ocmd, out = official_cmd(pair, a.venv, a.work)
             oenv = dict(os.environ, PYTHONHASHSEED="0")
             t_off = timed(ocmd, env=oenv, cwd=out, log=os.path.join(a.work, "logs", f"{pair}.official"))
-        rows.append((pair, n, t_off, t_cold, t_warm))
+            same = same_numbers(out, report)
+        rows.append((pair, n, t_off, t_cold, t_warm, same))
         print(f"{pair}: {n} replies, official {t_off}, eaiw cold {t_cold:.2f}, warm {t_warm:.2f}", file=sys.stderr, flush=True)
-    print("| pair | replies | official s | eaiw cold s | eaiw warm s | official / cold | official / warm |")
-    print("|---|---|---|---|---|---|---|")
-    for pair, n, off, cold, warm in rows:
+    print("| pair | replies | official s | eaiw cold s | eaiw warm s | official / cold | official / warm | same numbers |")
+    print("|---|---|---|---|---|---|---|---|")
+    for pair, n, off, cold, warm, same in rows:
         o = f"{off:.2f}" if off is not None else "–"
         rc = f"{off / cold:.1f}×" if off is not None else "–"
         rw = f"{off / warm:.1f}×" if off is not None else "–"
-        print(f"| {pair} | {n} | {o} | {cold:.2f} | {warm:.2f} | {rc} | {rw} |")
+        print(f"| {pair} | {n} | {o} | {cold:.2f} | {warm:.2f} | {rc} | {rw} | {same} |")
     total = sum(r[4] for r in rows)
     print(f"\nall pairs, eaiw warm: {total:.2f} s; machine: {os.cpu_count()} cores; {time.strftime('%Y-%m-%d')}")
 
