@@ -8,6 +8,7 @@ pub mod clock;
 pub mod data;
 pub mod digest;
 pub mod llm;
+pub mod par;
 pub mod pddl;
 pub mod postprocess;
 pub mod py;

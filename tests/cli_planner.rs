@@ -43,8 +43,7 @@ fn shortcut_verdicts_equal_fast_downward_verdicts_from_a_relative_cache() {
     let work = tempfile::tempdir().unwrap();
     let outputs = work.path().join("outputs.json");
     std::fs::write(&outputs, Value::from(all[..12].to_vec()).to_string()).unwrap();
-    let run = |cache: &str, extra: &[&str]| -> Value {
-        fresh_cache(&work.path().join(cache), &fd);
+    let eval = |cache: &str, extra: &[&str]| -> Value {
         let o = Command::new(env!("CARGO_BIN_EXE_eaiw"))
             .current_dir(work.path())
             .env("EAIW_DATA", cache)
@@ -64,6 +63,11 @@ fn shortcut_verdicts_equal_fast_downward_verdicts_from_a_relative_cache() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice(&o.stdout).unwrap()
     };
+    let run = |cache: &str, extra: &[&str]| -> Value {
+        fresh_cache(&work.path().join(cache), &fd);
+        eval(cache, extra)
+    };
+    let run_again = |cache: &str| eval(cache, &[]);
     let proved = run("with-shortcuts", &[]);
     let planned = run("planner-only", &["--no-shortcuts"]);
     assert_eq!(proved["scored"], 12);
@@ -81,11 +85,22 @@ fn shortcut_verdicts_equal_fast_downward_verdicts_from_a_relative_cache() {
         verdicts(&planned).iter().any(|(_, s)| s == true),
         "Fast Downward solved some: it ran from the relative cache"
     );
-    // Only the planner's runs leave verdicts in the cache.
-    let kept = |cache: &str| {
+    // The planner's verdicts and the proofs are kept apart in the cache.
+    let kept = |cache: &str, proofs: bool| {
         std::fs::read_dir(work.path().join(cache).join("planner"))
-            .map(|d| d.count())
+            .map(|d| {
+                d.filter_map(Result::ok)
+                    .filter(|e| e.file_name().to_string_lossy().starts_with("proof-") == proofs)
+                    .count()
+            })
             .unwrap_or(0)
     };
-    assert!(kept("planner-only") > kept("with-shortcuts"));
+    assert!(kept("planner-only", false) > kept("with-shortcuts", false));
+    assert_eq!(kept("planner-only", true), 0);
+    assert!(kept("with-shortcuts", true) > 0);
+    // A second run answers from the cache: the same report.
+    assert_eq!(
+        run_again("with-shortcuts")["instances"],
+        proved["instances"]
+    );
 }

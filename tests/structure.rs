@@ -169,7 +169,7 @@ fn no_module_imports_a_module_that_imports_it_back() {
 /// top-level module and of the layers below, never of its own layer's other
 /// modules or of a layer above (docs/ARCHITECTURE.md).
 const LAYERS: &[&[&str]] = &[
-    &["atomic", "digest", "clock", "py"],
+    &["atomic", "digest", "clock", "par", "py"],
     &["data", "llm"],
     &["pddl", "postprocess"],
     &["sim"],

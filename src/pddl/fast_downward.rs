@@ -236,8 +236,8 @@ impl FastDownward {
     }
 
     /// Plans one job: from the cache when it was planned before, else from a
-    /// [`shortcut`] proof when one applies (not cached: it takes
-    /// milliseconds), else by running Fast Downward.
+    /// [`shortcut`] proof when one applies (cached apart), else by running
+    /// Fast Downward.
     pub fn plan_job(&self, job: &PlanJob, timeout: Duration) -> Verdict {
         let (domain, problem) = (job.domain.as_str(), job.problem.as_str());
         let key = self.key(domain, problem, timeout);
@@ -250,15 +250,32 @@ impl FastDownward {
             return v;
         }
         if self.shortcuts {
+            // Proofs are kept apart from the planner's verdicts, so that
+            // `without_shortcuts` never reads one.
+            let proved = self
+                .cache
+                .as_ref()
+                .map(|d| d.join(format!("proof-{key}.json")));
+            if let Some(v) = proved
+                .as_ref()
+                .and_then(|p| std::fs::read_to_string(p).ok())
+                .and_then(|t| serde_json::from_str(&t).ok())
+            {
+                return v;
+            }
             let candidates: Vec<&[String]> = job.candidates.iter().map(Vec::as_slice).collect();
-            match shortcut::prove(domain, problem, &candidates) {
-                Some(shortcut::Proof::Plan(_)) => return Verdict::Solved,
-                Some(shortcut::Proof::NoPlan(why)) => {
-                    return Verdict::Failed(format!(
-                        "no plan exists (proved without the planner): {why}"
-                    ));
+            let verdict = match shortcut::prove(domain, problem, &candidates) {
+                Some(shortcut::Proof::Plan(_)) => Some(Verdict::Solved),
+                Some(shortcut::Proof::NoPlan(why)) => Some(Verdict::Failed(format!(
+                    "no plan exists (proved without the planner): {why}"
+                ))),
+                None => None,
+            };
+            if let Some(v) = verdict {
+                if let Some(path) = proved {
+                    write_atomic(&path, &serde_json::to_string(&v).unwrap_or_default());
                 }
-                None => {}
+                return v;
             }
         }
         let (mut verdict, mut ran) = self.run(&self.driver, domain, problem, timeout);
@@ -278,30 +295,7 @@ impl FastDownward {
 
     /// Plans many jobs, at most one per core at a time; results in job order.
     pub fn plan_all(&self, jobs: &[PlanJob], timeout: Duration) -> Vec<Verdict> {
-        let workers = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-            .min(jobs.len().max(1));
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let results = std::sync::Mutex::new(vec![None; jobs.len()]);
-        std::thread::scope(|s| {
-            for _ in 0..workers {
-                s.spawn(|| {
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(job) = jobs.get(i) else { break };
-                        let v = self.plan_job(job, timeout);
-                        results.lock().expect("planner results")[i] = Some(v);
-                    }
-                });
-            }
-        });
-        results
-            .into_inner()
-            .expect("planner results")
-            .into_iter()
-            .map(|v| v.unwrap_or(Verdict::Failed("not run".into())))
-            .collect()
+        crate::par::map(jobs, |job| self.plan_job(job, timeout))
     }
 
     /// One driver run: the verdict, and whether the planner itself decided it

@@ -222,28 +222,10 @@ impl<'a> Scorer<'a> {
             let cache = self.names.lock().unwrap_or_else(PoisonError::into_inner);
             ids.iter().filter(|i| !cache.contains_key(*i)).collect()
         };
-        let workers = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let failure = Mutex::new(None);
-        std::thread::scope(|s| {
-            for _ in 0..workers {
-                s.spawn(|| {
-                    while let Some(id) =
-                        todo.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
-                    {
-                        if let Err(e) = self.name_map(id) {
-                            failure.lock().expect("failure").get_or_insert(e);
-                        }
-                    }
-                });
-            }
-        });
-        match failure.into_inner().expect("failure") {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+        crate::par::map(&todo, |id| self.name_map(id))
+            .into_iter()
+            .find_map(Result::err)
+            .map_or(Ok(()), Err)
     }
 
     fn bh_goal(&self, pair: Pair, entries: &[OutputEntry]) -> Result<Report, ScoreError> {

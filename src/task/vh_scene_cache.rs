@@ -122,20 +122,12 @@ pub fn prefetch(data: &EaiData, file_ids: &[&str], progress: impl Fn(usize, usiz
     if missing.is_empty() {
         return;
     }
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
     let done = std::sync::atomic::AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..workers.min(missing.len()) {
-            s.spawn(|| {
-                use std::sync::atomic::Ordering::Relaxed;
-                while let Some(id) = missing.get(next.fetch_add(1, Relaxed)) {
-                    let _ = load(data, id);
-                    progress(done.fetch_add(1, Relaxed) + 1, missing.len());
-                }
-            });
-        }
+    crate::par::map(&missing, |id| {
+        let _ = load(data, id);
+        progress(
+            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+            missing.len(),
+        );
     });
 }

@@ -55,40 +55,56 @@ pub fn action_sequencing(
 ) -> Result<Report, ScoreError> {
     debug_assert_eq!(pair.task, Task::ActionSequencing);
     let set = data.pair(pair)?;
-    let mut prepared = std::collections::HashMap::new();
-    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    let mut crash = None;
-    for e in entries {
-        let Some(inst) = set.get(&e.identifier) else {
-            if e.identifier.starts_with("scene_1_") || !e.identifier.starts_with("scene_") {
-                crash.get_or_insert(format!(
-                    "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
+    // Which entries are scored is decided in order; the scoring itself (a
+    // scene loaded and simulated per reply) runs on every core.
+    let work: Vec<Result<(&crate::data::Instance, &str), Option<String>>> = entries
+        .iter()
+        .map(
+            |e| match (set.get(&e.identifier), e.llm_output.as_deref()) {
+                (None, _) => Err((e.identifier.starts_with("scene_1_")
+                    || !e.identifier.starts_with("scene_"))
+                .then(|| {
+                    format!(
+                        "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
+                        e.identifier
+                    )
+                })),
+                (Some(_), None) => Err(Some(format!(
+                    "{}: llm_output is not a string",
                     e.identifier
-                ));
-            }
-            skipped.push(e.identifier.clone());
-            continue;
-        };
-        let Some(reply) = e.llm_output.as_deref() else {
-            crash.get_or_insert(format!("{}: llm_output is not a string", e.identifier));
-            skipped.push(e.identifier.clone());
-            continue;
-        };
-        let key = inst.id.to_string();
-        if !prepared.contains_key(&key) {
+                ))),
+                (Some(inst), Some(reply)) => Ok((inst, reply)),
+            },
+        )
+        .collect();
+    let scored = crate::par::map(&work, |w| match w {
+        Ok((inst, reply)) => {
             let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
             let scene = cached_scene(data, file_id)?;
-            prepared.insert(
-                key.clone(),
-                vas::AsInstance::from_scoring(inst, &scene).map_err(|err| scene_err(&key, err))?,
-            );
+            let prepared = vas::AsInstance::from_scoring(inst, &scene)
+                .map_err(|err| scene_err(&inst.id.to_string(), err))?;
+            Ok::<_, ScoreError>(Some(vas::score(&prepared, reply)))
         }
-        let r = vas::score(&prepared[&key], reply);
-        if let Some(c) = &r.official_crash {
-            crash.get_or_insert(format!("{}: {c}", e.identifier));
+        Err(_) => Ok(None),
+    });
+    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crash = None;
+    for ((e, w), r) in entries.iter().zip(&work).zip(scored) {
+        match r? {
+            None => {
+                if let Err(Some(why)) = w {
+                    crash.get_or_insert(why.clone());
+                }
+                skipped.push(e.identifier.clone());
+            }
+            Some(r) => {
+                if let Some(c) = &r.official_crash {
+                    crash.get_or_insert(format!("{}: {c}", e.identifier));
+                }
+                records.push(as_record(&e.identifier, &r));
+                results.push(r);
+            }
         }
-        records.push(as_record(&e.identifier, &r));
-        results.push(r);
     }
     let metrics = vas::summarize(&results);
     Ok(Report {
@@ -166,26 +182,29 @@ pub fn subgoal_decomposition(
                 .format_error(member, "not the vocabulary shape the scorer expects"),
         )
     })?;
-    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    let mut crash = None;
-    for e in entries {
-        let Some(inst) = set.get(&e.identifier) else {
-            skipped.push(e.identifier.clone());
-            continue;
-        };
-        let Some(reply) = e.llm_output.as_deref() else {
-            crash.get_or_insert(format!(
-                "{}: llm_output is not a string (the official code scores it NotParseable)",
-                e.identifier
-            ));
-            skipped.push(e.identifier.clone());
-            continue;
+    let scored = crate::par::map(entries, |e| {
+        let (Some(inst), Some(reply)) = (set.get(&e.identifier), e.llm_output.as_deref()) else {
+            return Ok(None);
         };
         let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
         let scene = cached_scene(data, file_id)?;
         let sg = vsg::SgInstance::from_scoring(inst, &scene)
             .map_err(|err| scene_err(&e.identifier, err))?;
-        let r = vsg::score(&sg, &vocab, reply);
+        Ok::<_, ScoreError>(Some(vsg::score(&sg, &vocab, reply)))
+    });
+    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crash = None;
+    for (e, r) in entries.iter().zip(scored) {
+        let Some(r) = r? else {
+            if set.get(&e.identifier).is_some() {
+                crash.get_or_insert(format!(
+                    "{}: llm_output is not a string (the official code scores it NotParseable)",
+                    e.identifier
+                ));
+            }
+            skipped.push(e.identifier.clone());
+            continue;
+        };
         records.push(sg_record(&e.identifier, &r));
         results.push(r);
     }

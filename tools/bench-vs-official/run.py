@@ -89,10 +89,12 @@ def leaves(v, path=()):
 
 
 def same_numbers(official_dir, eaiw_json):
-    """Compares every number of the official summary.json with eaiw's metric
+    """Compares every number of the official summary (summary.json, or
+    <model>_performance_scores.json for the BEHAVIOR runners) with eaiw's metric
     at the same key path: "yes", "no: KEY official X eaiw Y", or "–" when
     the official run wrote no summary."""
-    found = [os.path.join(d, "summary.json") for d, _, files in os.walk(official_dir) if "summary.json" in files]
+    found = [os.path.join(d, f) for d, _, files in os.walk(official_dir) for f in files
+             if f == "summary.json" or f.endswith("_performance_scores.json")]
     if not found:
         return "–"
     official = json.load(open(found[0]))
