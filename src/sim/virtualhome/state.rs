@@ -10,8 +10,9 @@
 use super::py_order::{BaseOrder, PyOrder};
 use super::types::{Prop, Rel, St};
 use crate::data::SceneGraph;
+use rustc_hash::FxHashMap as HashMap;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -55,12 +56,44 @@ pub struct Scene {
 #[derive(Debug, Clone)]
 pub struct VhState {
     states: Vec<u32>,
-    out: HashMap<(u32, Rel), BTreeSet<u32>>,
-    inc: HashMap<(u32, Rel), BTreeSet<u32>>,
+    out: HashMap<(u32, Rel), Ids>,
+    inc: HashMap<(u32, Rel), Ids>,
     /// `executor_data[(GRAB, id)]`: where a grabbed object came from.
     grabbed_from: BTreeMap<u32, (u32, Rel)>,
     log: Vec<Op>,
     order: PyOrder,
+}
+
+/// The targets (or sources) of one node and relation: ascending ids without
+/// repeats. A handful at most, so a sorted vector: states are cloned at
+/// every step of a search, and one allocation copies faster than a tree.
+#[derive(Debug, Clone, Default)]
+struct Ids(Vec<u32>);
+
+impl Ids {
+    fn insert(&mut self, id: u32) -> bool {
+        match self.0.binary_search(&id) {
+            Ok(_) => false,
+            Err(at) => {
+                self.0.insert(at, id);
+                true
+            }
+        }
+    }
+
+    fn remove(&mut self, id: u32) -> bool {
+        match self.0.binary_search(&id) {
+            Ok(at) => {
+                self.0.remove(at);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    fn contains(&self, id: u32) -> bool {
+        self.0.binary_search(&id).is_ok()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -125,7 +158,7 @@ impl CompactGraph {
     /// Reads a graph like `EnvironmentGraph(init_graph)`: the last node per id
     /// wins; unknown names and edges to no node are the loader's `KeyError`s.
     pub fn from_graph(graph: &SceneGraph) -> Result<CompactGraph, SceneError> {
-        let mut index = HashMap::new();
+        let mut index = HashMap::default();
         let mut slot: Vec<usize> = Vec::new();
         for (i, n) in graph.nodes.iter().enumerate() {
             match index.get(&n.id) {
@@ -195,7 +228,10 @@ impl Scene {
     /// Builds the scene from a graph [`CompactGraph::from_graph`] read.
     pub fn from_compact(graph: &CompactGraph) -> Result<Scene, SceneError> {
         let n = graph.nodes.len();
-        let (mut ids, mut index) = (Vec::with_capacity(n), HashMap::with_capacity(n));
+        let (mut ids, mut index) = (
+            Vec::with_capacity(n),
+            HashMap::with_capacity_and_hasher(n, Default::default()),
+        );
         let (mut class, mut rooms) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let (mut props, mut states) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for node in &graph.nodes {
@@ -208,8 +244,8 @@ impl Scene {
         }
         let mut initial = VhState {
             states,
-            out: HashMap::new(),
-            inc: HashMap::new(),
+            out: HashMap::default(),
+            inc: HashMap::default(),
             grabbed_from: BTreeMap::new(),
             log: Vec::new(),
             order: PyOrder::new(Arc::new(BaseOrder::default())),
@@ -299,39 +335,42 @@ impl VhState {
     }
 
     fn remove_raw(&mut self, from: u32, rel: Rel, to: u32) -> bool {
-        let removed = self
-            .out
-            .get_mut(&(from, rel))
-            .is_some_and(|s| s.remove(&to));
+        let removed = self.out.get_mut(&(from, rel)).is_some_and(|s| s.remove(to));
         if let Some(s) = self.inc.get_mut(&(to, rel)) {
-            s.remove(&from);
+            s.remove(from);
         }
         removed
     }
 
     pub fn has(&self, from: u32, rel: Rel, to: u32) -> bool {
-        self.out.get(&(from, rel)).is_some_and(|s| s.contains(&to))
+        self.out.get(&(from, rel)).is_some_and(|s| s.contains(to))
     }
 
     /// Targets of `from --rel-->`, ascending ids.
     pub fn targets(&self, from: u32, rel: Rel) -> impl Iterator<Item = u32> + '_ {
-        self.out.get(&(from, rel)).into_iter().flatten().copied()
+        self.out
+            .get(&(from, rel))
+            .into_iter()
+            .flat_map(|s| s.0.iter().copied())
     }
 
     /// Sources of `--rel--> to`, ascending ids.
     pub fn sources(&self, to: u32, rel: Rel) -> impl Iterator<Item = u32> + '_ {
-        self.inc.get(&(to, rel)).into_iter().flatten().copied()
+        self.inc
+            .get(&(to, rel))
+            .into_iter()
+            .flat_map(|s| s.0.iter().copied())
     }
 
     pub fn any_target(&self, from: u32, rel: Rel) -> bool {
-        self.out.get(&(from, rel)).is_some_and(|s| !s.is_empty())
+        self.out.get(&(from, rel)).is_some_and(|s| !s.0.is_empty())
     }
 
     /// All relations, for goal checks and displays.
     pub fn edges(&self) -> impl Iterator<Item = (u32, Rel, u32)> + '_ {
         self.out
             .iter()
-            .flat_map(|(&(f, r), tos)| tos.iter().map(move |&t| (f, r, t)))
+            .flat_map(|(&(f, r), tos)| tos.0.iter().map(move |&t| (f, r, t)))
     }
 
     pub fn states(&self, scene: &Scene, id: u32) -> Option<u32> {
