@@ -17,6 +17,7 @@ use eaiw::task::outputs::OutputEntry;
 use eaiw::task::record;
 use eaiw::task::scorer::Scorer;
 use eaiw::task::vh_action_sequencing::{AsInstance, InstanceResult, Verdict, score};
+use eaiw::task::vh_subgoal::{SgCategory, SgInstance, SgResult, SgVocab};
 use eaiw::task::{
     bh_action_sequencing as bas, bh_scene, bh_simulated, bh_subgoal as bsd, transition,
 };
@@ -515,6 +516,161 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
         "behavior subgoal_decomposition",
         cases.len(),
         6000,
+        0,
+        &disagreements,
+    );
+}
+
+/// The compared fields of an official VirtualHome report tuple
+/// (`subgoal_sim_utils.evaluate_task`, recorded by `official_vh_sd.py`).
+fn vh_sd_official(report: &Value) -> Value {
+    let kind = report[0].as_str().unwrap_or("");
+    let mut out = json!({ "kind": kind });
+    let detail = &report[1];
+    match kind {
+        "Hallucination" if detail.get("IncorrectParamLength").is_some() => {
+            // The semantic check: a flag is true where its check failed; both
+            // checks run, each failure adds a line to `error_info`.
+            out["hallucination"] = json!({
+                "unknown_primitive": false,
+                "param_length": detail["IncorrectParamLength"],
+                "not_in_scene": detail["ObjectNotInScene"],
+                "message": detail["error_info"],
+            });
+        }
+        "Hallucination" => {
+            out["hallucination"] = json!({
+                "unknown_primitive": detail["error_type"] == json!("UnknownPrimitive"),
+                "param_length": false,
+                "not_in_scene": false,
+            });
+        }
+        "Runtime" | "GoalUnreachable" | "Correct" => {
+            let correct = kind == "Correct";
+            let entries = &report[if correct { 3 } else { 2 }];
+            let entries = entries.as_array().map(Vec::as_slice).unwrap_or(&[]);
+            out["executable"] = detail.clone();
+            out["runtime_report"] = json!(
+                entries
+                    .iter()
+                    .map(|e| {
+                        let subgoal = match e["failed_subgoal"].as_str() {
+                            Some("None") | None => Value::Null,
+                            Some(s) => json!(s),
+                        };
+                        json!([subgoal, e["failed_action"], e["error_info"]["error_type"]])
+                    })
+                    .collect::<Vec<_>>()
+            );
+            if correct {
+                out["actions"] = report[2][0].clone();
+            } else if let Some(e) = entries.first() {
+                out["actions"] = e["failed_action_sequence"].clone();
+            }
+            let g = &report[if correct { 4 } else { 3 }];
+            out["goal_info"] = json!(
+                [
+                    "node_tot_num",
+                    "node_success_num",
+                    "edge_tot_num",
+                    "edge_success_num",
+                    "action_tot_num",
+                    "action_success_num",
+                    "full_tot_num",
+                    "full_success_num"
+                ]
+                .map(|k| g[k].clone())
+            );
+        }
+        _ => {}
+    }
+    out
+}
+
+/// The same fields of a native result.
+fn vh_sd_native(r: &SgResult) -> Value {
+    let kind = match r.category {
+        SgCategory::NotParseable => "NotParseable",
+        SgCategory::Hallucination => "Hallucination",
+        SgCategory::Runtime => "Runtime",
+        SgCategory::GoalUnreachable => "GoalUnreachable",
+        SgCategory::Correct => "Correct",
+    };
+    let g = &r.goals;
+    json!({
+        "kind": kind,
+        "hallucination": if r.unknown_primitive {
+            json!({"unknown_primitive": true, "param_length": false, "not_in_scene": false})
+        } else {
+            json!({
+                "unknown_primitive": false,
+                "param_length": r.incorrect_param_length,
+                "not_in_scene": r.object_not_in_scene,
+                "message": r.message,
+            })
+        },
+        "executable": r.executable,
+        "runtime_report": r.errors.iter()
+            .map(|e| json!([e.subgoal, e.action, [e.error_type]]))
+            .collect::<Vec<_>>(),
+        "actions": r.actions,
+        "goal_info": [
+            g.node_tot, g.node_success, g.edge_tot, g.edge_success, g.action_tot, g.action_success,
+            g.node_tot + g.edge_tot + g.action_tot, g.node_success + g.edge_success + g.action_success,
+        ],
+    })
+}
+
+#[test]
+fn virtualhome_subgoal_decomposition_agrees_with_the_official_evaluator() {
+    let cases = fixture("virtualhome_subgoal_decomposition");
+    let data = EaiData::fetch_and_open().expect("data");
+    let vocab: Value = data
+        .package()
+        .read_json("virtualhome_eval/resources/vocabulary.json")
+        .expect("vocabulary");
+    let vocab = SgVocab::from_json(&vocab).expect("vocabulary shape");
+    let set = data
+        .pair(Pair::new(Env::VirtualHome, Task::SubgoalDecomposition))
+        .expect("pair");
+    let mut prepared: HashMap<String, SgInstance> = HashMap::new();
+    for inst in set.iter() {
+        let scene = data
+            .vh_scene(&inst.data.vh_script().expect("vh").file_id)
+            .expect("scene");
+        let sg = SgInstance::new(inst, &scene).expect("instance");
+        prepared.insert(sg.id.clone(), sg);
+    }
+    // Plans that met a choice between differing `or` alternatives were
+    // decided with every choice taking the first alternative (one of the
+    // outcomes the official `random.choice` can draw, the one eaiw reports).
+    let first_alternative = cases
+        .iter()
+        .filter(|c| c.official["or_first"] == json!(true))
+        .count();
+    let results = par_map(&cases, |case| {
+        let inst = prepared
+            .get(&case.identifier)
+            .unwrap_or_else(|| panic!("{}: not a dev instance", case.identifier));
+        eaiw::task::vh_subgoal::score(inst, &vocab, &case.llm_output)
+    });
+    let mut disagreements = Vec::new();
+    for (i, (case, r)) in cases.iter().zip(results).enumerate() {
+        let diffs = match case.official["crash"].as_str() {
+            Some(c) => vec![format!("the official code raises ({c})")],
+            None => differences(&vh_sd_official(&case.official["report"]), &vh_sd_native(&r)),
+        };
+        if !diffs.is_empty() {
+            disagreements.push(describe(i, case, &diffs));
+        }
+    }
+    println!(
+        "virtualhome subgoal_decomposition: {first_alternative} plans decided with the first `or` alternatives"
+    );
+    report(
+        "virtualhome subgoal_decomposition",
+        cases.len(),
+        734,
         0,
         &disagreements,
     );

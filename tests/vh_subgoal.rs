@@ -218,6 +218,22 @@ fn single_replies_follow_the_official_quirks() {
         &plan(&["NEXT_TO(character.65, washing_machine.999)"]),
     );
     assert!(missing.object_not_in_scene);
+    // Both semantic checks run; each failure adds a line to `error_info`.
+    assert_eq!(
+        missing.message,
+        "Object washing_machine.999 is not in the scene\n"
+    );
+    let both = score(
+        i,
+        vocab,
+        &plan(&["BETWEEN(soap.1002, washing_machine.999, character.65)"]),
+    );
+    assert!(both.incorrect_param_length && both.object_not_in_scene);
+    assert_eq!(
+        both.message,
+        "Primitive BETWEEN(soap.1002, washing_machine.999, character.65) has incorrect number of parameters\n\
+         Object washing_machine.999 is not in the scene\n"
+    );
     let good = plan(&[
         "NEXT_TO(character.65, washing_machine.1001)",
         "OPEN(washing_machine.1001)",

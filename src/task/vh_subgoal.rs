@@ -800,7 +800,7 @@ fn run(
         };
         if want.copied() != Some(p.args.len() as i64) {
             r.incorrect_param_length = true;
-            r.message = format!("Primitive {p} has incorrect number of parameters");
+            r.message = format!("Primitive {p} has incorrect number of parameters\n");
             break;
         }
     }
@@ -822,7 +822,7 @@ fn run(
         if !ok {
             r.object_not_in_scene = true;
             r.message
-                .push_str(&format!("Object {a} is not in the scene"));
+                .push_str(&format!("Object {a} is not in the scene\n"));
             break;
         }
     }
