@@ -1,6 +1,6 @@
 """VirtualHome subgoal decomposition: seeded replies for the differential corpus.
 
-  python gen_vh_sd.py OUT.jsonl --seed S --per-instance N [--peer FILE] [--parity DIR]
+  python gen_vh_sd.py OUT.jsonl --seed S --per-instance N [--syntax-per-instance K] [--peer FILE] [--parity DIR]
 
 Writes N replies for each of the 338 dev instances (the identifiers of the
 parity corpus's `gt_program` input, one per official prompt), JSONL
@@ -23,6 +23,14 @@ a real outputs file (`--peer`) and every reply of the subgoal parity inputs
   one argument too many or too few; quantified lines; `SLEEP` / `WAKEUP` /
   `STANDUP` bare.
 - `random`: 1 to 10 random literals over the instance's objects.
+- `syntax` (`--syntax-per-instance`, after the others, from a random stream
+  of their own): a short source plan with one or two lines rewritten to probe
+  the official TL grammar: connectives without spaces or in other case,
+  parentheses (unbalanced too), `not(...)` / `notX` / `not not not`,
+  arguments with leading zeros, huge ids, hyphens, spaces around the dot, a
+  second dot, keywords as names, quantifiers (well and badly formed), empty
+  argument lists, list numbering and trailing punctuation, non-ASCII spaces,
+  brackets and dots, bare and called `SLEEP` / `WAKEUP` / `STANDUP`.
 - every reply is rendered as the prompt's JSON or with a format slip (prose,
   fence, truncation, `output` not a list, a non-string line, a missing or
   misspelt key, nested braces, lines only, an empty reply).
@@ -273,6 +281,85 @@ class Gen:
         return p
 
 
+def syntax_variant(r, line, other):
+    """One line rewritten to probe the official TL grammar (lark, Earley):
+    spacing and case of connectives, parentheses, `not` forms, argument
+    spelling, quantifiers, empty argument lists, keywords as names, stray
+    punctuation and non-ASCII characters."""
+    k = r.randrange(14)
+    if k == 0:
+        op = r.choice(["and", "or", "then"])
+        return r.choice([f"{line}{op} {other}", f"{line} {op}{other}", f"{line}{op}{other}",
+                         f"{line}   {op}\t{other}", f"{line}\n{op}\n{other}"])
+    if k == 1:
+        op = r.choice(["AND", "Or", "THEN", "And", "&&", "||", ",", ";", "->"])
+        return f"{line} {op} {other}"
+    if k == 2:
+        return r.choice([f"({line})", f"(({line}))", f"({line}", f"{line})", f"( {line} ) and ({other})",
+                         f"({line} or {other}) then {other}", f"{line} or ({other} and {line})",
+                         f"{line} then ({other} then {line})", f"[{line}]", f"{{{line}}}"])
+    if k == 3:
+        return r.choice([f"not({line})", f"not{line}", f"not  {line}", f"NOT {line}", f"not not not {line}",
+                         f"not ({line} then {other})", f"! {line}", f"~{line}"])
+    m = LIT.search(line)
+    if k <= 7 and m:
+        args = [a.strip() for a in m.group(2).split(",") if a.strip()]
+        if k == 4:
+            inner = r.choice([",".join(args), " , ".join(args), f" {', '.join(args)} ", "\t".join(args),
+                              ", ".join(args) + ",", ", ".join(args) + " ,"])
+        elif k == 5:
+            objs = [a.rsplit(".", 1) for a in args if "." in a]
+            if not objs:
+                return line + "()"
+            n, i = r.choice(objs)
+            a = f"{n}.{i}"
+            b = r.choice([f"{n}.0{i}", f"{n}.{i}0000000000000000000000", f"-{n}.{i}", f"{n}-x.{i}", f"{n} .{i}",
+                          f"{n}. {i}", f"{n}.{i}.{i}", f"{n.upper()}.{i}", f"{n}_{i}", f"{n}.{i}a", f"_{n}.{i}",
+                          f"{n}\u00e9.{i}", f"2{n}.{i}", f"and.{i}", f"then.{i}", f"or", f"not.{i}"])
+            inner = ", ".join(b if x == a else x for x in args)
+        elif k == 6:
+            inner = r.choice(["", " ", "\t"])
+        else:
+            inner = ", ".join(args) + f", {args[0]}" if args else "x.1"
+        return line[: m.start(2)] + inner + line[m.end(2):]
+    if k == 8:
+        return r.choice([f"forall x. ({line})", f"exists x. ({line})", f"forn 2. x. ({line})", "forall x. (ON(x))",
+                         "exists x. (CLOSED(x))", f"forall x . ( {line} )", "forall x. ON(x)", "exists x (ON(x))",
+                         f"forn two. x. ({line})"])
+    if k == 9:
+        return r.choice([f"{line};", f"{line},", f"1. {line}", f"{line} # done", f"{line}.", f"* {line}",
+                         f"'{line}'", f"{line} (optional)", f"Step 1: {line}"])
+    if k == 10:
+        return r.choice([line.replace(" ", "\u00a0"), line.replace("(", "\uff08", 1), line.replace(",", "\u3001"),
+                         line + "\u200b", "\ufeff" + line, line.replace(".", "\u2024", 1)])
+    if k == 11:
+        return r.choice(["and(character.65)", "or(x.1)", "then(x.1)", "not(x.1)", "forall(x.1)", f"ON(and.1) {line}",
+                         f"{line} and", f"and {line}", f"{line} or", f"then {line}", f"{line} then", "not", "()"])
+    if k == 12:
+        return r.choice([line.lower(), line.replace("_", ""), line.replace("(", " ( ").replace(")", " ) "),
+                         line.replace("(", "  (", 1), line.replace(")", ") ", 1)])
+    return r.choice(["SLEEP()", "SLEEP( )", "WAKEUP()", "STANDUP()", "SLEEP(character.65)", "SLEEP and WAKEUP",
+                     "SLEEP or WAKEUP", "sleep", "Sleep", " SLEEP ", "SLEEP\n", "WAKEUP then SLEEP"])
+
+
+def syntax_rows(seed, per_instance, order, insts, sources):
+    """The `syntax` replies: a short source plan (at most 6 lines) with one
+    or two lines rewritten by `syntax_variant`, its own random stream (so the
+    other replies of a seed do not depend on how many of these are made)."""
+    r = random.Random(seed * 1000003 + 17)
+    for i in order:
+        for _ in range(per_instance):
+            tag, lines = r.choice(sources[i])
+            lines = lines[: r.randint(1, 6)]
+            if not lines:
+                lines = ["SLEEP"]
+            for _ in range(r.randint(1, 2)):
+                j = r.randrange(len(lines))
+                lines[j] = syntax_variant(r, lines[j], r.choice(lines))
+            if not too_big(lines):
+                yield {"identifier": i, "llm_output": render(r, lines), "gen": f"syntax:{tag}"}
+
+
 def too_big(lines):
     prims = [m for line in lines for m in LIT.finditer(line)] 
     branching = sum(1 for m in prims if m.group(1) in ("CLEAN", "INSIDE") or
@@ -327,6 +414,7 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--per-instance", type=int, default=15)
+    ap.add_argument("--syntax-per-instance", type=int, default=0)
     ap.add_argument("--peer")
     ap.add_argument("--parity", default=PARITY)
     a = ap.parse_args()
@@ -368,6 +456,8 @@ def main():
                     if not too_big(lines):
                         break
                 out.write(json.dumps({"identifier": i, "llm_output": render(rng, lines), "gen": gen}) + "\n")
+        for row in syntax_rows(a.seed, a.syntax_per_instance, order, insts, sources):
+            out.write(json.dumps(row) + "\n")
 
 
 if __name__ == "__main__":

@@ -4,8 +4,11 @@
 # packed as tests/fixtures/differential/virtualhome_subgoal_decomposition.jsonl.gz
 # (what tests/differential.rs compares eaiw against).
 #
-# usage: tools/differential/run_vh_sd.sh SEED PER_INSTANCE [pack]
+# usage: tools/differential/run_vh_sd.sh SEED PER_INSTANCE SYNTAX_PER_INSTANCE [pack]
+#   SYNTAX_PER_INSTANCE: gen_vh_sd.py's grammar probes per instance (the
+#   committed corpus: seed 1 with 16 and 0, seed 2 with 16 and 6)
 #   pack: do not run, only pack the decisions made so far (after an interruption)
+# The fixture holds every seed decided so far, in seed order.
 # Needs the official evaluator's venv (EAIW_EAI_EVAL_VENV overrides
 # target/eai-eval/venv) and ../shared (the peer replies under peer-outputs/v2,
 # the subgoal parity inputs under parity/virtualhome). Work files go to
@@ -16,7 +19,7 @@
 # The machine is shared: run it as `nice -n 19 tools/differential/run_vh_sd.sh ...`.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-seed=$1 per=$2 mode=${3:-run}
+seed=$1 per=$2 syntax=$3 mode=${4:-run}
 pair=virtualhome_subgoal_decomposition
 venv=${EAIW_EAI_EVAL_VENV:-target/eai-eval/venv}
 py="$venv/bin/python"
@@ -27,7 +30,8 @@ work=target/differential/$pair-$seed
 mkdir -p "$work"
 export PYTHONHASHSEED=0
 [ -s "$work/replies.jsonl" ] ||
-  "$py" tools/differential/gen_vh_sd.py "$work/replies.jsonl" --seed "$seed" --per-instance "$per" --peer "$peer" --parity "$parity"
+  "$py" tools/differential/gen_vh_sd.py "$work/replies.jsonl" --seed "$seed" --per-instance "$per" \
+    --syntax-per-instance "$syntax" --peer "$peer" --parity "$parity"
 
 if [ "$mode" = run ] && [ ! -s "$work/decisions.jsonl" ]; then
   n=$(wc -l < "$work/replies.jsonl")
@@ -41,9 +45,16 @@ fi
 [ "$mode" = pack ] ||
   "$py" tools/differential/official_vh_sd.py "$work/replies.jsonl" "$work/decisions.jsonl" 2>>"$work/official.log"
 
+# Packs every seed decided so far (seed order), whole lines only (an
+# interrupted run may have left half of one).
 dest=tests/fixtures/differential/$pair.jsonl.gz
-# only whole lines (an interrupted run may have left half of one)
-"$py" -c 'import sys; sys.stdout.writelines(l for l in open(sys.argv[1]) if l.endswith("\n"))' "$work/decisions.jsonl" |
-  gzip -9n > "$dest.tmp"
+"$py" - "$pair" <<'PY' | gzip -9n > "$dest.tmp"
+import glob, re, sys
+pair = sys.argv[1]
+runs = sorted((int(m.group(1)), f) for f in glob.glob(f"target/differential/{pair}-*/decisions.jsonl")
+              if (m := re.search(rf"{pair}-(\d+)/", f)))
+for _, f in runs:
+    sys.stdout.writelines(l for l in open(f) if l.endswith("\n"))
+PY
 mv "$dest.tmp" "$dest"
 echo "$dest: $(gzip -dc "$dest" | wc -l) replies"
