@@ -75,17 +75,31 @@ const PAREN_COST: usize = 8;
 const NOT_COST: usize = 2;
 
 struct P<'s> {
+    text: &'s str,
     s: &'s [u8],
     i: usize,
     /// The nesting cost of the current path (see [`NESTING_BUDGET`]).
     cost: usize,
 }
 
-fn word_char(c: u8) -> bool {
-    c.is_ascii_alphanumeric() || c == b'_' || c >= 0x80
+impl TlError {
+    /// The official parser's `RecursionError`: the whole parse fails, no
+    /// other reading is tried.
+    fn is_recursion(&self) -> bool {
+        matches!(self, TlError::Syntax(m) if m.starts_with("RecursionError"))
+    }
 }
 
 impl P<'_> {
+    /// The byte length of the character at `i` when Python's `\w` matches
+    /// it (`_` or alphanumeric, Unicode included), else 0.
+    fn word_len(&self, i: usize) -> usize {
+        match self.text.get(i..).and_then(|t| t.chars().next()) {
+            Some(c) if c == '_' || c.is_alphanumeric() => c.len_utf8(),
+            _ => 0,
+        }
+    }
+
     fn ws(&mut self) {
         while self.i < self.s.len() && matches!(self.s[self.i], b' ' | b'\t' | b'\n' | b'\r' | 0x0c)
         {
@@ -138,10 +152,14 @@ impl P<'_> {
             Some(c) if c.is_ascii_alphabetic() || *c == b'_' || *c == b'-' => self.i += 1,
             _ => return None,
         }
-        while self.i < self.s.len() && word_char(self.s[self.i]) {
-            self.i += 1;
+        loop {
+            let n = self.word_len(self.i);
+            if n == 0 {
+                break;
+            }
+            self.i += n;
         }
-        Some(String::from_utf8_lossy(&self.s[start..self.i]).into_owned())
+        Some(self.text[start..self.i].to_string())
     }
 
     /// `VARNAME` or `VARNAMEWITHID: /[a-zA-Z_\-]\w*\.[0-9]+/`
@@ -158,17 +176,6 @@ impl P<'_> {
             name.push_str(std::str::from_utf8(&self.s[start..self.i]).unwrap_or(""));
         }
         Some(name)
-    }
-
-    /// A keyword in primitive position: a whole word.
-    fn keyword(&mut self, k: &str) -> bool {
-        self.ws();
-        let save = self.i;
-        if self.lit(k) && !self.s.get(self.i).is_some_and(|&c| word_char(c)) {
-            return true;
-        }
-        self.i = save;
-        false
     }
 
     fn then(&mut self) -> Result<Raw, TlError> {
@@ -215,46 +222,70 @@ impl P<'_> {
         Ok(inner)
     }
 
+    /// `primitive_stmt`. Keywords are matched as the official Earley parser
+    /// matches its string terminals, without a word boundary, and where a
+    /// text reads two ways it takes its first alternative that parses: `not`
+    /// takes what follows when that parses (`notON(x.1)` is `not ON(x.1)`,
+    /// `nothing(x.1)` is `not hing(x.1)`), else the word is a primitive's
+    /// name (`not(x.1)`, `not1(x.1)`); `forall` / `exists` / `forn` open a
+    /// quantifier when one follows (`forallx. (…)`), else the word is a
+    /// primitive's name (`forall(x.1)`).
     fn unary(&mut self) -> Result<Raw, TlError> {
-        if self.keyword("not") {
-            return self.nested(NOT_COST, |p| Ok(Raw::Not(Box::new(p.unary()?))));
+        self.ws();
+        let start = self.i;
+        if self.lit("not") {
+            match self.nested(NOT_COST, |p| Ok(Raw::Not(Box::new(p.unary()?)))) {
+                Err(e) if !e.is_recursion() => self.i = start,
+                r => return r,
+            }
         }
         if self.lit("(") {
             let inner = self.nested(PAREN_COST, Self::then)?;
             self.expect(")")?;
             return Ok(inner);
         }
-        for (k, q) in [("forall", 0), ("exists", 1)] {
-            if self.keyword(k) {
-                let Some(var) = self.varname() else {
-                    return self.err("expected a variable");
-                };
-                let body = Box::new(self.body()?);
-                return Ok(if q == 0 {
-                    Raw::Forall(var, body)
-                } else {
-                    Raw::Exists(var, body)
-                });
+        for k in ["forall", "exists", "forn"] {
+            if self.lit(k) {
+                match self.quantified(k) {
+                    Err(e) if !e.is_recursion() => self.i = start,
+                    r => return r,
+                }
             }
         }
-        if self.keyword("forn") {
+        self.primitive()
+    }
+
+    /// The rest of a quantifier after its keyword.
+    fn quantified(&mut self, k: &str) -> Result<Raw, TlError> {
+        let n = if k == "forn" {
             self.ws();
             let start = self.i;
             while self.i < self.s.len() && self.s[self.i].is_ascii_digit() {
                 self.i += 1;
             }
-            let Ok(n) = std::str::from_utf8(&self.s[start..self.i])
-                .unwrap_or("")
-                .parse()
-            else {
+            if start == self.i {
                 return self.err("expected a number");
-            };
+            }
+            // Python's int is unbounded; past u64 the count saturates.
+            let n = self.text[start..self.i].parse().unwrap_or(u64::MAX);
             self.expect(".")?;
-            let Some(var) = self.varname() else {
-                return self.err("expected a variable");
-            };
-            return Ok(Raw::ForN(n, var, Box::new(self.body()?)));
-        }
+            Some(n)
+        } else {
+            None
+        };
+        let Some(var) = self.varname() else {
+            return self.err("expected a variable");
+        };
+        let body = Box::new(self.body()?);
+        Ok(match n {
+            Some(n) => Raw::ForN(n, var, body),
+            None if k == "forall" => Raw::Forall(var, body),
+            None => Raw::Exists(var, body),
+        })
+    }
+
+    /// `primitive: VARNAME "(" [args] ")"`.
+    fn primitive(&mut self) -> Result<Raw, TlError> {
         let Some(name) = self.varname() else {
             return self.err("expected a primitive");
         };
@@ -318,6 +349,7 @@ fn classify(raw: Raw, v: &TlVocab) -> Result<Tl, TlError> {
 /// `parse_simple_tl(text, predicates, actions)`.
 pub fn parse_tl(text: &str, v: &TlVocab) -> Result<Tl, TlError> {
     let mut p = P {
+        text,
         s: text.as_bytes(),
         i: 0,
         cost: 0,
@@ -552,6 +584,58 @@ mod tests {
         assert!(matches!(
             parse_tl("ON(a.1) ON(b.2)", &v),
             Err(TlError::Syntax(_))
+        ));
+    }
+
+    // Read as the official Earley parser reads them (probed on eai-eval 1.0.5).
+    #[test]
+    fn keywords_need_no_word_boundary_and_fall_back_to_names() {
+        let (p, a) = vocab();
+        let v = TlVocab {
+            predicates: &p,
+            actions: &a,
+        };
+        let text = |f: &str| format!("{:?}", parse_tl(f, &v));
+        let not_on = "Ok(Not(Prim(Prim { name: \"ON\", args: [\"x.1\"], is_action: false })))";
+        assert_eq!(text("notON(x.1)"), not_on);
+        assert_eq!(text("(notON(x.1))"), not_on);
+        assert!(matches!(
+            parse_tl("ON(x.1) andnotON(y.2)", &v),
+            Ok(Tl::And(items)) if matches!(&items[1], Tl::Not(_))
+        ));
+        for (f, name) in [
+            ("nothing(x.1)", "hing"),
+            ("not_ON(x.1)", "_ON"),
+            ("not(x.1)", "not"),
+            ("not (x.1)", "not"),
+            ("not1(x.1)", "not1"),
+            ("notnot(x.1)", "not"),
+            ("forall(x.1)", "forall"),
+            ("fornx(x.1)", "fornx"),
+            ("ON(x.1) orand(y.1)", "and"),
+            ("forallx.(notXYZ(x))", "XYZ"),
+        ] {
+            assert_eq!(
+                parse_tl(f, &v),
+                Err(TlError::UnknownPrimitive(name.into())),
+                "{f}"
+            );
+        }
+        assert!(matches!(
+            parse_tl("forallx. (ON(x))", &v),
+            Ok(Tl::Forall(x, _)) if x == "x"
+        ));
+        assert!(matches!(
+            parse_tl("forn2.x.(ON(x))", &v),
+            Ok(Tl::ForN(2, x, _)) if x == "x"
+        ));
+        // `\w` is Python's: a one-dot leader or a no-break space ends a name.
+        for f in ["ON(x\u{2024}1)", "ON\u{a0}(x.1)", "ON(x.1) or(y.2)"] {
+            assert!(matches!(parse_tl(f, &v), Err(TlError::Syntax(_))), "{f}");
+        }
+        assert!(matches!(
+            parse_tl("ON(x\u{e9}.1)", &v),
+            Ok(Tl::Prim(p)) if p.args == ["x\u{e9}.1"]
         ));
     }
 
