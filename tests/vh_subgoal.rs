@@ -234,6 +234,20 @@ fn single_replies_follow_the_official_quirks() {
         "Primitive BETWEEN(soap.1002, washing_machine.999, character.65) has incorrect number of parameters\n\
          Object washing_machine.999 is not in the scene\n"
     );
+    // The object named is the first outside the scene in the iteration
+    // order of the official `set` of arguments, not in plan order.
+    let order = score(
+        i,
+        vocab,
+        &plan(&[
+            "NEXT_TO(and.65, washing_machine.1001)",
+            "ON(washing_machine.99999)",
+        ]),
+    );
+    assert_eq!(
+        order.message,
+        "Object washing_machine.99999 is not in the scene\n"
+    );
     let good = plan(&[
         "NEXT_TO(character.65, washing_machine.1001)",
         "OPEN(washing_machine.1001)",

@@ -17,6 +17,7 @@ use super::vh_action_sequencing::{GoalCheck, GoalChecks};
 use super::vh_scene_cache::ScoringScene;
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
+use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
     ErrorCode, Rel, Scene, St, StepChange, VhState, execute, parse_script_line,
     relabel_temporal_order_in,
@@ -804,13 +805,15 @@ fn run(
             break;
         }
     }
-    let mut args: Vec<&String> = props
-        .iter()
-        .chain(acts.iter())
-        .flat_map(|p| &p.args)
-        .collect();
-    args.retain(|a| a.as_str() != "<wildcard>");
-    for a in args {
+    // `extract_args` collects the arguments in a `set`: the object reported
+    // is the first outside the scene in that set's iteration order
+    // (CPython's, under PYTHONHASHSEED=0).
+    let mut args: PySet<&str> = PySet::new();
+    for a in props.iter().chain(acts.iter()).flat_map(|p| &p.args) {
+        args.add(str_hash(a), a.as_str());
+    }
+    args.discard(str_hash("<wildcard>"), &"<wildcard>");
+    for (_, &a) in args.iter() {
         let ok = match a.split_once('.') {
             Some((name, id)) => id
                 .parse::<u32>()

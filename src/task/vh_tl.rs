@@ -4,6 +4,14 @@
 //! quantifiers), the classification of primitives by the vocabulary, and the
 //! "eventually" semantics on a trajectory of states and actions.
 //!
+//! Ambiguity: Lark's Earley parser matches `not`, `forall`, `exists` and
+//! `forn` with no word boundary and, where a text reads two ways, takes the
+//! first alternative of `primitive_stmt` that parses; the reader here tries
+//! the same readings in the same order (see `P::unary`). Names follow
+//! Python's `\w` as Rust's `char::is_alphanumeric` approximates it (they
+//! differ on the marks Unicode counts as Other_Alphabetic, such as
+//! combining vowel signs and circled letters).
+//!
 //! Nesting: the official Lark transformer recurses about 8 Python frames per
 //! parenthesis and 2 per `not`, so past CPython's recursion limit it raises
 //! `RecursionError` (a parse error). The reader here charges the same costs
