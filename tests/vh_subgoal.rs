@@ -234,6 +234,24 @@ fn single_replies_follow_the_official_quirks() {
         "Primitive BETWEEN(soap.1002, washing_machine.999, character.65) has incorrect number of parameters\n\
          Object washing_machine.999 is not in the scene\n"
     );
+    // A line is kept when Python's `\w+\(.*?\)` finds a call in it: its `\w`
+    // takes letters and numbers, not marks or connector punctuation.
+    for (odd, kept) in [
+        ("\u{24b6}(x.1)", false),
+        ("ON\u{301}(x.1)", false),
+        ("ON\u{203f}(x.1)", false),
+        ("\u{bd}(x.1)", true),
+    ] {
+        let mut want = vec!["SLEEP()".to_string()];
+        if kept {
+            want.insert(0, odd.to_string());
+        }
+        assert_eq!(
+            score(i, vocab, &plan(&[odd, "SLEEP"])).subgoals,
+            want,
+            "{odd}"
+        );
+    }
     // The object named is the first outside the scene in the iteration
     // order of the official `set` of arguments, not in plan order.
     let order = score(

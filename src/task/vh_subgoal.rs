@@ -275,9 +275,11 @@ fn object_re() -> &'static Regex {
     RE.get_or_init(|| Regex::new(r"\{[^{}]*\}").expect("static regex"))
 }
 
+/// `re.search(r"\w+\(.*?\)", line)` with Python's `\w` (letters, numbers,
+/// `_`; the regex crate's `\w` also takes marks and connector punctuation).
 fn call_re() -> &'static Regex {
     static RE: OnceLock<Regex> = OnceLock::new();
-    RE.get_or_init(|| Regex::new(r"\w+\(.*?\)").expect("static regex"))
+    RE.get_or_init(|| Regex::new(r"[\p{L}\p{N}_]+\(.*?\)").expect("static regex"))
 }
 
 /// `SubgoalPlanHalfJson`: the subgoal lines and whether an `or` was ambiguous.

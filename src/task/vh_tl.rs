@@ -7,10 +7,8 @@
 //! Ambiguity: Lark's Earley parser matches `not`, `forall`, `exists` and
 //! `forn` with no word boundary and, where a text reads two ways, takes the
 //! first alternative of `primitive_stmt` that parses; the reader here tries
-//! the same readings in the same order (see `P::unary`). Names follow
-//! Python's `\w` as Rust's `char::is_alphanumeric` approximates it (they
-//! differ on the marks Unicode counts as Other_Alphabetic, such as
-//! combining vowel signs and circled letters).
+//! the same readings in the same order (see `P::unary`). Names run as far
+//! as Python's `\w` matches (Unicode letters and numbers, `_`).
 //!
 //! Nesting: the official Lark transformer recurses about 8 Python frames per
 //! parenthesis and 2 per `not`, so past CPython's recursion limit it raises
@@ -19,7 +17,9 @@
 //! (measured: 121 parentheses, 487 `not`, 97 `(not …)` still parse), so
 //! its own recursion stays bounded.
 
+use regex::Regex;
 use std::fmt;
+use std::sync::OnceLock;
 
 /// A primitive: a proposition (`ONTOP(a.1, b.2)`) or an action (`TOUCH(x)`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -90,6 +90,14 @@ struct P<'s> {
     cost: usize,
 }
 
+/// A run of Python `\w` characters (`str.isalnum()` or `_`: Unicode
+/// letters and numbers; the regex crate's `\w` also takes marks and
+/// connector punctuation, which Python's does not).
+fn py_word_run() -> &'static Regex {
+    static RE: OnceLock<Regex> = OnceLock::new();
+    RE.get_or_init(|| Regex::new(r"^[\p{L}\p{N}_]*").expect("static regex"))
+}
+
 impl TlError {
     /// The official parser's `RecursionError`: the whole parse fails, no
     /// other reading is tried.
@@ -99,13 +107,13 @@ impl TlError {
 }
 
 impl P<'_> {
-    /// The byte length of the character at `i` when Python's `\w` matches
-    /// it (`_` or alphanumeric, Unicode included), else 0.
+    /// The byte length of the run of characters from `i` that Python's `\w`
+    /// matches.
     fn word_len(&self, i: usize) -> usize {
-        match self.text.get(i..).and_then(|t| t.chars().next()) {
-            Some(c) if c == '_' || c.is_alphanumeric() => c.len_utf8(),
-            _ => 0,
-        }
+        self.text
+            .get(i..)
+            .and_then(|t| py_word_run().find(t))
+            .map_or(0, |m| m.end())
     }
 
     fn ws(&mut self) {
@@ -160,13 +168,7 @@ impl P<'_> {
             Some(c) if c.is_ascii_alphabetic() || *c == b'_' || *c == b'-' => self.i += 1,
             _ => return None,
         }
-        loop {
-            let n = self.word_len(self.i);
-            if n == 0 {
-                break;
-            }
-            self.i += n;
-        }
+        self.i += self.word_len(self.i);
         Some(self.text[start..self.i].to_string())
     }
 
@@ -641,10 +643,20 @@ mod tests {
         for f in ["ON(x\u{2024}1)", "ON\u{a0}(x.1)", "ON(x.1) or(y.2)"] {
             assert!(matches!(parse_tl(f, &v), Err(TlError::Syntax(_))), "{f}");
         }
-        assert!(matches!(
-            parse_tl("ON(x\u{e9}.1)", &v),
-            Ok(Tl::Prim(p)) if p.args == ["x\u{e9}.1"]
-        ));
+        for f in [
+            "ON\u{24b6}(x.1)",
+            "ON(x\u{24b6}.1)",
+            "ON(x\u{903}.1)",
+            "ON(x\u{203f}.1)",
+        ] {
+            assert!(matches!(parse_tl(f, &v), Err(TlError::Syntax(_))), "{f}");
+        }
+        for arg in ["x\u{e9}.1", "x\u{bd}.1"] {
+            assert!(matches!(
+                parse_tl(&format!("ON({arg})"), &v),
+                Ok(Tl::Prim(p)) if p.args == [arg]
+            ));
+        }
     }
 
     // The depths measured on the official parser: the last that parses, and one more.
