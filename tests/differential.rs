@@ -670,7 +670,7 @@ fn virtualhome_subgoal_decomposition_agrees_with_the_official_evaluator() {
     report(
         "virtualhome subgoal_decomposition",
         cases.len(),
-        10800,
+        16200,
         0,
         &disagreements,
     );

@@ -7,7 +7,7 @@
 # usage: tools/differential/run_vh_sd.sh SEED PER_INSTANCE SYNTAX_PER_INSTANCE [pack]
 #   SYNTAX_PER_INSTANCE: gen_vh_sd.py's grammar probes per instance (the
 #   committed corpus: seed 1 with 16 and 0, seed 2 with 0 and 6, seed 3 with 0 and 10,
-#   seed 4 with 16 and 0)
+#   seed 4 with 16 and 0, seed 5 with 0 and 10)
 #   pack: do not run, only pack the decisions made so far (after an interruption)
 # The fixture holds every seed decided so far, in seed order.
 # Needs the official evaluator's venv (EAIW_EAI_EVAL_VENV overrides
