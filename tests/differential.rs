@@ -670,7 +670,7 @@ fn virtualhome_subgoal_decomposition_agrees_with_the_official_evaluator() {
     report(
         "virtualhome subgoal_decomposition",
         cases.len(),
-        16200,
+        19600,
         0,
         &disagreements,
     );
