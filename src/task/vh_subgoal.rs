@@ -17,6 +17,7 @@ use super::vh_action_sequencing::{GoalCheck, GoalChecks};
 use super::vh_scene_cache::ScoringScene;
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
+use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
     ErrorCode, Rel, Scene, St, StepChange, VhState, execute, parse_script_line,
     relabel_temporal_order_in,
@@ -274,9 +275,11 @@ fn object_re() -> &'static Regex {
     RE.get_or_init(|| Regex::new(r"\{[^{}]*\}").expect("static regex"))
 }
 
+/// `re.search(r"\w+\(.*?\)", line)` with Python's `\w` (letters, numbers,
+/// `_`; the regex crate's `\w` also takes marks and connector punctuation).
 fn call_re() -> &'static Regex {
     static RE: OnceLock<Regex> = OnceLock::new();
-    RE.get_or_init(|| Regex::new(r"\w+\(.*?\)").expect("static regex"))
+    RE.get_or_init(|| Regex::new(r"[\p{L}\p{N}_]+\(.*?\)").expect("static regex"))
 }
 
 /// `SubgoalPlanHalfJson`: the subgoal lines and whether an `or` was ambiguous.
@@ -800,17 +803,19 @@ fn run(
         };
         if want.copied() != Some(p.args.len() as i64) {
             r.incorrect_param_length = true;
-            r.message = format!("Primitive {p} has incorrect number of parameters");
+            r.message = format!("Primitive {p} has incorrect number of parameters\n");
             break;
         }
     }
-    let mut args: Vec<&String> = props
-        .iter()
-        .chain(acts.iter())
-        .flat_map(|p| &p.args)
-        .collect();
-    args.retain(|a| a.as_str() != "<wildcard>");
-    for a in args {
+    // `extract_args` collects the arguments in a `set`: the object reported
+    // is the first outside the scene in that set's iteration order
+    // (CPython's, under PYTHONHASHSEED=0).
+    let mut args: PySet<&str> = PySet::new();
+    for a in props.iter().chain(acts.iter()).flat_map(|p| &p.args) {
+        args.add(str_hash(a), a.as_str());
+    }
+    args.discard(str_hash("<wildcard>"), &"<wildcard>");
+    for (_, &a) in args.iter() {
         let ok = match a.split_once('.') {
             Some((name, id)) => id
                 .parse::<u32>()
@@ -822,7 +827,7 @@ fn run(
         if !ok {
             r.object_not_in_scene = true;
             r.message
-                .push_str(&format!("Object {a} is not in the scene"));
+                .push_str(&format!("Object {a} is not in the scene\n"));
             break;
         }
     }
