@@ -158,7 +158,7 @@ fn scoring(c: &mut Criterion) {
         };
         lines.push(format!("{label}: ours {ours:.3} s; {official}"));
         if case.pair.task == Task::TransitionModeling
-            && let Ok(fd) = FastDownward::from_env()
+            && let Ok(fd) = FastDownward::from_env(eaiw::data::cache_dir().ok().as_deref())
         {
             let fd = FastDownward::new_uncached(&fd);
             let start = Instant::now();

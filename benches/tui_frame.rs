@@ -268,7 +268,9 @@ fn latency(c: &mut Criterion) {
         latency_during_jobs(DEFAULT_PAIR, &gi, 600),
     );
     let tm = Pair::new(Env::VirtualHome, Task::TransitionModeling);
-    if eaiw::pddl::fast_downward::FastDownward::from_env().is_ok() {
+    if eaiw::pddl::fast_downward::FastDownward::from_env(eaiw::data::cache_dir().ok().as_deref())
+        .is_ok()
+    {
         let file = outputs_file(dir.path(), tm, "(:action walk_towards)");
         report(
             "a planner job (VH transition modeling, Fast Downward)",

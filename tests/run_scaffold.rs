@@ -34,7 +34,7 @@ const PAIR: Pair = Pair {
 /// `EAIW_FAST_DOWNWARD`, else Fast Downward 24.06 under `target/fd`
 /// (`None`: neither, a skip outside strict mode).
 fn fd() -> Option<FastDownward> {
-    if let Ok(fd) = FastDownward::from_env() {
+    if let Ok(fd) = FastDownward::from_env(eaiw::data::cache_dir().ok().as_deref()) {
         return Some(fd);
     }
     Some(FastDownward::new(common::require_fd("0.5.2")?, None, None))

@@ -170,8 +170,8 @@ fn no_module_imports_a_module_that_imports_it_back() {
 /// modules or of a layer above (docs/ARCHITECTURE.md).
 const LAYERS: &[&[&str]] = &[
     &["atomic", "digest", "clock", "par", "py"],
-    &["data", "llm"],
-    &["pddl", "postprocess"],
+    &["data", "llm", "pddl"],
+    &["postprocess"],
     &["sim"],
     &["task"],
     &["scaffold"],

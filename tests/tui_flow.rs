@@ -795,7 +795,10 @@ fn behavior_simulated_scores_and_the_transition_planner_are_named() {
                 );
             }
         } else {
-            let planner = eaiw::pddl::fast_downward::FastDownward::from_env().is_ok();
+            let planner = eaiw::pddl::fast_downward::FastDownward::from_env(
+                eaiw::data::cache_dir().ok().as_deref(),
+            )
+            .is_ok();
             assert_eq!(app.planner(), planner);
             assert_eq!(
                 metrics.contains("planner success is not computed"),

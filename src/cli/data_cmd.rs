@@ -36,7 +36,7 @@ pub fn fetch(verify: bool) -> Result<(), Failure> {
             path.display()
         ),
     })?;
-    let drivers = fast_downward::install_pinned(announce_install)
+    let drivers = fast_downward::install_pinned(&crate::data::cache_dir()?, announce_install)
         .map_err(|e| Failure::other(e.to_string()))?;
     for (release, driver) in install::RELEASES.iter().zip(drivers) {
         eprintln!(

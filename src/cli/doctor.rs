@@ -171,7 +171,7 @@ fn planner() -> Vec<Finding> {
         Source::Env => format!("named by ${var}"),
         Source::Cache => format!("the cached pinned release (${var} unset)"),
     };
-    match fast_downward::locate() {
+    match fast_downward::locate(crate::data::cache_dir().ok().as_deref()) {
         Ok(l) => {
             let mut f = Finding::new("Fast Downward used", Some(l.driver.clone()));
             f.found = true;

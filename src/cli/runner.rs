@@ -123,9 +123,12 @@ pub fn choose(data: &EaiData, pair: Pair, name: &str) -> Result<Choice, Failure>
 /// first use installs the pinned Fast Downward into the eaiw cache.
 pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
     match pair.task {
-        Task::TransitionModeling => FastDownward::provision(super::data_cmd::announce_install)
-            .map(Some)
-            .map_err(|e| Failure::other(e.to_string())),
+        Task::TransitionModeling => FastDownward::provision(
+            crate::data::cache_dir().ok().as_deref(),
+            super::data_cmd::announce_install,
+        )
+        .map(Some)
+        .map_err(|e| Failure::other(e.to_string())),
         _ => Ok(None),
     }
 }
@@ -144,7 +147,7 @@ pub fn postprocess_steps(
 /// The planner transition modeling needs when one is already there (no install).
 pub fn installed_planner(pair: Pair) -> Option<FastDownward> {
     (pair.task == Task::TransitionModeling)
-        .then(|| FastDownward::from_env().ok())
+        .then(|| FastDownward::from_env(crate::data::cache_dir().ok().as_deref()).ok())
         .flatten()
 }
 
@@ -155,11 +158,12 @@ pub fn planner_for(
     scaffold: Option<&crate::scaffold::Settings>,
 ) -> Result<Option<FastDownward>, Failure> {
     match scaffold.map(|s| s.finish) {
-        Some(crate::scaffold::Finish::FastDownward(_)) => {
-            FastDownward::provision(super::data_cmd::announce_install)
-                .map(Some)
-                .map_err(|e| Failure::other(format!("--scaffold-finish fd: {e}")))
-        }
+        Some(crate::scaffold::Finish::FastDownward(_)) => FastDownward::provision(
+            crate::data::cache_dir().ok().as_deref(),
+            super::data_cmd::announce_install,
+        )
+        .map(Some)
+        .map_err(|e| Failure::other(format!("--scaffold-finish fd: {e}"))),
         _ => planner(pair),
     }
 }

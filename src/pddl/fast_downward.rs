@@ -60,14 +60,14 @@ pub struct Located {
     pub fallback: Option<(PathBuf, Source)>,
 }
 
-/// Finds the planner: `$EAIW_FAST_DOWNWARD` when set, else the cached 0.5.2;
-/// the fallback is `$EAIW_FAST_DOWNWARD_FALLBACK` when set, else the cached 0.4.2.
-pub fn locate() -> Result<Located, PlannerError> {
-    let cache = crate::data::cache_dir().ok();
+/// Finds the planner: `$EAIW_FAST_DOWNWARD` when set, else 0.5.2 installed
+/// under `cache` (the eaiw cache directory, when one is known); the fallback
+/// is `$EAIW_FAST_DOWNWARD_FALLBACK` when set, else 0.4.2 under `cache`.
+pub fn locate(cache: Option<&Path>) -> Result<Located, PlannerError> {
     locate_in(
         std::env::var_os(FD_ENV).filter(|v| !v.is_empty()),
         std::env::var_os(FD_FALLBACK_ENV).filter(|v| !v.is_empty()),
-        cache.as_deref(),
+        cache,
     )
 }
 
@@ -153,24 +153,34 @@ fn driver_at(p: &Path) -> Option<PathBuf> {
 }
 
 impl FastDownward {
-    /// From the environment (see the module doc); the cache goes under the
-    /// eaiw cache directory.
-    pub fn from_env() -> Result<Self, PlannerError> {
-        let found = locate()?;
-        let cache = crate::data::cache_dir().ok().map(|d| d.join("planner"));
-        Ok(Self::new(found.driver, found.fallback.map(|f| f.0), cache))
+    /// From the environment or `cache` (see [`locate`]); verdicts are kept
+    /// under `cache/planner`.
+    pub fn from_env(cache: Option<&Path>) -> Result<Self, PlannerError> {
+        let found = locate(cache)?;
+        let verdicts = cache.map(|d| d.join("planner"));
+        Ok(Self::new(
+            found.driver,
+            found.fallback.map(|f| f.0),
+            verdicts,
+        ))
     }
 
     /// Like [`from_env`](Self::from_env), but when no planner is found the
     /// pinned releases are installed into the eaiw cache first (`report` is
     /// told before each; pip shows its progress on stderr).
-    pub fn provision(report: impl FnMut(&Release)) -> Result<Self, PlannerError> {
-        match Self::from_env() {
-            Err(PlannerError::Missing) => {
-                install_pinned(report)?;
-                Self::from_env()
+    pub fn provision(
+        cache: Option<&Path>,
+        report: impl FnMut(&Release),
+    ) -> Result<Self, PlannerError> {
+        match (Self::from_env(cache), cache) {
+            (Err(PlannerError::Missing), Some(root)) => {
+                install_pinned(root, report)?;
+                Self::from_env(cache)
             }
-            other => other,
+            (Err(PlannerError::Missing), None) => Err(PlannerError::NoCache(
+                "no eaiw cache directory to install Fast Downward into".into(),
+            )),
+            (other, _) => other,
         }
     }
 
@@ -451,18 +461,20 @@ impl FastDownward {
     }
 }
 
-/// Installs every pinned release missing from the eaiw cache (`report` is
-/// told before each install); returns their drivers.
-pub fn install_pinned(mut report: impl FnMut(&Release)) -> Result<Vec<PathBuf>, PlannerError> {
-    let root = crate::data::cache_dir().map_err(|e| PlannerError::NoCache(e.to_string()))?;
+/// Installs every pinned release missing under `root` (the eaiw cache;
+/// `report` is told before each install); returns their drivers.
+pub fn install_pinned(
+    root: &Path,
+    mut report: impl FnMut(&Release),
+) -> Result<Vec<PathBuf>, PlannerError> {
     let python = python();
     RELEASES
         .iter()
         .map(|r| {
-            if r.installed(&root).is_none() {
+            if r.installed(root).is_none() {
                 report(r);
             }
-            Ok(r.install(&root, &python)?)
+            Ok(r.install(root, &python)?)
         })
         .collect()
 }

@@ -99,7 +99,7 @@ pub enum RunEvent {
 pub struct RunOptions {
     /// Where records go (from `Store::create`, or `Store::reopen` for a resume).
     pub session: Option<SessionWriter>,
-    /// The planner transition modeling's scoring needs (`FastDownward::from_env()`).
+    /// The planner transition modeling's scoring needs (`FastDownward::from_env`).
     pub planner: Option<FastDownward>,
     /// Challenge-form identifiers left out of the second set of summary metrics
     /// (the flags marked for exclusion, `Store::flags(pair)?.excluded()`).

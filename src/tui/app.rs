@@ -989,7 +989,12 @@ impl App {
             .is_some_and(|s| matches!(s.finish, crate::scaffold::Finish::FastDownward(_)));
         let planner = ((self.pair.task == Task::TransitionModeling && self.scoring.planner)
             || scaffold_fd)
-            .then(|| crate::pddl::fast_downward::FastDownward::from_env().ok())
+            .then(|| {
+                crate::pddl::fast_downward::FastDownward::from_env(
+                    crate::data::cache_dir().ok().as_deref(),
+                )
+                .ok()
+            })
             .flatten();
         let options = RunOptions {
             session,

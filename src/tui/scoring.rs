@@ -24,9 +24,9 @@ pub struct ScoringService {
 
 impl ScoringService {
     /// Starts the thread over `data`, with the planner of
-    /// `FastDownward::from_env()` when there is one.
+    /// `FastDownward::from_env` in the eaiw cache when there is one.
     pub fn start(data: Arc<EaiData>) -> ScoringService {
-        let planner = FastDownward::from_env().ok();
+        let planner = FastDownward::from_env(crate::data::cache_dir().ok().as_deref()).ok();
         let has_planner = planner.is_some();
         let (jobs, rx) = channel::<Job>();
         std::thread::spawn(move || {
