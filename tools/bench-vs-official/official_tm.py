@@ -14,21 +14,10 @@ import os
 import sys
 from types import SimpleNamespace
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "../.."))
-FD_NEW = os.path.join(ROOT, "target/fd/0.5.2/up_fast_downward/downward/fast-downward.py")
-FD_OLD = os.path.join(ROOT, "target/fd/0.4.2/up_fast_downward/downward/fast-downward.py")
-
-DRIVER = f"""#!{sys.executable}
-import subprocess, sys
-args = sys.argv[1:]
-r = subprocess.run([sys.executable, {FD_NEW!r}] + args, capture_output=True, text=True)
-out = r.stdout + r.stderr
-if "--cleanup" not in args and ("Undefined object" in out or "translate exit code: 31" in out):
-    r = subprocess.run([sys.executable, {FD_OLD!r}] + args, capture_output=True, text=True)
-    out = r.stdout + r.stderr
-sys.stdout.write(out)
-sys.exit(r.returncode)
-"""
+# The hybrid driver the differential harness runs (FD 24.06, FD 23.06 on
+# an undefined object), so both tools plan with the same planner.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "differential"))
+from official_tm import DRIVER, FD_NEW, FD_OLD  # noqa: E402
 
 
 def main():

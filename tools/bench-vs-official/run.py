@@ -17,7 +17,8 @@ whether every number of the official summary equals eaiw's.
   runners of ../shared/parity/behavior/tools (the official code; action
   sequencing and subgoal decomposition on its symbolic stand-in of iGibson).
 - inputs: ../shared/peer-outputs/v2 by default; VirtualHome keeps the scene-1
-  replies in the package form (`27_2`), as the official evaluator reads them.
+  replies, in the package form (`27_2`) the official evaluator reads, except
+  for subgoal decomposition, whose official scorer wants `scene_1_27_2`.
   --limit N keeps the first N replies of each file (both sides get the same
   file).
 
@@ -57,7 +58,10 @@ def prepare(pair, src, limit, work):
             if ident.startswith("scene_"):
                 if not ident.startswith("scene_1_"):
                     continue
-                r = dict(r, identifier=ident[len("scene_1_"):])
+                # The official subgoal scorer reads the scene from the
+                # identifier itself; the others want the package form.
+                if task != "subgoal_decomposition":
+                    r = dict(r, identifier=ident[len("scene_1_"):])
             kept.append(r)
         rows = kept
     if limit:
@@ -89,12 +93,12 @@ def leaves(v, path=()):
 
 
 def same_numbers(official_dir, eaiw_json):
-    """Compares every number of the official summary (summary.json, or
-    <model>_performance_scores.json for the BEHAVIOR runners) with eaiw's metric
+    """Compares every number of the official summary (summary.json, or the
+    file under summary/ the BEHAVIOR runners write) with eaiw's metric
     at the same key path: "yes", "no: KEY official X eaiw Y", or "–" when
     the official run wrote no summary."""
     found = [os.path.join(d, f) for d, _, files in os.walk(official_dir) for f in files
-             if f == "summary.json" or f.endswith("_performance_scores.json")]
+             if f == "summary.json" or (os.path.basename(d) == "summary" and f.endswith(".json"))]
     if not found:
         return "–"
     official = json.load(open(found[0]))
