@@ -25,7 +25,7 @@
 
 use super::types::Rel;
 use crate::py::hash::{PySet, int_hash};
-use std::collections::{HashMap, HashSet};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::sync::Arc;
 
 type Key = (u32, Rel);
@@ -73,8 +73,8 @@ impl PyOrder {
     pub fn new(base: Arc<BaseOrder>) -> PyOrder {
         PyOrder {
             base,
-            new: HashMap::new(),
-            removed: HashMap::new(),
+            new: HashMap::default(),
+            removed: HashMap::default(),
             changed: Vec::new(),
         }
     }
