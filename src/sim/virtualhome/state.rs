@@ -12,6 +12,7 @@ use super::types::{Prop, Rel, St};
 use crate::data::SceneGraph;
 use rustc_hash::FxHashMap as HashMap;
 use serde::{Deserialize, Serialize};
+use smallvec::SmallVec;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use thiserror::Error;
@@ -65,10 +66,11 @@ pub struct VhState {
 }
 
 /// The targets (or sources) of one node and relation: ascending ids without
-/// repeats. A handful at most, so a sorted vector: states are cloned at
-/// every step of a search, and one allocation copies faster than a tree.
+/// repeats. A handful at most, so a sorted vector kept inline: states are
+/// cloned at every step of a search, and a copy that allocates nothing
+/// beats a tree.
 #[derive(Debug, Clone, Default)]
-struct Ids(Vec<u32>);
+struct Ids(SmallVec<[u32; 4]>);
 
 impl Ids {
     fn insert(&mut self, id: u32) -> bool {
