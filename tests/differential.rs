@@ -792,6 +792,36 @@ fn behavior_transition_modeling_agrees_with_the_official_scorer() {
     tm_agrees(Env::Behavior, "behavior_transition_modeling", 3000, 500);
 }
 
+/// The replies of a transition-modeling fixture that the official run
+/// planned, each with the job eaiw hands its planner: the completed domain,
+/// the problem and the gold plan (the shortcut's candidate).
+fn planned_jobs(data: &EaiData, env: Env, name: &str) -> (Vec<Case>, Vec<PlanJob>) {
+    let pair = Pair::new(env, Task::TransitionModeling);
+    let tables = transition::tables(data, env).expect("tables");
+    let set = data.pair(pair).expect("pair");
+    fixture(name)
+        .into_iter()
+        .filter(|c| c.official["planner"].is_boolean())
+        .map(|c| {
+            let (names, problem) = tm_instance(data, pair, &c.identifier);
+            let plan = match &set.get(&c.identifier).expect("instance").data {
+                InstanceData::VirtualhomeTransitionModeling { transition: t, .. } => {
+                    t.planner_plan.clone()
+                }
+                InstanceData::BehaviorTransitionModeling(t) => t.planner_plan.clone(),
+                _ => unreachable!("a transition-modeling instance"),
+            };
+            let s = transition::score(&c.identifier, &names, &tables, &c.llm_output);
+            let job = PlanJob {
+                domain: s.domain.expect("a planned reply has a domain"),
+                problem,
+                candidates: vec![plan],
+            };
+            (c, job)
+        })
+        .unzip()
+}
+
 /// The planner verdicts of the fixtures: eaiw's Fast Downward adapter on the
 /// domains eaiw completes, against the official verdicts (minutes: FD runs
 /// once per distinct domain and problem, cached under target/planner-cache).
@@ -808,24 +838,7 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
         (Env::VirtualHome, "virtualhome_transition_modeling", 500),
         (Env::Behavior, "behavior_transition_modeling", 500),
     ] {
-        let pair = Pair::new(env, Task::TransitionModeling);
-        let tables = transition::tables(&data, env).expect("tables");
-        let cases: Vec<Case> = fixture(name)
-            .into_iter()
-            .filter(|c| c.official["planner"].is_boolean())
-            .collect();
-        let jobs: Vec<PlanJob> = cases
-            .iter()
-            .map(|c| {
-                let (names, problem) = tm_instance(&data, pair, &c.identifier);
-                let s = transition::score(&c.identifier, &names, &tables, &c.llm_output);
-                PlanJob {
-                    domain: s.domain.expect("a planned reply has a domain"),
-                    problem,
-                    candidates: Vec::new(),
-                }
-            })
-            .collect();
+        let (cases, jobs) = planned_jobs(&data, env, name);
         let verdicts = fd.plan_all(&jobs, eaiw::task::scorer::planner_timeout(env));
         let disagreements: Vec<String> = cases
             .iter()
@@ -860,25 +873,10 @@ fn planner_shortcut_proofs_agree_with_the_official_verdicts() {
         (Env::VirtualHome, "virtualhome_transition_modeling", 585),
         (Env::Behavior, "behavior_transition_modeling", 380),
     ] {
-        let pair = Pair::new(env, Task::TransitionModeling);
-        let tables = transition::tables(&data, env).expect("tables");
-        let cases: Vec<Case> = fixture(name)
-            .into_iter()
-            .filter(|c| c.official["planner"].is_boolean())
-            .collect();
-        let set = data.pair(pair).expect("pair");
-        let proofs = par_map(&cases, |c| {
-            let (names, problem) = tm_instance(&data, pair, &c.identifier);
-            let plan = match &set.get(&c.identifier).expect("instance").data {
-                InstanceData::VirtualhomeTransitionModeling { transition: t, .. } => {
-                    t.planner_plan.clone()
-                }
-                InstanceData::BehaviorTransitionModeling(t) => t.planner_plan.clone(),
-                _ => unreachable!("a transition-modeling instance"),
-            };
-            let s = transition::score(&c.identifier, &names, &tables, &c.llm_output);
-            let domain = s.domain.expect("a planned reply has a domain");
-            shortcut::prove(&domain, &problem, &[&plan])
+        let (cases, jobs) = planned_jobs(&data, env, name);
+        let proofs = eaiw::par::map(&jobs, |j| {
+            let plans: Vec<&[String]> = j.candidates.iter().map(Vec::as_slice).collect();
+            shortcut::prove(&j.domain, &j.problem, &plans)
         });
         let (mut plans, mut none) = (0, 0);
         let mut disagreements = Vec::new();
