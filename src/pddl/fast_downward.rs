@@ -251,26 +251,15 @@ impl FastDownward {
     pub fn plan_job(&self, job: &PlanJob, timeout: Duration) -> Verdict {
         let (domain, problem) = (job.domain.as_str(), job.problem.as_str());
         let key = self.key(domain, problem, timeout);
-        let cached = self.cache.as_ref().map(|d| d.join(format!("{key}.json")));
-        if let Some(v) = cached
-            .as_ref()
-            .and_then(|p| std::fs::read_to_string(p).ok())
-            .and_then(|t| serde_json::from_str(&t).ok())
-        {
+        let cached = self.cache_file(&key);
+        if let Some(v) = read_kept(cached.as_deref()) {
             return v;
         }
         if self.shortcuts {
             // Proofs are kept apart from the planner's verdicts, so that
             // `without_shortcuts` never reads one.
-            let proved = self
-                .cache
-                .as_ref()
-                .map(|d| d.join(format!("proof-{key}.json")));
-            if let Some(v) = proved
-                .as_ref()
-                .and_then(|p| std::fs::read_to_string(p).ok())
-                .and_then(|t| serde_json::from_str(&t).ok())
-            {
+            let proved = self.cache_file(&format!("proof-{key}"));
+            if let Some(v) = read_kept(proved.as_deref()) {
                 return v;
             }
             let candidates: Vec<&[String]> = job.candidates.iter().map(Vec::as_slice).collect();
@@ -283,7 +272,7 @@ impl FastDownward {
             };
             if let Some(v) = verdict {
                 if let Some(path) = proved {
-                    write_atomic(&path, &serde_json::to_string(&v).unwrap_or_default());
+                    keep(&path, &v);
                 }
                 return v;
             }
@@ -298,7 +287,7 @@ impl FastDownward {
         // failure to start it (a missing driver, a full disk), which would
         // otherwise stay a failure after the cause is fixed.
         if let (Some(path), true, false) = (cached, ran, matches!(verdict, Verdict::TimedOut)) {
-            write_atomic(&path, &serde_json::to_string(&verdict).unwrap_or_default());
+            keep(&path, &verdict);
         }
         verdict
     }
@@ -417,15 +406,8 @@ impl FastDownward {
         timeout: Duration,
     ) -> Result<FdPlan, FdError> {
         let key = self.key(domain, problem, timeout);
-        let cached = self
-            .cache
-            .as_ref()
-            .map(|d| d.join(format!("search-{}-{key}.json", search.name())));
-        if let Some(v) = cached
-            .as_ref()
-            .and_then(|p| std::fs::read_to_string(p).ok())
-            .and_then(|t| serde_json::from_str::<Result<FdPlan, FdError>>(&t).ok())
-        {
+        let cached = self.cache_file(&format!("search-{}-{key}", search.name()));
+        if let Some(v) = read_kept::<Result<FdPlan, FdError>>(cached.as_deref()) {
             return v;
         }
         let limit = format!("{}s", timeout.as_secs().max(1));
@@ -455,9 +437,31 @@ impl FastDownward {
                 Err(FdError::OutOfTime { .. }) | Err(FdError::Run(_))
             )
         {
-            write_atomic(&path, &serde_json::to_string(&result).unwrap_or_default());
+            keep(&path, &result);
         }
         result
+    }
+
+    /// The cache file `NAME.json`, when there is a cache.
+    fn cache_file(&self, name: &str) -> Option<PathBuf> {
+        self.cache.as_ref().map(|d| d.join(format!("{name}.json")))
+    }
+}
+
+/// What a cache file holds, when it is there and reads as a `T`.
+fn read_kept<T: serde::de::DeserializeOwned>(path: Option<&Path>) -> Option<T> {
+    let text = std::fs::read_to_string(path?).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Keeps `value` in a cache file (atomically; a cache that cannot be
+/// written only costs the next run time).
+fn keep(path: &Path, value: &impl serde::Serialize) {
+    if let Some(dir) = path.parent()
+        && std::fs::create_dir_all(dir).is_ok()
+    {
+        let text = serde_json::to_string(value).unwrap_or_default();
+        let _ = crate::atomic::write(path, text.as_bytes());
     }
 }
 
@@ -639,14 +643,6 @@ pub enum FdError {
 }
 
 /// Stores a cache entry; a cache that cannot be written only costs a rerun.
-fn write_atomic(path: &Path, text: &str) {
-    if let Some(dir) = path.parent()
-        && std::fs::create_dir_all(dir).is_ok()
-    {
-        let _ = crate::atomic::write(path, text.as_bytes());
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

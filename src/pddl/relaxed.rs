@@ -4,21 +4,20 @@
 //! superset of the atoms of every state any plan can reach, so a goal that
 //! does not hold over them proves the problem has no plan at all.
 
-use super::ast::{Atom, Domain, Expr, Problem};
-use super::world::{Bind, Grounding, Reading, State, World};
+use super::ast::{Atom, Expr};
+use super::world::{Bind, Planning, Reading, State};
 use std::collections::HashSet;
 
 const RELAXED: Reading = Reading::Relaxed;
 
 /// The atoms true in at least one state of the delete relaxation.
-pub fn reachable(d: &Domain, p: &Problem) -> HashSet<Atom> {
-    let w = World::new(d, p);
-    let mut reach: HashSet<Atom> = p.init.iter().map(|f| f.atom.clone()).collect();
-    let plans: Vec<Grounding> = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
+pub fn reachable(t: &Planning) -> HashSet<Atom> {
+    let w = &t.w;
+    let mut reach: HashSet<Atom> = t.init.iter().cloned().collect();
     loop {
         let mut new = State::new();
-        for g in &plans {
-            g.each_applicable(&w, &reach, RELAXED, &mut |b| {
+        for g in &t.groundings {
+            g.each_applicable(w, &reach, RELAXED, &mut |b| {
                 let (mut add, mut del) = (State::new(), State::new());
                 w.effects(&g.action.effect, b, &reach, RELAXED, &mut add, &mut del);
                 new.extend(add.into_iter().filter(|x| !reach.contains(x)));
@@ -33,21 +32,20 @@ pub fn reachable(d: &Domain, p: &Problem) -> HashSet<Atom> {
 
 /// Why the goal cannot be reached by any plan, when the relaxation proves it:
 /// the first part of the goal that does not hold over the relaxed atoms.
-pub fn unreachable_goal(d: &Domain, p: &Problem) -> Option<String> {
-    let reach = reachable(d, p);
-    let w = World::new(d, p);
+pub fn unreachable_goal(t: &Planning) -> Option<String> {
+    let reach = reachable(t);
     let none = Bind::new();
-    if w.holds(&p.goal, &none, &reach, RELAXED) {
+    if t.w.holds(t.goal, &none, &reach, RELAXED) {
         return None;
     }
-    let parts = match &p.goal {
+    let parts = match t.goal {
         Expr::And(v) => v.iter().collect(),
         g => vec![g],
     };
     let part = parts
         .into_iter()
-        .find(|g| !w.holds(g, &none, &reach, RELAXED))
-        .unwrap_or(&p.goal);
+        .find(|g| !t.w.holds(g, &none, &reach, RELAXED))
+        .unwrap_or(t.goal);
     Some(format!(
         "the goal part {part} cannot become true even with every delete effect and negative precondition ignored"
     ))
@@ -56,6 +54,7 @@ pub fn unreachable_goal(d: &Domain, p: &Problem) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pddl::ast::{Domain, Problem};
 
     const D: &str = "(define (domain d) (:types box item)
         (:predicates (in ?i - item ?b - box) (held ?i - item) (open ?b - box) (sealed ?b - box))
@@ -78,12 +77,12 @@ mod tests {
     fn positive_effects_chain_through_actions() {
         let d = Domain::parse(D).unwrap();
         let p = problem("(in cup fridge)", "(in cup shelf)");
-        let r = reachable(&d, &p);
+        let r = reachable(&Planning::new(&d, &p));
         for a in ["(open fridge)", "(held cup)", "(in cup shelf)"] {
             let (pred, args) = super::super::validate::parse_step(a).unwrap();
             assert!(r.contains(&Atom { pred, args }), "{a}");
         }
-        assert_eq!(unreachable_goal(&d, &p), None);
+        assert_eq!(unreachable_goal(&Planning::new(&d, &p)), None);
     }
 
     #[test]
@@ -91,14 +90,14 @@ mod tests {
         let d = Domain::parse(D).unwrap();
         let p = problem("(in cup fridge)", "(and (in cup fridge) (sealed shelf))");
         assert_eq!(
-            unreachable_goal(&d, &p).as_deref(),
+            unreachable_goal(&Planning::new(&d, &p)).as_deref(),
             Some(
                 "the goal part (sealed shelf) cannot become true even with every delete effect and negative precondition ignored"
             )
         );
         // Nothing is in a box to grab from, so nothing is ever held or put.
         let p = problem("", "(in cup shelf)");
-        assert!(unreachable_goal(&d, &p).is_some());
+        assert!(unreachable_goal(&Planning::new(&d, &p)).is_some());
     }
 
     #[test]
@@ -108,6 +107,6 @@ mod tests {
             "(sealed fridge) (in cup fridge)",
             "(and (not (sealed fridge)) (held cup))",
         );
-        assert_eq!(unreachable_goal(&d, &p), None);
+        assert_eq!(unreachable_goal(&Planning::new(&d, &p)), None);
     }
 }

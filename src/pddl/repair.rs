@@ -6,18 +6,17 @@
 //! result is only a candidate: [`validate`](super::validate) judges it, so
 //! nothing here needs to be right, only often useful.
 
-use super::ast::{Domain, Problem};
 use super::search::{applicable, applied};
 use super::validate::parse_step;
-use super::world::{Bind, Grounding, Reading, State, World};
+use super::world::{Bind, Planning, Reading, State};
 
 const EXACT: Reading = Reading::Exact;
 
-/// `plan` mended for `d` (see the module doc).
-pub fn repair(d: &Domain, p: &Problem, plan: &[String]) -> Vec<String> {
-    let w = World::new(d, p);
-    let groundings: Vec<Grounding> = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
-    let mut s: State = p.init.iter().map(|f| f.atom.clone()).collect();
+/// `plan` mended for the task's domain (see the module doc), and the state
+/// it ends in (every step of it applies).
+pub fn repair(t: &Planning, plan: &[String]) -> (Vec<String>, State) {
+    let (w, groundings) = (&t.w, t.groundings.as_slice());
+    let mut s = t.init.clone();
     let mut out = Vec::new();
     for step in plan {
         let step = match parse_step(step) {
@@ -27,7 +26,7 @@ pub fn repair(d: &Domain, p: &Problem, plan: &[String]) -> Vec<String> {
                 .join(" "),
             None => continue,
         };
-        if let Some(next) = applied(&w, &s, &step) {
+        if let Some(next) = applied(w, &s, &step) {
             s = next;
             out.push(step);
             continue;
@@ -38,12 +37,10 @@ pub fn repair(d: &Domain, p: &Problem, plan: &[String]) -> Vec<String> {
         {
             continue;
         }
-        let bridge = applicable(&w, &groundings, &s)
-            .into_iter()
-            .find_map(|first| {
-                let mid = applied(&w, &s, &first)?;
-                applied(&w, &mid, &step).map(|end| (first, end))
-            });
+        let bridge = applicable(w, groundings, &s).into_iter().find_map(|first| {
+            let mid = applied(w, &s, &first)?;
+            applied(w, &mid, &step).map(|end| (first, end))
+        });
         if let Some((first, end)) = bridge {
             s = end;
             out.push(first);
@@ -51,19 +48,23 @@ pub fn repair(d: &Domain, p: &Problem, plan: &[String]) -> Vec<String> {
         }
     }
     let none = Bind::new();
-    if !w.holds(&p.goal, &none, &s, EXACT)
-        && let Some(last) = applicable(&w, &groundings, &s)
-            .into_iter()
-            .find(|a| applied(&w, &s, a).is_some_and(|end| w.holds(&p.goal, &none, &end, EXACT)))
+    if !w.holds(t.goal, &none, &s, EXACT)
+        && let Some((last, end)) = applicable(w, groundings, &s).into_iter().find_map(|a| {
+            applied(w, &s, &a)
+                .filter(|end| w.holds(t.goal, &none, end, EXACT))
+                .map(|end| (a, end))
+        })
     {
         out.push(last);
+        s = end;
     }
-    out
+    (out, s)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pddl::ast::{Domain, Problem};
     use crate::pddl::validate::validate;
 
     const D: &str = "(define (domain d) (:types spot item)
@@ -87,7 +88,7 @@ mod tests {
         // needs `reach cup shelf` first: bridged.
         let plan = steps(&["go home", "go shelf", "grab cup"]);
         assert!(!validate(&d, &p, &plan).valid());
-        let mended = repair(&d, &p, &plan);
+        let mended = repair(&Planning::new(&d, &p), &plan).0;
         assert_eq!(mended, steps(&["go shelf", "reach cup shelf", "grab cup"]));
         assert!(validate(&d, &p, &mended).valid());
     }
@@ -96,11 +97,15 @@ mod tests {
     fn an_unmet_goal_gets_one_last_step_and_no_more() {
         let (d, p) = (Domain::parse(D).unwrap(), Problem::parse(P).unwrap());
         assert_eq!(
-            repair(&d, &p, &steps(&["go shelf", "reach cup shelf"])),
+            repair(
+                &Planning::new(&d, &p),
+                &steps(&["go shelf", "reach cup shelf"])
+            )
+            .0,
             steps(&["go shelf", "reach cup shelf", "grab cup"])
         );
         // Two steps short: the repair gives up and validation says so.
-        let short = repair(&d, &p, &steps(&["go shelf"]));
+        let short = repair(&Planning::new(&d, &p), &steps(&["go shelf"])).0;
         assert!(!validate(&d, &p, &short).valid());
     }
 }

@@ -6,7 +6,7 @@
 //! [`validate`](super::validate) to judge.
 
 use super::ast::Expr;
-use super::world::{Bind, Grounding, Reading, State, World};
+use super::world::{Bind, Grounding, Planning, Reading, State, World};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashSet};
 
@@ -45,14 +45,9 @@ fn unmet(w: &World, goal: &Expr, s: &State) -> usize {
     }
 }
 
-/// A plan from `start` to `goal`, expanding at most `budget` states.
-pub fn search(
-    w: &World,
-    groundings: &[Grounding],
-    start: &State,
-    goal: &Expr,
-    budget: usize,
-) -> Option<Vec<String>> {
+/// A plan from `start` to the task's goal, expanding at most `budget` states.
+pub fn search(t: &Planning, start: &State, budget: usize) -> Option<Vec<String>> {
+    let (w, groundings, goal) = (&t.w, t.groundings.as_slice(), t.goal);
     // Nodes: state, parent, step from the parent.
     let mut nodes: Vec<(State, usize, String)> = vec![(start.clone(), usize::MAX, String::new())];
     let mut seen: HashSet<State> = HashSet::from([start.clone()]);
@@ -114,11 +109,9 @@ mod tests {
              (:init (at a) (on x b) (on y c)) (:goal (and (on x a) (on y a))))",
         )
         .unwrap();
-        let w = World::new(&d, &p);
-        let g: Vec<Grounding> = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
-        let start: State = p.init.iter().map(|f| f.atom.clone()).collect();
-        let plan = search(&w, &g, &start, &p.goal, 1000).expect("a plan");
+        let t = Planning::new(&d, &p);
+        let plan = search(&t, &t.init, 1000).expect("a plan");
         assert!(validate(&d, &p, &plan).valid(), "{plan:?}");
-        assert_eq!(search(&w, &g, &start, &p.goal, 2), None);
+        assert_eq!(search(&t, &t.init, 2), None);
     }
 }

@@ -24,7 +24,7 @@
 //! Downward.
 
 use super::ast::{Domain, Expr, Problem, Typed};
-use super::world::{Grounding, State, World};
+use super::world::Planning;
 use super::{check, relaxed, repair, search, validate};
 
 /// What was proved.
@@ -109,30 +109,23 @@ pub fn prove(domain: &str, problem: &str, candidates: &[&[String]]) -> Option<Pr
     if let Some(plan) = candidates.iter().find(|c| valid(c)) {
         return Some(Proof::Plan(plan.to_vec()));
     }
-    if let Some(why) = relaxed::unreachable_goal(&d, &p) {
+    let t = Planning::new(&d, &p);
+    if let Some(why) = relaxed::unreachable_goal(&t) {
         return Some(Proof::NoPlan(why));
     }
-    let w = World::new(&d, &p);
-    let groundings: Vec<Grounding> = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
-    let init: State = p.init.iter().map(|f| f.atom.clone()).collect();
     for plan in candidates {
-        let mut mended = repair::repair(&d, &p, plan);
+        let (mut mended, end) = repair::repair(&t, plan);
         if valid(&mended) {
             return Some(Proof::Plan(mended));
         }
-        let end = mended
-            .iter()
-            .try_fold(init.clone(), |s, step| search::applied(&w, &s, step));
-        if let Some(rest) =
-            end.and_then(|end| search::search(&w, &groundings, &end, &p.goal, SEARCH_BUDGET))
-        {
+        if let Some(rest) = search::search(&t, &end, SEARCH_BUDGET) {
             mended.extend(rest);
             if valid(&mended) {
                 return Some(Proof::Plan(mended));
             }
         }
     }
-    search::search(&w, &groundings, &init, &p.goal, SEARCH_BUDGET)
+    search::search(&t, &t.init, SEARCH_BUDGET)
         .filter(|plan| valid(plan))
         .map(Proof::Plan)
 }

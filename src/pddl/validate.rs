@@ -5,7 +5,7 @@
 //! part of its precondition that is false; at the end, the unmet goal parts.
 
 use super::ast::{Action, Domain, Expr, Problem};
-use super::world::{Bind, Reading, State, World};
+use super::world::{Bind, Reading, State, World, initial_state};
 use serde::{Deserialize, Serialize};
 
 const EXACT: Reading = Reading::Exact;
@@ -153,7 +153,7 @@ impl World<'_> {
 /// Simulates `plan` (one step per entry) from the problem's initial state.
 pub fn validate(d: &Domain, p: &Problem, plan: &[String]) -> Validation {
     let w = World::new(d, p);
-    let mut s: State = p.init.iter().map(|f| f.atom.clone()).collect();
+    let mut s = initial_state(p);
     let mut steps = Vec::new();
     let mut failed_at = None;
     for (i, step) in plan.iter().enumerate() {

@@ -1,8 +1,9 @@
 //! A domain and a problem as a world to evaluate in: the objects with their
 //! types, bindings of typed variables, formulas evaluated in a state
 //! (exactly, or relaxed: every negative part taken as true) and effects
-//! collected into add and delete sets, and the applicable bindings of an
-//! action enumerated. Plan validation, plan repair and the relaxed
+//! collected into add and delete sets, the applicable bindings of an
+//! action enumerated, and a domain with its problem made ready for planning
+//! once ([`Planning`]). Plan validation, plan repair and the relaxed
 //! reachability analysis read formulas through this one evaluator, so they
 //! cannot disagree on what a formula means.
 
@@ -146,6 +147,34 @@ impl<'a> World<'a> {
             _ => {}
         }
     }
+}
+
+/// A domain and a problem made ready once for the planning-side readers
+/// (relaxation, repair, search): the world, every action's grounding, the
+/// initial state and the goal.
+pub struct Planning<'a> {
+    pub w: World<'a>,
+    pub groundings: Vec<Grounding<'a>>,
+    pub init: State,
+    pub goal: &'a Expr,
+}
+
+impl<'a> Planning<'a> {
+    pub fn new(d: &'a Domain, p: &'a Problem) -> Self {
+        let w = World::new(d, p);
+        let groundings = d.actions.iter().map(|a| Grounding::new(&w, a)).collect();
+        Planning {
+            w,
+            groundings,
+            init: initial_state(p),
+            goal: &p.goal,
+        }
+    }
+}
+
+/// The problem's initial state (its `:init` atoms; closed world).
+pub fn initial_state(p: &Problem) -> State {
+    p.init.iter().map(|f| f.atom.clone()).collect()
 }
 
 /// One action's parameters with the objects each may take, and the positive
