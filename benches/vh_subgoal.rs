@@ -21,13 +21,7 @@ fn bench(c: &mut Criterion) {
     };
     let responses: Vec<Value> = serde_json::from_str(&text).expect("response list");
     let data = EaiData::fetch_and_open().expect("EAI package");
-    let vocab = SgVocab::from_json(
-        &data
-            .package()
-            .read_json::<Value>("virtualhome_eval/resources/vocabulary.json")
-            .unwrap(),
-    )
-    .unwrap();
+    let vocab = SgVocab::load(&data).unwrap();
     let set = data
         .pair(Pair::new(Env::VirtualHome, Task::SubgoalDecomposition))
         .unwrap();

@@ -294,23 +294,6 @@ fn bh_scenes(data: &EaiData, cases: &[Case]) -> HashMap<String, Scene> {
     scenes
 }
 
-/// `f` of every case, on all cores (the BEHAVIOR corpora are large).
-fn par_map<R: Send>(cases: &[Case], f: impl Fn(&Case) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let chunk = cases.len().div_ceil(threads).max(1);
-    std::thread::scope(|s| {
-        let f = &f;
-        let handles: Vec<_> = cases
-            .chunks(chunk)
-            .map(|part| s.spawn(move || part.iter().map(f).collect::<Vec<_>>()))
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("scoring thread"))
-            .collect()
-    })
-}
-
 /// Goal rates compared to 1e-9 (sums of thirds).
 fn rounded(v: &Value) -> Value {
     match v {
@@ -352,7 +335,7 @@ fn behavior_action_sequencing_agrees_with_the_official_code_on_the_stand_in() {
     let scenes = bh_scenes(&data, &cases);
     let mut disagreements = Vec::new();
     let mut crashes = 0;
-    let results = par_map(&cases, |case| {
+    let results = eaiw::par::map(&cases, |case| {
         bas::score(
             &scenes[&case.identifier],
             &case.identifier,
@@ -490,7 +473,7 @@ fn behavior_subgoal_decomposition_agrees_with_the_official_code_on_the_stand_in(
     // one of the outcomes the official `random.choice` can draw and the one
     // eaiw reports (flagged nondeterministic).
     let mut first_alternative = 0;
-    let results = par_map(&cases, |case| {
+    let results = eaiw::par::map(&cases, |case| {
         bsd::score(
             &scenes[&case.identifier],
             &vocab,
@@ -626,11 +609,7 @@ fn vh_sd_native(r: &SgResult) -> Value {
 fn virtualhome_subgoal_decomposition_agrees_with_the_official_evaluator() {
     let cases = fixture("virtualhome_subgoal_decomposition");
     let data = EaiData::fetch_and_open().expect("data");
-    let vocab: Value = data
-        .package()
-        .read_json("virtualhome_eval/resources/vocabulary.json")
-        .expect("vocabulary");
-    let vocab = SgVocab::from_json(&vocab).expect("vocabulary shape");
+    let vocab = SgVocab::load(&data).expect("vocabulary");
     let set = data
         .pair(Pair::new(Env::VirtualHome, Task::SubgoalDecomposition))
         .expect("pair");
@@ -649,7 +628,7 @@ fn virtualhome_subgoal_decomposition_agrees_with_the_official_evaluator() {
         .iter()
         .filter(|c| c.official["or_first"] == json!(true))
         .count();
-    let results = par_map(&cases, |case| {
+    let results = eaiw::par::map(&cases, |case| {
         let inst = prepared
             .get(&case.identifier)
             .unwrap_or_else(|| panic!("{}: not a dev instance", case.identifier));

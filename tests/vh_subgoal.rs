@@ -21,11 +21,7 @@ fn prepared() -> &'static (SgVocab, HashMap<String, SgInstance>) {
     static P: OnceLock<(SgVocab, HashMap<String, SgInstance>)> = OnceLock::new();
     P.get_or_init(|| {
         let data = EaiData::fetch_and_open().expect("data");
-        let vocab: Value = data
-            .package()
-            .read_json("virtualhome_eval/resources/vocabulary.json")
-            .expect("vocabulary");
-        let vocab = SgVocab::from_json(&vocab).expect("vocabulary shape");
+        let vocab = SgVocab::load(&data).expect("vocabulary");
         let set = data
             .pair(Pair::new(Env::VirtualHome, Task::SubgoalDecomposition))
             .expect("pair");

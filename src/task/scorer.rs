@@ -304,7 +304,7 @@ impl<'a> Scorer<'a> {
         let known = transition::success_ids(self.data, pair.env)?;
         let mut skipped = Vec::new();
         let mut crash = None;
-        let mut scored = Vec::new();
+        let (mut scored, mut jobs) = (Vec::new(), Vec::new());
         for e in entries {
             let package_id = match pair.env {
                 Env::VirtualHome => canonical_vh(&e.identifier)
@@ -355,14 +355,15 @@ impl<'a> Scorer<'a> {
                     s.record.detail.clone().unwrap_or_default()
                 ));
             }
-            let job = s.domain.clone().map(|domain| PlanJob {
-                domain,
-                problem: problem.clone(),
-                candidates: vec![plan.clone()],
-            });
-            scored.push((s, categories.clone(), job));
+            if let Some(domain) = &s.domain {
+                jobs.push(PlanJob {
+                    domain: domain.clone(),
+                    problem: problem.clone(),
+                    candidates: vec![plan.clone()],
+                });
+            }
+            scored.push((s, categories.clone()));
         }
-        let jobs: Vec<PlanJob> = scored.iter().filter_map(|(_, _, j)| j.clone()).collect();
         let verdicts = match (&self.planner, jobs.is_empty()) {
             (_, true) => Vec::new(),
             (Some(fd), false) => fd.plan_all(&jobs, planner_timeout(pair.env)),
@@ -370,7 +371,7 @@ impl<'a> Scorer<'a> {
         };
         let mut verdicts = verdicts.into_iter();
         let mut solved_of = Vec::new();
-        for (s, _, _) in scored.iter_mut() {
+        for (s, _) in scored.iter_mut() {
             let solved = if s.domain.is_some() && self.planner.is_some() {
                 verdicts.next().map(|v| {
                     let ok = v.solved();
@@ -385,8 +386,8 @@ impl<'a> Scorer<'a> {
         let items: Vec<(&transition::TmCounts, &[String], Option<bool>)> = scored
             .iter()
             .zip(&solved_of)
-            .filter(|((s, _, _), _)| s.record.verdict != Verdict::Crash)
-            .map(|((s, c, _), ok)| (&s.counts, c.as_slice(), *ok))
+            .filter(|((s, _), _)| s.record.verdict != Verdict::Crash)
+            .map(|((s, c), ok)| (&s.counts, c.as_slice(), *ok))
             .collect();
         let metrics = match transition::summary(&items, entries.len()) {
             Ok(m) => m,
@@ -395,19 +396,13 @@ impl<'a> Scorer<'a> {
                 Value::Null
             }
         };
-        let format_wrong: i64 = scored
-            .iter()
-            .map(|(s, _, _)| s.counts.format_wrong_num)
-            .sum();
-        let halluc: i64 = scored
-            .iter()
-            .map(|(s, _, _)| s.counts.hallucination_num)
-            .sum();
+        let format_wrong: i64 = scored.iter().map(|(s, _)| s.counts.format_wrong_num).sum();
+        let halluc: i64 = scored.iter().map(|(s, _)| s.counts.hallucination_num).sum();
         let predicted: i64 = scored
             .iter()
-            .map(|(s, _, _)| s.counts.total_predict_action_num)
+            .map(|(s, _)| s.counts.total_predict_action_num)
             .sum();
-        let records: Vec<InstanceRecord> = scored.into_iter().map(|(s, _, _)| s.record).collect();
+        let records: Vec<InstanceRecord> = scored.into_iter().map(|(s, _)| s.record).collect();
         Ok(Report {
             env: pair.env,
             task: pair.task,

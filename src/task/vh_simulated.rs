@@ -55,56 +55,44 @@ pub fn action_sequencing(
 ) -> Result<Report, ScoreError> {
     debug_assert_eq!(pair.task, Task::ActionSequencing);
     let set = data.pair(pair)?;
-    // Which entries are scored is decided in order; the scoring itself (a
-    // scene loaded and simulated per reply) runs on every core.
-    let work: Vec<Result<(&crate::data::Instance, &str), Option<String>>> = entries
-        .iter()
-        .map(
-            |e| match (set.get(&e.identifier), e.llm_output.as_deref()) {
-                (None, _) => Err((e.identifier.starts_with("scene_1_")
+    // Each reply is scored (a scene loaded and simulated) on every core;
+    // what is skipped and the first crash are decided in order.
+    let scored = crate::par::map(entries, |e| {
+        let (Some(inst), Some(reply)) = (set.get(&e.identifier), e.llm_output.as_deref()) else {
+            return Ok(None);
+        };
+        let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
+        let scene = cached_scene(data, file_id)?;
+        let prepared = vas::AsInstance::from_scoring(inst, &scene)
+            .map_err(|err| scene_err(&inst.id.to_string(), err))?;
+        Ok::<_, ScoreError>(Some(vas::score(&prepared, reply)))
+    });
+    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let mut crash = None;
+    for (e, r) in entries.iter().zip(scored) {
+        let Some(r) = r? else {
+            let why = match set.get(&e.identifier) {
+                None => (e.identifier.starts_with("scene_1_")
                     || !e.identifier.starts_with("scene_"))
                 .then(|| {
                     format!(
                         "{}: unknown identifier; the official evaluator raises KeyError (id2task)",
                         e.identifier
                     )
-                })),
-                (Some(_), None) => Err(Some(format!(
-                    "{}: llm_output is not a string",
-                    e.identifier
-                ))),
-                (Some(inst), Some(reply)) => Ok((inst, reply)),
-            },
-        )
-        .collect();
-    let scored = crate::par::map(&work, |w| match w {
-        Ok((inst, reply)) => {
-            let file_id = &inst.data.vh_script().expect("VirtualHome instance").file_id;
-            let scene = cached_scene(data, file_id)?;
-            let prepared = vas::AsInstance::from_scoring(inst, &scene)
-                .map_err(|err| scene_err(&inst.id.to_string(), err))?;
-            Ok::<_, ScoreError>(Some(vas::score(&prepared, reply)))
-        }
-        Err(_) => Ok(None),
-    });
-    let (mut results, mut records, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    let mut crash = None;
-    for ((e, w), r) in entries.iter().zip(&work).zip(scored) {
-        match r? {
-            None => {
-                if let Err(Some(why)) = w {
-                    crash.get_or_insert(why.clone());
-                }
-                skipped.push(e.identifier.clone());
+                }),
+                Some(_) => Some(format!("{}: llm_output is not a string", e.identifier)),
+            };
+            if let Some(why) = why {
+                crash.get_or_insert(why);
             }
-            Some(r) => {
-                if let Some(c) = &r.official_crash {
-                    crash.get_or_insert(format!("{}: {c}", e.identifier));
-                }
-                records.push(as_record(&e.identifier, &r));
-                results.push(r);
-            }
+            skipped.push(e.identifier.clone());
+            continue;
+        };
+        if let Some(c) = &r.official_crash {
+            crash.get_or_insert(format!("{}: {c}", e.identifier));
         }
+        records.push(as_record(&e.identifier, &r));
+        results.push(r);
     }
     let metrics = vas::summarize(&results);
     Ok(Report {
@@ -174,14 +162,7 @@ pub fn subgoal_decomposition(
 ) -> Result<Report, ScoreError> {
     debug_assert_eq!(pair.task, Task::SubgoalDecomposition);
     let set = data.pair(pair)?;
-    let member = "virtualhome_eval/resources/vocabulary.json";
-    let vocab_json: Value = data.package().read_json(member)?;
-    let vocab = vsg::SgVocab::from_json(&vocab_json).ok_or_else(|| {
-        ScoreError::Data(
-            data.package()
-                .format_error(member, "not the vocabulary shape the scorer expects"),
-        )
-    })?;
+    let vocab = vsg::SgVocab::load(data)?;
     let scored = crate::par::map(entries, |e| {
         let (Some(inst), Some(reply)) = (set.get(&e.identifier), e.llm_output.as_deref()) else {
             return Ok(None);

@@ -16,7 +16,7 @@ use super::limits::MAX_SEARCH_NODES;
 use super::vh_action_sequencing::{GoalCheck, GoalChecks};
 use super::vh_scene_cache::ScoringScene;
 use super::vh_tl::{Prim, Tl, TlAction, TlError, TlState, TlVocab, eval_trajectory, parse_tl};
-use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
+use crate::data::{DataError, EaiData, Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
     ErrorCode, Rel, Scene, St, StepChange, VhState, execute, parse_script_line,
@@ -40,7 +40,20 @@ pub struct SgVocab {
     predicate_arity: HashMap<String, i64>,
 }
 
+/// The vocabulary the official SG checker reads (not
+/// `resources/virtualhome/vocabulary.json`, which lacks `WIPE`).
+pub const VOCABULARY: &str = "virtualhome_eval/resources/vocabulary.json";
+
 impl SgVocab {
+    /// The package's [`VOCABULARY`], read and checked.
+    pub fn load(data: &EaiData) -> Result<SgVocab, DataError> {
+        let v: Value = data.package().read_json(VOCABULARY)?;
+        Self::from_json(&v).ok_or_else(|| {
+            data.package()
+                .format_error(VOCABULARY, "not the vocabulary shape the scorer expects")
+        })
+    }
+
     /// From the parsed `virtualhome_eval/resources/vocabulary.json`.
     pub fn from_json(v: &Value) -> Option<SgVocab> {
         let strs = |k: &str| -> Option<Vec<String>> {
