@@ -10,6 +10,7 @@
 //! instances go through `template::recover` and never vanish silently.
 
 use eaiw::data::{Env, InstanceId, Pair, Task};
+use eaiw::llm::mock_reply::Behavior;
 use eaiw::llm::mock_server::MockServer;
 use serde_json::Value;
 use std::io::Read;
@@ -24,6 +25,42 @@ use cli_common::{Work, entries};
 
 /// Dev instances per pair in the synthetic set.
 const DEV: usize = 4;
+
+/// What the loopback server answers a transition-modeling prompt of each
+/// environment (`(needle, reply)`): one action in the asked form, whose
+/// precondition names a predicate of every category of the environment's
+/// `predicates_category.json`. The official evaluator needs both: it
+/// divides by the predicted actions (a file of echoes, all format errors,
+/// raises ZeroDivisionError) and looks every instance's task category up
+/// among the predicate categories it counted (a missing one: KeyError).
+const TM_REPLIES: [(&str, &str); 2] = [
+    (
+        "(:domain virtualhome)",
+        "{\"output\": \"(:action walk_towards\\n  :parameters (?char - character ?obj - object)\\n  :precondition (and (closed ?obj) (inside ?char ?obj) (facing ?char ?obj) (holds_rh ?char ?obj) (grabbable ?obj) (containers ?obj))\\n  :effect (next_to ?char ?obj)\\n)\"}",
+    ),
+    (
+        "(:domain igibson)",
+        "{\"output\": \"(:action navigate_to\\n  :parameters (?objto - object ?agent - agent)\\n  :precondition (and (open ?objto) (nextto ?objto ?agent) (holding ?objto))\\n  :effect (in_reach_of_agent ?objto)\\n)\"}",
+    ),
+];
+
+/// A loopback server that echoes prompts, and answers [`TM_REPLIES`] to
+/// transition modeling's.
+fn server() -> MockServer {
+    let server = MockServer::start();
+    for (needle, reply) in TM_REPLIES {
+        server.when_prompt_contains(needle, Behavior::Reply(reply.to_string()));
+    }
+    server
+}
+
+/// The reply the server gives `prompt` of `pair`.
+fn reply_to(pair: Pair, prompt: &str) -> String {
+    TM_REPLIES
+        .iter()
+        .find(|(needle, _)| pair.task == Task::TransitionModeling && prompt.contains(needle))
+        .map_or_else(|| format!("echo: {prompt}"), |(_, reply)| reply.to_string())
+}
 
 /// Writes `eval/<env>_<task>_prompts.json` for all 8 pairs: `DEV` dev
 /// instances each, and for VirtualHome one relabelled copy per scene 2–7
@@ -81,10 +118,16 @@ fn relabelled(pair: Pair, id: &str, scene: u32) -> String {
     format!("scene_{scene}_{file_id}")
 }
 
-/// `DEV` of the package's prompts of `pair`: for VirtualHome, instances with
+/// `DEV` of the package's prompts of `pair` (all of BEHAVIOR goal
+/// interpretation's): for VirtualHome, instances with
 /// node, edge and action goals first (the official action-sequencing
 /// evaluator divides by each kind's total).
 fn dev_instances(pair: Pair, all: Vec<(String, String)>) -> Vec<(String, String)> {
+    if pair == Pair::new(Env::Behavior, Task::GoalInterpretation) {
+        // The official BEHAVIOR goal-interpretation evaluator looks up every
+        // demo of its dataset in the file (a missing one is a KeyError).
+        return all;
+    }
     if pair.env != Env::VirtualHome {
         return all.into_iter().take(DEV).collect();
     }
@@ -199,7 +242,7 @@ fn assert_leaderboard_form(out: &Path, eval: &Path) {
             .map(|(id, p)| {
                 (
                     InstanceId::parse(pair.env, id).to_string(),
-                    format!("echo: {p}"),
+                    reply_to(pair, p),
                 )
             })
             .collect();
@@ -215,7 +258,7 @@ fn assert_leaderboard_form(out: &Path, eval: &Path) {
 
 #[test]
 fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
-    let server = MockServer::start();
+    let server = server();
     let work = Work::new(&server, 4);
     let (eval, total) = synthetic_set(&work);
     let config = submission_config(&work, &eval);
@@ -272,7 +315,7 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
         );
         let want: Vec<String> = dev
             .iter()
-            .take(DEV)
+            .filter(|(id, _)| !id.starts_with("scene_") || id.starts_with("scene_1_"))
             .map(|(id, _)| InstanceId::parse(pair.env, id).package_form(pair.task))
             .collect();
         let got: Vec<String> = written.into_iter().map(|(id, _)| id).collect();
@@ -299,17 +342,19 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
         assert_eq!(skipped, if dir == &lb { 6 } else { 0 });
     }
 
-    // The venv's official evaluator runs VirtualHome goal interpretation,
-    // subgoal decomposition and action sequencing; its BEHAVIOR modes need
-    // iGibson and its transition modeling a Fast Downward of its own, which
-    // it does not have.
-    if let Some(eai) = common::require_eai_eval() {
-        for task in [
-            Task::GoalInterpretation,
-            Task::SubgoalDecomposition,
-            Task::ActionSequencing,
-        ] {
-            let pair = Pair::new(Env::VirtualHome, task);
+    // The official evaluator accepts all 8 package-form files: its own
+    // `eai-eval` for VirtualHome goal interpretation, subgoal decomposition
+    // and action sequencing; the other five through
+    // tools/official-eval/evaluate_results.py, the same official entry point
+    // with the stand-ins this machine needs (iGibson's, from ../shared, and
+    // the Fast Downward of target/fd for transition modeling).
+    let eai = common::require_eai_eval();
+    let stand_ins = common::require_shared("parity/behavior/tools");
+    let fd = common::require_fd("0.5.2").and(common::require_fd("0.4.2"));
+    if let (Some(eai), Some(_), Some(_)) = (eai, stand_ins, fd) {
+        let harness =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/official-eval/evaluate_results.py");
+        for pair in Pair::all() {
             let r = work.path().join(format!("R-{}", pair.file_stem()));
             let d = r.join(pair.env.name()).join(pair.task.name());
             std::fs::create_dir_all(&d).unwrap();
@@ -318,17 +363,30 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
                 d.join("mock-model_outputs.json"),
             )
             .unwrap();
-            let o = std::process::Command::new(&eai)
+            let own = pair.env == Env::VirtualHome && pair.task != Task::TransitionModeling;
+            let mut cmd = if own {
+                let mut c = std::process::Command::new(&eai);
+                c.args(["--mode", "evaluate_results"]);
+                c
+            } else {
+                let mut c = std::process::Command::new(eai.with_file_name("python"));
+                c.arg(&harness);
+                c
+            };
+            let out_dir = work.path().join(format!("O-{}", pair.file_stem()));
+            let o = cmd
                 .args([
                     "--dataset",
                     pair.env.name(),
                     "--eval-type",
                     pair.task.name(),
                 ])
-                .args(["--mode", "evaluate_results", "--llm-response-path"])
+                .arg("--llm-response-path")
                 .arg(&r)
                 .arg("--output-dir")
-                .arg(work.path().join(format!("O-{}", pair.file_stem())))
+                .arg(&out_dir)
+                .env("PYTHONHASHSEED", "0")
+                .env("EAIW_SHARED_DIR", common::shared_root())
                 .current_dir(work.path())
                 .output()
                 .unwrap();
@@ -336,11 +394,34 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
                 + &String::from_utf8_lossy(&o.stdout);
             assert!(
                 o.status.success(),
-                "{pair}: eai-eval refused the file:\n{log}"
+                "{pair}: the official evaluator refused the file:\n{log}"
             );
             assert!(!log.contains("Traceback"), "{pair}:\n{log}");
+            let summaries = files_below(&out_dir)
+                .into_iter()
+                .filter(|p| p.to_string_lossy().contains("summary"))
+                .count();
+            assert!(
+                summaries > 0,
+                "{pair}: no summary written under {}:\n{log}",
+                out_dir.display()
+            );
         }
     }
+}
+
+/// Every file below `dir`.
+fn files_below(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(files_below(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
 }
 
 /// Records with a reply in every session of the store.
@@ -362,7 +443,7 @@ fn replies(sessions: &Path) -> usize {
 
 #[test]
 fn submit_killed_with_sigkill_resumes_losing_nothing_and_asking_nothing_twice() {
-    let server = MockServer::start();
+    let server = server();
     let work = Work::new(&server, 2);
     let (eval, total) = synthetic_set(&work);
     let config = submission_config(&work, &eval);
@@ -410,7 +491,7 @@ fn submit_killed_with_sigkill_resumes_losing_nothing_and_asking_nothing_twice() 
 
 #[test]
 fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish() {
-    let server = MockServer::start();
+    let server = server();
     let work = Work::new(&server, 4);
     let (eval, _) = synthetic_set(&work);
     let file = eval.join("virtualhome_goal_interpretation_prompts.json");
@@ -523,7 +604,7 @@ fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish()
 
 #[test]
 fn a_batch_from_another_prompt_file_is_another_session_and_the_same_file_resumes() {
-    let server = MockServer::start();
+    let server = server();
     let work = Work::new(&server, 4);
     let (eval, _) = synthetic_set(&work);
     let a = eval.join("virtualhome_goal_interpretation_prompts.json");

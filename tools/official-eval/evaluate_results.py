@@ -1,0 +1,125 @@
+"""Run the official `eai-eval --mode evaluate_results` (eai-eval 1.0.5,
+unchanged) on a response folder for any of the 8 pairs, on this machine.
+
+  python evaluate_results.py --dataset virtualhome|behavior --eval-type TASK \
+      --llm-response-path DIR --output-dir OUT
+
+The arguments are the `eai-eval` command's own. It calls the same entry point
+(`eai_eval.cli.main`) after putting in place, from outside, what the official
+code needs and this machine does not have, as `../shared/parity` does:
+
+- BEHAVIOR imports iGibson: goal interpretation and transition modeling
+  get the inert stub (`igibson_stub.py`: their scorers only import it, the
+  latter through `behavior_eval.agent_eval`), the other two tasks the
+  symbolic stand-in (`symbolic_igibson.py`, with the action-sequencing
+  environment of `run_symbolic_as.py`), both read from
+  `../shared/parity/behavior/tools` (`$EAIW_SHARED_DIR` names another
+  shared folder, as for the tests). `random` is seeded to 0 (subgoal
+  decomposition draws `or` alternatives from it).
+- Transition modeling, both datasets: the official `FD` class would clone and
+  build Fast Downward from GitHub on first use; here its driver is the
+  `up-fast-downward` installation under `target/fd` (FD 24.06, with the
+  retry on 23.06 when the newer translator refuses an undefined object, as
+  eaiw and tools/differential/official_tm.py do). Its pool is capped at two
+  processes (the official code asks for 32).
+- VirtualHome goal interpretation, action sequencing and subgoal
+  decomposition need nothing: the harness calls the entry point as it is.
+
+Exit status: the official code's (a Python exception exits 1 with its
+traceback). Run with the eai-eval venv's Python.
+"""
+import argparse
+import os
+import random
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SHARED = os.environ.get("EAIW_SHARED_DIR") or os.path.join(ROOT, "../shared")
+BEHAVIOR_TOOLS = os.path.join(SHARED, "parity/behavior/tools")
+FD_NEW = os.path.join(ROOT, "target/fd/0.5.2/up_fast_downward/downward/fast-downward.py")
+FD_OLD = os.path.join(ROOT, "target/fd/0.4.2/up_fast_downward/downward/fast-downward.py")
+
+DRIVER = f"""#!{sys.executable}
+# Written by tools/official-eval/evaluate_results.py: FD 24.06, and FD 23.06
+# when the newer translator refuses an undefined object.
+import subprocess, sys
+args = sys.argv[1:]
+r = subprocess.run([sys.executable, {FD_NEW!r}] + args, capture_output=True, text=True)
+out = r.stdout + r.stderr
+if "--cleanup" not in args and ("Undefined object" in out or "translate exit code: 31" in out):
+    r = subprocess.run([sys.executable, {FD_OLD!r}] + args, capture_output=True, text=True)
+    out = r.stdout + r.stderr
+sys.stdout.write(out)
+sys.exit(r.returncode)
+"""
+
+
+def behavior_stand_in(task):
+    """The iGibson stand-in the BEHAVIOR `task` needs."""
+    if not os.path.isdir(BEHAVIOR_TOOLS):
+        sys.exit(f"missing {BEHAVIOR_TOOLS} (the BEHAVIOR stand-ins of ../shared/parity)")
+    sys.path.insert(0, BEHAVIOR_TOOLS)
+    if task in ("goal_interpretation", "transition_modeling"):
+        import igibson_stub
+        igibson_stub.install()
+    elif task == "action_sequencing":
+        import run_symbolic_as  # noqa: F401  (installs the stand-in and its environment on import)
+    elif task == "subgoal_decomposition":
+        import symbolic_igibson
+        symbolic_igibson.install()
+
+
+def local_fast_downward(work):
+    """The official `FD` class with the driver under target/fd, and a pool of two."""
+    for p in (FD_NEW, FD_OLD):
+        if not os.path.exists(p):
+            sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
+    os.makedirs(work, exist_ok=True)
+    driver = os.path.join(work, "fast-downward.py")
+    with open(driver, "w") as f:
+        f.write(DRIVER)
+    os.chmod(driver, 0o755)
+    import multiprocessing.pool
+    from virtualhome_eval.evaluation.transition_modeling.scripts import evaluate_results as er
+    from virtualhome_eval.simulation.evolving_graph.pddlgym_planners.fd import FD
+
+    class LocalFD(FD):
+        def __init__(self, *args, **kw):
+            super(FD, self).__init__()  # PDDLPlanner's: FD's own would fetch FD from GitHub
+            self._exec = driver
+            self._alias_flag = "--alias lama-first"
+            self._final_flags = ""
+
+    class SmallPool(multiprocessing.pool.Pool):
+        def __init__(self, processes=None, *a, **k):
+            super().__init__(min(processes or 2, 2), *a, **k)
+
+    er.FD = LocalFD
+    er.Pool = SmallPool
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--dataset", choices=["virtualhome", "behavior"], required=True)
+    ap.add_argument("--eval-type", required=True)
+    ap.add_argument("--llm-response-path", required=True)
+    ap.add_argument("--output-dir", required=True)
+    a = ap.parse_args()
+    out = os.path.abspath(a.output_dir)
+    responses = os.path.abspath(a.llm_response_path)
+    random.seed(0)
+    if a.dataset == "behavior":
+        behavior_stand_in(a.eval_type)
+    if a.eval_type == "transition_modeling":
+        local_fast_downward(os.path.join(out, "fd"))
+        # Fast Downward writes `sas_plan` into the working directory.
+        os.chdir(out)
+    from eai_eval.cli import main as official
+    sys.argv = ["eai-eval", "--mode", "evaluate_results", "--dataset", a.dataset,
+                "--eval-type", a.eval_type, "--llm-response-path",
+                responses, "--output-dir", out, "--num-workers", "1"]
+    official()
+
+
+if __name__ == "__main__":
+    main()
