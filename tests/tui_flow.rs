@@ -1031,3 +1031,138 @@ fn an_import_scores_in_the_background_while_keys_keep_working() {
         app.status
     );
 }
+
+/// A prompt file of VirtualHome goal interpretation: the package's prompts
+/// of three dev instances, and two prompt-only entries (other scenes, their
+/// prompts marked so that every request differs).
+fn prompt_file(dir: &Path) -> (std::path::PathBuf, Vec<(String, String)>) {
+    let data = data();
+    let pair = DEFAULT_PAIR;
+    let set = data.pair(pair).unwrap();
+    let choice =
+        eaiw::template::select::Choice::resolve(&data, &library(), pair, "official").unwrap();
+    let vars = eaiw::template::Variables::new(&data, pair).unwrap();
+    let mut entries: Vec<(String, String)> = (0..5)
+        .map(|i| {
+            let inst = set.at(i).unwrap();
+            (
+                inst.id.to_string(),
+                choice.render(&vars, inst).unwrap().user,
+            )
+        })
+        .collect();
+    for (n, e) in entries.iter_mut().skip(3).enumerate() {
+        let scene = n + 2;
+        e.0 = format!("scene_{scene}_{}", e.0.strip_prefix("scene_1_").unwrap());
+        e.1 = format!("(scene {scene}) {}", e.1);
+    }
+    let list: Vec<serde_json::Value> = entries
+        .iter()
+        .map(|(i, p)| json!({"identifier": i, "llm_prompt": p}))
+        .collect();
+    let path = dir.join("virtualhome_goal_interpretation_prompts.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&list).unwrap()).unwrap();
+    (path, entries)
+}
+
+#[test]
+fn a_prompt_file_lists_its_instances_and_challenge_sends_its_prompts_verbatim() {
+    let server = MockServer::start();
+    let dir = tempfile::tempdir().unwrap();
+    let (file, entries) = prompt_file(dir.path());
+    let conn = mock_connection(&server, dir.path());
+    let mut app = App::new(
+        data(),
+        DEFAULT_PAIR,
+        Some("challenge"),
+        Some(conn),
+        library(),
+    )
+    .unwrap();
+    let sessions = dir.path().join("sessions");
+    app.store = Some(Store::new(&sessions));
+    let (tx, rx) = channel();
+    app.start(tx);
+    wait_prepared(&mut app, &rx);
+    app.use_prompts(eaiw::tui::scope::PromptSource::File(file.clone()));
+    assert_eq!(app.rows(), 5);
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.ends_with(": 5 instances, 2 without ground truth")),
+        "{:?}",
+        app.status
+    );
+    let shown = screen(&app, 140, 30);
+    assert!(shown.contains("instances 5 · 2 no ground truth"), "{shown}");
+    assert_eq!(shown.matches("no ground truth").count(), 3, "{shown}");
+    assert!(
+        shown.contains("scene_2_") && shown.contains("scene_3_"),
+        "{shown}"
+    );
+
+    // A prompt-only instance: no ground truth, and its prompt is the file's.
+    keys(&mut app, ":");
+    keys(&mut app, &entries[3].0);
+    press(&mut app, KeyCode::Enter);
+    assert!(app.selected().is_none(), "prompt-only: no dev instance");
+    settled_keys(&mut app, &rx, "1");
+    assert!(
+        app.detail_text().contains("No ground truth"),
+        "{}",
+        app.detail_text()
+    );
+    settled_keys(&mut app, &rx, "2");
+    assert!(
+        app.detail_text().contains(entries[3].1.trim_end()),
+        "{}",
+        app.detail_text()
+    );
+
+    // All five run; each request carries the file's prompt byte for byte.
+    settled_keys(&mut app, &rx, "Mr");
+    assert!(app.progress.is_some(), "{:?}", app.status);
+    finish_run(&mut app, &rx);
+    assert_eq!(server.requests(), 5, "{:?}", app.status);
+    let mut sent: Vec<String> = server
+        .recorded()
+        .iter()
+        .map(|r| {
+            let body: serde_json::Value = serde_json::from_str(&r.body).unwrap();
+            body["messages"].as_array().unwrap().last().unwrap()["content"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    let mut want: Vec<String> = entries.iter().map(|(_, p)| p.clone()).collect();
+    sent.sort();
+    want.sort();
+    assert_eq!(sent, want);
+
+    // The session holds all five; the two prompt-only ones unscored.
+    let saved = store_sessions(&sessions);
+    assert_eq!(saved.len(), 1);
+    let session = Store::new(&sessions).load(&saved[0]).unwrap();
+    assert_eq!(session.records.len(), 5);
+    assert_eq!(
+        session
+            .records
+            .iter()
+            .filter(|r| r.no_ground_truth())
+            .count(),
+        2
+    );
+    assert_eq!(
+        session.meta.prompts.as_deref(),
+        Some(file.display().to_string().as_str())
+    );
+    // The prompt-only reply is in the reply tab; the dev ones are scored.
+    settled_keys(&mut app, &rx, "4");
+    assert!(
+        app.detail_text().contains("echo: (scene 2)"),
+        "{}",
+        app.detail_text()
+    );
+    let run = app.current_run().unwrap();
+    assert_eq!(run.replies.len(), 5);
+    assert_eq!(run.report.instances.len(), 3, "the dev instances scored");
+}

@@ -202,6 +202,86 @@ fn the_binary_browses_and_quits_in_a_real_terminal() {
     wait_quit(&tmux);
 }
 
+#[test]
+fn a_prompts_dir_shows_its_instances_and_pairs_without_a_file_show_the_dev_set() {
+    if common::require_tmux().is_none() {
+        return;
+    }
+    eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir
+        .path()
+        .join("virtualhome_goal_interpretation_prompts.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args([
+            "prompts",
+            "--env",
+            "virtualhome",
+            "--task",
+            "goal_interpretation",
+        ])
+        .args([
+            "--template",
+            "official",
+            "--ids",
+            "27_2,417_1,429_1",
+            "--out",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The third entry becomes an evaluation-phase instance of scene 4.
+    let mut list: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    list[2]["identifier"] = "scene_4_429_1".into();
+    std::fs::write(&file, list.to_string()).unwrap();
+
+    let tmux = Tmux {
+        socket: format!("eaiw-test-prompts-{}", std::process::id()),
+    };
+    let binary = format!(
+        "{} tui --prompts-dir {}",
+        env!("CARGO_BIN_EXE_eaiw"),
+        dir.path().display()
+    );
+    let out = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "eaiw",
+        "-x",
+        "120",
+        "-y",
+        "32",
+        &binary,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let screen = tmux.wait_for("instances 3 · 1 no ground truth");
+    assert!(
+        screen.contains("scene_4_429_1  no ground truth"),
+        "{screen}"
+    );
+    tmux.keys(&[":", "scene_4_429_1", "Enter"]);
+    tmux.wait_for("No ground truth: scene_4_429_1 is in the prompt file");
+    // A pair without a file in the directory: its dev set.
+    tmux.keys(&["]"]);
+    tmux.wait_for("has no prompt file for virtualhome subgoal_decomposition");
+    tmux.wait_for("instances 338");
+    tmux.keys(&["["]);
+    tmux.wait_for("instances 3 · 1 no ground truth");
+    tmux.keys(&["q"]);
+    wait_quit(&tmux);
+}
+
 /// A line only the third instance's official prompt of VirtualHome goal
 /// interpretation has (its request is made to hang).
 fn third_prompt_line() -> String {

@@ -114,6 +114,14 @@ pub struct TuiArgs {
     /// An outputs file (`[{"identifier", "llm_output"}]`) to score at start.
     #[arg(long)]
     pub replay: Option<std::path::PathBuf>,
+    /// A prompt file (`[{"identifier", "llm_prompt"}]`) of the starting pair:
+    /// the list shows its instances, those outside the dev set as "no ground truth".
+    #[arg(long, conflicts_with = "prompts_dir")]
+    pub prompts: Option<std::path::PathBuf>,
+    /// A directory of the challenge's `<env>_<task>_prompts.json` files: each
+    /// pair with a file shows its instances.
+    #[arg(long)]
+    pub prompts_dir: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -638,13 +646,20 @@ impl From<serde_json::Error> for Failure {
 }
 
 fn tui(args: &TuiArgs) -> Result<(), Failure> {
-    crate::tui::run(
-        args.env,
-        args.task,
-        args.template.as_deref(),
-        args.provider.as_deref(),
-        args.replay.as_deref(),
-    )
+    use crate::tui::scope::PromptSource;
+    let prompts = match (&args.prompts, &args.prompts_dir) {
+        (Some(f), _) => Some(PromptSource::File(f.clone())),
+        (None, Some(d)) => Some(PromptSource::Dir(d.clone())),
+        (None, None) => None,
+    };
+    crate::tui::run(crate::tui::Start {
+        env: args.env,
+        task: args.task,
+        template: args.template.as_deref(),
+        provider: args.provider.as_deref(),
+        replay: args.replay.as_deref(),
+        prompts,
+    })
     .map_err(|e| Failure::other(e.to_string()))
 }
 

@@ -78,6 +78,13 @@ impl InstanceSet {
         self.index.get(&id).map(|&i| &self.instances[i])
     }
 
+    /// The index (for [`at`](Self::at)) of the instance `text` names.
+    pub fn position(&self, text: &str) -> Option<usize> {
+        self.index
+            .get(&InstanceId::parse(self.pair.env, text))
+            .copied()
+    }
+
     /// Like [`get`](Self::get), with an error that suggests what was meant.
     pub fn find(&self, text: &str) -> Result<&Instance, DataError> {
         self.get(text).ok_or_else(|| DataError::UnknownInstance {

@@ -14,7 +14,7 @@
 pub mod error;
 pub mod plan;
 mod scoring;
-mod source;
+pub mod source;
 
 pub use error::RunError;
 pub use plan::{PlannedItem, RenderFailure, RunPlan};

@@ -46,14 +46,8 @@ impl RunPlan {
         let rendered = entries.into_iter().map(|entry| {
             let identifier = entry.id(pair).to_string();
             let prompt = match (choice, set.get(&entry.identifier)) {
-                (Choice::Challenge, _) => Ok(verbatim(entry)),
+                (Choice::Challenge, _) | (_, None) => entry_prompt(pair, choice, entry),
                 (_, Some(inst)) => choice.render(&vars, inst),
-                (Choice::Official(_), None) => Ok(verbatim(entry)),
-                (Choice::Library(t), None) => {
-                    recover::variables(pair, &entry.identifier, &entry.prompt)
-                        .map_err(|e| e.to_string())
-                        .and_then(|v| t.render(&identifier, &v).map_err(|e| e.to_string()))
-                }
             };
             (identifier, entry.identifier.clone(), prompt)
         });
@@ -68,11 +62,28 @@ impl RunPlan {
     }
 }
 
+/// The prompt of `entry` under `choice` without package data: `challenge`
+/// and `official` send the file's prompt verbatim; our templates render
+/// from the variables `template::recover` reads back from it. (A dev
+/// instance under `official` or our templates renders from package data
+/// instead: [`RunPlan::from_prompt_file`].)
+pub fn entry_prompt(pair: Pair, choice: &Choice, entry: &PromptEntry) -> Result<Prompt, String> {
+    match choice {
+        Choice::Challenge | Choice::Official(_) => Ok(verbatim(entry)),
+        Choice::Library(t) => recover::variables(pair, &entry.identifier, &entry.prompt)
+            .map_err(|e| e.to_string())
+            .and_then(|v| {
+                t.render(&entry.id(pair).to_string(), &v)
+                    .map_err(|e| e.to_string())
+            }),
+    }
+}
+
 /// Teaches `template::recover` the file's prompt version from its entries
 /// the package knows (the evaluation-phase files hold the dev instances). A
 /// file it cannot learn from is still read with the versions already known;
 /// an entry that none of them reads then fails with its own named error.
-fn learn_version(pair: Pair, file: &PromptFile) {
+pub fn learn_version(pair: Pair, file: &PromptFile) {
     let prompts: Vec<(String, String)> = file
         .entries
         .iter()

@@ -12,6 +12,7 @@ use super::jobs::{Cancel, Outcome};
 use super::keys::Action;
 use super::prepared::VarsTable;
 use super::runner::{self, Running};
+use super::scope::{self, PromptSource, Row, Scope};
 use super::scores::{self, Run, Source};
 use super::scoring::ScoringService;
 use super::{inspect, metrics, reply_view, scaffold_view};
@@ -21,7 +22,7 @@ use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
 use crate::session::{Flags, Store};
 use crate::task::outputs::OutputEntry;
-use crate::template::select::{Choice, OFFICIAL, names};
+use crate::template::select::{CHALLENGE, Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
 pub use picker::SessionPicker;
@@ -126,7 +127,10 @@ pub enum Status {
 /// The rendered detail of the selected instance.
 #[derive(Debug, Clone)]
 pub struct Detail {
+    /// Its row in the list.
     pub index: usize,
+    /// Its canonical identifier.
+    pub id: String,
     pub truth: Result<String, String>,
     /// The chosen template rendered for the instance, or why it does not render.
     pub prompt: String,
@@ -145,13 +149,19 @@ pub struct App {
     data: Arc<EaiData>,
     pub pair: Pair,
     pub set: Arc<InstanceSet>,
+    /// Where prompt files come from (`--prompts` / `--prompts-dir`), with
+    /// the pair the TUI started on (a single file is that pair's).
+    prompts: Option<(PromptSource, Pair)>,
+    /// The current pair's prompt file, when the source has one: the list
+    /// shows its entries instead of the dev set.
+    pub scope: Option<Scope>,
     /// The compiled templates of `templates/`, kept current by the watcher.
     pub library: Library,
     /// The chosen template's name, and the template itself or why it is unusable.
     pub template: String,
     choice: Result<Choice, String>,
     pub filter: String,
-    /// Indices into `set` of the instances that pass the filter.
+    /// Rows (of `scope`, else of `set`) that pass the filters.
     pub visible: Vec<usize>,
     /// Position of the selection in `visible`.
     pub cursor: usize,
@@ -166,7 +176,7 @@ pub struct App {
     pub input: Option<(InputKind, String)>,
     pub verdict_filter: VerdictFilter,
     pub category_filter: Option<String>,
-    /// Indices into `set` of the instances marked for a run.
+    /// Rows marked for a run.
     pub marked: BTreeSet<usize>,
     /// Every scored run of this sitting, oldest first.
     pub runs: Vec<Run>,
@@ -256,6 +266,8 @@ impl App {
             pair,
             visible: (0..set.len()).collect(),
             set,
+            prompts: None,
+            scope: None,
             library,
             template,
             choice,
@@ -434,9 +446,76 @@ impl App {
             .push_back((crate::clock::now_ms(), self.status.clone()));
     }
 
-    /// The selected instance, if the filter leaves any.
+    /// The selected dev instance, if the filter leaves any and it is not
+    /// prompt-only.
     pub fn selected(&self) -> Option<&Instance> {
-        self.visible.get(self.cursor).and_then(|&i| self.set.at(i))
+        match self.selected_row()? {
+            Row::Dev(_, inst) => Some(inst),
+            Row::PromptOnly(_) => None,
+        }
+    }
+
+    /// The selected row, if the filter leaves any.
+    pub fn selected_row(&self) -> Option<Row<'_>> {
+        self.visible.get(self.cursor).and_then(|&i| self.row(i))
+    }
+
+    /// Row `i` of the list.
+    pub fn row(&self, i: usize) -> Option<Row<'_>> {
+        scope::row(&self.set, self.scope.as_ref(), i)
+    }
+
+    /// How many rows the list has before the filters.
+    pub fn rows(&self) -> usize {
+        scope::rows(&self.set, self.scope.as_ref())
+    }
+
+    /// Shows the entries of `source`'s prompt files from now on (the file
+    /// of the current pair, for a single file).
+    pub fn use_prompts(&mut self, source: PromptSource) {
+        self.prompts = Some((source, self.pair));
+        self.load_scope();
+        self.cursor = 0;
+        self.marked.clear();
+        self.apply_filters();
+    }
+
+    /// Reads the current pair's prompt file, when the source has one.
+    fn load_scope(&mut self) {
+        self.scope = None;
+        let Some((source, start)) = &self.prompts else {
+            return;
+        };
+        let Some(path) = source.file_for(self.pair, *start) else {
+            self.status = Status::Info(match source {
+                PromptSource::File(f) => format!(
+                    "{} is the prompt file of {start}: showing the dev instances of {}",
+                    f.display(),
+                    self.pair
+                ),
+                PromptSource::Dir(d) => format!(
+                    "{} has no prompt file for {}: showing its dev instances",
+                    d.display(),
+                    self.pair
+                ),
+            });
+            return;
+        };
+        match Scope::read(&path, &self.set) {
+            Ok(scope) => {
+                if matches!(self.choice, Ok(Choice::Library(_))) && scope.prompt_only() > 0 {
+                    crate::run::source::learn_version(self.pair, &scope.file);
+                }
+                self.status = Status::Info(format!(
+                    "{}: {} instances, {} without ground truth",
+                    path.display(),
+                    scope.rows.len(),
+                    scope.prompt_only()
+                ));
+                self.scope = Some(scope);
+            }
+            Err(e) => self.status = Status::Error(e),
+        }
     }
 
     /// Applies one action.
@@ -863,26 +942,53 @@ impl App {
         };
         let (provider, cache, set) = (provider.clone(), cache.clone(), self.set.clone());
         let (pair, template) = (self.pair, self.template.clone());
+        let scope = self.scope.clone();
         let score = self.scorer(&template, Source::Cache);
         let label = format!(
             "rendering {} prompts of template {template} for cached replies",
-            set.len()
+            scope::rows(&set, scope.as_ref())
         );
         self.spawn(label, move |cancel| {
             let steps = crate::run::plan::template_postprocess(&choice);
             let mut replies: Vec<(String, String)> = Vec::new();
-            for (i, inst) in set.iter().enumerate() {
+            for i in 0..scope::rows(&set, scope.as_ref()) {
                 if cancel.is_cancelled() {
                     return Outcome::Nothing(None);
                 }
-                let Ok(vars) = &table.vars[i] else { continue };
-                let Ok(prompt) = choice.render_with(vars, inst) else {
+                let Some(row) = scope::row(&set, scope.as_ref(), i) else {
                     continue;
                 };
-                let request = runner::request(&choice, &inst.id.package_form(pair.task), &prompt);
+                // The request a run makes: keyed by the file's identifier
+                // for a prompt file's entries, the package's otherwise.
+                let (key, prompt) = match (row, &scope) {
+                    (Row::Dev(n, inst), None) => (
+                        inst.id.package_form(pair.task),
+                        table.vars[n]
+                            .as_ref()
+                            .ok()
+                            .map(|v| choice.render_with(v, inst)),
+                    ),
+                    (Row::Dev(n, inst), Some(s)) if !matches!(choice, Choice::Challenge) => (
+                        s.file.entries[i].identifier.clone(),
+                        table.vars[n]
+                            .as_ref()
+                            .ok()
+                            .map(|v| choice.render_with(v, inst)),
+                    ),
+                    (_, Some(s)) => {
+                        let entry = &s.file.entries[i];
+                        (
+                            entry.identifier.clone(),
+                            Some(crate::run::source::entry_prompt(pair, &choice, entry)),
+                        )
+                    }
+                    (Row::PromptOnly(_), None) => continue,
+                };
+                let Some(Ok(prompt)) = prompt else { continue };
+                let request = runner::request(&choice, &key, &prompt);
                 if let Some(reply) = runner::cached_reply(provider.as_ref(), &cache, &request) {
                     let scored = crate::postprocess::apply(&steps, pair, &reply).output;
-                    replies.push((inst.id.to_string(), scored));
+                    replies.push((row.id(pair), scored));
                 }
             }
             let n = replies.len();
@@ -927,20 +1033,32 @@ impl App {
         };
         let ids: Vec<String> = targets
             .into_iter()
-            .filter_map(|i| self.set.at(i).map(|inst| inst.id.to_string()))
+            .filter_map(|i| self.row(i).map(|r| r.id(self.pair)))
             .collect();
         if ids.is_empty() {
             self.status = Status::Info("nothing to run: no instance is shown".into());
             return;
         }
-        let plan = match RunPlan::build(
-            &self.data,
-            self.pair,
-            &self.template,
-            choice,
-            &conn.config,
-            &ids,
-        ) {
+        let planned = match &self.scope {
+            Some(scope) => RunPlan::from_prompt_file(
+                &self.data,
+                self.pair,
+                &self.template,
+                choice,
+                &conn.config,
+                &scope.file,
+                &ids,
+            ),
+            None => RunPlan::build(
+                &self.data,
+                self.pair,
+                &self.template,
+                choice,
+                &conn.config,
+                &ids,
+            ),
+        };
+        let plan = match planned {
             Ok(p) => p,
             Err(e) => {
                 self.status = Status::Error(format!("planning the run: {e}"));
@@ -1039,10 +1157,16 @@ impl App {
         if meta.status == crate::session::SessionStatus::Finished {
             return Err("it finished: every planned instance has a reply".into());
         }
-        if meta.prompts.is_some() {
+        let shown = self.scope.as_ref().filter(|s| {
+            meta.prompts
+                .as_deref()
+                .is_some_and(|f| same_file(f, &s.file.path.display().to_string()))
+        });
+        if let Some(file) = &meta.prompts
+            && !(meta.pair() == self.pair && shown.is_some())
+        {
             return Err(format!(
-                "its instances come from a prompt file: eaiw batch (or run) --session {name} --prompts {}",
-                meta.prompts.as_deref().unwrap_or_default()
+                "its instances come from the prompt file {file}: start eaiw tui --prompts {file} on its pair, or eaiw batch (or run) --session {name} --prompts {file}"
             ));
         }
         let same = meta
@@ -1068,18 +1192,30 @@ impl App {
         }
         let template = meta.template.name.clone();
         let choice = Choice::resolve(&self.data, &self.library, pair, &template)?;
-        let plan = RunPlan::build(
-            &self.data,
-            pair,
-            &template,
-            &choice,
-            &config,
-            &meta.instances,
-        )
-        .map_err(|e| e.to_string())?
-        .with_scaffold(meta.scaffold.clone())
-        .map_err(|e| e.to_string())?
-        .with_postprocess(meta.postprocess.clone());
+        let planned = match (&meta.prompts, &self.scope) {
+            (Some(_), Some(scope)) => RunPlan::from_prompt_file(
+                &self.data,
+                pair,
+                &template,
+                &choice,
+                &config,
+                &scope.file,
+                &meta.instances,
+            ),
+            _ => RunPlan::build(
+                &self.data,
+                pair,
+                &template,
+                &choice,
+                &config,
+                &meta.instances,
+            ),
+        };
+        let plan = planned
+            .map_err(|e| e.to_string())?
+            .with_scaffold(meta.scaffold.clone())
+            .map_err(|e| e.to_string())?
+            .with_postprocess(meta.postprocess.clone());
         if plan.template.sha256 != meta.template.sha256 {
             return Err(format!(
                 "template {template} changed since the session ran; the session keeps the old text (eaiw export {name} pins it)"
@@ -1372,16 +1508,17 @@ impl App {
 
     /// Shows another pair, keeping the selected instance when it exists there.
     pub fn switch_pair(&mut self, pair: Pair) {
-        let keep = self.selected().map(|i| i.id.to_string());
+        let keep = self.selected_row().map(|r| r.id(self.pair));
         match self.data.pair(pair) {
             Ok(set) => {
                 self.pair = pair;
                 self.set = set;
                 self.set_detail(None);
-                if self.library.find(pair, &self.template).is_none() {
+                if self.library.find(pair, &self.template).is_none() && self.template != CHALLENGE {
                     self.template = OFFICIAL.to_string();
                 }
                 self.choice = Choice::resolve(&self.data, &self.library, pair, &self.template);
+                self.load_scope();
                 self.cursor = 0;
                 self.list_offset.set(0);
                 self.marked.clear();
@@ -1390,7 +1527,9 @@ impl App {
                 if let Some(id) = keep.filter(|_| pair.env == self.pair.env) {
                     self.select_id(&id);
                 }
-                self.status = Status::Info(format!("{} instances of {pair}", self.set.len()));
+                if self.prompts.is_none() {
+                    self.status = Status::Info(format!("{} instances of {pair}", self.set.len()));
+                }
             }
             Err(e) => self.status = Status::Error(e.to_string()),
         }
@@ -1407,22 +1546,21 @@ impl App {
     /// Recomputes the visible instances from the three filters, keeping the
     /// selection where it stays visible.
     pub fn apply_filters(&mut self) {
-        let keep = self.selected().map(|i| i.id.clone());
+        let keep = self.selected_row().map(|r| r.id(self.pair));
         let needle = self.filter.to_lowercase();
         let current = self.current_run();
         let baseline = self.baseline_run().map(|(_, r)| r);
-        let visible: Vec<usize> = self
-            .set
-            .iter()
-            .enumerate()
-            .filter(|(_, i)| {
+        let pair = self.pair;
+        let visible: Vec<usize> = (0..self.rows())
+            .filter_map(|n| Some((n, self.row(n)?)))
+            .filter(|(_, row)| {
                 needle.is_empty()
-                    || i.id.to_string().to_lowercase().contains(&needle)
-                    || i.task_name.to_lowercase().contains(&needle)
-                    || i.instruction.to_lowercase().contains(&needle)
+                    || row.id(pair).to_lowercase().contains(&needle)
+                    || matches!(row, Row::Dev(_, i) if i.task_name.to_lowercase().contains(&needle)
+                        || i.instruction.to_lowercase().contains(&needle))
             })
-            .filter(|(_, i)| {
-                let id = i.id.to_string();
+            .filter(|(_, row)| {
+                let id = row.id(pair);
                 let now = current.and_then(|r| scores::passed(r, &id));
                 match self.verdict_filter {
                     VerdictFilter::All => true,
@@ -1434,12 +1572,12 @@ impl App {
                     }
                 }
             })
-            .filter(|(_, i)| {
+            .filter(|(_, row)| {
                 let Some(cat) = &self.category_filter else {
                     return true;
                 };
                 current
-                    .and_then(|r| r.record(&i.id.to_string()))
+                    .and_then(|r| r.record(&row.id(pair)))
                     .is_some_and(|r| {
                         r.errors.contains(cat)
                             || r.items.iter().any(|d| d.category.as_ref() == Some(cat))
@@ -1452,7 +1590,7 @@ impl App {
             .and_then(|id| {
                 self.visible
                     .iter()
-                    .position(|&n| self.set.at(n).is_some_and(|i| i.id == id))
+                    .position(|&n| self.row(n).is_some_and(|r| r.id(pair) == id))
             })
             .unwrap_or(0)
             .min(self.visible.len().saturating_sub(1));
@@ -1460,13 +1598,11 @@ impl App {
     }
 
     fn select_id(&mut self, text: &str) -> bool {
-        let Some(target) = self.set.get(text).map(|i| i.id.clone()) else {
-            return false;
-        };
+        let target = crate::data::InstanceId::parse(self.pair.env, text).to_string();
         if let Some(pos) = self
             .visible
             .iter()
-            .position(|&n| self.set.at(n).is_some_and(|i| i.id == target))
+            .position(|&n| self.row(n).is_some_and(|r| r.id(self.pair) == target))
         {
             self.cursor = pos;
             self.refresh_detail();
@@ -1480,12 +1616,17 @@ impl App {
         if text.is_empty() {
             return;
         }
-        if self.set.get(text).is_some() && !self.select_id(text) {
+        if !self.select_id(text) {
             self.set_filter(String::new());
         }
         if self.select_id(text) {
             self.focus = Focus::List;
             self.status = Status::Info(format!("jumped to {text}"));
+        } else if let Some(scope) = &self.scope {
+            self.status = Status::Error(format!(
+                "{}: no entry for instance `{text}`",
+                scope.file.path.display()
+            ));
         } else if let Err(e) = self.set.find(text) {
             self.status = Status::Error(e.to_string());
         }
@@ -1508,7 +1649,15 @@ impl App {
         if let (None, Some(tx)) = (&table, self.events.clone()) {
             self.prepare_in_background(tx);
         }
-        let inst = self.set.at(index).expect("visible indices are in range");
+        let (set_index, inst) = match self.row(index).expect("visible rows are in range") {
+            Row::Dev(n, inst) => (n, inst),
+            Row::PromptOnly(entry) => {
+                let detail = self.prompt_only_detail(index, entry);
+                self.set_detail(Some(detail));
+                return;
+            }
+        };
+        let id = inst.id.to_string();
         let scene = match inst.data.vh_script() {
             Some(s) => self.data.vh_scene(&s.file_id).map(Some),
             None => Ok(None),
@@ -1521,9 +1670,17 @@ impl App {
                 text
             })
             .map_err(|e| e.to_string());
-        let prepared = table.as_ref().and_then(|t| t.vars[index].as_ref().ok());
+        let prepared = table.as_ref().and_then(|t| t.vars[set_index].as_ref().ok());
+        let entry = self
+            .scope
+            .as_ref()
+            .map(|s| &s.file.entries[index])
+            .filter(|_| matches!(self.choice, Ok(Choice::Challenge)));
         let prompt = match (&self.choice, prepared) {
             (Err(e), _) => Err(e.clone()),
+            (Ok(choice), _) if entry.is_some() => {
+                crate::run::source::entry_prompt(self.pair, choice, entry.expect("checked"))
+            }
             (Ok(choice), Some(vars)) => choice.render_with(vars, inst),
             (Ok(choice), None) => Variables::new(&self.data, self.pair)
                 .map_err(|e| e.to_string())
@@ -1538,10 +1695,47 @@ impl App {
         });
         self.set_detail(Some(Detail {
             index,
+            id,
             truth,
             prompt,
             names,
         }));
+    }
+
+    /// The detail of a prompt-only row: no ground truth, the prompt the
+    /// template sends for it.
+    fn prompt_only_detail(
+        &self,
+        index: usize,
+        entry: &crate::data::prompt_file::PromptEntry,
+    ) -> Detail {
+        let id = entry.id(self.pair).to_string();
+        let file = self
+            .scope
+            .as_ref()
+            .map(|s| s.file.path.display().to_string())
+            .unwrap_or_default();
+        let truth = Err(format!(
+            "No ground truth: {id} is in the prompt file {file} but not in the package's dev set.\n\nA run sends its prompt and records the reply (tab 4, and the outputs a batch or submit writes); nothing is scored."
+        ));
+        let prompt = self
+            .choice
+            .clone()
+            .and_then(|choice| crate::run::source::entry_prompt(self.pair, &choice, entry))
+            .map(|p| prompt_text(&self.template, &p))
+            .unwrap_or_else(|e| {
+                format!(
+                    "The template `{}` does not render here:\n\n{e}",
+                    self.template
+                )
+            });
+        Detail {
+            index,
+            id,
+            truth,
+            prompt,
+            names: super::trace_view::Names::of(None),
+        }
     }
 
     fn set_detail(&mut self, detail: Option<Detail>) {
@@ -1612,11 +1806,7 @@ impl App {
                 })
                 .collect()
         };
-        let id = self
-            .set
-            .at(d.index)
-            .map(|i| i.id.to_string())
-            .unwrap_or_default();
+        let id = d.id.clone();
         let not_run = || {
             vec![Line::styled(
                 match self.current_run() {
@@ -1736,7 +1926,8 @@ fn import_name(pair: Pair, path: &str) -> String {
     )
 }
 
-/// Two spellings of one template file (relative as scanned, absolute from the watcher).
+/// Two spellings of one file (relative as scanned or given, absolute from
+/// the watcher or a session).
 fn same_file(a: &str, b: &str) -> bool {
     let canon = |p: &str| std::fs::canonicalize(p).unwrap_or_else(|_| p.into());
     a == b || canon(a) == canon(b)

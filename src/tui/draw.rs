@@ -1,6 +1,7 @@
 //! Drawing: a pure function of the [`App`] state onto a ratatui frame.
 
 use super::app::{App, DetailTab, Focus, InputKind, Status, VerdictFilter};
+use super::scope::Row;
 use super::scores::{self, Outcome};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -87,9 +88,14 @@ fn pane(title: String, focused: bool) -> Block<'static> {
 }
 
 fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
-    let mut title = format!(" instances {}/{} ", app.visible.len(), app.set.len());
-    if app.visible.len() == app.set.len() {
-        title = format!(" instances {} ", app.set.len());
+    let total = app.rows();
+    let mut title = format!(" instances {}/{total} ", app.visible.len());
+    if app.visible.len() == total {
+        title = format!(" instances {total} ");
+    }
+    if let Some(scope) = &app.scope {
+        // The file is named on the status line and in the log (`L`).
+        title.push_str(&format!("· {} no ground truth ", scope.prompt_only()));
     }
     if !app.filter.is_empty() {
         title.push_str(&format!("· /{} ", app.filter));
@@ -129,9 +135,9 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
         .iter()
         .skip(offset)
         .take(rows.max(1))
-        .filter_map(|&i| app.set.at(i).map(|inst| (i, inst)))
-        .map(|(i, inst)| {
-            let id = inst.id.to_string();
+        .filter_map(|&i| app.row(i).map(|row| (i, row)))
+        .map(|(i, row)| {
+            let id = row.id(app.pair);
             let record = run.and_then(|r| r.record(&id));
             let (mark, outcome) = scores::mark(record);
             let colour = match outcome {
@@ -169,7 +175,15 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
                     Span::raw(if recent.is_empty() { "" } else { " " }),
                     Span::raw(id),
                     Span::raw("  "),
-                    Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray)),
+                    match row {
+                        Row::Dev(_, inst) => {
+                            Span::styled(inst.task_name.clone(), Style::new().fg(Color::DarkGray))
+                        }
+                        Row::PromptOnly(_) => Span::styled(
+                            "no ground truth",
+                            Style::new().fg(Color::DarkGray).italic(),
+                        ),
+                    },
                 ])
                 .collect::<Vec<_>>(),
             ))

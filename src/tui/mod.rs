@@ -21,6 +21,7 @@ pub mod prepared;
 pub mod reply_view;
 pub mod runner;
 pub mod scaffold_view;
+pub mod scope;
 pub mod scores;
 pub mod scoring;
 pub mod sweep_view;
@@ -69,31 +70,41 @@ pub const DEFAULT_PAIR: Pair = Pair {
     task: Task::GoalInterpretation,
 };
 
+/// What the workbench opens on (`eaiw tui`'s arguments).
+#[derive(Debug, Default)]
+pub struct Start<'a> {
+    pub env: Option<Env>,
+    pub task: Option<Task>,
+    /// The template (default `official`).
+    pub template: Option<&'a str>,
+    /// A provider of the config files: runs go through it and the response cache.
+    pub provider: Option<&'a str>,
+    /// An outputs file to score at start.
+    pub replay: Option<&'a Path>,
+    /// Prompt files whose instances the list shows.
+    pub prompts: Option<scope::PromptSource>,
+}
+
 /// Starts the workbench in the terminal. A missing dataset is fetched first,
 /// with pip's progress on the plain terminal. Templates come from
 /// `templates/` under the working directory, watched for live reload.
-/// `provider` names a provider of the config files (runs go through it and
-/// the response cache); `replay` is an outputs file to score at start.
-pub fn run(
-    env: Option<Env>,
-    task: Option<Task>,
-    template: Option<&str>,
-    provider: Option<&str>,
-    replay: Option<&Path>,
-) -> Result<(), TuiError> {
+pub fn run(start: Start<'_>) -> Result<(), TuiError> {
     let data = Arc::new(open_or_fetch()?);
     let pair = Pair::new(
-        env.unwrap_or(DEFAULT_PAIR.env),
-        task.unwrap_or(DEFAULT_PAIR.task),
+        start.env.unwrap_or(DEFAULT_PAIR.env),
+        start.task.unwrap_or(DEFAULT_PAIR.task),
     );
-    let connection = match provider {
+    let connection = match start.provider {
         Some(name) => Some(connection(name)?),
         None => None,
     };
     let dir = Path::new(DEFAULT_DIR);
-    let mut app = App::new(data, pair, template, connection, Library::scan(dir))?;
+    let mut app = App::new(data, pair, start.template, connection, Library::scan(dir))?;
     app.store = Some(crate::session::Store::at(None));
-    if let Some(file) = replay {
+    if let Some(source) = start.prompts {
+        app.use_prompts(source);
+    }
+    if let Some(file) = start.replay {
         app.import(&file.display().to_string());
     }
     let (tx, rx) = channel();
