@@ -358,11 +358,7 @@ fn parse_provider(
             })
             .transpose()
     };
-    let float = |k: &str| -> Result<Option<f64>, ConfigError> {
-        t.get(k)
-            .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
-            .transpose()
-    };
+    let float = |k: &str| number(t, at, k);
     check_keys(t, at)?;
     let base_url = string("base_url")?
         .ok_or_else(|| at.error("base_url", "is missing (e.g. `https://api.openai.com/v1`)"))?;
@@ -398,19 +394,7 @@ fn parse_provider(
         ));
     }
     let response_format = t.get("response_format").map(toml_to_json);
-    let price = match (float("price_input")?, float("price_output")?) {
-        (Some(i), Some(o)) => Some(Price {
-            input_per_mtok: i,
-            output_per_mtok: o,
-        }),
-        (None, None) => None,
-        _ => {
-            return Err(at.error(
-                "price_input",
-                "give both `price_input` and `price_output` (USD per million tokens)",
-            ));
-        }
-    };
+    let price = price(at, "price", float("price_input")?, float("price_output")?)?;
     let mut retry = RetryPolicy::default();
     if let Some(n) = uint("max_retries")? {
         retry.max_retries =
@@ -545,24 +529,13 @@ fn batch_keys(
             .map(str::to_string)
             .ok_or_else(|| at.error("batch_completion_window", "must be a string (\"24h\")"))?;
     }
-    let num = |k: &str| -> Result<Option<f64>, ConfigError> {
-        t.get(k)
-            .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
-            .transpose()
-    };
-    let price = match (num("batch_price_input")?, num("batch_price_output")?) {
-        (Some(i), Some(o)) => Some(Price {
-            input_per_mtok: i,
-            output_per_mtok: o,
-        }),
-        (None, None) => None,
-        _ => {
-            return Err(at.error(
-                "batch_price_input",
-                "give both `batch_price_input` and `batch_price_output` (USD per million tokens)",
-            ));
-        }
-    };
+    let num = |k: &str| number(t, at, k);
+    let price = price(
+        at,
+        "batch_price",
+        num("batch_price_input")?,
+        num("batch_price_output")?,
+    )?;
     Ok((mode, s, price))
 }
 
@@ -592,6 +565,34 @@ pub fn check_base_url(url: &str) -> Result<(), String> {
 /// Refuses, in a provider table, a secret in any key outside [`KNOWN_KEYS`]
 /// and a key that is near a known one (a typo) unless it is a body field
 /// servers are known to take ([`PASS_THROUGH`]).
+/// The number at `k` of `t`, if there is one.
+fn number(t: &toml::Table, at: &SectionLocator<'_>, k: &str) -> Result<Option<f64>, ConfigError> {
+    t.get(k)
+        .map(|v| as_f64(v).ok_or_else(|| at.error(k, "must be a number")))
+        .transpose()
+}
+
+/// The price `<prefix>_input` / `<prefix>_output` give (USD per million
+/// tokens): both or neither.
+fn price(
+    at: &SectionLocator<'_>,
+    prefix: &str,
+    input: Option<f64>,
+    output: Option<f64>,
+) -> Result<Option<Price>, ConfigError> {
+    match (input, output) {
+        (Some(i), Some(o)) => Ok(Some(Price {
+            input_per_mtok: i,
+            output_per_mtok: o,
+        })),
+        (None, None) => Ok(None),
+        _ => Err(at.error(
+            &format!("{prefix}_input"),
+            &format!("give both `{prefix}_input` and `{prefix}_output` (USD per million tokens)"),
+        )),
+    }
+}
+
 fn check_keys(t: &toml::Table, at: &SectionLocator<'_>) -> Result<(), ConfigError> {
     for (k, v) in t {
         if KNOWN_KEYS.contains(&k.as_str()) {

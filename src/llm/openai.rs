@@ -49,28 +49,11 @@ enum Attempt {
 impl OpenAiCompatible {
     /// Builds the provider, reading the API key from `config.api_key_env`.
     pub fn new(config: ProviderConfig) -> Result<Self, LlmError> {
-        let key = match &config.api_key_env {
-            Some(var) => Some(
-                ApiKey::from_env(var).ok_or_else(|| LlmError::MissingApiKey {
-                    provider: config.name.clone(),
-                    var: var.clone(),
-                })?,
-            ),
-            None => None,
-        };
-        install_crypto_provider();
-        let mut builder = reqwest::Client::builder()
-            .connect_timeout(Duration::from_secs(30).min(config.timeout))
-            .pool_max_idle_per_host(config.limits.concurrency.max(1));
-        if is_loopback(&config.base_url) {
-            // A local server (vLLM, llama.cpp, the test server) is never behind $HTTP_PROXY.
-            builder = builder.no_proxy();
-        }
-        let http = builder.build().map_err(|e| LlmError::Connection {
-            provider: config.name.clone(),
-            message: format!("cannot build the HTTP client: {e}"),
-            attempts: 0,
-        })?;
+        let key = api_key(&config)?;
+        let http = http_client(
+            &config,
+            reqwest::Client::builder().pool_max_idle_per_host(config.limits.concurrency.max(1)),
+        )?;
         Ok(OpenAiCompatible {
             url: format!("{}/chat/completions", config.base_url.trim_end_matches('/')),
             limiter: Limiter::new(&config.limits),
@@ -333,17 +316,9 @@ impl OpenAiCompatible {
         match assembler.push(data) {
             Ok(Fold::Chunk) => Ok(false),
             Ok(Fold::Done) => Ok(true),
-            Ok(Fold::Error { code, message }) => Err(Attempt::Failed {
-                error: LlmError::Api {
-                    provider: self.config.name.clone(),
-                    status: code.unwrap_or(status),
-                    message: self.redact(&message),
-                    attempts,
-                },
-                retryable: code.is_some_and(retryable_status),
-                hint: None,
-                rate_limited: code == Some(429),
-            }),
+            Ok(Fold::Error { code, message }) => {
+                Err(self.error_object(code, &message, status, attempts))
+            }
             Err(message) => Err(self.bad_stream(message, assembler, data)),
         }
     }
@@ -407,45 +382,41 @@ impl OpenAiCompatible {
         }
     }
 
+    /// The failed attempt an error object in a 2xx body (or stream) makes:
+    /// its own code, else the HTTP `status`, decides whether to retry.
+    fn error_object(
+        &self,
+        code: Option<u16>,
+        message: &str,
+        status: u16,
+        attempts: u32,
+    ) -> Attempt {
+        Attempt::Failed {
+            error: LlmError::Api {
+                provider: self.config.name.clone(),
+                status: code.unwrap_or(status),
+                message: self.redact(message),
+                attempts,
+            },
+            retryable: code.is_some_and(retryable_status),
+            hint: None,
+            rate_limited: code == Some(429),
+        }
+    }
+
     /// The outcome of a 2xx body: a reply, an error object, or a bad reply.
     fn completed(&self, text: String, status: u16, latency: Duration, attempts: u32) -> Attempt {
         let name = &self.config.name;
         match parse_body(&text) {
-            Ok(BodyParse::Completion(p)) => {
-                let cost_usd = self.config.price.and_then(|price| {
-                    (p.usage.prompt_tokens.is_some() || p.usage.completion_tokens.is_some()).then(
-                        || {
-                            price.cost(
-                                p.usage.prompt_tokens.unwrap_or(0),
-                                p.usage.completion_tokens.unwrap_or(0),
-                            )
-                        },
-                    )
-                });
-                Attempt::Done(Box::new(Reply {
-                    text: p.text,
-                    reasoning: p.reasoning,
-                    usage: p.usage,
-                    cost_usd,
-                    latency,
-                    cached: false,
-                    raw_body: text,
-                    finish_reason: p.finish_reason,
-                    model: p.model,
-                    attempts,
-                }))
+            Ok(BodyParse::Completion(p)) => Attempt::Done(Box::new(p.into_reply(
+                text,
+                self.config.price,
+                latency,
+                attempts,
+            ))),
+            Ok(BodyParse::ErrorObject { code, message }) => {
+                self.error_object(code, &message, status, attempts)
             }
-            Ok(BodyParse::ErrorObject { code, message }) => Attempt::Failed {
-                error: LlmError::Api {
-                    provider: name.clone(),
-                    status: code.unwrap_or(status),
-                    message: self.redact(&message),
-                    attempts,
-                },
-                retryable: code.is_some_and(retryable_status),
-                hint: None,
-                rate_limited: code == Some(429),
-            },
             Err(message) => Attempt::Failed {
                 error: LlmError::BadReply {
                     provider: name.clone(),
@@ -516,6 +487,39 @@ impl Provider for OpenAiCompatible {
     }
 }
 
+/// The API key `config` names (`api_key_env`), read from the environment;
+/// a named variable that is unset is an error.
+pub(crate) fn api_key(config: &ProviderConfig) -> Result<Option<ApiKey>, LlmError> {
+    match &config.api_key_env {
+        Some(var) => ApiKey::from_env(var)
+            .map(Some)
+            .ok_or_else(|| LlmError::MissingApiKey {
+                provider: config.name.clone(),
+                var: var.clone(),
+            }),
+        None => Ok(None),
+    }
+}
+
+/// `builder` finished for `config`'s endpoint: the connect time-out, and no
+/// proxy for a local server (vLLM, llama.cpp, the test server are never
+/// behind `$HTTP_PROXY`).
+pub(crate) fn http_client(
+    config: &ProviderConfig,
+    builder: reqwest::ClientBuilder,
+) -> Result<reqwest::Client, LlmError> {
+    install_crypto_provider();
+    let mut builder = builder.connect_timeout(Duration::from_secs(30).min(config.timeout));
+    if is_loopback(&config.base_url) {
+        builder = builder.no_proxy();
+    }
+    builder.build().map_err(|e| LlmError::Connection {
+        provider: config.name.clone(),
+        message: format!("cannot build the HTTP client: {e}"),
+        attempts: 0,
+    })
+}
+
 /// The message of an error body (`error.message`, `message` or `error`),
 /// else its first 300 characters: what a failure record says, for a
 /// synchronous call and for a batch result line alike.
@@ -536,13 +540,13 @@ pub(crate) fn status_message(text: &str) -> String {
 /// rustls 0.23.48 deprecates ring's provider for lacking post-quantum key
 /// exchange; we accept that to keep the long aws-lc C build out of the tree.
 #[allow(deprecated)]
-pub(crate) fn install_crypto_provider() {
+fn install_crypto_provider() {
     // An error means a provider is already installed, which is all we need.
     let _ = rustls::crypto::ring::default_provider().install_default();
 }
 
 /// Whether `base_url` names this machine (localhost, 127.0.0.0/8, ::1).
-pub(crate) fn is_loopback(base_url: &str) -> bool {
+fn is_loopback(base_url: &str) -> bool {
     let Some(host) = reqwest::Url::parse(base_url)
         .ok()
         .and_then(|u| u.host_str().map(|h| h.trim_matches(['[', ']']).to_string()))

@@ -7,6 +7,7 @@
 //! may be missing or carry `completion_tokens_details.reasoning_tokens`. Unknown
 //! and missing fields never fail the parse; the raw body is always kept.
 
+use super::config::Price;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::time::Duration;
@@ -62,6 +63,40 @@ pub struct ParsedBody {
     pub usage: Usage,
     pub finish_reason: Option<String>,
     pub model: Option<String>,
+}
+
+impl ParsedBody {
+    /// The reply this body makes, `raw_body` being its text: priced at
+    /// `price` when the server reported token counts.
+    pub fn into_reply(
+        self,
+        raw_body: String,
+        price: Option<Price>,
+        latency: Duration,
+        attempts: u32,
+    ) -> Reply {
+        let usage = self.usage;
+        let cost_usd = price.and_then(|price| {
+            (usage.prompt_tokens.is_some() || usage.completion_tokens.is_some()).then(|| {
+                price.cost(
+                    usage.prompt_tokens.unwrap_or(0),
+                    usage.completion_tokens.unwrap_or(0),
+                )
+            })
+        });
+        Reply {
+            text: self.text,
+            reasoning: self.reasoning,
+            usage,
+            cost_usd,
+            latency,
+            cached: false,
+            raw_body,
+            finish_reason: self.finish_reason,
+            model: self.model,
+            attempts,
+        }
+    }
 }
 
 /// Outcome of reading a 2xx body: a completion, or an error object some

@@ -109,26 +109,8 @@ struct Failed {
 impl BatchClient {
     /// The client for `config` (the key read from `config.api_key_env`).
     pub fn new(config: &ProviderConfig) -> Result<BatchClient, LlmError> {
-        let key = match &config.api_key_env {
-            Some(var) => Some(
-                ApiKey::from_env(var).ok_or_else(|| LlmError::MissingApiKey {
-                    provider: config.name.clone(),
-                    var: var.clone(),
-                })?,
-            ),
-            None => None,
-        };
-        crate::llm::openai::install_crypto_provider();
-        let mut builder =
-            reqwest::Client::builder().connect_timeout(Duration::from_secs(30).min(config.timeout));
-        if crate::llm::openai::is_loopback(&config.base_url) {
-            builder = builder.no_proxy();
-        }
-        let http = builder.build().map_err(|e| LlmError::Connection {
-            provider: config.name.clone(),
-            message: format!("cannot build the HTTP client: {e}"),
-            attempts: 0,
-        })?;
+        let key = crate::llm::openai::api_key(config)?;
+        let http = crate::llm::openai::http_client(config, reqwest::Client::builder())?;
         Ok(BatchClient {
             name: config.name.clone(),
             base: config.base_url.trim_end_matches('/').to_string(),

@@ -599,30 +599,12 @@ impl<'a> Run<'a> {
             });
         }
         match parse_body(&text) {
-            Ok(BodyParse::Completion(p)) => {
-                let cost_usd = self.config().batch_price().and_then(|price| {
-                    (p.usage.prompt_tokens.is_some() || p.usage.completion_tokens.is_some()).then(
-                        || {
-                            price.cost(
-                                p.usage.prompt_tokens.unwrap_or(0),
-                                p.usage.completion_tokens.unwrap_or(0),
-                            )
-                        },
-                    )
-                });
-                LineOutcome::Reply(Box::new(Reply {
-                    text: p.text,
-                    reasoning: p.reasoning,
-                    usage: p.usage,
-                    cost_usd,
-                    latency,
-                    cached: false,
-                    raw_body: text,
-                    finish_reason: p.finish_reason,
-                    model: p.model,
-                    attempts: 1,
-                }))
-            }
+            Ok(BodyParse::Completion(p)) => LineOutcome::Reply(Box::new(p.into_reply(
+                text,
+                self.config().batch_price(),
+                latency,
+                1,
+            ))),
             Ok(BodyParse::ErrorObject { code, message }) => {
                 if code.is_some_and(retryable_status) {
                     LineOutcome::Again(format!("error object {message}"))
