@@ -1884,16 +1884,7 @@ impl App {
 
     /// The detail pane's text without styles (what tests read).
     pub fn detail_text(&self) -> String {
-        self.detail_lines()
-            .iter()
-            .map(|l| {
-                l.spans
-                    .iter()
-                    .map(|s| s.content.as_ref())
-                    .collect::<String>()
-            })
-            .collect::<Vec<_>>()
-            .join("\n")
+        inspect::plain(&self.detail_lines())
     }
 }
 

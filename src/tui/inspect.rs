@@ -132,6 +132,21 @@ fn trace_lines(trace: &Value, failing: Option<usize>, names: &Names, out: &mut V
     }
 }
 
+/// The text of rendered lines without their styles, one per line (what
+/// `App::detail_text` and the view tests read).
+pub fn plain(lines: &[Line]) -> String {
+    lines
+        .iter()
+        .map(|l| {
+            l.spans
+                .iter()
+                .map(|s| s.content.as_ref())
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// The reply tab: the scored reply (the raw reply unless it was
 /// post-processed), then what changed against `earlier`.
 pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'static>> {
@@ -162,24 +177,11 @@ pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'stat
 }
 
 #[cfg(test)]
-pub(in crate::tui) mod tests {
+mod tests {
     use super::*;
     use crate::task::record::ItemDiff;
     use serde_json::json;
 
-    /// The text of rendered lines, one per line (shared by the view tests).
-    pub(in crate::tui) fn plain(lines: &[Line]) -> String {
-        lines
-            .iter()
-            .map(|l| {
-                l.spans
-                    .iter()
-                    .map(|s| s.content.as_ref())
-                    .collect::<String>()
-            })
-            .collect::<Vec<_>>()
-            .join("\n")
-    }
 
     #[test]
     fn items_show_status_and_category_and_the_first_failing_step_is_marked() {

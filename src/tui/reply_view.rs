@@ -101,7 +101,7 @@ mod tests {
     use super::*;
     use crate::data::{Env, Task};
     use crate::llm::{Reply, Usage};
-    use crate::tui::inspect::tests::plain;
+    use crate::tui::inspect::plain;
     use std::time::Duration;
 
     #[test]

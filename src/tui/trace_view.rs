@@ -223,18 +223,7 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn text(lines: &[Line]) -> String {
-        lines
-            .iter()
-            .map(|l| {
-                l.spans
-                    .iter()
-                    .map(|s| s.content.as_ref())
-                    .collect::<String>()
-            })
-            .collect::<Vec<_>>()
-            .join("\n")
-    }
+    use crate::tui::inspect::plain as text;
 
     fn names() -> Names {
         Names(HashMap::from([
