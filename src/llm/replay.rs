@@ -5,12 +5,11 @@
 
 use super::error::LlmError;
 use super::provider::{BoxFuture, Observer, Provider};
-use super::reply::{Reply, Usage};
+use super::reply::Reply;
 use super::request::ChatRequest;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 /// Maps an identifier to the form used for lookup (e.g. an alias resolver).
 pub type KeyNormalizer = Box<dyn Fn(&str) -> String + Send + Sync>;
@@ -119,18 +118,7 @@ impl Replay {
                     file: self.file.clone(),
                     key: key.to_string(),
                 })?;
-        Ok(Reply {
-            text: text.clone(),
-            reasoning: None,
-            usage: Usage::default(),
-            cost_usd: None,
-            latency: Duration::ZERO,
-            cached: false,
-            raw_body: entry.clone(),
-            finish_reason: None,
-            model: None,
-            attempts: 0,
-        })
+        Ok(Reply::offline(text.clone(), entry.clone()))
     }
 }
 

@@ -55,6 +55,26 @@ pub struct Reply {
     pub attempts: u32,
 }
 
+impl Reply {
+    /// A reply no call made now (replayed from a file, imported from an
+    /// outputs file): `text`, with `raw_body` as it was read, and nothing
+    /// spent.
+    pub fn offline(text: String, raw_body: String) -> Reply {
+        Reply {
+            text,
+            reasoning: None,
+            usage: Usage::default(),
+            cost_usd: None,
+            latency: Duration::ZERO,
+            cached: false,
+            raw_body,
+            finish_reason: None,
+            model: None,
+            attempts: 0,
+        }
+    }
+}
+
 /// What a chat-completion body holds, before latency and cost are known.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParsedBody {

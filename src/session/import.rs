@@ -8,13 +8,12 @@ use super::{
 };
 use crate::clock::now_ms;
 use crate::data::{InstanceId, Pair};
-use crate::llm::{Reply, Usage};
+use crate::llm::Reply;
 use crate::postprocess::Step;
 use crate::task::outputs::OutputEntry;
 use crate::task::record::{InstanceRecord, Report};
 use crate::task::scorer::Scorer;
 use std::collections::HashMap;
-use std::time::Duration;
 
 /// An outputs file to import: its path, its raw entries, and the
 /// post-processing steps its outputs were scored after (none: as they are).
@@ -66,18 +65,10 @@ pub fn import(
             identifier: challenge(&e.identifier),
             output_id: e.identifier.clone(),
             prompt_sha256: None,
-            reply: e.llm_output.as_ref().map(|text| Reply {
-                text: text.clone(),
-                reasoning: None,
-                usage: Usage::default(),
-                cost_usd: None,
-                latency: Duration::ZERO,
-                cached: false,
-                raw_body: String::new(),
-                finish_reason: None,
-                model: None,
-                attempts: 0,
-            }),
+            reply: e
+                .llm_output
+                .as_ref()
+                .map(|text| Reply::offline(text.clone(), String::new())),
             error: e
                 .llm_output
                 .is_none()

@@ -182,7 +182,6 @@ mod tests {
     use crate::task::record::ItemDiff;
     use serde_json::json;
 
-
     #[test]
     fn items_show_status_and_category_and_the_first_failing_step_is_marked() {
         let record = InstanceRecord {

@@ -102,7 +102,6 @@ mod tests {
     use crate::data::{Env, Task};
     use crate::llm::{Reply, Usage};
     use crate::tui::inspect::plain;
-    use std::time::Duration;
 
     #[test]
     fn reasoning_then_raw_then_each_step() {
@@ -119,19 +118,13 @@ mod tests {
             output_id: "27_2".into(),
             prompt_sha256: None,
             reply: Some(Reply {
-                text: raw.into(),
                 reasoning: Some("the machine is off".into()),
                 usage: Usage {
                     reasoning_tokens: Some(12),
                     ..Usage::default()
                 },
-                cost_usd: None,
-                latency: Duration::ZERO,
-                cached: false,
-                raw_body: String::new(),
-                finish_reason: None,
-                model: None,
                 attempts: 1,
+                ..Reply::offline(raw.into(), String::new())
             }),
             error: None,
             score: None,
