@@ -15,6 +15,7 @@ pub mod py;
 pub mod run;
 pub mod scaffold;
 pub mod session;
+pub mod sexp;
 pub mod sim;
 pub mod sweep;
 pub mod task;

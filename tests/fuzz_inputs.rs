@@ -364,14 +364,14 @@ fn readers(cases: u32) {
     let pddl = texts(&seeds.pddl);
     run("PDDL / BDDL", cases, mutation(), |(i, edits)| {
         let text = apply(pick(&pddl, i).expect("seed"), &edits);
-        let _ = eaiw::pddl::sexp::parse_all(&text);
+        let _ = eaiw::sexp::parse_all(&text);
         if let Ok(d) = eaiw::pddl::ast::Domain::parse(&text) {
             let _ = d.to_string();
         }
         if let Ok(p) = eaiw::pddl::ast::Problem::parse(&text) {
             let _ = p.to_string();
         }
-        let _ = eaiw::sim::behavior::bddl::Problem::parse(&text);
+        let _ = eaiw::data::bddl::Problem::parse(&text);
         let _ = eaiw::pddl::actions::extract_actions(&text);
         let _ = eaiw::task::logic_score::logic_match(&text, "(and (open ?o) (not (closed ?o)))");
         Ok(())

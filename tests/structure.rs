@@ -169,7 +169,7 @@ fn no_module_imports_a_module_that_imports_it_back() {
 /// top-level module and of the layers below, never of its own layer's other
 /// modules or of a layer above (docs/ARCHITECTURE.md).
 const LAYERS: &[&[&str]] = &[
-    &["atomic", "digest", "clock", "par", "py"],
+    &["atomic", "digest", "clock", "par", "py", "sexp"],
     &["data", "llm", "pddl"],
     &["postprocess"],
     &["sim"],
@@ -211,6 +211,34 @@ fn layers_import_only_downwards() {
     assert!(
         against.is_empty(),
         "imports against the layering:\n{}",
+        against.into_iter().collect::<Vec<_>>().join("\n")
+    );
+}
+
+/// Pairs of top-level modules kept apart although the layering would allow
+/// the import: the first knows nothing of the second.
+const APART: &[(&str, &str, &str)] = &[(
+    "template",
+    "sim",
+    "templates read BDDL and names through `data`, never the simulator",
+)];
+
+#[test]
+fn modules_kept_apart_do_not_import_each_other() {
+    let mut against = BTreeSet::new();
+    for (a, deps) in imports() {
+        for (from, to, why) in APART {
+            let under = |m: &str, top: &str| m == top || m.starts_with(&format!("{top}::"));
+            if under(&a, from) {
+                for b in deps.iter().filter(|b| under(b, to)) {
+                    against.insert(format!("{a} imports {b}: {why}"));
+                }
+            }
+        }
+    }
+    assert!(
+        against.is_empty(),
+        "{}",
         against.into_iter().collect::<Vec<_>>().join("\n")
     );
 }

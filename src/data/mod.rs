@@ -5,7 +5,9 @@
 //! [`EaiData`] opens the cached wheel and loads each pair on first use; a
 //! loaded pair is shared (`Arc`) and never reloaded.
 
+pub mod bddl;
 mod behavior;
+pub mod behavior_names;
 pub mod bounded;
 mod derived;
 pub mod describe;

@@ -3,7 +3,7 @@
 //! imply = forall exists when`), and a position on every name so checks can
 //! point at it. Unknown sections are kept by name and otherwise ignored.
 
-use super::sexp::{Pos, Sexp, SyntaxError, parse_define};
+use crate::sexp::{Pos, Sexp, SyntaxError, parse_define};
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -483,7 +483,7 @@ mod tests {
     fn nesting_at_the_reader_limit_is_handled() {
         let body = |n: usize| format!("{}(held ?i){}", "(not ".repeat(n), ")".repeat(n));
         let domain = |n: usize| DOMAIN.replace("(held ?i) (or", &format!("{} (or", body(n)));
-        let deep = super::super::sexp::MAX_DEPTH - 5;
+        let deep = crate::sexp::MAX_DEPTH - 5;
         let d = Domain::parse(&domain(deep)).unwrap();
         assert!(d.to_string().contains("(not (not"));
         let _ = super::super::check::check_domain(&d);

@@ -6,7 +6,7 @@
 //! types, duplicates.
 
 use super::ast::{Domain, Expr, Problem, TypeTree, Typed};
-use super::sexp::Pos;
+use crate::sexp::Pos;
 use serde::Serialize;
 use std::collections::{HashMap, HashSet};
 

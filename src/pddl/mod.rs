@@ -1,5 +1,5 @@
 //! PDDL: the action-block extractor the official transition-modeling scorer
-//! uses and domain completion; a tolerant reader (`sexp`, `ast`), a printer,
+//! uses and domain completion; a tolerant reader (`ast`, over the crate's one S-expression reader `crate::sexp`), a printer,
 //! checks of a problem against its domain, one evaluator of formulas in a
 //! state (`world`) read by plan validation by simulation and by the delete
 //! relaxation, planner verdicts proved without the planner (`shortcut`), and
@@ -15,7 +15,6 @@ pub mod print;
 pub mod relaxed;
 pub mod repair;
 pub mod search;
-pub mod sexp;
 pub mod shortcut;
 pub mod validate;
 pub mod world;

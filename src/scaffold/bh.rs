@@ -10,7 +10,7 @@
 use super::{Draft, EaiNames, ScaffoldError};
 use crate::data::{Bddl, Instance, InstanceData};
 use crate::pddl::ast::{Domain, Expr, Fact, Problem, Typed, expr};
-use crate::pddl::sexp::{Pos, Sexp, parse_define};
+use crate::sexp::{Pos, Sexp, parse_define};
 use std::collections::BTreeMap;
 
 /// The draft domain text (ours); `; @instance-types` is replaced by the
@@ -232,7 +232,7 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
         objects: objects.iter().map(|o| o.name.clone()).collect(),
     };
     let goal_text = g.text(&goal_sexp);
-    let goal = crate::pddl::sexp::parse_all(&goal_text)
+    let goal = crate::sexp::parse_all(&goal_text)
         .map_err(|e| ScaffoldError::Data(format!("{}: translated goal: {e}", inst.id)))
         .and_then(|v| {
             v.first()
@@ -264,7 +264,7 @@ pub(super) fn draft(inst: &Instance) -> Result<Draft, ScaffoldError> {
     }
     let init: Vec<Fact> = init
         .iter()
-        .filter_map(|t| crate::pddl::sexp::parse_all(t).ok())
+        .filter_map(|t| crate::sexp::parse_all(t).ok())
         .filter_map(|v| v.into_iter().next())
         .filter_map(|s| match expr(&s) {
             Ok(Expr::Atom(atom, pos)) => Some(Fact { atom, pos }),

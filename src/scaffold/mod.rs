@@ -92,7 +92,7 @@ impl<'a> Drafter<'a> {
                 })?;
                 d.names = EaiNames::Behavior(bh::igibson_names(
                     inst,
-                    crate::sim::behavior::scene::prompt_object_names(&prompt.user),
+                    crate::data::behavior_names::prompt_object_names(&prompt.user),
                 )?);
                 Ok(d)
             }

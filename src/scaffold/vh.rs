@@ -8,7 +8,7 @@
 use super::{Draft, EaiNames, ScaffoldError};
 use crate::data::{Instance, VhScene};
 use crate::pddl::ast::{Atom, Domain, Expr, Fact, Problem, Typed};
-use crate::pddl::sexp::Pos;
+use crate::sexp::Pos;
 use std::collections::BTreeMap;
 
 /// The draft domain text (ours).

@@ -8,7 +8,7 @@
 //!
 //! Nesting limits live with their readers, where they mirror CPython's own:
 //! `py::literal` (200 brackets, 2,992 signs), `task::logic_score`,
-//! `task::vh_tl`, `pddl::sexp`.
+//! `task::vh_tl`, `sexp`.
 
 /// The largest reply scored (256 KiB).
 pub const MAX_REPLY_BYTES: usize = 256 * 1024;

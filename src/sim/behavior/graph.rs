@@ -6,7 +6,7 @@
 //! (direct-parent tree relations only, sliced wholes as the intersection of
 //! their parts).
 
-use super::bddl::{Goal, Lit, evaluate};
+use super::goal::{Goal, Lit, evaluate};
 use super::vocab::{NodeInfo, Prop, Rel};
 use serde::Serialize;
 use std::collections::{HashMap, HashSet};

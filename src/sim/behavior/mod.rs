@@ -6,7 +6,7 @@
 //! goal checks, [`actions`] the action handlers. Pure functions; no I/O.
 
 pub mod actions;
-pub mod bddl;
+pub mod goal;
 pub mod graph;
 pub mod scene;
 pub mod vocab;

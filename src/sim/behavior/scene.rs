@@ -5,9 +5,12 @@
 //! of the BDDL taxonomy), sliced parts, heuristic volumes, and the initial
 //! state from `:init` with the named approximation rules of [`InitRules`].
 
-use super::bddl::{BddlError, Goal, Problem, Sexp};
+use super::goal::Goal;
 use super::graph::GraphState;
 use super::vocab::{NodeInfo, Prop, Rel};
+use crate::data::bddl::{BddlError, Problem};
+use crate::data::behavior_names::{name_mapping, synset_of};
+use crate::sexp::Sexp;
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -179,47 +182,6 @@ fn ig_category(ig_name: &str) -> String {
     }
 }
 
-/// `_`-split synset of a BDDL instance name (`jar.n.01_1` → `jar.n.01`).
-pub fn synset_of(bddl: &str) -> String {
-    let parts: Vec<&str> = bddl.split('_').collect();
-    parts[..parts.len().saturating_sub(1)].join("_")
-}
-
-/// The `{'name': ..., 'category': ...}` lines after the prompt's last
-/// "interactable objects:" header (the one-shot example has its own list).
-pub fn prompt_object_names(prompt: &str) -> Vec<String> {
-    let tail = prompt
-        .rfind("interactable objects:")
-        .map_or("", |i| &prompt[i..]);
-    tail.lines()
-        .filter_map(|l| {
-            let rest = l.trim().strip_prefix("{'name': '")?;
-            let end = rest.find('\'')?;
-            rest[end..]
-                .starts_with("', 'category': '")
-                .then(|| rest[..end].to_string())
-        })
-        .collect()
-}
-
-/// The BDDL → iGibson name mapping in BDDL scope order (the agent has no
-/// iGibson name): the scope zipped with the prompt's object list. `Err` holds
-/// (listed, scope) counts when they differ.
-pub fn name_mapping(
-    problem: &Problem,
-    as_prompt: &str,
-) -> Result<Vec<(String, String)>, (usize, usize)> {
-    let listed = prompt_object_names(as_prompt);
-    let scope: Vec<&str> = problem
-        .scope()
-        .filter(|o| synset_of(o) != "agent.n.01")
-        .collect();
-    if listed.len() != scope.len() {
-        return Err((listed.len(), scope.len()));
-    }
-    Ok(scope.iter().map(|s| s.to_string()).zip(listed).collect())
-}
-
 impl Scene {
     /// Builds the scene of `demo`. `gi_states` are the goal-interpretation
     /// `all_objects.json` entries of the demo (BDDL name → state names).
@@ -245,8 +207,8 @@ impl Scene {
             .collect();
         let mut inroom: Vec<(String, String)> = Vec::new();
         for lit in &problem.init {
-            if let Sexp::List(v) = lit
-                && let [Sexp::Atom(p), Sexp::Atom(o), Sexp::Atom(r)] = v.as_slice()
+            if let Sexp::List(v, _) = lit
+                && let [Sexp::Atom(p, _), Sexp::Atom(o, _), Sexp::Atom(r, _)] = v.as_slice()
                 && p == "inroom"
             {
                 match inroom.iter_mut().find(|(x, _)| x == o) {

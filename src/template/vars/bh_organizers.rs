@@ -5,7 +5,7 @@
 //!
 //! iGibson builds that mapping when it loads a scene; the package keeps it
 //! only as the object list of each action-sequencing prompt, in BDDL scope
-//! order ([`crate::sim::behavior::scene::name_mapping`]). Everything
+//! order ([`crate::data::behavior_names::name_mapping`]). Everything
 //! else is computed here:
 //! - action sequencing (`ActionSequenceEvaluator.get_prompt`): `init_state`
 //!   and `target_state` are `str(list)` of each condition's terms with mapped
@@ -15,9 +15,10 @@
 //!   `jar.n.01` → `jar_n_01`), and each goal conjunct through
 //!   `translate_bddl_final_states_into_simplified_tl`.
 
+use crate::data::bddl::{BddlError, Problem};
+use crate::data::behavior_names::{name_mapping, synset_of};
 use crate::py::repr_str;
-use crate::sim::behavior::bddl::{BddlError, Problem, Sexp};
-use crate::sim::behavior::scene::{name_mapping, synset_of};
+use crate::sexp::{Pos, Sexp};
 
 /// One entry of the organizers' `name_mapping`.
 struct Mapped {
@@ -62,7 +63,7 @@ impl OrganizersVars {
         let init_terms = problem
             .init
             .iter()
-            .filter(|l| !matches!(l, Sexp::List(v) if matches!(v.first(), Some(Sexp::Atom(p)) if p == "inroom")))
+            .filter(|l| l.head() != Some("inroom"))
             .map(|l| {
                 let mut t = Vec::new();
                 l.flatten(&mut t);
@@ -173,14 +174,17 @@ impl OrganizersVars {
     /// names, categories of listed objects as `jar_n_01`, the rest in TL names.
     fn tl_body(&self, s: &Sexp) -> Sexp {
         match s {
-            Sexp::List(items) => Sexp::List(items.iter().map(|i| self.tl_body(i)).collect()),
-            Sexp::Atom(a) => {
+            Sexp::List(items, pos) => {
+                Sexp::List(items.iter().map(|i| self.tl_body(i)).collect(), *pos)
+            }
+            Sexp::Atom(a, pos) => {
                 let part = self.mapped(a.trim_matches('?'));
-                Sexp::Atom(if self.mapping.iter().any(|m| m.category == part) {
+                let name = if self.mapping.iter().any(|m| m.category == part) {
                     part.replace('.', "_")
                 } else {
                     tl_name(part)
-                })
+                };
+                Sexp::Atom(name, *pos)
             }
         }
     }
@@ -200,29 +204,26 @@ fn tl_name(name: &str) -> String {
 }
 
 fn atom(s: &Sexp) -> &str {
-    match s {
-        Sexp::Atom(a) => a,
-        Sexp::List(_) => "",
-    }
+    s.atom().unwrap_or("")
 }
 
 /// The item at `i` of a list, or the empty list.
 fn nth(items: &[Sexp], i: usize) -> &Sexp {
-    static EMPTY: Sexp = Sexp::List(Vec::new());
+    static EMPTY: Sexp = Sexp::List(Vec::new(), Pos { line: 0, col: 0 });
     items.get(i).unwrap_or(&EMPTY)
 }
 
 /// The category of a quantifier's `(?x - category)` parameter.
 fn category(param: &Sexp) -> &str {
     match param {
-        Sexp::List(p) => atom(nth(p, 2)),
-        Sexp::Atom(_) => "",
+        Sexp::List(p, _) => atom(nth(p, 2)),
+        Sexp::Atom(..) => "",
     }
 }
 
 /// `build_simplified_tl_expr_from_bddl_condition_recursively`.
 fn simplified_tl(s: &Sexp, level: usize) -> String {
-    let Sexp::List(items) = s else {
+    let Sexp::List(items, _) = s else {
         return atom(s).to_string();
     };
     let head = atom(nth(items, 0));
@@ -243,8 +244,8 @@ fn simplified_tl(s: &Sexp, level: usize) -> String {
         "forn" => format!(
             "forn({}, {}, {})",
             match nth(items, 1) {
-                Sexp::List(n) => atom(nth(n, 0)),
-                Sexp::Atom(a) => a,
+                Sexp::List(n, _) => atom(nth(n, 0)),
+                Sexp::Atom(a, _) => a,
             },
             category(nth(items, 2)),
             simplified_tl(nth(items, 3), level + 1)
@@ -258,8 +259,8 @@ fn simplified_tl(s: &Sexp, level: usize) -> String {
         "fornpairs" => format!(
             "fornpairs({}, {}, {}, {})",
             match nth(items, 1) {
-                Sexp::List(n) => atom(nth(n, 0)),
-                Sexp::Atom(a) => a,
+                Sexp::List(n, _) => atom(nth(n, 0)),
+                Sexp::Atom(a, _) => a,
             },
             category(nth(items, 2)),
             category(nth(items, 3)),

@@ -6,14 +6,14 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
-    let _ = eaiw::pddl::sexp::parse_all(&text);
+    let _ = eaiw::sexp::parse_all(&text);
     if let Ok(d) = eaiw::pddl::ast::Domain::parse(&text) {
         let _ = d.to_string();
     }
     if let Ok(p) = eaiw::pddl::ast::Problem::parse(&text) {
         let _ = p.to_string();
     }
-    let _ = eaiw::sim::behavior::bddl::Problem::parse(&text);
+    let _ = eaiw::data::bddl::Problem::parse(&text);
     let _ = eaiw::pddl::actions::extract_actions(&text);
     let _ = eaiw::task::logic_score::logic_match(&text, "(and (open ?o) (not (closed ?o)))");
 });

@@ -1,9 +1,10 @@
-//! A tolerant S-expression reader for PDDL and BDDL text: `;` comments,
-//! any case, names with dots, dashes and `?` (BDDL's `jar.n.01_1`). Every
-//! node keeps its line and column so checks can point at it; an unbalanced
-//! parenthesis is reported where it opens or where the stray one closes.
-//! Nesting deeper than [`MAX_DEPTH`] is refused where it passes the limit,
-//! so the recursive readers, printers and checkers above stay bounded.
+//! The crate's one S-expression reader, for PDDL and BDDL text alike
+//! (`pddl::ast`, `data::bddl`, the scaffold): `;` comments, any case, names
+//! with dots, dashes and `?` (BDDL's `jar.n.01_1`). Every node keeps its line
+//! and column so checks can point at it; an unbalanced parenthesis is
+//! reported where it opens or where the stray one closes. Nesting deeper
+//! than [`MAX_DEPTH`] is refused where it passes the limit, so the recursive
+//! readers, printers and checkers above stay bounded.
 
 use serde::Serialize;
 
@@ -54,6 +55,14 @@ impl Sexp {
     /// The first element's name, for a list that starts with an atom.
     pub fn head(&self) -> Option<&str> {
         self.list().and_then(|l| l.first()).and_then(Sexp::atom)
+    }
+
+    /// Every atom, depth first (bddl's `flatten_list`).
+    pub fn flatten(&self, out: &mut Vec<String>) {
+        match self {
+            Sexp::Atom(a, _) => out.push(a.clone()),
+            Sexp::List(items, _) => items.iter().for_each(|i| i.flatten(out)),
+        }
     }
 }
 
