@@ -21,7 +21,7 @@
 use super::Change;
 use super::json::{read_value, write_str};
 use crate::data::{Env, Pair, Task};
-use crate::py::literal::PyVal;
+use crate::py::PyVal;
 
 /// One action in either environment's terms.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,7 +67,7 @@ fn action_name(s: &str) -> Result<String, String> {
 
 fn vh_id(v: &PyVal) -> Option<i64> {
     match v {
-        PyVal::Int(i) => Some(*i),
+        PyVal::Int(i) => i64::try_from(*i).ok(),
         PyVal::Str(s) => s.trim().parse().ok(),
         _ => None,
     }

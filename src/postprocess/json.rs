@@ -21,7 +21,8 @@
 //! replacement over the whole reply.
 
 use super::Change;
-use crate::py::literal::{PyVal, eval_literal};
+use crate::py::PyVal;
+use crate::py::literal::eval_literal;
 use serde_json::Value;
 
 /// The end (exclusive byte offset) of the balanced value opening at `start`
@@ -272,31 +273,13 @@ pub fn read_value(text: &str) -> Option<PyVal> {
         .or_else(|| {
             serde_json::from_str::<Value>(text)
                 .ok()
-                .map(|v| from_json(&v))
+                .map(|v| PyVal::from_json(&v))
         })
         .or_else(|| {
             serde_json::from_str::<Value>(&strip_trailing_commas(text).0)
                 .ok()
-                .map(|v| from_json(&v))
+                .map(|v| PyVal::from_json(&v))
         })
-}
-
-fn from_json(v: &Value) -> PyVal {
-    match v {
-        Value::Null => PyVal::None,
-        Value::Bool(b) => PyVal::Bool(*b),
-        Value::Number(n) => n
-            .as_i64()
-            .map(PyVal::Int)
-            .unwrap_or_else(|| PyVal::Float(n.as_f64().unwrap_or(f64::NAN))),
-        Value::String(s) => PyVal::Str(s.clone()),
-        Value::Array(a) => PyVal::List(a.iter().map(from_json).collect()),
-        Value::Object(o) => PyVal::Dict(
-            o.iter()
-                .map(|(k, x)| (PyVal::Str(k.clone()), from_json(x)))
-                .collect(),
-        ),
-    }
 }
 
 pub fn repair_json(text: &str) -> Change {

@@ -4,7 +4,8 @@
 //! numbers, `True`/`False`/`None`, `#` comments and line continuations.
 //! Anything else (names such as JSON's `true`, calls, operators) is refused,
 //! as `eval` refuses it with a `NameError` or `SyntaxError`; arithmetic that
-//! `eval` would compute is refused too (a documented deviation).
+//! `eval` would compute is refused too, and ints past `i64` are read as
+//! floats (documented deviations). The values are the crate's [`PyVal`]s.
 //!
 //! Hostile nesting is refused as CPython refuses it, without recursion
 //! depth growing with the input: more than [`MAX_BRACKETS`] open brackets is
@@ -18,76 +19,7 @@ pub const MAX_BRACKETS: usize = 200;
 /// The longest run of unary signs CPython 3.11 compiles inside `[...]`.
 pub const MAX_UNARY: usize = 2992;
 
-/// A Python value of a literal display.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PyVal {
-    None,
-    Bool(bool),
-    Int(i64),
-    Float(f64),
-    Str(String),
-    Bytes(Vec<u8>),
-    List(Vec<PyVal>),
-    Tuple(Vec<PyVal>),
-    Set(Vec<PyVal>),
-    Dict(Vec<(PyVal, PyVal)>),
-}
-
-impl PyVal {
-    /// `d[key]` for a string key of a dict (the last duplicate wins).
-    pub fn get(&self, key: &str) -> Option<&PyVal> {
-        match self {
-            PyVal::Dict(items) => items
-                .iter()
-                .rev()
-                .find(|(k, _)| matches!(k, PyVal::Str(s) if s == key))
-                .map(|(_, v)| v),
-            _ => None,
-        }
-    }
-
-    /// Whether the value can be a set member (`x in some_set` raises otherwise).
-    pub fn hashable(&self) -> bool {
-        match self {
-            PyVal::List(_) | PyVal::Set(_) | PyVal::Dict(_) => false,
-            PyVal::Tuple(items) => items.iter().all(PyVal::hashable),
-            _ => true,
-        }
-    }
-
-    /// `str(x)` for the values an f-string prints.
-    pub fn to_py_str(&self) -> String {
-        match self {
-            PyVal::Str(s) => s.clone(),
-            other => other.repr(),
-        }
-    }
-
-    /// `repr(x)`.
-    pub fn repr(&self) -> String {
-        let join = |items: &[PyVal]| items.iter().map(PyVal::repr).collect::<Vec<_>>().join(", ");
-        match self {
-            PyVal::None => "None".into(),
-            PyVal::Bool(b) => if *b { "True" } else { "False" }.into(),
-            PyVal::Int(i) => i.to_string(),
-            PyVal::Float(f) => super::repr_float(*f),
-            PyVal::Str(s) => super::repr_str(s),
-            PyVal::Bytes(b) => format!("b{}", super::repr_str(&String::from_utf8_lossy(b))),
-            PyVal::List(v) => format!("[{}]", join(v)),
-            PyVal::Tuple(v) if v.len() == 1 => format!("({},)", v[0].repr()),
-            PyVal::Tuple(v) => format!("({})", join(v)),
-            PyVal::Set(v) if v.is_empty() => "set()".into(),
-            PyVal::Set(v) => format!("{{{}}}", join(v)),
-            PyVal::Dict(v) => format!(
-                "{{{}}}",
-                v.iter()
-                    .map(|(k, x)| format!("{}: {}", k.repr(), x.repr()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        }
-    }
-}
+use super::PyVal;
 
 /// Why `eval` refuses a text.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -244,7 +176,7 @@ impl Parser {
         match self.expr()? {
             PyVal::Int(n) => Some(PyVal::Int(if negate { n.wrapping_neg() } else { n })),
             PyVal::Float(f) => Some(PyVal::Float(if negate { -f } else { f })),
-            PyVal::Bool(b) => Some(PyVal::Int(if negate { -(b as i64) } else { b as i64 })),
+            PyVal::Bool(b) => Some(PyVal::Int(if negate { -(b as i128) } else { b as i128 })),
             _ => None,
         }
     }
@@ -326,7 +258,7 @@ impl Parser {
             if text.len() > 1 && text.starts_with('0') && n != 0 {
                 return None; // leading zeros are a SyntaxError
             }
-            return Some(PyVal::Int(n));
+            return Some(PyVal::Int(n.into()));
         }
         text.parse::<f64>().ok().map(PyVal::Float)
     }

@@ -1,11 +1,17 @@
 //! The few pieces of Python semantics the official evaluator's behaviour
-//! depends on: `str.isspace`/`strip`/`split`, `repr` of the values it turns
-//! into strings, `round`, numbers that print as Python prints them, and the
-//! hash/set layout of CPython under `PYTHONHASHSEED=0` ([`hash`]).
+//! depends on: `str.isspace`/`strip`/`split`, the one Python value model
+//! ([`PyVal`]: literal displays, `json.load` results, what the prompt
+//! generators print) with its `repr`, `json.dumps(indent=4)` ([`dumps`]),
+//! `round`, numbers that print as Python prints them, and the hash/set layout
+//! of CPython under `PYTHONHASHSEED=0` ([`hash`]).
 
+pub mod dumps;
 pub mod dynamic;
 pub mod hash;
 pub mod literal;
+mod value;
+
+pub use value::{PyVal, str_list};
 
 use serde::{Serialize, Serializer};
 use serde_json::Value;
@@ -184,47 +190,7 @@ pub fn repr_str(s: &str) -> String {
 
 /// `repr` of a value loaded by `json.load` (dicts in file key order).
 pub fn repr_json(v: &Value) -> String {
-    let mut out = String::new();
-    write_repr(v, &mut out);
-    out
-}
-
-fn write_repr(v: &Value, out: &mut String) {
-    match v {
-        Value::Null => out.push_str("None"),
-        Value::Bool(true) => out.push_str("True"),
-        Value::Bool(false) => out.push_str("False"),
-        Value::Number(n) => match n.as_i64() {
-            Some(i) => out.push_str(&i.to_string()),
-            None => match n.as_u64() {
-                Some(u) => out.push_str(&u.to_string()),
-                None => out.push_str(&repr_float(n.as_f64().unwrap_or(f64::NAN))),
-            },
-        },
-        Value::String(s) => out.push_str(&repr_str(s)),
-        Value::Array(items) => {
-            out.push('[');
-            for (i, item) in items.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(", ");
-                }
-                write_repr(item, out);
-            }
-            out.push(']');
-        }
-        Value::Object(map) => {
-            out.push('{');
-            for (i, (k, item)) in map.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(", ");
-                }
-                out.push_str(&repr_str(k));
-                out.push_str(": ");
-                write_repr(item, out);
-            }
-            out.push('}');
-        }
-    }
+    PyVal::from_json(v).repr()
 }
 
 /// Python `==` between two JSON-loaded values (`1 == 1.0 == True`).
@@ -273,6 +239,15 @@ mod tests {
         ] {
             assert_eq!(repr_float(x), want, "{x}");
         }
+    }
+
+    #[test]
+    fn string_quotes_follow_python() {
+        assert_eq!(repr_str("abc"), "'abc'");
+        assert_eq!(repr_str("it's"), "\"it's\"");
+        assert_eq!(repr_str("it's \"x\""), "'it\\'s \"x\"'");
+        assert_eq!(repr_str("a\\b\nc\x01"), "'a\\\\b\\nc\\x01'");
+        assert_eq!(repr_str("café"), "'café'");
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! available: `all_goal_satisfied_ig` and the state / relation / total goal
 //! rates are the full BDDL goal evaluated on the final symbolic state.
 
-use crate::py::literal::{LiteralError, PyVal, eval_literal};
+use crate::py::PyVal;
+use crate::py::literal::{LiteralError, eval_literal};
 use crate::py::{round, strip};
 use crate::sim::behavior::graph::StateDict;
 use crate::sim::behavior::{Action, Scene, World};

@@ -12,7 +12,6 @@ pub mod error;
 pub mod front;
 pub mod library;
 pub mod official;
-pub mod pyrepr;
 pub mod pysrc;
 pub mod recover;
 pub mod select;

@@ -4,7 +4,8 @@
 //! so a template that needs it says so.
 
 use crate::data::{ActionDefinition, DataError, EaiData, Env, Pair, Task};
-use crate::py::literal::{PyVal, eval_literal};
+use crate::py::PyVal;
+use crate::py::literal::eval_literal;
 use crate::template::vars::{Vars, definition_text, predicates_block, without_identity_facts};
 use serde_json::json;
 use std::collections::HashMap;

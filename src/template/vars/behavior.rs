@@ -6,7 +6,8 @@
 use super::bh_organizers::OrganizersVars;
 use super::{Vars, definition_text, predicates_block};
 use crate::data::*;
-use crate::template::pyrepr::{Py, json_dumps_indent4};
+use crate::py::PyVal;
+use crate::py::dumps::json_dumps_indent4;
 use serde_json::json;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -163,10 +164,10 @@ pub(crate) fn without_identity_facts(problem: &str) -> String {
     out
 }
 
-fn literal_py(l: &Literal) -> Py {
-    let inner = Py::strs(std::iter::once(&l.predicate).chain(&l.args));
+fn literal_py(l: &Literal) -> PyVal {
+    let inner = PyVal::strs(std::iter::once(&l.predicate).chain(&l.args));
     if l.negated {
-        Py::List(vec![Py::str("not"), inner])
+        PyVal::List(vec![PyVal::str("not"), inner])
     } else {
         inner
     }
@@ -177,7 +178,7 @@ fn fill_goals(inst: &Instance, g: &BhGoals, vars: &mut Vars) {
         "object_in_scene",
         g.objects
             .iter()
-            .map(|o| format!("{}: {}", o.name, Py::strs(&o.states).repr()))
+            .map(|o| format!("{}: {}", o.name, PyVal::strs(&o.states).repr()))
             .collect::<Vec<_>>()
             .join("\n"),
     );

@@ -9,7 +9,7 @@
 
 use super::{Vars, definition_text, predicates_block};
 use crate::data::*;
-use crate::template::pyrepr::{Py, str_list};
+use crate::py::{PyVal, repr_json, str_list};
 use serde_json::{Value, json};
 use std::collections::HashMap;
 
@@ -157,8 +157,8 @@ impl Shared {
                 inst.task_name, inst.instruction
             ),
         );
-        vars.set("relation_types", py(&self.relation_types).repr());
-        vars.set("action_space", py(&self.action_space).repr());
+        vars.set("relation_types", repr_json(&self.relation_types));
+        vars.set("action_space", repr_json(&self.action_space));
         vars.set("rel_obj_pairs", py_sets(&self.rel_obj_pairs).repr());
         vars.set("relevant_objects_json", objects_json(json_objects));
         let mut rel = String::from("| relation | meaning | allowed targets |\n|---|---|---|\n");
@@ -444,39 +444,23 @@ fn fill_action_sequencing(scene: &VhScene, diff: &SceneDiff, goal: &VhGoal, vars
     );
 }
 
-/// A JSON value as the Python object `json.load` makes of it.
-fn py(v: &Value) -> Py {
-    match v {
-        Value::Null => Py::None,
-        Value::Bool(b) => Py::Bool(*b),
-        Value::Number(n) => Py::Int(n.as_i64().unwrap_or_default()),
-        Value::String(s) => Py::str(s.as_str()),
-        Value::Array(a) => Py::List(a.iter().map(py).collect()),
-        Value::Object(m) => Py::Dict(
-            m.iter()
-                .map(|(k, v)| (Py::str(k.as_str()), py(v)))
-                .collect(),
-        ),
-    }
-}
-
 /// A dict of lists turned into a dict of sets (`relation_object_paris[k] = set(v)`), file order.
-fn py_sets(v: &Value) -> Py {
+fn py_sets(v: &Value) -> PyVal {
     match v {
-        Value::Object(m) => Py::Dict(
+        Value::Object(m) => PyVal::Dict(
             m.iter()
                 .map(|(k, v)| {
                     let mut seen = Vec::new();
                     for item in v.as_array().into_iter().flatten() {
-                        let p = py(item);
+                        let p = PyVal::from_json(item);
                         if !seen.contains(&p) {
                             seen.push(p);
                         }
                     }
-                    (Py::str(k.as_str()), Py::Set(seen))
+                    (PyVal::str(k.as_str()), PyVal::Set(seen))
                 })
                 .collect(),
         ),
-        other => py(other),
+        other => PyVal::from_json(other),
     }
 }
