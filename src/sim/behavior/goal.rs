@@ -259,7 +259,6 @@ fn bind_each(
 
 /// The flattened options of a condition (`get_ground_options`).
 pub fn options(c: &Cond) -> Vec<Option_> {
-    let chain = |parts: Vec<&Option_>| parts.into_iter().flatten().cloned().collect::<Option_>();
     match c {
         Cond::Atom(l) => vec![vec![l.clone()]],
         Cond::And(ch) => {
@@ -294,48 +293,49 @@ pub fn options(c: &Cond) -> Vec<Option_> {
             let m = rows.len();
             let n = rows.first().map_or(0, Vec::len);
             let (l, g) = (m.min(n), m.max(n));
-            let mut out = Vec::new();
-            // `all_G_choices` is a generator: only the first L-choice sees it.
-            if let Some(lchoice) = truncated_permutations(l, l, MAX_PERMUTATIONS).first() {
-                for gchoice in truncated_permutations(g, l, MAX_PERMUTATIONS) {
-                    let child: Vec<Vec<Option_>> = (0..l)
-                        .map(|k| {
-                            let (r, c) = if m < n {
-                                (lchoice[k], gchoice[k])
-                            } else {
-                                (gchoice[k], lchoice[k])
-                            };
-                            options(&rows[r][c])
-                        })
-                        .collect();
-                    out.extend(
-                        truncated_product(&child, MAX_OPTIONS)
-                            .into_iter()
-                            .map(chain),
-                    );
-                }
-            }
-            out
+            // The smaller side (bddl's L) chooses first, rows or columns.
+            pairing_options(
+                l,
+                g,
+                l,
+                |x, y| if m < n { &rows[x][y] } else { &rows[y][x] },
+            )
         }
         Cond::ForNPairs(k, rows) => {
-            let p = rows.len();
             let q = rows.first().map_or(0, Vec::len);
-            let mut out = Vec::new();
-            if let Some(pchoice) = truncated_permutations(p, *k, MAX_PERMUTATIONS).first() {
-                for qchoice in truncated_permutations(q, *k, MAX_PERMUTATIONS) {
-                    let child: Vec<Vec<Option_>> = (0..*k)
-                        .map(|i| options(&rows[pchoice[i]][qchoice[i]]))
-                        .collect();
-                    out.extend(
-                        truncated_product(&child, MAX_OPTIONS)
-                            .into_iter()
-                            .map(chain),
-                    );
-                }
-            }
-            out
+            pairing_options(rows.len(), q, *k, |x, y| &rows[x][y])
         }
     }
+}
+
+/// The options of `forpairs` / `fornpairs`: `k` pairs, the first side's
+/// choice against each of the second's (`truncated_permutations` of `a` and
+/// `b` objects); `cell(x, y)` is the condition of a pair. The second side's
+/// choices are a generator, so only the first side's first choice sees them.
+fn pairing_options<'a>(
+    a: usize,
+    b: usize,
+    k: usize,
+    cell: impl Fn(usize, usize) -> &'a Cond,
+) -> Vec<Option_> {
+    let mut out = Vec::new();
+    if let Some(first) = truncated_permutations(a, k, MAX_PERMUTATIONS).first() {
+        for second in truncated_permutations(b, k, MAX_PERMUTATIONS) {
+            let child: Vec<Vec<Option_>> =
+                (0..k).map(|i| options(cell(first[i], second[i]))).collect();
+            out.extend(
+                truncated_product(&child, MAX_OPTIONS)
+                    .into_iter()
+                    .map(chain),
+            );
+        }
+    }
+    out
+}
+
+/// The literals of the chosen options, in order.
+fn chain(parts: Vec<&Option_>) -> Option_ {
+    parts.into_iter().flatten().cloned().collect()
 }
 
 /// De Morgan: one negated literal from each option of the child.
@@ -577,6 +577,42 @@ mod tests {
             vec![
                 json!([["not", ["inside", "a.n.01_1", "jar.n.01_1"]]]),
                 json!([["not", ["inside", "a.n.01_1", "jar.n.01_2"]]])
+            ]
+        );
+    }
+
+    #[test]
+    fn pairing_quantifiers_expand_as_bddl_does() {
+        let text = "(define (problem p) (:objects a.n.01_1 a.n.01_2 - a.n.01 b.n.01_1 b.n.01_2 b.n.01_3 - b.n.01)
+            (:goal (and (forpairs (?a.n.01 - a.n.01) (?b.n.01 - b.n.01) (inside ?a.n.01 ?b.n.01))
+                        (forpairs (?b.n.01 - b.n.01) (?a.n.01 - a.n.01) (ontop ?b.n.01 ?a.n.01))
+                        (fornpairs (2) (?b.n.01 - b.n.01) (?a.n.01 - a.n.01) (nextto ?b.n.01 ?a.n.01)))))";
+        let p = Problem::parse(text).unwrap();
+        let shown: Vec<String> = p
+            .goals
+            .iter()
+            .map(|body| {
+                let g = Goal::compile(&p, body).unwrap();
+                g.options
+                    .iter()
+                    .map(|o| {
+                        o.iter()
+                            .map(|l| format!("{}({})", l.pred, l.args.join(",")))
+                            .collect::<Vec<_>>()
+                            .join("&")
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            })
+            .collect();
+        // The first choice only (the exhausted generator): 2 x 3 objects give
+        // the 6 choices of the columns for the rows' first, either way round.
+        assert_eq!(
+            shown,
+            [
+                "inside(a.n.01_1,b.n.01_1)&inside(a.n.01_2,b.n.01_2) | inside(a.n.01_1,b.n.01_1)&inside(a.n.01_2,b.n.01_3) | inside(a.n.01_1,b.n.01_2)&inside(a.n.01_2,b.n.01_1) | inside(a.n.01_1,b.n.01_2)&inside(a.n.01_2,b.n.01_3) | inside(a.n.01_1,b.n.01_3)&inside(a.n.01_2,b.n.01_1) | inside(a.n.01_1,b.n.01_3)&inside(a.n.01_2,b.n.01_2)",
+                "ontop(b.n.01_1,a.n.01_1)&ontop(b.n.01_2,a.n.01_2) | ontop(b.n.01_1,a.n.01_1)&ontop(b.n.01_3,a.n.01_2) | ontop(b.n.01_2,a.n.01_1)&ontop(b.n.01_1,a.n.01_2) | ontop(b.n.01_2,a.n.01_1)&ontop(b.n.01_3,a.n.01_2) | ontop(b.n.01_3,a.n.01_1)&ontop(b.n.01_1,a.n.01_2) | ontop(b.n.01_3,a.n.01_1)&ontop(b.n.01_2,a.n.01_2)",
+                "nextto(b.n.01_1,a.n.01_1)&nextto(b.n.01_2,a.n.01_2) | nextto(b.n.01_1,a.n.01_2)&nextto(b.n.01_2,a.n.01_1)",
             ]
         );
     }
