@@ -8,6 +8,7 @@
 //! available: `all_goal_satisfied_ig` and the state / relation / total goal
 //! rates are the full BDDL goal evaluated on the final symbolic state.
 
+use crate::data::bddl::{BINARY_STATES, UNARY_STATES};
 use crate::py::PyVal;
 use crate::py::literal::{LiteralError, eval_literal};
 use crate::py::{round, strip};
@@ -15,21 +16,6 @@ use crate::sim::behavior::graph::StateDict;
 use crate::sim::behavior::{Action, Scene, World};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
-
-/// Predicates that make a goal a relation goal (`BINARY_STATES`).
-const BINARY_STATES: [&str; 5] = ["nextto", "ontop", "inside", "onfloor", "under"];
-/// Predicates that make a goal a state goal (`UNARY_STATES`).
-const UNARY_STATES: [&str; 9] = [
-    "cooked",
-    "dusty",
-    "frozen",
-    "open",
-    "sliced",
-    "soaked",
-    "stained",
-    "toggled_on",
-    "burnt",
-];
 
 /// One executed step (`execution_info`).
 #[derive(Debug, Clone, PartialEq, Serialize)]

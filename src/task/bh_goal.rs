@@ -9,22 +9,16 @@
 //! (node) and relation (edge) goals, with grammar-error rates.
 
 use super::record::{InstanceRecord, ItemDiff, MatchStatus, Verdict};
+use crate::data::bddl::UNARY_STATES;
 use crate::data::{BhGoals, Literal};
 use crate::py::PyNum;
 use crate::py::dynamic::{self, Raise};
 use crate::py::py_eq;
 use serde_json::{Value, json};
 
-const NODE_STATES: [&str; 8] = [
-    "cooked",
-    "dusty",
-    "frozen",
-    "open",
-    "sliced",
-    "soaked",
-    "stained",
-    "toggled_on",
-];
+/// The node states: bddl's unary states but `burnt`, in their order.
+const NODE_STATES: &[&str] = UNARY_STATES.split_at(8).0;
+/// The edge states (goal interpretation's own list: sorted, with `touching`).
 const EDGE_STATES: [&str; 6] = ["inside", "nextto", "onfloor", "ontop", "touching", "under"];
 
 /// The official parse: the prediction and, on failure, the official message.
@@ -127,7 +121,7 @@ fn kind_condition(states: &[&str], arity: usize, c: &Value) -> Result<bool, Rais
 }
 
 fn is_node(c: &Value) -> Result<bool, Raise> {
-    kind_condition(&NODE_STATES, 2, c)
+    kind_condition(NODE_STATES, 2, c)
 }
 
 fn is_edge(c: &Value) -> Result<bool, Raise> {

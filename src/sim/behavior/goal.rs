@@ -5,7 +5,7 @@
 //! exhausted-generator quirk of `forpairs` / `fornpairs`) plus the full
 //! quantifier semantics used for the physical goal check stand-in.
 
-use crate::data::bddl::{BddlError, Problem};
+use crate::data::bddl::{BddlError, Problem, is_predicate};
 use crate::sexp::Sexp;
 use serde_json::{Value, json};
 
@@ -65,26 +65,6 @@ pub enum Cond {
     ForPairs(Vec<Vec<Cond>>),
     ForNPairs(usize, Vec<Vec<Cond>>),
 }
-
-/// Predicates bddl's backend knows (the symbolic backend of the reference run).
-const PREDICATES: [&str; 16] = [
-    "cooked",
-    "dusty",
-    "frozen",
-    "open",
-    "sliced",
-    "soaked",
-    "stained",
-    "toggled_on",
-    "burnt",
-    "inside",
-    "ontop",
-    "onfloor",
-    "under",
-    "nextto",
-    "touching",
-    "inroom",
-];
 
 /// A top-level goal condition: its `terms`, the tree, and the official options.
 #[derive(Debug, Clone)]
@@ -181,7 +161,7 @@ fn compile(p: &Problem, s: &Sexp, scope: &mut Bindings) -> Result<Cond, BddlErro
                 Cond::ForPairs(rows)
             }
         }
-        pred if PREDICATES.contains(&pred) => {
+        pred if is_predicate(pred) => {
             let args = body
                 .iter()
                 .map(|a| {
