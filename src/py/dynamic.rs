@@ -8,7 +8,8 @@ use serde_json::Value;
 /// An exception the official code does not catch: the run aborts.
 pub type Raise = String;
 
-fn type_name(v: &Value) -> &'static str {
+/// `type(v).__name__` of a `json.loads` result.
+pub fn type_name(v: &Value) -> &'static str {
     match v {
         Value::Null => "NoneType",
         Value::Bool(_) => "bool",

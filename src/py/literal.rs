@@ -189,42 +189,21 @@ impl Parser {
         }
         let first = self.expr()?;
         if self.eat(':') {
-            let mut items = vec![(first, self.expr()?)];
-            loop {
-                if self.eat('}') {
-                    break;
-                }
-                if !self.eat(',') {
+            let first = (first, self.expr()?);
+            let items = self.up_to_brace(first, |p| {
+                let k = p.expr()?;
+                if !p.eat(':') {
                     return None;
                 }
-                if self.eat('}') {
-                    break;
-                }
-                let k = self.expr()?;
-                if !self.eat(':') {
-                    return None;
-                }
-                items.push((k, self.expr()?));
-            }
+                Some((k, p.expr()?))
+            })?;
             self.depth -= 1;
             if items.iter().any(|(k, _)| !k.hashable()) {
                 return None;
             }
             return Some(PyVal::Dict(items));
         }
-        let mut items = vec![first];
-        loop {
-            if self.eat('}') {
-                break;
-            }
-            if !self.eat(',') {
-                return None;
-            }
-            if self.eat('}') {
-                break;
-            }
-            items.push(self.expr()?);
-        }
+        let items = self.up_to_brace(first, Parser::expr)?;
         self.depth -= 1;
         let mut set: Vec<PyVal> = Vec::new();
         for x in items {
@@ -236,6 +215,28 @@ impl Parser {
             }
         }
         Some(PyVal::Set(set))
+    }
+
+    /// `first` and the comma-separated items after it up to the closing `}`
+    /// (a trailing comma allowed).
+    fn up_to_brace<T>(
+        &mut self,
+        first: T,
+        mut item: impl FnMut(&mut Self) -> Option<T>,
+    ) -> Option<Vec<T>> {
+        let mut items = vec![first];
+        loop {
+            if self.eat('}') {
+                return Some(items);
+            }
+            if !self.eat(',') {
+                return None;
+            }
+            if self.eat('}') {
+                return Some(items);
+            }
+            items.push(item(self)?);
+        }
     }
 
     fn number(&mut self) -> Option<PyVal> {
@@ -389,6 +390,35 @@ mod tests {
         );
         assert_eq!(items[1].get("action"), Some(&PyVal::Str("XY".into())));
         assert_eq!(items[1].get("object"), Some(&PyVal::None));
+    }
+
+    #[test]
+    fn braces_read_dicts_and_sets_as_python_does() {
+        let int = |i| PyVal::Int(i);
+        assert_eq!(
+            eval_literal("{'a': 1, 'b': 2, 'a': 3,}"),
+            Ok(PyVal::Dict(vec![
+                (PyVal::str("a"), int(1)),
+                (PyVal::str("b"), int(2)),
+                (PyVal::str("a"), int(3))
+            ]))
+        );
+        assert_eq!(
+            eval_literal("{1, 2, 1,}"),
+            Ok(PyVal::Set(vec![int(1), int(2)]))
+        );
+        for bad in [
+            "{1 2}",
+            "{'a': 1, 'b'}",
+            "{'a': 1 'b': 2}",
+            "{,}",
+            "{1,,}",
+            "{[1]: 2}",
+            "{[1]}",
+            "{1",
+        ] {
+            assert_eq!(eval_literal(bad), Err(LiteralError::Invalid), "{bad}");
+        }
     }
 
     #[test]

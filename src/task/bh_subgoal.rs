@@ -15,6 +15,7 @@
 //! such results are flagged `nondeterministic`.
 
 use super::vh_tl::{Prim, Tl, TlError, TlVocab, parse_tl};
+use crate::py::dynamic::type_name;
 use crate::py::hash::{PySet, str_hash};
 use crate::py::round;
 use crate::sim::behavior::graph::GoalCheck;
@@ -130,7 +131,7 @@ fn plan_lines(reply: &str, nondet: &mut bool) -> Result<Vec<String>, String> {
     for v in obj["output"].as_array().expect("checked") {
         let s = v
             .as_str()
-            .ok_or_else(|| format!("'{}' object has no attribute 'strip'", json_type(v)))?;
+            .ok_or_else(|| format!("'{}' object has no attribute 'strip'", type_name(v)))?;
         let s = crate::py::strip(s);
         if s.is_empty() || s.contains("agent") {
             continue;
@@ -150,18 +151,6 @@ fn plan_lines(reply: &str, nondet: &mut bool) -> Result<Vec<String>, String> {
         }
     }
     Ok(out)
-}
-
-fn json_type(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "NoneType",
-        Value::Bool(_) => "bool",
-        Value::Number(n) if n.is_f64() => "float",
-        Value::Number(_) => "int",
-        Value::String(_) => "str",
-        Value::Array(_) => "list",
-        Value::Object(_) => "dict",
-    }
 }
 
 /// `sample_a_determined_path_from_tl_expr`: literals in order (first `or` branch).
