@@ -1884,7 +1884,7 @@ impl App {
 
     /// The detail pane's text without styles (what tests read).
     pub fn detail_text(&self) -> String {
-        inspect::plain(&self.detail_lines())
+        super::plain::plain(&self.detail_lines())
     }
 }
 

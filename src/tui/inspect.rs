@@ -132,21 +132,6 @@ fn trace_lines(trace: &Value, failing: Option<usize>, names: &Names, out: &mut V
     }
 }
 
-/// The text of rendered lines without their styles, one per line (what
-/// `App::detail_text` and the view tests read).
-pub fn plain(lines: &[Line]) -> String {
-    lines
-        .iter()
-        .map(|l| {
-            l.spans
-                .iter()
-                .map(|s| s.content.as_ref())
-                .collect::<String>()
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
 /// The reply tab: the scored reply (the raw reply unless it was
 /// post-processed), then what changed against `earlier`.
 pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'static>> {
@@ -180,6 +165,7 @@ pub fn reply_lines(reply: &str, earlier: Option<(&str, &str)>) -> Vec<Line<'stat
 mod tests {
     use super::*;
     use crate::task::record::ItemDiff;
+    use crate::tui::plain::plain;
     use serde_json::json;
 
     #[test]

@@ -17,6 +17,7 @@ pub mod jobs;
 pub mod keys;
 pub mod metrics;
 pub mod picker;
+pub mod plain;
 pub mod prepared;
 pub mod reply_view;
 pub mod runner;

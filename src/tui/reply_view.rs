@@ -101,7 +101,7 @@ mod tests {
     use super::*;
     use crate::data::{Env, Task};
     use crate::llm::{Reply, Usage};
-    use crate::tui::inspect::plain;
+    use crate::tui::plain::plain;
 
     #[test]
     fn reasoning_then_raw_then_each_step() {

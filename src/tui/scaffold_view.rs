@@ -207,7 +207,7 @@ pub fn lines(r: &ScaffoldResult) -> Vec<Line<'static>> {
 mod tests {
     use super::*;
     use crate::scaffold::{Draft, EaiNames, Filter, Finish, finish};
-    use crate::tui::inspect::plain;
+    use crate::tui::plain::plain;
     use std::collections::BTreeMap;
     use std::time::Duration;
 

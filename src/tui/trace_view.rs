@@ -223,7 +223,7 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    use crate::tui::inspect::plain as text;
+    use crate::tui::plain::plain as text;
 
     fn names() -> Names {
         Names(HashMap::from([
