@@ -14,6 +14,7 @@ pub mod describe;
 mod error;
 mod ids;
 mod instance;
+pub mod list_file;
 mod package;
 mod pair;
 pub mod prompt_file;

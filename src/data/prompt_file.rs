@@ -4,8 +4,8 @@
 //! entry, identifiers checked (none empty, none twice in any accepted form),
 //! and the challenge's file names `<env>_<task>_prompts.json`.
 
-use super::bounded::{BoundedReadError, read_text};
 use super::ids::InstanceId;
+use super::list_file::{ListFileError, ListKind};
 use super::pair::Pair;
 use crate::digest::sha256_hex;
 use serde_json::Value;
@@ -40,25 +40,15 @@ pub struct PromptFile {
     pub entries: Vec<PromptEntry>,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum PromptFileError {
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: not JSON at line {line}, column {column}: {message}")]
-    Json {
-        path: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    #[error("{path}: larger than eaiw's limit of {} MiB for a prompt file", MAX_PROMPTS_BYTES >> 20)]
-    TooLarge { path: String },
-    #[error("{path}: {message} (expected a list of {{\"identifier\", \"llm_prompt\"}} objects)")]
-    Shape { path: String, message: String },
-}
+/// Why a prompt file could not be read.
+pub type PromptFileError = ListFileError;
+
+/// Prompt files.
+const PROMPT_FILE: ListKind = ListKind {
+    what: "a prompt file",
+    key: "llm_prompt",
+    limit: MAX_PROMPTS_BYTES,
+};
 
 /// The challenge's name of `pair`'s prompt file.
 pub fn file_name(pair: Pair) -> String {
@@ -69,15 +59,7 @@ impl PromptFile {
     /// Reads the prompt file at `path` for `pair`.
     pub fn read(path: &Path, pair: Pair) -> Result<PromptFile, PromptFileError> {
         let shown = path.display().to_string();
-        let text = read_text(path, MAX_PROMPTS_BYTES).map_err(|e| match e {
-            BoundedReadError::TooLarge => PromptFileError::TooLarge {
-                path: shown.clone(),
-            },
-            BoundedReadError::Io(source) => PromptFileError::Read {
-                path: shown.clone(),
-                source,
-            },
-        })?;
+        let text = PROMPT_FILE.read(path)?;
         let sha256 = sha256_hex(text.as_bytes());
         Ok(PromptFile {
             path: path.to_path_buf(),
@@ -94,25 +76,11 @@ impl PromptFile {
 
 /// Parses a prompt file's text; `path` is only used in errors.
 pub fn parse(text: &str, path: &str, pair: Pair) -> Result<Vec<PromptEntry>, PromptFileError> {
-    let v: Value = serde_json::from_str(text).map_err(|e| PromptFileError::Json {
-        path: path.to_string(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
-    let shape = |message: String| PromptFileError::Shape {
-        path: path.to_string(),
-        message,
-    };
-    let list = v
-        .as_array()
-        .ok_or_else(|| shape("the top level is not a list".into()))?;
+    let list = PROMPT_FILE.objects(text, path)?;
+    let shape = |message: String| PROMPT_FILE.shape(path, message);
     let mut seen: HashMap<InstanceId, (usize, String)> = HashMap::new();
     let mut entries = Vec::with_capacity(list.len());
-    for (i, e) in list.iter().enumerate() {
-        let obj = e
-            .as_object()
-            .ok_or_else(|| shape(format!("entry {i} is not an object")))?;
+    for (i, obj) in list.iter().enumerate() {
         let identifier = match obj.get("identifier") {
             Some(Value::String(s)) if !s.trim().is_empty() => s.clone(),
             Some(Value::String(_)) => {

@@ -1,7 +1,7 @@
 //! The official submission file `[{"identifier", "llm_output"}, ...]`, read
 //! leniently (extra keys ignored) with errors that name the file and entry.
 
-use crate::data::bounded::{BoundedReadError, read_text};
+use crate::data::list_file::{ListFileError, ListKind};
 use serde_json::Value;
 use std::path::Path;
 
@@ -13,66 +13,32 @@ pub struct OutputEntry {
     pub llm_output: Option<String>,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum OutputsError {
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: not JSON at line {line}, column {column}: {message}")]
-    Json {
-        path: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    #[error(
-        "{path}: larger than eaiw's limit of {} MiB for an outputs file",
-        super::limits::MAX_OUTPUTS_BYTES >> 20
-    )]
-    TooLarge { path: String },
-    #[error("{path}: {message} (expected a list of {{\"identifier\", \"llm_output\"}} objects)")]
-    Shape { path: String, message: String },
-}
+/// Why an outputs file could not be read.
+pub type OutputsError = ListFileError;
+
+/// Outputs files.
+const OUTPUTS_FILE: ListKind = ListKind {
+    what: "an outputs file",
+    key: "llm_output",
+    limit: super::limits::MAX_OUTPUTS_BYTES,
+};
 
 /// Reads an outputs file, refusing one over
 /// [`MAX_OUTPUTS_BYTES`](super::limits::MAX_OUTPUTS_BYTES) without reading past it.
 pub fn read_outputs(path: &Path) -> Result<Vec<OutputEntry>, OutputsError> {
     let shown = path.display().to_string();
-    let text = read_text(path, super::limits::MAX_OUTPUTS_BYTES).map_err(|e| match e {
-        BoundedReadError::TooLarge => OutputsError::TooLarge {
-            path: shown.clone(),
-        },
-        BoundedReadError::Io(source) => OutputsError::Read {
-            path: shown.clone(),
-            source,
-        },
-    })?;
+    let text = OUTPUTS_FILE.read(path)?;
     parse_outputs(&text, &shown)
 }
 
 /// Parses the text of an outputs file; `path` is only used in errors.
 pub fn parse_outputs(text: &str, path: &str) -> Result<Vec<OutputEntry>, OutputsError> {
-    let v: Value = serde_json::from_str(text).map_err(|e| OutputsError::Json {
-        path: path.to_string(),
-        line: e.line(),
-        column: e.column(),
-        message: e.to_string(),
-    })?;
-    let shape = |message: String| OutputsError::Shape {
-        path: path.to_string(),
-        message,
-    };
-    let list = v
-        .as_array()
-        .ok_or_else(|| shape("the top level is not a list".into()))?;
-    list.iter()
+    let shape = |message: String| OUTPUTS_FILE.shape(path, message);
+    OUTPUTS_FILE
+        .objects(text, path)?
+        .into_iter()
         .enumerate()
-        .map(|(i, e)| {
-            let obj = e
-                .as_object()
-                .ok_or_else(|| shape(format!("entry {i} is not an object")))?;
+        .map(|(i, obj)| {
             let identifier = match obj.get("identifier") {
                 Some(Value::String(s)) => s.clone(),
                 Some(other) => other.to_string(),
