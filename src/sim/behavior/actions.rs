@@ -147,6 +147,16 @@ impl Errs {
 
 type Check<'a> = Box<dyn Fn(&GraphState, &mut Errs) -> bool + 'a>;
 
+/// What refuses setting a property true (OPEN while toggled on, TOGGLE_ON
+/// while open): the property, and the official message's two forms (the
+/// reason, and what follows the object's name).
+#[derive(Clone, Copy)]
+struct Blocked {
+    by: Prop,
+    reason: &'static str,
+    detail: &'static str,
+}
+
 /// The fixed object facts the preconditions read (copied into each check).
 #[derive(Clone, Copy)]
 struct Facts<'s>(&'s [NodeInfo]);
@@ -659,52 +669,58 @@ impl<'s> World<'s> {
     }
 
     fn open_close(&mut self, errs: &mut Errs, o: usize, open: bool) -> bool {
+        let blocked = Blocked {
+            by: Prop::ToggledOn,
+            reason: "Object is toggled on, cannot open (OPEN)",
+            detail: "is toggled on, cannot open",
+        };
+        self.set_guarded(errs, o, Prop::Open, open, blocked)
+    }
+
+    /// Sets `prop` of `o` to `value` after the high-level and interactivity
+    /// checks; setting it true is refused while `blocked.by` holds.
+    fn set_guarded(
+        &mut self,
+        errs: &mut Errs,
+        o: usize,
+        prop: Prop,
+        value: bool,
+        blocked: Blocked,
+    ) -> bool {
         let f = self.facts();
         let extra: Check = Box::new(move |s, e| {
-            if open && s.attr(o, Prop::ToggledOn) == Some(true) {
+            if value && s.attr(o, blocked.by) == Some(true) {
                 e.add(
                     MissingStep,
-                    "Object is toggled on, cannot open (OPEN)",
-                    format!("Object {} is toggled on, cannot open", f.name(o)),
+                    blocked.reason,
+                    format!("Object {} {}", f.name(o), blocked.detail),
                 );
                 return false;
             }
             true
         });
         let checks = [
-            self.high_level(o, Prop::Open, open, true),
+            self.high_level(o, prop, value, true),
             self.interactivity(o),
             extra,
         ];
         if !self.checked(&checks, errs) {
             return false;
         }
-        self.cur.set_attr(o, Prop::Open, open);
+        self.cur.set_attr(o, prop, value);
         true
     }
 
     fn toggle(&mut self, errs: &mut Errs, o: usize, on: bool) -> bool {
-        let f = self.facts();
-        let extra: Check = Box::new(move |s, e| {
-            if on && s.attr(o, Prop::Open) == Some(true) {
-                e.add(
-                    MissingStep,
-                    "Object is open, close first to toggle on (TOGGLE_ON)",
-                    format!("Object {} is open, close first to toggle on", f.name(o)),
-                );
-                return false;
-            }
-            true
-        });
-        let checks = [
-            self.high_level(o, Prop::ToggledOn, on, true),
-            self.interactivity(o),
-            extra,
-        ];
-        if !self.checked(&checks, errs) {
+        let blocked = Blocked {
+            by: Prop::Open,
+            reason: "Object is open, close first to toggle on (TOGGLE_ON)",
+            detail: "is open, close first to toggle on",
+        };
+        if !self.set_guarded(errs, o, Prop::ToggledOn, on, blocked) {
             return false;
         }
-        self.cur.set_attr(o, Prop::ToggledOn, on);
+        let f = self.facts();
         if on && f.name(o).contains("dishwasher") && self.cur.in_tree(o) {
             for c in self.cur.node(o).children.clone() {
                 for p in [Prop::Dusty, Prop::Stained] {
