@@ -247,15 +247,7 @@ impl Store {
     /// (refused while another live process holds it), loads it, cuts a
     /// truncated last line so the next record starts on a line of its own.
     pub fn reopen(&self, name: &str) -> Result<(SessionWriter, Session), SessionError> {
-        check_name(name)?;
-        let dir = self.session_dir(name);
-        if !dir.join(META).is_file() {
-            return Err(SessionError::NotFound {
-                name: name.to_string(),
-                dir: self.dir.clone(),
-            });
-        }
-        let lock = SessionLock::acquire(&dir, name)?;
+        let (dir, lock) = self.take(name)?;
         let session = self.load(name)?;
         let path = dir.join(RECORDS);
         let bytes = std::fs::read(&path).map_err(SessionError::io(&path))?;

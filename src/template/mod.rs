@@ -218,24 +218,26 @@ impl Template {
         let mut parents = path.ancestors().skip(1).filter_map(|p| p.file_name());
         let task_dir = parents.next().and_then(|s| s.to_str()).map(str::to_string);
         let env_dir = parents.next().and_then(|s| s.to_str()).map(str::to_string);
-        let env = match fm.get("env") {
-            Some((v, o)) => v
-                .parse::<Env>()
-                .map_err(|e| bad("env", v, o, e.to_string()))?,
-            None => env_dir
-                .as_deref()
-                .and_then(|d| d.parse::<Env>().ok())
-                .ok_or_else(|| TemplateError::new(at(0), ErrorKind::MissingKey("env".into())))?,
-        };
-        let task = match fm.get("task") {
-            Some((v, o)) => v
-                .parse::<Task>()
-                .map_err(|e| bad("task", v, o, e.to_string()))?,
-            None => task_dir
-                .as_deref()
-                .and_then(|d| d.parse::<Task>().ok())
-                .ok_or_else(|| TemplateError::new(at(0), ErrorKind::MissingKey("task".into())))?,
-        };
+        // The front matter's value, else the folder's name.
+        fn keyed<T: std::str::FromStr<Err: std::fmt::Display>>(
+            key: &str,
+            given: Option<(&str, usize)>,
+            dir: Option<&str>,
+            bad: &dyn Fn(&str, &str, usize, String) -> TemplateError,
+            missing: impl FnOnce() -> TemplateError,
+        ) -> Result<T, TemplateError> {
+            match given {
+                Some((v, o)) => v.parse::<T>().map_err(|e| bad(key, v, o, e.to_string())),
+                None => dir.and_then(|d| d.parse::<T>().ok()).ok_or_else(missing),
+            }
+        }
+        let missing = |key: &str| TemplateError::new(at(0), ErrorKind::MissingKey(key.into()));
+        let env: Env = keyed("env", fm.get("env"), env_dir.as_deref(), &bad, || {
+            missing("env")
+        })?;
+        let task: Task = keyed("task", fm.get("task"), task_dir.as_deref(), &bad, || {
+            missing("task")
+        })?;
         let pair = Pair::new(env, task);
         let name = match fm.get("name") {
             Some((v, _)) => v.to_string(),

@@ -173,6 +173,23 @@ const VH_AS: &[VarSpec] = &[
     ),
 ];
 
+/// Transition modeling's own variables, the same in both environments.
+const TM_ACTION_NAMES: VarSpec = v(
+    "action_names",
+    false,
+    "the names of the actions to define, comma separated",
+);
+const TM_GOLD_ACTIONS: VarSpec = v(
+    "gold_action_definitions",
+    false,
+    "full definitions of the reference actions the instance needs",
+);
+const TM_DOMAIN_PREDICATES: VarSpec = v(
+    "domain_predicates",
+    false,
+    "the `(:predicates …)` block of the domain",
+);
+
 const VH_TM: &[VarSpec] = &[
     v("problem_file", true, "the PDDL problem of the instance"),
     v(
@@ -180,21 +197,9 @@ const VH_TM: &[VarSpec] = &[
         true,
         "empty `(:action …)` skeletons of the actions to define",
     ),
-    v(
-        "action_names",
-        false,
-        "the names of the actions to define, comma separated",
-    ),
-    v(
-        "gold_action_definitions",
-        false,
-        "full definitions of the reference actions the instance needs",
-    ),
-    v(
-        "domain_predicates",
-        false,
-        "the `(:predicates …)` block of the domain",
-    ),
+    TM_ACTION_NAMES,
+    TM_GOLD_ACTIONS,
+    TM_DOMAIN_PREDICATES,
 ];
 
 const BH_GI: &[VarSpec] = &[
@@ -311,21 +316,9 @@ const BH_TM: &[VarSpec] = &[
         true,
         "empty `(:action …)` skeletons of the actions to define",
     ),
-    v(
-        "action_names",
-        false,
-        "the names of the actions to define, comma separated",
-    ),
-    v(
-        "gold_action_definitions",
-        false,
-        "full definitions of the reference actions the instance needs",
-    ),
-    v(
-        "domain_predicates",
-        false,
-        "the `(:predicates …)` block of the domain",
-    ),
+    TM_ACTION_NAMES,
+    TM_GOLD_ACTIONS,
+    TM_DOMAIN_PREDICATES,
 ];
 
 /// The variables of `pair`: the common ones, then the pair's own.
