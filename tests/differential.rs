@@ -818,7 +818,7 @@ fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
         (Env::Behavior, "behavior_transition_modeling", 500),
     ] {
         let (cases, jobs) = planned_jobs(&data, env, name);
-        let verdicts = fd.plan_all(&jobs, eaiw::task::scorer::planner_timeout(env));
+        let verdicts = fd.plan_all(&jobs, eaiw::task::transition::planner_timeout(env));
         let disagreements: Vec<String> = cases
             .iter()
             .zip(&verdicts)

@@ -6,13 +6,14 @@
 //! text and each step's change).
 
 use super::{EvalArgs, Failure};
-use crate::data::{EaiData, Env, Pair, Task};
+use crate::data::{EaiData, Pair, Task};
 use crate::postprocess::Step;
 use crate::task::error::ScoreError;
 use crate::task::outputs::{OutputEntry, read_outputs};
+use crate::task::pairs::scorer_for;
 use crate::task::record::Verdict;
 use crate::task::scorer::Scorer;
-use crate::task::{vh_scene_cache, vh_simulated};
+use crate::task::vh_scene_cache;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 
@@ -102,19 +103,15 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         other => other,
     };
     let planned = planner.is_some();
-    if pair.env == Env::VirtualHome
-        && matches!(
-            pair.task,
-            Task::ActionSequencing | Task::SubgoalDecomposition
-        )
-    {
-        let files = vh_simulated::scene_files(&data, pair, &entries).map_err(|e| match e {
+    let pair_scorer = scorer_for(pair);
+    let files = pair_scorer
+        .scene_files(&data, &entries)
+        .map_err(|e| match e {
             ScoreError::Data(d) => Failure::from(d),
             other => Failure::other(other.to_string()),
         })?;
-        let ids: Vec<&str> = files.iter().map(String::as_str).collect();
-        build_scene_cache(&data, &ids);
-    }
+    let ids: Vec<&str> = files.iter().map(String::as_str).collect();
+    build_scene_cache(&data, &ids);
     let scorer = Scorer::new(&data, planner);
     let report = scorer.score(pair, &entries).map_err(|e| match e {
         ScoreError::Data(d) => Failure::from(d),
@@ -154,12 +151,7 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
         report.scored,
         report.skipped.len()
     )?;
-    if pair.env == Env::Behavior
-        && matches!(
-            pair.task,
-            Task::ActionSequencing | Task::SubgoalDecomposition
-        )
-    {
+    if pair_scorer.symbolic_behavior() {
         let goals = if pair.task == Task::ActionSequencing {
             "; state/relation/total goal rates evaluate the BDDL goal on the final symbolic state"
         } else {
@@ -171,7 +163,7 @@ pub fn run(args: &EvalArgs, out: &mut impl Write) -> Result<(), Failure> {
              (docs/ARCHITECTURE.md lists the deviations)"
         )?;
     }
-    if args.no_planner && pair.task == Task::TransitionModeling {
+    if args.no_planner && pair_scorer.uses_planner() {
         writeln!(
             out,
             "note: --no-planner: the planner success rates are missing (null); the logic-form metrics are complete"

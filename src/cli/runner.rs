@@ -4,11 +4,12 @@
 //! (an indicatif bar, or one line per finished instance).
 
 use super::{CacheArgs, Failure, ProviderArgs};
-use crate::data::{EaiData, Pair, Task};
+use crate::data::{EaiData, Pair};
 use crate::llm::{Cache, CacheMode, Config, Provider, ProviderConfig};
 use crate::pddl::fast_downward::FastDownward;
 use crate::run::{RunEvent, RunOptions, RunPlan, RunSummary, start};
 use crate::session::{Session, SessionMeta, SessionRecord, SessionStatus, SessionWriter, Store};
+use crate::task::pairs::scorer_for;
 use crate::template::select::{Choice, OFFICIAL};
 use crate::template::{Library, library::DEFAULT_DIR};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -122,15 +123,15 @@ pub fn choose(data: &EaiData, pair: Pair, name: &str) -> Result<Choice, Failure>
 /// The planner transition modeling needs; `None` for the other tasks. The
 /// first use installs the pinned Fast Downward into the eaiw cache.
 pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
-    match pair.task {
-        Task::TransitionModeling => FastDownward::provision(
-            crate::data::cache_dir().ok().as_deref(),
-            super::data_cmd::announce_install,
-        )
-        .map(Some)
-        .map_err(|e| Failure::other(e.to_string())),
-        _ => Ok(None),
+    if !scorer_for(pair).uses_planner() {
+        return Ok(None);
     }
+    FastDownward::provision(
+        crate::data::cache_dir().ok().as_deref(),
+        super::data_cmd::announce_install,
+    )
+    .map(Some)
+    .map_err(|e| Failure::other(e.to_string()))
 }
 
 /// The steps `--postprocess` names (`None` without the flag: the template's default).
@@ -146,7 +147,8 @@ pub fn postprocess_steps(
 
 /// The planner transition modeling needs when one is already there (no install).
 pub fn installed_planner(pair: Pair) -> Option<FastDownward> {
-    (pair.task == Task::TransitionModeling)
+    scorer_for(pair)
+        .uses_planner()
         .then(|| FastDownward::from_env(crate::data::cache_dir().ok().as_deref()).ok())
         .flatten()
 }

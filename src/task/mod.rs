@@ -2,8 +2,10 @@
 //! a lenient diagnostic parse shown beside it, the scorer producing the
 //! official summary metrics, and a predicate-level diff with error categories.
 //!
+//! Each pair's whole-file scorer is a [`pair_scorer::PairScorer`] in the one
+//! table [`pairs::ALL`] ([`pairs::scorer_for`]), run by [`scorer::Scorer`].
 //! Built: goal interpretation ([`vh_goal`], [`bh_goal`]) and transition
-//! modeling ([`transition`], both environments), driven by [`scorer::Scorer`];
+//! modeling ([`transition`], both environments);
 //! VirtualHome action sequencing ([`vh_action_sequencing`]) and subgoal
 //! decomposition ([`vh_subgoal`], with its TL parser [`vh_tl`]) over the
 //! simulator in `sim::virtualhome`; BEHAVIOR action sequencing
@@ -39,6 +41,8 @@ pub mod limits;
 pub mod logic_score;
 pub mod metrics;
 pub mod outputs;
+pub mod pair_scorer;
+pub mod pairs;
 pub mod record;
 pub mod scorer;
 pub mod transition;

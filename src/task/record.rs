@@ -93,6 +93,21 @@ pub struct InstanceRecord {
 }
 
 impl InstanceRecord {
+    /// The record of a reply the official evaluator raises on (kept out of the metrics).
+    pub fn crash(identifier: &str, why: &str) -> Self {
+        InstanceRecord {
+            identifier: identifier.to_string(),
+            success: false,
+            verdict: Verdict::Crash,
+            errors: vec!["crash".into()],
+            detail: Some(why.to_string()),
+            items: Vec::new(),
+            counts: Value::Null,
+            lenient: None,
+            trace: None,
+        }
+    }
+
     /// Error categories of the items, de-duplicated in first-seen order.
     pub fn collect_errors(items: &[ItemDiff]) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();

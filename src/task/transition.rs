@@ -16,6 +16,15 @@ use crate::py::hash::{PySet, str_hash};
 use crate::py::{PyNum, strip, strip_chars};
 use serde_json::{Map, Value, json};
 use std::collections::HashMap;
+use std::time::Duration;
+
+/// The official planner time limits (seconds): 100 VirtualHome, 200 BEHAVIOR.
+pub fn planner_timeout(env: crate::data::Env) -> Duration {
+    Duration::from_secs(match env {
+        crate::data::Env::VirtualHome => 100,
+        crate::data::Env::Behavior => 200,
+    })
+}
 
 /// The six predicate categories in the official set literal's order.
 pub const CATEGORIES: [&str; 6] = [

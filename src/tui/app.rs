@@ -21,6 +21,7 @@ use crate::llm::{Cache, CacheMode, Provider, ProviderConfig};
 use crate::run::{RunEvent, RunOptions, RunPlan};
 use crate::session::{Flags, Store};
 use crate::task::outputs::OutputEntry;
+use crate::task::pairs::scorer_for;
 use crate::template::select::{Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
 use crate::template::{Library, Prompt, Template, Variables};
@@ -987,7 +988,7 @@ impl App {
             .scaffold
             .as_ref()
             .is_some_and(|s| matches!(s.finish, crate::scaffold::Finish::FastDownward(_)));
-        let planner = ((self.pair.task == Task::TransitionModeling && self.scoring.planner)
+        let planner = ((scorer_for(self.pair).uses_planner() && self.scoring.planner)
             || scaffold_fd)
             .then(|| {
                 crate::pddl::fast_downward::FastDownward::from_env(

@@ -7,8 +7,9 @@
 //! transition modeling without a planner.
 
 use super::scores::{self, Run, flat_metrics, sparkline};
-use crate::data::{Env, InstanceSet, Pair, Task};
+use crate::data::{InstanceSet, Pair};
 use crate::session::stats::mcnemar_exact;
+use crate::task::pairs::scorer_for;
 use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 
@@ -196,13 +197,16 @@ pub fn lines(app: &MetricsView) -> Vec<Line<'static>> {
 /// What the scores of `pair` are when they are not the official evaluator's
 /// (`planner`: transition modeling's planner is available).
 pub fn score_note(pair: Pair, planner: bool) -> Option<&'static str> {
-    match (pair.env, pair.task) {
-        (Env::Behavior, Task::ActionSequencing | Task::SubgoalDecomposition) => Some(
+    let scorer = scorer_for(pair);
+    if scorer.symbolic_behavior() {
+        Some(
             "these scores come from eaiw's symbolic BEHAVIOR simulator, not an official iGibson run (README, docs/ARCHITECTURE.md)",
-        ),
-        (_, Task::TransitionModeling) if !planner => Some(
+        )
+    } else if scorer.uses_planner() && !planner {
+        Some(
             "planner success is not computed: no Fast Downward found (`eaiw data fetch` installs it, or set EAIW_FAST_DOWNWARD)",
-        ),
-        _ => None,
+        )
+    } else {
+        None
     }
 }

@@ -96,7 +96,7 @@ pub fn compare(
         &official,
         &report.metrics,
         "",
-        !planner && pair.task == Task::TransitionModeling,
+        !planner && crate::task::pairs::scorer_for(pair).uses_planner(),
         &mut skipped_planner,
         &mut disagreements,
     );
