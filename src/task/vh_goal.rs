@@ -191,196 +191,156 @@ fn score_parsed(
     );
     let mut c = Counts::default();
     let mut items = Vec::new();
-
-    let mut matched_nodes: Vec<Value> = Vec::new();
-    for g in &pred_nodes {
-        if dynamic::len(g)? == 0 {
-            continue;
-        }
-        if !dynamic::contains(g, "name")? || !dynamic::contains(g, "state")? {
-            c.format_wrong_goals += 1;
-            c.total_node += 1;
-            items.push(ItemDiff::new(
-                "node",
-                show(g),
-                MatchStatus::NotCounted,
-                Some("format_error"),
-            ));
-            continue;
-        }
+    let nodes = GoalKind {
+        name: "node",
+        keys: &["name", "state"],
+        gold: &gold.nodes,
+        same: py_eq,
+        show,
+    }
+    .score(&pred_nodes, &mut c, &mut items, |g| {
         let name = dynamic::get(g, "name")?;
         let Some(id) = lookup(names, &name)? else {
-            c.hallucination_goals += 1;
-            items.push(ItemDiff::new(
-                "node",
-                show(g),
-                MatchStatus::NotCounted,
-                Some("hallucination"),
-            ));
-            continue;
+            return Ok(Outcome::Hallucinated);
         };
         let indexed = json!({"id": id, "class_name": name, "state": dynamic::get(g, "state")?});
-        if let Some(hit) = gold.nodes.iter().find(|x| py_eq(x, &indexed)) {
-            c.tp_node += 1;
-            matched_nodes.push(hit.clone());
-            items.push(ItemDiff::new(
-                "node",
-                show(g),
-                MatchStatus::TruePositive,
-                None,
-            ));
-        } else {
-            c.fp_node += 1;
-            items.push(ItemDiff::new(
-                "node",
-                show(g),
-                MatchStatus::FalsePositive,
-                Some("wrong_goal"),
-            ));
-        }
+        Ok(Outcome::of(
+            gold.nodes.iter().position(|x| py_eq(x, &indexed)),
+        ))
+    })?;
+    (c.tp_node, c.fp_node, c.fn_node, c.total_node) = nodes;
+    let edges = GoalKind {
+        name: "edge",
+        keys: &["from_name", "to_name", "relation"],
+        gold: &gold.edges,
+        same: py_eq,
+        show,
     }
-    c.fn_node = gold.nodes.len() as i64 - c.tp_node;
-    c.total_node += c.tp_node + c.fp_node;
-    for g in gold
-        .nodes
-        .iter()
-        .filter(|g| !matched_nodes.iter().any(|m| py_eq(m, g)))
-    {
-        items.push(ItemDiff::new(
-            "node",
-            show(g),
-            MatchStatus::FalseNegative,
-            Some("missing"),
-        ));
-    }
-
-    let mut matched_edges: Vec<Value> = Vec::new();
-    for g in &pred_edges {
-        if dynamic::len(g)? == 0 {
-            continue;
-        }
-        if !dynamic::contains(g, "from_name")?
-            || !dynamic::contains(g, "to_name")?
-            || !dynamic::contains(g, "relation")?
-        {
-            c.format_wrong_goals += 1;
-            c.total_edge += 1;
-            items.push(ItemDiff::new(
-                "edge",
-                show(g),
-                MatchStatus::NotCounted,
-                Some("format_error"),
-            ));
-            continue;
-        }
+    .score(&pred_edges, &mut c, &mut items, |g| {
         let from = lookup(names, &dynamic::get(g, "from_name")?)?;
         let to = match from {
             Some(_) => lookup(names, &dynamic::get(g, "to_name")?)?,
             None => None,
         };
         let (Some(from), Some(to)) = (from, to) else {
-            c.hallucination_goals += 1;
-            items.push(ItemDiff::new(
-                "edge",
-                show(g),
-                MatchStatus::NotCounted,
-                Some("hallucination"),
-            ));
-            continue;
+            return Ok(Outcome::Hallucinated);
         };
         let indexed =
             json!({"from_id": from, "to_id": to, "relation_type": dynamic::get(g, "relation")?});
-        if let Some(hit) = gold.edges.iter().find(|x| py_eq(x, &indexed)) {
-            c.tp_edge += 1;
-            matched_edges.push(hit.clone());
-            items.push(ItemDiff::new(
-                "edge",
-                show(g),
-                MatchStatus::TruePositive,
-                None,
-            ));
-        } else {
-            c.fp_edge += 1;
-            items.push(ItemDiff::new(
-                "edge",
-                show(g),
-                MatchStatus::FalsePositive,
-                Some("wrong_goal"),
-            ));
-        }
+        Ok(Outcome::of(
+            gold.edges.iter().position(|x| py_eq(x, &indexed)),
+        ))
+    })?;
+    (c.tp_edge, c.fp_edge, c.fn_edge, c.total_edge) = edges;
+    let actions = GoalKind {
+        name: "action",
+        keys: &["action"],
+        gold: &gold.actions,
+        same: |a, b| a == b,
+        show: String::clone,
     }
-    c.fn_edge = gold.edges.len() as i64 - c.tp_edge;
-    c.total_edge += c.tp_edge + c.fp_edge;
-    for g in gold
-        .edges
-        .iter()
-        .filter(|g| !matched_edges.iter().any(|m| py_eq(m, g)))
-    {
-        items.push(ItemDiff::new(
-            "edge",
-            show(g),
-            MatchStatus::FalseNegative,
-            Some("missing"),
-        ));
-    }
-
-    let mut matched_actions: Vec<&String> = Vec::new();
-    for g in &pred_actions {
-        if dynamic::len(g)? == 0 {
-            continue;
-        }
-        if !dynamic::contains(g, "action")? {
-            c.format_wrong_goals += 1;
-            c.total_action += 1;
-            items.push(ItemDiff::new(
-                "action",
-                show(g),
-                MatchStatus::NotCounted,
-                Some("format_error"),
-            ));
-            continue;
-        }
+    .score(&pred_actions, &mut c, &mut items, |g| {
         let Value::String(action) = dynamic::get(g, "action")? else {
             return Err("AttributeError: action goal `action` is not a str ('.upper')".into());
         };
         let action = action.to_uppercase();
-        let hit = gold
-            .actions
-            .iter()
-            .find(|alts| alts.split('|').any(|a| a.to_uppercase() == action));
-        match hit {
-            Some(alts) => {
-                c.tp_action += 1;
-                matched_actions.push(alts);
-                items.push(ItemDiff::new(
-                    "action",
-                    show(g),
-                    MatchStatus::TruePositive,
-                    None,
-                ));
-            }
-            None => {
-                c.fp_action += 1;
-                items.push(ItemDiff::new(
-                    "action",
-                    show(g),
-                    MatchStatus::FalsePositive,
-                    Some("wrong_goal"),
-                ));
-            }
-        }
-    }
-    c.fn_action = gold.actions.len() as i64 - c.tp_action;
-    c.total_action += c.tp_action + c.fp_action;
-    for g in gold.actions.iter().filter(|g| !matched_actions.contains(g)) {
-        items.push(ItemDiff::new(
-            "action",
-            g.clone(),
-            MatchStatus::FalseNegative,
-            Some("missing"),
-        ));
-    }
+        Ok(Outcome::of(gold.actions.iter().position(|alts| {
+            alts.split('|').any(|a| a.to_uppercase() == action)
+        })))
+    })?;
+    (c.tp_action, c.fp_action, c.fn_action, c.total_action) = actions;
     Ok((items, c))
+}
+
+/// What a predicted goal comes to once its names are resolved.
+enum Outcome {
+    /// A name the scene does not have (not counted as FP).
+    Hallucinated,
+    /// No gold goal equals it (FP).
+    Missed,
+    /// It equals the gold goal at this index (TP).
+    Hit(usize),
+}
+
+impl Outcome {
+    fn of(hit: Option<usize>) -> Outcome {
+        hit.map_or(Outcome::Missed, Outcome::Hit)
+    }
+}
+
+/// One kind of goal (node, edge, action) as the official loop scores it: the
+/// keys a predicted goal must have, the gold goals, how two gold goals
+/// compare and how one is shown in the diff.
+struct GoalKind<'g, G> {
+    name: &'static str,
+    keys: &'static [&'static str],
+    gold: &'g [G],
+    same: fn(&G, &G) -> bool,
+    show: fn(&G) -> String,
+}
+
+impl<G> GoalKind<'_, G> {
+    /// Scores `preds` (empty ones skipped, incomplete ones format errors),
+    /// pushing their diff items and the unmatched gold goals' to `items` and
+    /// counting format errors and hallucinations in `c`; returns this kind's
+    /// official `(tp, fp, fn, total)`.
+    fn score(
+        &self,
+        preds: &[Value],
+        c: &mut Counts,
+        items: &mut Vec<ItemDiff>,
+        resolve: impl Fn(&Value) -> Result<Outcome, Raise>,
+    ) -> Result<(i64, i64, i64, i64), Raise> {
+        let (mut tp, mut fp, mut total) = (0i64, 0i64, 0i64);
+        let mut matched: Vec<&G> = Vec::new();
+        for g in preds {
+            if dynamic::len(g)? == 0 {
+                continue;
+            }
+            let mut complete = true;
+            for key in self.keys {
+                if !dynamic::contains(g, key)? {
+                    complete = false;
+                    break;
+                }
+            }
+            let (status, category) = if !complete {
+                c.format_wrong_goals += 1;
+                total += 1;
+                (MatchStatus::NotCounted, Some("format_error"))
+            } else {
+                match resolve(g)? {
+                    Outcome::Hallucinated => {
+                        c.hallucination_goals += 1;
+                        (MatchStatus::NotCounted, Some("hallucination"))
+                    }
+                    Outcome::Missed => {
+                        fp += 1;
+                        (MatchStatus::FalsePositive, Some("wrong_goal"))
+                    }
+                    Outcome::Hit(i) => {
+                        tp += 1;
+                        matched.push(&self.gold[i]);
+                        (MatchStatus::TruePositive, None)
+                    }
+                }
+            };
+            items.push(ItemDiff::new(self.name, show(g), status, category));
+        }
+        for g in self
+            .gold
+            .iter()
+            .filter(|g| !matched.iter().any(|m| (self.same)(m, g)))
+        {
+            items.push(ItemDiff::new(
+                self.name,
+                (self.show)(g),
+                MatchStatus::FalseNegative,
+                Some("missing"),
+            ));
+        }
+        Ok((tp, fp, self.gold.len() as i64 - tp, total + tp + fp))
+    }
 }
 
 fn record(
