@@ -8,7 +8,7 @@
 use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
     Display, Executed, batch_api, choose, connect, ending, execute, failed_ids, open_session,
-    parse_cache_mode, planner_for, postprocess_steps, provider_config, summary_lines,
+    parse_cache_mode, planner_for, provider_config, summary_lines,
 };
 use super::{BatchArgs, Failure};
 use crate::data::prompt_file::PromptFile;
@@ -167,7 +167,8 @@ fn narrow(
 type Resolved = (ProviderConfig, CacheMode, PathBuf, Vec<Job>);
 
 fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
-    let (Some(env), Some(task), Some(template)) = (args.env, args.task, args.template.as_ref())
+    let (Some(env), Some(task), Some(template)) =
+        (args.pair.env, args.pair.task, args.template.as_ref())
     else {
         return Err(Failure::input(
             "batch needs --config FILE.toml, or --env, --task, --template, a provider and --out",
@@ -186,7 +187,7 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         ids: args.ids.clone(),
         session: args.session.clone(),
         scaffold: args.scaffold.settings(env)?,
-        postprocess: postprocess_steps(args.postprocess.as_ref())?,
+        postprocess: args.postprocess.steps()?,
         prompts: args.prompts.file(pair)?,
         retry_of: None,
     };
@@ -223,7 +224,7 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
             provider.base_url
         ))
     })?;
-    args.provider.apply(&mut provider);
+    args.provider.overrides.apply(&mut provider);
     if args.prompts.prompts.is_some() && config.pairs.len() > 1 {
         return Err(Failure::input(format!(
             "{}: --prompts FILE names one pair's instances and the config has {} pairs; use --prompts-dir DIR",
@@ -246,7 +247,7 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
         if let Some(s) = args.scaffold.settings(job.env)? {
             resolved.scaffold = Some(s);
         }
-        if let Some(steps) = postprocess_steps(args.postprocess.as_ref())? {
+        if let Some(steps) = args.postprocess.steps()? {
             resolved.postprocess = Some(steps);
         }
         jobs.push(resolved);

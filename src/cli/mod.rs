@@ -258,6 +258,13 @@ pub struct ProviderArgs {
     /// The environment variable holding the API key (never the key itself)
     #[arg(long)]
     pub api_key_env: Option<String>,
+    #[command(flatten)]
+    pub overrides: ProviderOverrides,
+}
+
+/// How the provider's table is overridden for one command.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ProviderOverrides {
     /// Requests in flight at once (overrides the provider's `concurrency`)
     #[arg(long)]
     pub concurrency: Option<usize>,
@@ -271,6 +278,27 @@ pub struct ProviderArgs {
     /// timeout (`stream_idle_secs`, default 60) instead of `--timeout`
     #[arg(long)]
     pub stream: bool,
+}
+
+/// `--postprocess` of a run: the steps between a reply and its score.
+#[derive(Debug, Clone, Default, Args)]
+pub struct PostprocessArgs {
+    /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
+    /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
+    /// `none`); default: the template's `postprocess:`
+    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
+    pub postprocess: Option<Vec<String>>,
+}
+
+/// `--env` and `--task` where a config file may give the pair instead.
+#[derive(Debug, Clone, Default, Args)]
+pub struct OptionalPairArgs {
+    /// virtualhome or behavior
+    #[arg(long)]
+    pub env: Option<Env>,
+    /// goal_interpretation, subgoal_decomposition, action_sequencing or transition_modeling
+    #[arg(long)]
+    pub task: Option<Task>,
 }
 
 /// `--timeout`: a positive number of seconds.
@@ -302,11 +330,8 @@ pub struct RunArgs {
     pub session: Option<String>,
     #[command(flatten)]
     pub prompts: prompt_source::PromptSourceArgs,
-    /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
-    /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
-    /// `none`); default: the template's `postprocess:`
-    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
-    pub postprocess: Option<Vec<String>>,
+    #[command(flatten)]
+    pub postprocess: PostprocessArgs,
     #[command(flatten)]
     pub scaffold: scaffold_opts::ScaffoldArgs,
     #[command(flatten)]
@@ -323,10 +348,8 @@ pub struct SweepArgs {
     /// The sweep's name: its state file and its arms' sessions (without --config)
     #[arg(long)]
     pub name: Option<String>,
-    #[arg(long)]
-    pub env: Option<Env>,
-    #[arg(long)]
-    pub task: Option<Task>,
+    #[command(flatten)]
+    pub pair: OptionalPairArgs,
     /// A template family: each of its variants is an arm's template
     #[arg(long)]
     pub template: Option<String>,
@@ -387,14 +410,11 @@ pub struct SweepArgs {
 #[derive(Debug, Args)]
 pub struct BatchArgs {
     /// A batch config (what `eaiw export` writes); resumes an interrupted batch
+    /// (without it: --env, --task and --template)
     #[arg(long, conflicts_with_all = ["env", "task", "template"])]
     pub config: Option<PathBuf>,
-    /// virtualhome or behavior (without --config)
-    #[arg(long)]
-    pub env: Option<Env>,
-    /// The task (without --config)
-    #[arg(long)]
-    pub task: Option<Task>,
+    #[command(flatten)]
+    pub pair: OptionalPairArgs,
     /// `official`, or a template of templates/<env>/<task>/ (without --config)
     #[arg(long)]
     pub template: Option<String>,
@@ -414,11 +434,8 @@ pub struct BatchArgs {
     pub session: Option<String>,
     #[command(flatten)]
     pub prompts: prompt_source::PromptSourceArgs,
-    /// Post-processing before scoring, in order (comma-separated: strip_reasoning,
-    /// extract_json, repair_json, canonical_actions, drop_plugin, drop_navigation;
-    /// `none`); default: the template's `postprocess:`
-    #[arg(long, value_name = "STEP,...", value_delimiter = ',')]
-    pub postprocess: Option<Vec<String>>,
+    #[command(flatten)]
+    pub postprocess: PostprocessArgs,
     #[command(flatten)]
     pub scaffold: scaffold_opts::ScaffoldArgs,
     #[command(flatten)]
@@ -523,18 +540,8 @@ pub struct SubmitArgs {
     /// instances only, package identifiers) instead of the leaderboard's; no zip
     #[arg(long)]
     pub package_form: bool,
-    /// Requests in flight at once (overrides the provider's `concurrency`)
-    #[arg(long)]
-    pub concurrency: Option<usize>,
-    /// Seconds per request attempt (overrides the provider's `timeout_secs`)
-    #[arg(long, value_name = "SECS", value_parser = parse_timeout)]
-    pub timeout: Option<std::time::Duration>,
-    /// Send the requests through the provider's batch API (as `mode = "batch"` in its table)
-    #[arg(long)]
-    pub provider_batch: bool,
-    /// Stream the replies (as `stream = true` in its table)
-    #[arg(long)]
-    pub stream: bool,
+    #[command(flatten)]
+    pub overrides: ProviderOverrides,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]
@@ -670,5 +677,18 @@ pub fn run(cli: Cli) -> Result<(), Failure> {
         Some(Command::Cache(CacheCommand::Stats { json })) => cache_cmd::stats(json, &mut out),
         Some(Command::Cache(CacheCommand::Clear)) => cache_cmd::clear(&mut out),
         Some(Command::Doctor { json }) => doctor::run(json, &mut out),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        // clap's own check: every `conflicts_with` / `requires` names an
+        // argument, no flag is defined twice (the flattened groups included).
+        Cli::command().debug_assert();
     }
 }

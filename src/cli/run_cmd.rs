@@ -4,7 +4,7 @@
 use super::prompt_source::{no_ground_truth_line, plan};
 use super::runner::{
     Display, batch_api, choose, connect, ending, execute, failed_ids, open_session, planner_for,
-    postprocess_steps, provider_config, summary_lines,
+    provider_config, summary_lines,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
@@ -45,7 +45,7 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     if let Some(s) = args.scaffold.settings(pair.env)? {
         plan = plan.with_scaffold(Some(s))?;
     }
-    if let Some(steps) = postprocess_steps(args.postprocess.as_ref())? {
+    if let Some(steps) = args.postprocess.steps()? {
         plan = plan.with_postprocess(steps);
     }
     let mode = args.cache.mode();

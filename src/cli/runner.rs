@@ -3,7 +3,7 @@
 //! driving a run to its end on a tokio runtime while showing its progress
 //! (an indicatif bar, or one line per finished instance).
 
-use super::{CacheArgs, Failure, ProviderArgs};
+use super::{CacheArgs, Failure, PostprocessArgs, ProviderArgs, ProviderOverrides};
 use crate::data::{EaiData, Pair};
 use crate::llm::{Cache, CacheMode, Config, Provider, ProviderConfig};
 use crate::pddl::fast_downward::FastDownward;
@@ -27,11 +27,11 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
             args.api_key_env.as_deref(),
         )
         .map_err(|e| Failure::input(e.to_string()))?;
-    args.apply(&mut p);
+    args.overrides.apply(&mut p);
     Ok(p)
 }
 
-impl ProviderArgs {
+impl ProviderOverrides {
     /// The overrides of `--concurrency`, `--timeout`, `--stream` and `--provider-batch`.
     pub fn apply(&self, p: &mut ProviderConfig) {
         if self.stream {
@@ -134,15 +134,17 @@ pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
     .map_err(|e| Failure::other(e.to_string()))
 }
 
-/// The steps `--postprocess` names (`None` without the flag: the template's default).
-pub fn postprocess_steps(
-    arg: Option<&Vec<String>>,
-) -> Result<Option<Vec<crate::postprocess::Step>>, Failure> {
-    arg.map(|items| {
-        crate::postprocess::Step::parse_list(items)
-            .map_err(|e| Failure::input(format!("--postprocess: {e}")))
-    })
-    .transpose()
+impl PostprocessArgs {
+    /// The steps `--postprocess` names (`None` without the flag: the template's default).
+    pub fn steps(&self) -> Result<Option<Vec<crate::postprocess::Step>>, Failure> {
+        self.postprocess
+            .as_ref()
+            .map(|items| {
+                crate::postprocess::Step::parse_list(items)
+                    .map_err(|e| Failure::input(format!("--postprocess: {e}")))
+            })
+            .transpose()
+    }
 }
 
 /// The planner transition modeling needs when one is already there (no install).

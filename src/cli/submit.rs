@@ -10,7 +10,7 @@ use super::batch::{Instances, run_pairs};
 use super::prompt_source::PromptSourceArgs;
 use super::runner::ending;
 use super::scaffold_opts::ScaffoldArgs;
-use super::{BatchArgs, Failure, ProviderArgs, SubmitArgs};
+use super::{BatchArgs, Failure, OptionalPairArgs, PostprocessArgs, ProviderArgs, SubmitArgs};
 use crate::data::Pair;
 use crate::session::export::BatchConfig;
 use crate::session::submission::{self, Form};
@@ -27,25 +27,21 @@ pub fn run(args: &SubmitArgs, out: &mut impl Write) -> Result<(), Failure> {
     };
     let batch = BatchArgs {
         config: Some(args.config.clone()),
-        env: None,
-        task: None,
+        pair: OptionalPairArgs::default(),
         template: None,
         provider: ProviderArgs {
             provider: None,
             base_url: None,
             model: None,
             api_key_env: None,
-            concurrency: args.concurrency,
-            timeout: args.timeout,
-            provider_batch: args.provider_batch,
-            stream: args.stream,
+            overrides: args.overrides.clone(),
         },
         out: Some(args.out.join("runs")),
         ids: Vec::new(),
         failed_from: None,
         session: None,
         prompts: prompts.clone(),
-        postprocess: None,
+        postprocess: PostprocessArgs::default(),
         scaffold: ScaffoldArgs {
             scaffold_finish: None,
             scaffold_filter: Vec::new(),

@@ -204,7 +204,7 @@ fn spec(args: &SweepArgs) -> Result<Spec, Failure> {
     if let Some(p) = &args.config {
         return Spec::read(p).map_err(Failure::input);
     }
-    let (Some(name), Some(env), Some(task)) = (&args.name, args.env, args.task) else {
+    let (Some(name), Some(env), Some(task)) = (&args.name, args.pair.env, args.pair.task) else {
         return Err(Failure::input(
             "sweep needs --config FILE.toml, or --name, --env, --task and --template or --variants",
         ));
