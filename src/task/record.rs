@@ -3,7 +3,7 @@
 //! note) and the report over a whole outputs file. Serde types, so sessions
 //! store and reload them and the TUI's diff view shows them.
 
-use crate::data::{Env, Task};
+use crate::data::{Env, Pair, Task};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -139,4 +139,30 @@ pub struct Report {
     pub official_crash: Option<String>,
     /// Counters the official code only logs (format-error and hallucination rates).
     pub diagnostics: Value,
+}
+
+impl Report {
+    /// The report of `pair` whose scored replies are its records but the crashes.
+    pub fn counting_records(
+        pair: Pair,
+        instances: Vec<InstanceRecord>,
+        skipped: Vec<String>,
+        metrics: Value,
+        official_crash: Option<String>,
+        diagnostics: Value,
+    ) -> Report {
+        Report {
+            env: pair.env,
+            task: pair.task,
+            scored: instances
+                .iter()
+                .filter(|r| r.verdict != Verdict::Crash)
+                .count(),
+            skipped,
+            metrics,
+            instances,
+            official_crash,
+            diagnostics,
+        }
+    }
 }

@@ -24,7 +24,7 @@
 
 use super::vh_as_reply::{Parsed, ReplyAction, parse_reply, py_str, to_json};
 use super::vh_scene_cache::ScoringScene;
-use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
+use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene, VhScript};
 use crate::py::hash::{PySet, str_hash};
 use crate::sim::virtualhome::{
     ErrorCode, History, Scene, SceneError, St, StepChange, VhState, execute, parse_script_line,
@@ -43,6 +43,24 @@ pub enum ScoreError {
     NotVirtualHome(String),
     #[error("instance {id}: {source}")]
     Scene { id: String, source: SceneError },
+}
+
+/// An instance's script and the initial scene of its scoring scene (`id`
+/// names the instance in the error).
+pub fn script_and_scene<'i>(
+    instance: &'i Instance,
+    vh: &ScoringScene,
+    id: &str,
+) -> Result<(&'i VhScript, Scene), ScoreError> {
+    let script = instance
+        .data
+        .vh_script()
+        .ok_or_else(|| ScoreError::NotVirtualHome(id.to_string()))?;
+    let scene = Scene::from_compact(&vh.initial).map_err(|source| ScoreError::Scene {
+        id: id.to_string(),
+        source,
+    })?;
+    Ok((script, scene))
 }
 
 /// `eval_utils.valid_actions`: the action space the grammar check accepts
@@ -104,14 +122,7 @@ impl AsInstance {
         let id = instance
             .id
             .package_form(crate::data::Task::ActionSequencing);
-        let script = instance
-            .data
-            .vh_script()
-            .ok_or_else(|| ScoreError::NotVirtualHome(id.clone()))?;
-        let scene = Scene::from_compact(&vh.initial).map_err(|source| ScoreError::Scene {
-            id: id.clone(),
-            source,
-        })?;
+        let (script, scene) = script_and_scene(instance, vh, &id)?;
         let relevant = vh
             .relevant
             .iter()

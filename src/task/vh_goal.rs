@@ -191,32 +191,24 @@ fn score_parsed(
     );
     let mut c = Counts::default();
     let mut items = Vec::new();
-    let nodes = GoalKind {
-        name: "node",
-        keys: &["name", "state"],
-        gold: &gold.nodes,
-        same: py_eq,
-        show,
-    }
-    .score(&pred_nodes, &mut c, &mut items, |g| {
-        let name = dynamic::get(g, "name")?;
-        let Some(id) = lookup(names, &name)? else {
-            return Ok(Outcome::Hallucinated);
-        };
-        let indexed = json!({"id": id, "class_name": name, "state": dynamic::get(g, "state")?});
-        Ok(Outcome::of(
-            gold.nodes.iter().position(|x| py_eq(x, &indexed)),
-        ))
-    })?;
+    let nodes = GoalKind::values("node", &["name", "state"], &gold.nodes).score(
+        &pred_nodes,
+        &mut c,
+        &mut items,
+        |g| {
+            let name = dynamic::get(g, "name")?;
+            let Some(id) = lookup(names, &name)? else {
+                return Ok(Outcome::Hallucinated);
+            };
+            let indexed = json!({"id": id, "class_name": name, "state": dynamic::get(g, "state")?});
+            Ok(Outcome::of(
+                gold.nodes.iter().position(|x| py_eq(x, &indexed)),
+            ))
+        },
+    )?;
     (c.tp_node, c.fp_node, c.fn_node, c.total_node) = nodes;
-    let edges = GoalKind {
-        name: "edge",
-        keys: &["from_name", "to_name", "relation"],
-        gold: &gold.edges,
-        same: py_eq,
-        show,
-    }
-    .score(&pred_edges, &mut c, &mut items, |g| {
+    let edges = GoalKind::values("edge", &["from_name", "to_name", "relation"], &gold.edges)
+        .score(&pred_edges, &mut c, &mut items, |g| {
         let from = lookup(names, &dynamic::get(g, "from_name")?)?;
         let to = match from {
             Some(_) => lookup(names, &dynamic::get(g, "to_name")?)?,
@@ -277,6 +269,19 @@ struct GoalKind<'g, G> {
     gold: &'g [G],
     same: fn(&G, &G) -> bool,
     show: fn(&G) -> String,
+}
+
+impl<'g> GoalKind<'g, Value> {
+    /// A kind whose gold goals are dicts, compared as Python compares them.
+    fn values(name: &'static str, keys: &'static [&'static str], gold: &'g [Value]) -> Self {
+        GoalKind {
+            name,
+            keys,
+            gold,
+            same: py_eq,
+            show,
+        }
+    }
 }
 
 impl<G> GoalKind<'_, G> {

@@ -89,19 +89,14 @@ impl PairScorer for VhGoalInterpretation {
             });
             records.push(rec);
         }
-        Ok(Report {
-            env: pair.env,
-            task: pair.task,
-            scored: records
-                .iter()
-                .filter(|r| r.verdict != Verdict::Crash)
-                .count(),
+        Ok(Report::counting_records(
+            pair,
+            records,
             skipped,
-            metrics: vh_goal::summary(&total),
-            instances: records,
-            official_crash: crash,
-            diagnostics: vh_goal::diagnostics(&total),
-        })
+            vh_goal::summary(&total),
+            crash,
+            vh_goal::diagnostics(&total),
+        ))
     }
 }
 

@@ -13,12 +13,12 @@ use crate::data::{Env, Pair};
 /// Every pair's scorer, one row per pair.
 pub static ALL: [&dyn PairScorer; 8] = [
     &goal::VhGoalInterpretation,
-    &simulated::VhSubgoalDecomposition,
-    &simulated::VhActionSequencing,
+    &simulated::VH_SUBGOAL_DECOMPOSITION,
+    &simulated::VH_ACTION_SEQUENCING,
     &transition::TransitionModeling(Env::VirtualHome),
     &goal::BhGoalInterpretation,
-    &simulated::BhSubgoalDecomposition,
-    &simulated::BhActionSequencing,
+    &simulated::BH_SUBGOAL_DECOMPOSITION,
+    &simulated::BH_ACTION_SEQUENCING,
     &transition::TransitionModeling(Env::Behavior),
 ];
 

@@ -130,22 +130,17 @@ impl PairScorer for TransitionModeling {
             .map(|(s, _)| s.counts.total_predict_action_num)
             .sum();
         let records: Vec<InstanceRecord> = scored.into_iter().map(|(s, _)| s.record).collect();
-        Ok(Report {
-            env: pair.env,
-            task: pair.task,
-            scored: records
-                .iter()
-                .filter(|r| r.verdict != Verdict::Crash)
-                .count(),
+        Ok(Report::counting_records(
+            pair,
+            records,
             skipped,
             metrics,
-            instances: records,
-            official_crash: crash,
-            diagnostics: json!({
+            crash,
+            json!({
                 "format_wrong_num": format_wrong,
                 "hallucination_num": halluc,
                 "total_predict_action_num": predicted,
             }),
-        })
+        ))
     }
 }

@@ -4,6 +4,7 @@
 use super::ScoreError;
 use crate::data::{Instance, VhEdgeGoal, VhNodeGoal, VhScene};
 use crate::sim::virtualhome::Scene;
+use crate::task::vh_action_sequencing::script_and_scene;
 use crate::task::vh_scene_cache::ScoringScene;
 use std::collections::HashMap;
 
@@ -37,14 +38,7 @@ impl SgInstance {
     /// derived scene cache holds these).
     pub fn from_scoring(instance: &Instance, vh: &ScoringScene) -> Result<SgInstance, ScoreError> {
         let id = instance.id.to_string();
-        let script = instance
-            .data
-            .vh_script()
-            .ok_or_else(|| ScoreError::NotVirtualHome(id.clone()))?;
-        let scene = Scene::from_compact(&vh.initial).map_err(|source| ScoreError::Scene {
-            id: id.clone(),
-            source,
-        })?;
+        let (script, scene) = script_and_scene(instance, vh, &id)?;
         let mut id_to_name = HashMap::new();
         let mut objects = Vec::new();
         let finals = vh.final_nodes.iter().map(|n| (n.id, n.class_name.as_str()));

@@ -92,40 +92,30 @@ impl Ctx<'_> {
         s.has_state(self.scene, self.c, st)
     }
 
-    pub(super) fn need_close(&self, s: &VhState, n: u32) -> Check {
-        if self.close(s, n) {
+    /// A relation of the character to `n` that must hold: else MISSING_STEP
+    /// with "<character> `verb` <n>" and the edge as the missing precondition.
+    fn need_relation(&self, ok: bool, verb: &str, relation: &'static str, n: u32) -> Check {
+        if ok {
             Ok(())
         } else {
             Err(Failure::missing(
-                format!("{} is not close to {}", self.name(self.c), self.name(n)),
+                format!("{} {verb} {}", self.name(self.c), self.name(n)),
                 false,
-                edge(self.c, "CLOSE", n as i64),
+                edge(self.c, relation, n as i64),
             ))
         }
+    }
+
+    pub(super) fn need_close(&self, s: &VhState, n: u32) -> Check {
+        self.need_relation(self.close(s, n), "is not close to", "CLOSE", n)
     }
 
     pub(super) fn need_holding(&self, s: &VhState, n: u32) -> Check {
-        if self.holding(s, n) {
-            Ok(())
-        } else {
-            Err(Failure::missing(
-                format!("{} is not holding {}", self.name(self.c), self.name(n)),
-                false,
-                edge(self.c, "HOLDS", n as i64),
-            ))
-        }
+        self.need_relation(self.holding(s, n), "is not holding", "HOLDS", n)
     }
 
     pub(super) fn need_facing(&self, s: &VhState, n: u32) -> Check {
-        if self.facing(s, n) {
-            Ok(())
-        } else {
-            Err(Failure::missing(
-                format!("{} does not face {}", self.name(self.c), self.name(n)),
-                false,
-                edge(self.c, "FACING", n as i64),
-            ))
-        }
+        self.need_relation(self.facing(s, n), "does not face", "FACING", n)
     }
 
     pub(super) fn need_not_inside_closed(&self, s: &VhState, n: u32) -> Check {

@@ -8,6 +8,32 @@ use super::ctx::Ctx;
 use super::effect::Effect;
 use super::{Connective, Failure, edge};
 
+/// The states a toggle goes between, `forward` from `states.0` to
+/// `states.1`, else back; the object not in the first is an ADDITIONAL_STEP
+/// (already done).
+fn toggle(
+    cx: &Ctx,
+    s: &VhState,
+    n: u32,
+    forward: bool,
+    states: (St, St),
+) -> Result<(St, St), Failure> {
+    let (need, to) = if forward {
+        states
+    } else {
+        (states.1, states.0)
+    };
+    if s.has_state(cx.scene, n, need) {
+        Ok((need, to))
+    } else {
+        Err(cx.satisfied(format!(
+            "{} is not {}",
+            cx.name(n),
+            need.name().to_lowercase()
+        )))
+    }
+}
+
 /// OPEN / CLOSE.
 pub(super) fn open_close(cx: &Ctx, s: &VhState, n: u32, close: bool) -> Result<Effect, Failure> {
     cx.need_prop(
@@ -19,18 +45,7 @@ pub(super) fn open_close(cx: &Ctx, s: &VhState, n: u32, close: bool) -> Result<E
     if !close {
         cx.need_free_hand(s)?;
     }
-    let (need, to) = if close {
-        (St::Open, St::Closed)
-    } else {
-        (St::Closed, St::Open)
-    };
-    if !s.has_state(cx.scene, n, need) {
-        return Err(cx.satisfied(format!(
-            "{} is not {}",
-            cx.name(n),
-            need.name().to_lowercase()
-        )));
-    }
+    let (need, to) = toggle(cx, s, n, close, (St::Open, St::Closed))?;
     if !close && s.has_state(cx.scene, n, St::On) {
         return Err(cx.satisfied(format!("{} is still on", cx.name(n))));
     }
@@ -41,18 +56,7 @@ pub(super) fn open_close(cx: &Ctx, s: &VhState, n: u32, close: bool) -> Result<E
 pub(super) fn switch(cx: &Ctx, s: &VhState, n: u32, on: bool) -> Result<Effect, Failure> {
     cx.need_prop(n, cx.prop(n, Prop::HasSwitch), "switchable")?;
     cx.need_close(s, n)?;
-    let (need, to) = if on {
-        (St::Off, St::On)
-    } else {
-        (St::On, St::Off)
-    };
-    if !s.has_state(cx.scene, n, need) {
-        return Err(cx.satisfied(format!(
-            "{} is not {}",
-            cx.name(n),
-            need.name().to_lowercase()
-        )));
-    }
+    let (need, to) = toggle(cx, s, n, on, (St::Off, St::On))?;
     if on && s.has_state(cx.scene, n, St::PluggedOut) {
         return Err(cx.satisfied(format!("{} is unplugged", cx.name(n))));
     }
@@ -64,18 +68,7 @@ pub(super) fn plug(cx: &Ctx, s: &VhState, n: u32, plug_in: bool) -> Result<Effec
     cx.need_prop(n, cx.prop(n, Prop::HasPlug), "pluggable")?;
     cx.need_close(s, n)?;
     cx.need_free_hand(s)?;
-    let (need, to) = if plug_in {
-        (St::PluggedOut, St::PluggedIn)
-    } else {
-        (St::PluggedIn, St::PluggedOut)
-    };
-    if !s.has_state(cx.scene, n, need) {
-        return Err(cx.satisfied(format!(
-            "{} is not {}",
-            cx.name(n),
-            need.name().to_lowercase()
-        )));
-    }
+    let (need, to) = toggle(cx, s, n, plug_in, (St::PluggedOut, St::PluggedIn))?;
     // PLUGOUT of a device that is on records ADDITIONAL_STEP but succeeds.
     Ok(Effect::States(n, vec![need], vec![to]))
 }
