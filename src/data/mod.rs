@@ -5,7 +5,9 @@
 //! [`EaiData`] opens the cached wheel and loads each pair on first use; a
 //! loaded pair is shared (`Arc`) and never reloaded.
 
+pub mod bddl;
 mod behavior;
+pub mod behavior_names;
 pub mod bounded;
 mod derived;
 pub mod describe;
@@ -76,6 +78,13 @@ impl InstanceSet {
     pub fn get(&self, text: &str) -> Option<&Instance> {
         let id = InstanceId::parse(self.pair.env, text);
         self.index.get(&id).map(|&i| &self.instances[i])
+    }
+
+    /// The index (for [`at`](Self::at)) of the instance `text` names.
+    pub fn position(&self, text: &str) -> Option<usize> {
+        self.index
+            .get(&InstanceId::parse(self.pair.env, text))
+            .copied()
     }
 
     /// Like [`get`](Self::get), with an error that suggests what was meant.

@@ -7,6 +7,7 @@
 //! may be missing or carry `completion_tokens_details.reasoning_tokens`. Unknown
 //! and missing fields never fail the parse; the raw body is always kept.
 
+use super::config::Price;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::time::Duration;
@@ -54,6 +55,26 @@ pub struct Reply {
     pub attempts: u32,
 }
 
+impl Reply {
+    /// A reply no call made now (replayed from a file, imported from an
+    /// outputs file): `text`, with `raw_body` as it was read, and nothing
+    /// spent.
+    pub fn offline(text: String, raw_body: String) -> Reply {
+        Reply {
+            text,
+            reasoning: None,
+            usage: Usage::default(),
+            cost_usd: None,
+            latency: Duration::ZERO,
+            cached: false,
+            raw_body,
+            finish_reason: None,
+            model: None,
+            attempts: 0,
+        }
+    }
+}
+
 /// What a chat-completion body holds, before latency and cost are known.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParsedBody {
@@ -62,6 +83,40 @@ pub struct ParsedBody {
     pub usage: Usage,
     pub finish_reason: Option<String>,
     pub model: Option<String>,
+}
+
+impl ParsedBody {
+    /// The reply this body makes, `raw_body` being its text: priced at
+    /// `price` when the server reported token counts.
+    pub fn into_reply(
+        self,
+        raw_body: String,
+        price: Option<Price>,
+        latency: Duration,
+        attempts: u32,
+    ) -> Reply {
+        let usage = self.usage;
+        let cost_usd = price.and_then(|price| {
+            (usage.prompt_tokens.is_some() || usage.completion_tokens.is_some()).then(|| {
+                price.cost(
+                    usage.prompt_tokens.unwrap_or(0),
+                    usage.completion_tokens.unwrap_or(0),
+                )
+            })
+        });
+        Reply {
+            text: self.text,
+            reasoning: self.reasoning,
+            usage,
+            cost_usd,
+            latency,
+            cached: false,
+            raw_body,
+            finish_reason: self.finish_reason,
+            model: self.model,
+            attempts,
+        }
+    }
 }
 
 /// Outcome of reading a 2xx body: a completion, or an error object some
