@@ -3,12 +3,13 @@
 //! driving a run to its end on a tokio runtime while showing its progress
 //! (an indicatif bar, or one line per finished instance).
 
-use super::{CacheArgs, Failure, ProviderArgs};
-use crate::data::{EaiData, Pair, Task};
+use super::{CacheArgs, Failure, PostprocessArgs, ProviderArgs, ProviderOverrides};
+use crate::data::{EaiData, Pair};
 use crate::llm::{Cache, CacheMode, Config, Provider, ProviderConfig};
 use crate::pddl::fast_downward::FastDownward;
 use crate::run::{RunEvent, RunOptions, RunPlan, RunSummary, start};
 use crate::session::{Session, SessionMeta, SessionRecord, SessionStatus, SessionWriter, Store};
+use crate::task::pairs::scorer_for;
 use crate::template::select::{Choice, OFFICIAL};
 use crate::template::{Library, library::DEFAULT_DIR};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,11 +27,11 @@ pub fn provider_config(args: &ProviderArgs) -> Result<ProviderConfig, Failure> {
             args.api_key_env.as_deref(),
         )
         .map_err(|e| Failure::input(e.to_string()))?;
-    args.apply(&mut p);
+    args.overrides.apply(&mut p);
     Ok(p)
 }
 
-impl ProviderArgs {
+impl ProviderOverrides {
     /// The overrides of `--concurrency`, `--timeout`, `--stream` and `--provider-batch`.
     pub fn apply(&self, p: &mut ProviderConfig) {
         if self.stream {
@@ -122,31 +123,34 @@ pub fn choose(data: &EaiData, pair: Pair, name: &str) -> Result<Choice, Failure>
 /// The planner transition modeling needs; `None` for the other tasks. The
 /// first use installs the pinned Fast Downward into the eaiw cache.
 pub fn planner(pair: Pair) -> Result<Option<FastDownward>, Failure> {
-    match pair.task {
-        Task::TransitionModeling => FastDownward::provision(
-            crate::data::cache_dir().ok().as_deref(),
-            super::data_cmd::announce_install,
-        )
-        .map(Some)
-        .map_err(|e| Failure::other(e.to_string())),
-        _ => Ok(None),
+    if !scorer_for(pair).uses_planner() {
+        return Ok(None);
     }
+    FastDownward::provision(
+        crate::data::cache_dir().ok().as_deref(),
+        super::data_cmd::announce_install,
+    )
+    .map(Some)
+    .map_err(|e| Failure::other(e.to_string()))
 }
 
-/// The steps `--postprocess` names (`None` without the flag: the template's default).
-pub fn postprocess_steps(
-    arg: Option<&Vec<String>>,
-) -> Result<Option<Vec<crate::postprocess::Step>>, Failure> {
-    arg.map(|items| {
-        crate::postprocess::Step::parse_list(items)
-            .map_err(|e| Failure::input(format!("--postprocess: {e}")))
-    })
-    .transpose()
+impl PostprocessArgs {
+    /// The steps `--postprocess` names (`None` without the flag: the template's default).
+    pub fn steps(&self) -> Result<Option<Vec<crate::postprocess::Step>>, Failure> {
+        self.postprocess
+            .as_ref()
+            .map(|items| {
+                crate::postprocess::Step::parse_list(items)
+                    .map_err(|e| Failure::input(format!("--postprocess: {e}")))
+            })
+            .transpose()
+    }
 }
 
 /// The planner transition modeling needs when one is already there (no install).
 pub fn installed_planner(pair: Pair) -> Option<FastDownward> {
-    (pair.task == Task::TransitionModeling)
+    scorer_for(pair)
+        .uses_planner()
         .then(|| FastDownward::from_env(crate::data::cache_dir().ok().as_deref()).ok())
         .flatten()
 }

@@ -3,7 +3,7 @@
 //! note) and the report over a whole outputs file. Serde types, so sessions
 //! store and reload them and the TUI's diff view shows them.
 
-use crate::data::{Env, Task};
+use crate::data::{Env, Pair, Task};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -93,6 +93,21 @@ pub struct InstanceRecord {
 }
 
 impl InstanceRecord {
+    /// The record of a reply the official evaluator raises on (kept out of the metrics).
+    pub fn crash(identifier: &str, why: &str) -> Self {
+        InstanceRecord {
+            identifier: identifier.to_string(),
+            success: false,
+            verdict: Verdict::Crash,
+            errors: vec!["crash".into()],
+            detail: Some(why.to_string()),
+            items: Vec::new(),
+            counts: Value::Null,
+            lenient: None,
+            trace: None,
+        }
+    }
+
     /// Error categories of the items, de-duplicated in first-seen order.
     pub fn collect_errors(items: &[ItemDiff]) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();
@@ -124,4 +139,30 @@ pub struct Report {
     pub official_crash: Option<String>,
     /// Counters the official code only logs (format-error and hallucination rates).
     pub diagnostics: Value,
+}
+
+impl Report {
+    /// The report of `pair` whose scored replies are its records but the crashes.
+    pub fn counting_records(
+        pair: Pair,
+        instances: Vec<InstanceRecord>,
+        skipped: Vec<String>,
+        metrics: Value,
+        official_crash: Option<String>,
+        diagnostics: Value,
+    ) -> Report {
+        Report {
+            env: pair.env,
+            task: pair.task,
+            scored: instances
+                .iter()
+                .filter(|r| r.verdict != Verdict::Crash)
+                .count(),
+            skipped,
+            metrics,
+            instances,
+            official_crash,
+            diagnostics,
+        }
+    }
 }
