@@ -16,6 +16,7 @@
 
 pub mod actions;
 pub mod json;
+pub mod lenient_json;
 pub mod reasoning;
 
 use crate::data::Pair;

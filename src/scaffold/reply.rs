@@ -1,9 +1,11 @@
 //! The model's scaffold reply: a JSON object with `corrected_domain`,
 //! `corrected_problem` (PDDL texts) and `action_plan` (a list of steps such
 //! as `"(navigate_to sink_n_01_1)"`, also accepted as lists of words or one
-//! string with a step per line). Read strictly first, then with the shared
-//! lenient repairs (fences, Python literals, trailing commas), which the
-//! result lists.
+//! string with a step per line). Read strictly first, then with the lenient
+//! JSON chain of post-processing (`postprocess::lenient_json`: reasoning
+//! stripped, fences, Python literals, trailing commas, a truncation closed),
+//! whose repairs the result lists. Unlike `task::lenient`'s diagnostic note,
+//! this reading is scored: it is what a scaffold run finishes from.
 
 use serde::Serialize;
 use serde_json::Value;
@@ -63,7 +65,7 @@ pub fn parse_reply(text: &str) -> Result<Reply, ReplyError> {
         Some(v) => v,
         None => {
             let (v, repairs) =
-                crate::task::lenient::repair_json(text).ok_or(ReplyError::NotJson)?;
+                crate::postprocess::lenient_json::repair(text).ok_or(ReplyError::NotJson)?;
             notes.extend(repairs);
             v
         }

@@ -8,68 +8,16 @@
 use super::bh_goal::DemoResult;
 use super::record::{InstanceRecord, LenientNote, Verdict};
 use super::vh_goal::Counts;
-use crate::postprocess::Change;
-use crate::postprocess::json::{extract_json, repair_json as post_repair};
-use crate::postprocess::reasoning::strip_reasoning;
 use serde_json::Value;
 
-fn close_truncated(s: &str) -> String {
-    let mut stack = Vec::new();
-    let (mut in_str, mut esc) = (false, false);
-    for c in s.chars() {
-        if in_str {
-            match (esc, c) {
-                (true, _) => esc = false,
-                (false, '\\') => esc = true,
-                (false, '"') => in_str = false,
-                _ => {}
-            }
-            continue;
-        }
-        match c {
-            '"' => in_str = true,
-            '{' => stack.push('}'),
-            '[' => stack.push(']'),
-            '}' | ']' => {
-                stack.pop();
-            }
-            _ => {}
-        }
-    }
-    let mut out = s.trim_end().trim_end_matches(',').to_string();
-    if in_str {
-        out.push('"');
-    }
-    while let Some(c) = stack.pop() {
-        out.push(c);
-    }
-    out
-}
-
-/// Repairs a reply into a JSON value, with the list of repairs made: the
-/// post-processing steps `strip_reasoning`, `extract_json` and `repair_json`,
-/// then a truncated value closed.
+/// Repairs a reply into a JSON value, with the list of repairs made
+/// ([`crate::postprocess::lenient_json::repair`]), for replies within the
+/// size limit.
 pub fn repair_json(reply: &str) -> Option<(Value, Vec<String>)> {
     if super::limits::reply_too_large(reply).is_some() {
         return None;
     }
-    let mut repairs = Vec::new();
-    let mut text = reply.to_string();
-    let steps: [fn(&str) -> Change; 3] = [strip_reasoning, extract_json, post_repair];
-    for step in steps {
-        let c = step(&text);
-        repairs.extend(c.note);
-        text = c.text;
-    }
-    if let Ok(v) = serde_json::from_str::<Value>(&text) {
-        return Some((v, repairs));
-    }
-    let closed = post_repair(&close_truncated(&text));
-    repairs.push("truncation closed".into());
-    repairs.extend(closed.note);
-    serde_json::from_str::<Value>(&closed.text)
-        .ok()
-        .map(|v| (v, repairs))
+    crate::postprocess::lenient_json::repair(reply)
 }
 
 /// The note for a VirtualHome goal-interpretation record.
