@@ -216,29 +216,8 @@ fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     else {
         return;
     };
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "eval",
-            "--env",
-            "behavior",
-            "--task",
-            "action_sequencing",
-            "--json",
-            "--outputs",
-        ])
-        .arg(&input)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let want = parity_common::read_json(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/expected/bh_action_sequencing_peer_v2_summary.json"),
-    );
+    let report = parity_common::eval_report("behavior", "action_sequencing", &input);
+    let want = parity_common::expected("bh_action_sequencing_peer_v2_summary.json");
     let mut diffs = Vec::new();
     parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
     assert!(diffs.is_empty(), "{diffs:?}");

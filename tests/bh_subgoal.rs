@@ -10,7 +10,7 @@ use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::against_official;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
-use serde_json::{Value, json};
+use serde_json::json;
 use std::path::Path;
 
 fn pair() -> Pair {
@@ -77,29 +77,8 @@ fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     else {
         return;
     };
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "eval",
-            "--env",
-            "behavior",
-            "--task",
-            "subgoal_decomposition",
-            "--json",
-            "--outputs",
-        ])
-        .arg(&input)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let want = parity_common::read_json(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/expected/bh_subgoal_decomposition_peer_v2_summary.json"),
-    );
+    let report = parity_common::eval_report("behavior", "subgoal_decomposition", &input);
+    let want = parity_common::expected("bh_subgoal_decomposition_peer_v2_summary.json");
     let mut diffs = Vec::new();
     parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
     assert!(diffs.is_empty(), "{diffs:?}");

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 mod cli_common;
 mod common;
 
-use cli_common::{Work, assert_ok};
+use cli_common::{Work, assert_ok, dev_ids, entries, records_with_reply, settle};
 
 const BATCH: [&str; 12] = [
     "batch",
@@ -33,18 +33,18 @@ const BATCH: [&str; 12] = [
 ];
 
 fn ids(n: usize) -> String {
-    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
-    let set = data
-        .pair(eaiw::data::Pair::new(
+    dev_ids(
+        eaiw::data::Pair::new(
             eaiw::data::Env::VirtualHome,
             eaiw::data::Task::GoalInterpretation,
-        ))
-        .unwrap();
-    set.iter()
-        .take(n)
-        .map(|i| i.id.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
+        ),
+        n,
+    )
+}
+
+/// The entries of an outputs file.
+fn outputs(file: &Path) -> Vec<(String, String)> {
+    entries(file, "llm_output")
 }
 
 fn batch_args<'a>(ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> {
@@ -52,29 +52,6 @@ fn batch_args<'a>(ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> 
     *a.last_mut().unwrap() = ids;
     a.extend(["--out", out, "--session", session]);
     a
-}
-
-fn records_with_reply(file: &Path) -> usize {
-    std::fs::read_to_string(file)
-        .unwrap_or_default()
-        .lines()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .filter(|v| !v["reply"].is_null())
-        .count()
-}
-
-fn outputs(file: &Path) -> Vec<(String, String)> {
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|e| {
-            (
-                e["identifier"].as_str().unwrap().to_string(),
-                e["llm_output"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect()
 }
 
 #[test]
@@ -105,11 +82,7 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     let done = records_with_reply(&records);
     assert!(done < n, "killed mid-run: {done} of {n}");
     // Let the server take in whatever the killed process had already sent.
-    let settle = Instant::now();
-    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(300));
+    settle(&server);
 
     let before = server.requests();
     work.ok(&batch_args(&ids, "out-cut", "cut"));
@@ -179,7 +152,7 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
     let file = work
         .path()
         .join("out/virtualhome_goal_interpretation_outputs.json");
-    let entries = outputs(&file);
+    let entries = entries(&file, "llm_output");
     assert_eq!(entries.len(), n);
     assert!(entries.iter().all(|(_, o)| o.starts_with("echo: ")));
     let metrics: Value = serde_json::from_str(
@@ -743,10 +716,7 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
     assert!(work.path().join("sessions/locked/lock").exists());
     let list = work.ok(&["sessions", "list"]);
     assert!(list.contains("\tinterrupted\t"), "{list}");
-    let settle = Instant::now();
-    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    settle(&server);
     server.set_latency(Duration::ZERO);
     let text = work.ok(&batch_args(&ids, "out", "locked"));
     assert!(

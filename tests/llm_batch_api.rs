@@ -100,18 +100,13 @@ impl BatchWork for Work {
 }
 
 fn ids(n: usize) -> String {
-    let data = eaiw::data::EaiData::fetch_and_open().unwrap();
-    let set = data
-        .pair(eaiw::data::Pair::new(
+    cli_common::dev_ids(
+        eaiw::data::Pair::new(
             eaiw::data::Env::VirtualHome,
             eaiw::data::Task::GoalInterpretation,
-        ))
-        .unwrap();
-    set.iter()
-        .take(n)
-        .map(|i| i.id.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
+        ),
+        n,
+    )
 }
 
 /// `eaiw batch` of VirtualHome goal interpretation, template `official`;

@@ -15,6 +15,8 @@
 //! `EAIW_SOAK_BIN=target/release/eaiw` soaks that binary instead of the
 //! test build's (a debug build spends minutes rendering prompts per restart).
 
+mod cli_common;
+
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::MockServer;
 use serde_json::Value;
@@ -208,7 +210,7 @@ impl Soak {
             self.runs += 1;
             let entry = self.peaks.entry((round, label.clone())).or_default();
             *entry = (*entry).max(peak);
-            settle(&self.server);
+            cli_common::settle(&self.server);
             let again: Vec<String> = self.server.recorded()[seen..]
                 .iter()
                 .filter_map(|r| last_message(&r.json()))
@@ -360,15 +362,6 @@ impl Soak {
             }
         }
     }
-}
-
-/// Waits until the server has taken in all the killed process had sent.
-fn settle(server: &MockServer) {
-    let t = Instant::now();
-    while server.in_flight() > 0 && t.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(200));
 }
 
 fn last_message(body: &Value) -> Option<String> {

@@ -430,14 +430,7 @@ fn replies(sessions: &Path) -> usize {
         return 0;
     };
     dirs.flatten()
-        .map(|d| {
-            std::fs::read_to_string(d.path().join("records.jsonl"))
-                .unwrap_or_default()
-                .lines()
-                .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-                .filter(|v| !v["reply"].is_null())
-                .count()
-        })
+        .map(|d| cli_common::records_with_reply(&d.path().join("records.jsonl")))
         .sum()
 }
 
@@ -472,11 +465,7 @@ fn submit_killed_with_sigkill_resumes_losing_nothing_and_asking_nothing_twice() 
     let done = replies(&sessions) - base;
     assert!(done < total, "killed midway: {done} of {total}");
     assert!(!work.path().join("lb/submission.zip").exists());
-    let settle = Instant::now();
-    while server.in_flight() > 0 && settle.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(300));
+    cli_common::settle(&server);
 
     let before = server.requests();
     let in_flight_lost = before - seeded - done;

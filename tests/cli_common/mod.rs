@@ -3,9 +3,11 @@
 //! own sessions directory and response cache.
 #![allow(dead_code)]
 
+use eaiw::data::{EaiData, Pair};
 use eaiw::llm::mock_server::MockServer;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 pub struct Work {
     dir: tempfile::TempDir,
@@ -94,4 +96,35 @@ pub fn entries(file: &Path, key: &str) -> Vec<(String, String)> {
             )
         })
         .collect()
+}
+
+/// The first `n` dev instances of `pair`, comma-separated (for `--ids`).
+pub fn dev_ids(pair: Pair, n: usize) -> String {
+    let data = EaiData::fetch_and_open().unwrap();
+    let set = data.pair(pair).unwrap();
+    set.iter()
+        .take(n)
+        .map(|i| i.id.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Records with a reply in a session's `records.jsonl` (0 when it does not exist).
+pub fn records_with_reply(file: &Path) -> usize {
+    std::fs::read_to_string(file)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|v| !v["reply"].is_null())
+        .count()
+}
+
+/// After a SIGKILL: waits until the server has taken in what the killed
+/// process had sent (at most 10 s), and a little longer.
+pub fn settle(server: &MockServer) {
+    let t = Instant::now();
+    while server.in_flight() > 0 && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
 }

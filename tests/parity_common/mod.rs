@@ -50,3 +50,28 @@ pub fn compare(want: &Value, got: &Value, path: &str, diffs: &mut Vec<String>) {
 pub fn read_json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
+
+/// `tests/expected/<name>`, read.
+pub fn expected(name: &str) -> Value {
+    read_json(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected")
+            .join(name),
+    )
+}
+
+/// The report of `eaiw eval --env ENV --task TASK --json --outputs FILE`,
+/// run through the binary (which must succeed).
+pub fn eval_report(env: &str, task: &str, outputs: &Path) -> Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
+        .args(["eval", "--env", env, "--task", task, "--json", "--outputs"])
+        .arg(outputs)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
