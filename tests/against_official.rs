@@ -3,24 +3,15 @@
 //! in `../shared/parity`: exit 0 and the compared counts; and a doctored copy
 //! of an official folder (one metric, one instance changed): exit 1 naming both.
 
+mod common;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// `../shared/parity/<rel>`; absent: a failure in CI, else `None` (skipped).
+/// `../shared/parity/<rel>` (missing: a failure in strict mode).
 fn parity(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/parity")
-        .join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "../shared/parity/{rel} is missing (CI must have the parity corpus)"
-    );
-    println!("skipped: ../shared/parity/{rel} absent");
-    None
+    common::require_shared(&format!("parity/{rel}"))
 }
 
 /// Runs `eaiw eval --against-official` (JSON), without a planner.

@@ -13,6 +13,8 @@
 //! is `EAIW_FUZZ_SECS=N cargo test --test fuzz_inputs -- --ignored`, which
 //! keeps drawing cases for N seconds per reader and prints what it covered.
 
+mod common;
+
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::{OutputEntry, parse_outputs};
 use eaiw::task::scorer::Scorer;
@@ -30,18 +32,13 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `../shared`, or `None` outside CI when it is missing.
+/// The shared corpus (its parity variants and peer outputs seed the
+/// fuzzing); missing, a failure in strict mode, else seeding from the
+/// repository's files only.
 fn shared() -> Option<PathBuf> {
-    let dir = repo().join("../shared");
-    if dir.join("parity").is_dir() && dir.join("peer-outputs/v2").is_dir() {
-        return Some(dir);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "../shared/parity and ../shared/peer-outputs/v2 are missing: the fuzz seeds come from there"
-    );
-    eprintln!("fuzz_inputs: ../shared is missing; seeding from the repository's files only");
-    None
+    common::require_shared("parity")?;
+    common::require_shared("peer-outputs/v2")?;
+    Some(common::shared_root())
 }
 
 fn files_under(dir: &Path, keep: &dyn Fn(&Path) -> bool, out: &mut Vec<PathBuf>) {
