@@ -699,11 +699,26 @@ impl<'s> World<'s> {
             }
             true
         });
-        let checks = [
-            self.high_level(o, prop, value, true),
+        self.set_checked(errs, o, prop, value, true, Some(extra))
+    }
+
+    /// Sets `prop` of `o` to `value` once the high-level check (`hands`: a
+    /// full pair of hands refuses it), the interactivity check and `extra`
+    /// pass.
+    fn set_checked(
+        &mut self,
+        errs: &mut Errs,
+        o: usize,
+        prop: Prop,
+        value: bool,
+        hands: bool,
+        extra: Option<Check<'s>>,
+    ) -> bool {
+        let mut checks = vec![
+            self.high_level(o, prop, value, hands),
             self.interactivity(o),
-            extra,
         ];
+        checks.extend(extra);
         if !self.checked(&checks, errs) {
             return false;
         }
@@ -866,16 +881,7 @@ impl<'s> World<'s> {
             }
             true
         });
-        let checks = [
-            self.high_level(o, prop, false, false),
-            self.interactivity(o),
-            extra,
-        ];
-        if !self.checked(&checks, errs) {
-            return false;
-        }
-        self.cur.set_attr(o, prop, false);
-        true
+        self.set_checked(errs, o, prop, false, false, Some(extra))
     }
 
     fn soak_dry(&mut self, errs: &mut Errs, o: usize, soak: bool) -> bool {
@@ -900,28 +906,11 @@ impl<'s> World<'s> {
             }
             in_sink
         });
-        let checks = [
-            self.high_level(o, Prop::Soaked, soak, true),
-            self.interactivity(o),
-            extra,
-        ];
-        if !self.checked(&checks, errs) {
-            return false;
-        }
-        self.cur.set_attr(o, Prop::Soaked, soak);
-        true
+        self.set_checked(errs, o, Prop::Soaked, soak, true, Some(extra))
     }
 
     fn freeze(&mut self, errs: &mut Errs, o: usize, freeze: bool) -> bool {
-        let checks = [
-            self.high_level(o, Prop::Frozen, freeze, true),
-            self.interactivity(o),
-        ];
-        if !self.checked(&checks, errs) {
-            return false;
-        }
-        self.cur.set_attr(o, Prop::Frozen, freeze);
-        true
+        self.set_checked(errs, o, Prop::Frozen, freeze, true, None)
     }
 
     fn cook(&mut self, errs: &mut Errs, o: usize) -> bool {
@@ -937,15 +926,6 @@ impl<'s> World<'s> {
             }
             ok
         });
-        let checks = [
-            self.high_level(o, Prop::Cooked, true, true),
-            self.interactivity(o),
-            extra,
-        ];
-        if !self.checked(&checks, errs) {
-            return false;
-        }
-        self.cur.set_attr(o, Prop::Cooked, true);
-        true
+        self.set_checked(errs, o, Prop::Cooked, true, true, Some(extra))
     }
 }
