@@ -73,19 +73,11 @@ fn goal_text(scene: &Scene, i: usize) -> String {
         .join(" ")
 }
 
-fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
-    let format = r.format_error();
-    let verdict = if r.crash.is_some() {
-        Verdict::Crash
-    } else if format.is_some() {
-        Verdict::FormatError
-    } else {
-        Verdict::Scored
-    };
-    let items = (0..scene.goals.len())
+/// One item per goal of `scene`: met (`met(i)` true) or unmet (`goal_unmet`).
+fn goal_items(scene: &Scene, met: impl Fn(usize) -> Option<bool>) -> Vec<ItemDiff> {
+    (0..scene.goals.len())
         .map(|i| {
-            let met = r.goal.graph_subgoals.get(i).copied().unwrap_or(false);
-            if met {
+            if met(i).unwrap_or(false) {
                 ItemDiff::new("goal", goal_text(scene, i), MatchStatus::TruePositive, None)
             } else {
                 ItemDiff::new(
@@ -96,7 +88,19 @@ fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
                 )
             }
         })
-        .collect();
+        .collect()
+}
+
+fn record(scene: &Scene, r: &bas::AsResult) -> InstanceRecord {
+    let format = r.format_error();
+    let verdict = if r.crash.is_some() {
+        Verdict::Crash
+    } else if format.is_some() {
+        Verdict::FormatError
+    } else {
+        Verdict::Scored
+    };
+    let items = goal_items(scene, |i| r.goal.graph_subgoals.get(i).copied());
     let errors = r
         .error_type
         .iter()
@@ -198,26 +202,12 @@ fn sd_record(scene: &Scene, r: &bsd::SdResult) -> InstanceRecord {
         bsd::Kind::NotParseable => Verdict::FormatError,
         _ => Verdict::Scored,
     };
-    let items = (0..scene.goals.len())
-        .map(|i| {
-            let met = r
-                .goal_info
-                .as_ref()
-                .and_then(|g| g.subgoal_success.get(i))
-                .copied()
-                .unwrap_or(false);
-            if met {
-                ItemDiff::new("goal", goal_text(scene, i), MatchStatus::TruePositive, None)
-            } else {
-                ItemDiff::new(
-                    "goal",
-                    goal_text(scene, i),
-                    MatchStatus::FalseNegative,
-                    Some("goal_unmet"),
-                )
-            }
-        })
-        .collect();
+    let items = goal_items(scene, |i| {
+        r.goal_info
+            .as_ref()
+            .and_then(|g| g.subgoal_success.get(i))
+            .copied()
+    });
     let mut errors: Vec<String> = vec![format!("{:?}", r.kind)];
     for e in &r.runtime_report {
         for t in &e.error_type {
