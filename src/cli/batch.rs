@@ -5,10 +5,10 @@
 //! for the instances without a reply; the outputs file is written from the
 //! session's latest reply per instance, so nothing is lost or duplicated.
 
-use super::prompt_source::{no_ground_truth_line, plan};
+use super::prompt_source::{plan, report_run};
 use super::runner::{
     Display, Executed, batch_api, choose, connect, ending, execute, failed_ids, open_session,
-    parse_cache_mode, planner_for, provider_config, summary_lines,
+    parse_cache_mode, planner_for, provider_config,
 };
 use super::{BatchArgs, Failure};
 use crate::data::prompt_file::PromptFile;
@@ -377,13 +377,7 @@ fn run_job(
         Display::Bar,
         &job.pair.to_string(),
     )?;
-    for line in summary_lines(&ran.summary) {
-        writeln!(out, "{line}")?;
-    }
-    let session = store.load(&name)?;
-    if let Some(line) = no_ground_truth_line(&session) {
-        writeln!(out, "{line}")?;
-    }
+    let session = report_run(out, &ran.summary, store, &name)?;
     let outputs: Vec<serde_json::Value> = session
         .outputs()
         .into_iter()

@@ -61,6 +61,24 @@ pub fn plan(
     })
 }
 
+/// Prints a finished run's summary lines and, for a prompt file's run, how
+/// many replies have no ground truth; returns session `name` as saved.
+pub fn report_run(
+    out: &mut dyn std::io::Write,
+    summary: &crate::run::RunSummary,
+    store: &crate::session::Store,
+    name: &str,
+) -> Result<Session, Failure> {
+    for line in super::runner::summary_lines(summary) {
+        writeln!(out, "{line}")?;
+    }
+    let session = store.load(name)?;
+    if let Some(line) = no_ground_truth_line(&session) {
+        writeln!(out, "{line}")?;
+    }
+    Ok(session)
+}
+
 /// A line saying how many of `session`'s replies have no ground truth, if any.
 pub fn no_ground_truth_line(session: &Session) -> Option<String> {
     let n = session

@@ -1,10 +1,10 @@
 //! `eaiw run`: a template through a provider on dev instances, one line per
 //! finished instance, saved as a session.
 
-use super::prompt_source::{no_ground_truth_line, plan};
+use super::prompt_source::{plan, report_run};
 use super::runner::{
     Display, batch_api, choose, connect, ending, execute, failed_ids, open_session, planner_for,
-    provider_config, summary_lines,
+    provider_config,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
@@ -73,13 +73,7 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         Display::Lines,
         &pair.to_string(),
     )?;
-    for line in summary_lines(&ran.summary) {
-        writeln!(out, "{line}")?;
-    }
-    let session = store.load(&name)?;
-    if let Some(line) = no_ground_truth_line(&session) {
-        writeln!(out, "{line}")?;
-    }
+    let session = report_run(out, &ran.summary, &store, &name)?;
     let resume = format!("run the same command with --session {name} to ask only for those");
     ending(&[(ran, session)], &resume)
 }

@@ -174,14 +174,7 @@ impl Template {
         on: &[String],
     ) -> Result<Template, TemplateError> {
         let file = path.display().to_string();
-        let family = match fm.get("name") {
-            Some((v, _)) => v.to_string(),
-            None => path
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("unnamed")
-                .to_string(),
-        };
+        let family = declared_name(fm, path);
         let name = variants::variant_name(&family, on);
         let resolved = variants::resolve(&file, text, fm, blocks, &name, on)?;
         let inner = front::parse(&file, &resolved.text).map_err(|e| resolved.locate(e))?;
@@ -239,14 +232,7 @@ impl Template {
             missing("task")
         })?;
         let pair = Pair::new(env, task);
-        let name = match fm.get("name") {
-            Some((v, _)) => v.to_string(),
-            None => path
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("unnamed")
-                .to_string(),
-        };
+        let name = declared_name(&fm, path);
         if name == "official" {
             let o = fm.get("name").map_or(0, |(_, o)| o);
             return Err(bad(
@@ -438,6 +424,18 @@ impl Template {
             },
             user: self.user.render(vars).map_err(missing)?,
         })
+    }
+}
+
+/// The template's name: the front matter's `name`, else the file's stem.
+fn declared_name(fm: &front::FrontMatter, path: &Path) -> String {
+    match fm.get("name") {
+        Some((v, _)) => v.to_string(),
+        None => path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("unnamed")
+            .to_string(),
     }
 }
 
