@@ -239,6 +239,16 @@ fn sorted(v: &[String]) -> Vec<String> {
 }
 
 /// The organizers' `id_to_name`: initial graph names, then final-graph-only ones.
+/// An edge as the organizers' state literal: `RELATION(from.id, to.id)`.
+fn edge_literal(scene: &VhScene, relation_type: &str, from: u32, to: u32) -> String {
+    format!(
+        "{}({}.{from}, {}.{to})",
+        state_predicate(&relation(relation_type)),
+        name_of(scene, from),
+        name_of(scene, to),
+    )
+}
+
 fn name_of(scene: &VhScene, id: u32) -> String {
     scene
         .initial
@@ -301,14 +311,7 @@ fn fill_subgoal(scene: &VhScene, diff: &SceneDiff, goal: &VhGoal, vars: &mut Var
         if e.relation_type == "BETWEEN" || e.relation_type == "CLOSE" {
             continue;
         }
-        initial.push(format!(
-            "{}({}.{}, {}.{})",
-            state_predicate(&relation(&e.relation_type)),
-            name_of(scene, e.from_id),
-            e.from_id,
-            name_of(scene, e.to_id),
-            e.to_id
-        ));
+        initial.push(edge_literal(scene, &e.relation_type, e.from_id, e.to_id));
     }
     let mut finals: Vec<String> = goal
         .nodes
@@ -320,14 +323,7 @@ fn fill_subgoal(scene: &VhScene, diff: &SceneDiff, goal: &VhGoal, vars: &mut Var
         if e.relation_type == "BETWEEN" {
             continue;
         }
-        let p = format!(
-            "{}({}.{}, {}.{})",
-            state_predicate(&relation(&e.relation_type)),
-            name_of(scene, e.from_id),
-            e.from_id,
-            name_of(scene, e.to_id),
-            e.to_id
-        );
+        let p = edge_literal(scene, &e.relation_type, e.from_id, e.to_id);
         if !edges.contains(&p) {
             edges.push(p);
         }
