@@ -36,22 +36,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SHARED = os.environ.get("EAIW_SHARED_DIR") or os.path.join(ROOT, "../shared")
 BEHAVIOR_TOOLS = os.path.join(SHARED, "parity/behavior/tools")
-FD_NEW = os.path.join(ROOT, "target/fd/0.5.2/up_fast_downward/downward/fast-downward.py")
-FD_OLD = os.path.join(ROOT, "target/fd/0.4.2/up_fast_downward/downward/fast-downward.py")
-
-DRIVER = f"""#!{sys.executable}
-# Written by tools/official-eval/evaluate_results.py: FD 24.06, and FD 23.06
-# when the newer translator refuses an undefined object.
-import subprocess, sys
-args = sys.argv[1:]
-r = subprocess.run([sys.executable, {FD_NEW!r}] + args, capture_output=True, text=True)
-out = r.stdout + r.stderr
-if "--cleanup" not in args and ("Undefined object" in out or "translate exit code: 31" in out):
-    r = subprocess.run([sys.executable, {FD_OLD!r}] + args, capture_output=True, text=True)
-    out = r.stdout + r.stderr
-sys.stdout.write(out)
-sys.exit(r.returncode)
-"""
+# The hybrid driver the differential harness runs (FD 24.06, FD 23.06 on an
+# undefined object), so every tool plans with the planner eaiw runs.
+sys.path.insert(0, os.path.join(ROOT, "tools/differential"))
+from official_tm import DRIVER, FD_NEW, FD_OLD  # noqa: E402
 
 
 def behavior_stand_in(task):
