@@ -1099,6 +1099,14 @@ fn a_prompt_file_lists_its_instances_and_challenge_sends_its_prompts_verbatim() 
         "{shown}"
     );
 
+    // The first row, a dev instance: `challenge` shows the file's prompt.
+    settled_keys(&mut app, &rx, "2");
+    assert!(
+        app.detail_text().contains(entries[0].1.trim_end()),
+        "{}",
+        app.detail_text()
+    );
+
     // A prompt-only instance: no ground truth, and its prompt is the file's.
     keys(&mut app, ":");
     keys(&mut app, &entries[3].0);

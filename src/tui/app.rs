@@ -478,6 +478,8 @@ impl App {
         self.load_scope();
         self.cursor = 0;
         self.marked.clear();
+        // Rows are the file's now: the detail is built anew for the first.
+        self.set_detail(None);
         self.apply_filters();
     }
 
