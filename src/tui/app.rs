@@ -1674,18 +1674,14 @@ impl App {
             })
             .map_err(|e| e.to_string());
         let prepared = table.as_ref().and_then(|t| t.vars[set_index].as_ref().ok());
-        let entry = self
-            .scope
-            .as_ref()
-            .map(|s| &s.file.entries[index])
-            .filter(|_| matches!(self.choice, Ok(Choice::Challenge)));
-        let prompt = match (&self.choice, prepared) {
-            (Err(e), _) => Err(e.clone()),
-            (Ok(choice), _) if entry.is_some() => {
-                crate::run::source::entry_prompt(self.pair, choice, entry.expect("checked"))
+        let prompt = match (&self.choice, prepared, &self.scope) {
+            (Err(e), _, _) => Err(e.clone()),
+            // `challenge` sends the file's prompt, dev instance or not.
+            (Ok(choice @ Choice::Challenge), _, Some(scope)) => {
+                crate::run::source::entry_prompt(self.pair, choice, &scope.file.entries[index])
             }
-            (Ok(choice), Some(vars)) => choice.render_with(vars, inst),
-            (Ok(choice), None) => Variables::new(&self.data, self.pair)
+            (Ok(choice), Some(vars), _) => choice.render_with(vars, inst),
+            (Ok(choice), None, _) => Variables::new(&self.data, self.pair)
                 .map_err(|e| e.to_string())
                 .and_then(|vars| choice.render(&vars, inst)),
         }
