@@ -493,6 +493,21 @@ fn mock_connection(server: &MockServer, dir: &Path) -> Connection {
     }
 }
 
+/// The app on the default pair with `template` and `conn`, saving sessions
+/// under `sessions`, started and with its prompts prepared.
+fn live_app(
+    template: Option<&str>,
+    conn: Connection,
+    sessions: &Path,
+) -> (App, Receiver<AppEvent>) {
+    let mut app = App::new(data(), DEFAULT_PAIR, template, Some(conn), library()).unwrap();
+    app.store = Some(Store::new(sessions));
+    let (tx, rx) = channel();
+    app.start(tx);
+    wait_prepared(&mut app, &rx);
+    (app, rx)
+}
+
 fn wait_prepared(app: &mut App, rx: &Receiver<AppEvent>) {
     let start = Instant::now();
     while app.preparing() || !app.jobs.is_empty() {
@@ -516,19 +531,8 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     server.push(completion(WASHER_ON));
     server.push(completion(WASHER_FULL));
     let dir = tempfile::tempdir().unwrap();
-    let mut app = App::new(
-        data(),
-        DEFAULT_PAIR,
-        None,
-        Some(mock_connection(&server, dir.path())),
-        library(),
-    )
-    .unwrap();
     let sessions = dir.path().join("sessions");
-    app.store = Some(Store::new(&sessions));
-    let (tx, rx) = channel();
-    app.start(tx);
-    wait_prepared(&mut app, &rx);
+    let (mut app, rx) = live_app(None, mock_connection(&server, dir.path()), &sessions);
     settled_keys(&mut app, &rx, "r");
     finish_run(&mut app, &rx);
     settled_keys(&mut app, &rx, "t");
@@ -825,18 +829,7 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
     let server = MockServer::start();
     let dir = tempfile::tempdir().unwrap();
     let sessions = dir.path().join("sessions");
-    let mut app = App::new(
-        data(),
-        DEFAULT_PAIR,
-        None,
-        Some(mock_connection(&server, dir.path())),
-        library(),
-    )
-    .unwrap();
-    app.store = Some(Store::new(&sessions));
-    let (tx, rx) = channel();
-    app.start(tx);
-    wait_prepared(&mut app, &rx);
+    let (mut app, rx) = live_app(None, mock_connection(&server, dir.path()), &sessions);
     settled_keys(&mut app, &rx, "2");
     let mut prompts = Vec::new();
     for _ in 0..3 {
@@ -869,18 +862,7 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
 
     // Another sitting: the table says cancelled, R asks for the missing one.
     server.clear_rules();
-    let mut app = App::new(
-        data(),
-        DEFAULT_PAIR,
-        None,
-        Some(mock_connection(&server, dir.path())),
-        library(),
-    )
-    .unwrap();
-    app.store = Some(Store::new(&sessions));
-    let (tx, rx) = channel();
-    app.start(tx);
-    wait_prepared(&mut app, &rx);
+    let (mut app, rx) = live_app(None, mock_connection(&server, dir.path()), &sessions);
     settled_keys(&mut app, &rx, "S");
     let s = screen(&app, 200, 12);
     assert!(s.contains("cancelled"), "{s}");
@@ -1071,19 +1053,8 @@ fn a_prompt_file_lists_its_instances_and_challenge_sends_its_prompts_verbatim() 
     let dir = tempfile::tempdir().unwrap();
     let (file, entries) = prompt_file(dir.path());
     let conn = mock_connection(&server, dir.path());
-    let mut app = App::new(
-        data(),
-        DEFAULT_PAIR,
-        Some("challenge"),
-        Some(conn),
-        library(),
-    )
-    .unwrap();
     let sessions = dir.path().join("sessions");
-    app.store = Some(Store::new(&sessions));
-    let (tx, rx) = channel();
-    app.start(tx);
-    wait_prepared(&mut app, &rx);
+    let (mut app, rx) = live_app(Some("challenge"), conn, &sessions);
     app.use_prompts(eaiw::tui::scope::PromptSource::File(file.clone()));
     assert_eq!(app.rows(), 5);
     assert!(

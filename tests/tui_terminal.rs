@@ -11,6 +11,26 @@ struct Tmux {
 }
 
 impl Tmux {
+    /// A tmux server of its own (`name` in its socket) running `command` in
+    /// a detached `width` × 32 session `eaiw`, with the `new-session`
+    /// options `extra` (working directory, environment).
+    fn start(name: &str, width: u16, extra: &[&str], command: &str) -> Tmux {
+        let tmux = Tmux {
+            socket: format!("eaiw-test-{name}-{}", std::process::id()),
+        };
+        let width = width.to_string();
+        let mut args = vec!["new-session", "-d", "-s", "eaiw", "-x", &width, "-y", "32"];
+        args.extend(extra);
+        args.push(command);
+        let out = tmux.cmd(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        tmux
+    }
+
     fn cmd(&self, args: &[&str]) -> std::process::Output {
         Command::new("tmux")
             .arg("-L")
@@ -106,35 +126,18 @@ fn an_outputs_file_is_scored_and_editor_saves_reload_the_template() {
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(&editor, std::fs::Permissions::from_mode(0o755)).unwrap();
 
-    let tmux = Tmux {
-        socket: format!("eaiw-test-ed-{}", std::process::id()),
-    };
     let command = format!(
         "{} tui --replay {}",
         env!("CARGO_BIN_EXE_eaiw"),
         outputs.display()
     );
-    let out = tmux.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "eaiw",
-        "-x",
-        "130",
-        "-y",
-        "32",
-        "-c",
-        &dir.path().display().to_string(),
-        "-e",
-        &format!("EDITOR={}", editor.display()),
-        "-e",
-        "VISUAL=",
+    let dir_arg = dir.path().display().to_string();
+    let editor_env = format!("EDITOR={}", editor.display());
+    let tmux = Tmux::start(
+        "ed",
+        130,
+        &["-c", &dir_arg, "-e", &editor_env, "-e", "VISUAL="],
         &command,
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let screen = tmux.wait_for("scored imported");
     assert!(screen.contains("✗  20% scene_1_27_2"), "{screen}");
@@ -162,25 +165,7 @@ fn the_binary_browses_and_quits_in_a_real_terminal() {
         return;
     }
     eaiw::data::EaiData::fetch_and_open().expect("the EAI package");
-    let tmux = Tmux {
-        socket: format!("eaiw-test-{}", std::process::id()),
-    };
-    let out = tmux.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "eaiw",
-        "-x",
-        "120",
-        "-y",
-        "32",
-        env!("CARGO_BIN_EXE_eaiw"),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let tmux = Tmux::start("browse", 120, &[], env!("CARGO_BIN_EXE_eaiw"));
 
     tmux.wait_for("instances 342");
     tmux.wait_for("virtualhome · goal_interpretation");
@@ -241,30 +226,12 @@ fn a_prompts_dir_shows_its_instances_and_pairs_without_a_file_show_the_dev_set()
     list[2]["identifier"] = "scene_4_429_1".into();
     std::fs::write(&file, list.to_string()).unwrap();
 
-    let tmux = Tmux {
-        socket: format!("eaiw-test-prompts-{}", std::process::id()),
-    };
     let binary = format!(
         "{} tui --prompts-dir {}",
         env!("CARGO_BIN_EXE_eaiw"),
         dir.path().display()
     );
-    let out = tmux.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "eaiw",
-        "-x",
-        "120",
-        "-y",
-        "32",
-        &binary,
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let tmux = Tmux::start("prompts", 120, &[], &binary);
     let screen = tmux.wait_for("instances 3 · 1 no ground truth");
     assert!(
         screen.contains("scene_4_429_1  no ground truth"),
@@ -329,34 +296,18 @@ fn q_during_a_run_saves_the_session_as_cancelled() {
     )
     .unwrap();
     let sessions = dir.path().join("sessions");
-    let tmux = Tmux {
-        socket: format!("eaiw-test-q-{}", std::process::id()),
-    };
     let command = format!("{} tui --provider mock", env!("CARGO_BIN_EXE_eaiw"));
-    let out = tmux.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "eaiw",
-        "-x",
-        "160",
-        "-y",
-        "32",
-        "-c",
-        &dir.path().display().to_string(),
-        "-e",
-        &format!("EAIW_SESSIONS={}", sessions.display()),
-        "-e",
-        &format!(
-            "EAIW_LLM_CACHE={}",
-            dir.path().join("cache.sqlite").display()
-        ),
+    let dir_arg = dir.path().display().to_string();
+    let sessions_env = format!("EAIW_SESSIONS={}", sessions.display());
+    let cache_env = format!(
+        "EAIW_LLM_CACHE={}",
+        dir.path().join("cache.sqlite").display()
+    );
+    let tmux = Tmux::start(
+        "q",
+        160,
+        &["-c", &dir_arg, "-e", &sessions_env, "-e", &cache_env],
         &command,
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     tmux.wait_for("instances 342");
     tmux.keys(&["m", "m", "m", "r"]);
