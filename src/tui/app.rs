@@ -506,7 +506,9 @@ impl App {
         };
         match Scope::read(&path, &self.set) {
             Ok(scope) => {
-                if matches!(self.choice, Ok(Choice::Library(_))) && scope.prompt_only() > 0 {
+                // Whatever the template now: a later switch to one of ours
+                // renders prompt-only rows from the file's version.
+                if scope.prompt_only() > 0 {
                     crate::run::source::learn_version(self.pair, &scope.file);
                 }
                 self.status = Status::Info(format!(
