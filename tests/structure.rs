@@ -217,11 +217,18 @@ fn layers_import_only_downwards() {
 
 /// Pairs of top-level modules kept apart although the layering would allow
 /// the import: the first knows nothing of the second.
-const APART: &[(&str, &str, &str)] = &[(
-    "template",
-    "sim",
-    "templates read BDDL and names through `data`, never the simulator",
-)];
+const APART: &[(&str, &str, &str)] = &[
+    (
+        "template",
+        "sim",
+        "templates read BDDL and names through `data`, never the simulator",
+    ),
+    (
+        "template::vars",
+        "scaffold",
+        "the scaffold's drafts reach the variables from the run layer (`run::vars`) through `template::vars::Drafts`",
+    ),
+];
 
 #[test]
 fn modules_kept_apart_do_not_import_each_other() {

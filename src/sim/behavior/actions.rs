@@ -481,6 +481,29 @@ impl<'s> World<'s> {
         true
     }
 
+    /// The preconditions of placing the object in hand `h` onto or into `t`:
+    /// the action's own check (if any), then `place_check` and `t`'s
+    /// interactivity, against the current state.
+    fn can_place(&self, errs: &mut Errs, own: Option<Check<'s>>, t: usize, h: Hand) -> bool {
+        let mut checks: Vec<Check<'s>> = own.into_iter().collect();
+        checks.push(self.place_check(t, h));
+        checks.push(self.interactivity(t));
+        Self::run(&checks, &self.cur, errs)
+    }
+
+    /// A failed MissingStep when `t` is closed (`Target object is closed (<ACTION>)`).
+    fn target_open(s: &GraphState, e: &mut Errs, f: Facts<'s>, t: usize, action: &str) -> bool {
+        if s.attr(t, Prop::Open) == Some(false) {
+            e.add(
+                MissingStep,
+                &format!("Target object is closed ({action})"),
+                format!("Target object {} is closed", f.name(t)),
+            );
+            return false;
+        }
+        true
+    }
+
     fn place_inside(&mut self, errs: &mut Errs, t: usize, h: Hand) -> Result<bool, Raised> {
         let f = self.facts();
         let inside: Check = Box::new(move |s, e| {
@@ -497,21 +520,9 @@ impl<'s> World<'s> {
                 );
                 return false;
             }
-            if s.attr(t, Prop::Open) == Some(false) {
-                e.add(
-                    MissingStep,
-                    "Target object is closed (PLACE_INSIDE)",
-                    format!("Target object {} is closed", f.name(t)),
-                );
-                return false;
-            }
-            true
+            Self::target_open(s, e, f, t, "PLACE_INSIDE")
         });
-        if !Self::run(
-            &[inside, self.place_check(t, h), self.interactivity(t)],
-            &self.cur,
-            errs,
-        ) {
+        if !self.can_place(errs, Some(inside), t, h) {
             return Ok(false);
         }
         if !self.cur.in_tree(t) {
@@ -526,11 +537,7 @@ impl<'s> World<'s> {
     }
 
     fn place_ontop(&mut self, errs: &mut Errs, t: usize, h: Hand) -> bool {
-        if !Self::run(
-            &[self.place_check(t, h), self.interactivity(t)],
-            &self.cur,
-            errs,
-        ) {
+        if !self.can_place(errs, None, t, h) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -540,11 +547,7 @@ impl<'s> World<'s> {
     }
 
     fn place_ontop_floor(&mut self, errs: &mut Errs, t: usize, h: Hand) -> bool {
-        if !Self::run(
-            &[self.place_check(t, h), self.interactivity(t)],
-            &self.cur,
-            errs,
-        ) {
+        if !self.can_place(errs, None, t, h) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -555,11 +558,7 @@ impl<'s> World<'s> {
 
     /// `place_under` / `place_next_to`: the relation, then support inheritance.
     fn place_beside(&mut self, errs: &mut Errs, t: usize, h: Hand, rel: Rel) -> bool {
-        if !Self::run(
-            &[self.place_check(t, h), self.interactivity(t)],
-            &self.cur,
-            errs,
-        ) {
+        if !self.can_place(errs, None, t, h) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -585,16 +584,7 @@ impl<'s> World<'s> {
     }
 
     fn place_nextto_ontop(&mut self, errs: &mut Errs, a: usize, b: usize, h: Hand) -> bool {
-        let ok = Self::run(
-            &[self.place_check(a, h), self.interactivity(a)],
-            &self.cur,
-            errs,
-        ) && Self::run(
-            &[self.place_check(b, h), self.interactivity(b)],
-            &self.cur,
-            errs,
-        );
-        if !ok {
+        if !(self.can_place(errs, None, a, h) && self.can_place(errs, None, b, h)) {
             return false;
         }
         let held = self.cur.hand(h).expect("checked");
@@ -626,15 +616,7 @@ impl<'s> World<'s> {
                         return false;
                     }
                 }
-                if s.attr(t, Prop::Open) == Some(false) {
-                    e.add(
-                        MissingStep,
-                        "Target object is closed (POUR_INSIDE)",
-                        format!("Target object {} is closed", f.name(t)),
-                    );
-                    return false;
-                }
-                true
+                Self::target_open(s, e, f, t, "POUR_INSIDE")
             }),
             Link::OnTop => Box::new(move |s, e| {
                 if s.inhand_objects(h).len() == 1 {
@@ -645,11 +627,7 @@ impl<'s> World<'s> {
                 true
             }),
         };
-        if !Self::run(
-            &[first, self.place_check(t, h), self.interactivity(t)],
-            &self.cur,
-            errs,
-        ) {
+        if !self.can_place(errs, Some(first), t, h) {
             return Ok(false);
         }
         let held = self.cur.hand(h).expect("checked");
