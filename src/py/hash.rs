@@ -165,52 +165,38 @@ impl<T: Clone + Eq> PySet<T> {
     /// `set.add`: `set_add_entry`.
     pub fn add(&mut self, hash: i64, key: T) {
         let mask = self.mask();
-        let mut i = (hash as u64 as usize) & mask;
-        let mut perturb = hash as u64;
         let mut freeslot: Option<usize> = None;
-        loop {
-            let probes = if i + LINEAR_PROBES <= mask {
-                LINEAR_PROBES
-            } else {
-                0
-            };
-            for j in i..=i + probes {
-                match &self.table[j] {
-                    Slot::Empty => {
-                        if let Some(f) = freeslot {
-                            self.used += 1;
-                            self.table[f] = Slot::Active(hash, key);
-                            return;
-                        }
-                        self.fill += 1;
+        for j in probe(hash, mask) {
+            match &self.table[j] {
+                Slot::Empty => {
+                    if let Some(f) = freeslot {
                         self.used += 1;
-                        self.table[j] = Slot::Active(hash, key);
-                        if self.fill * 5 >= mask * 3 {
-                            let n = if self.used > 50_000 {
-                                self.used * 2
-                            } else {
-                                self.used * 4
-                            };
-                            self.resize(n);
-                        }
+                        self.table[f] = Slot::Active(hash, key);
                         return;
                     }
-                    Slot::Active(h, k) if *h == hash && *k == key => return,
-                    Slot::Dummy => {
-                        if freeslot.is_none() {
-                            freeslot = Some(j);
-                        }
+                    self.fill += 1;
+                    self.used += 1;
+                    self.table[j] = Slot::Active(hash, key);
+                    if self.fill * 5 >= mask * 3 {
+                        let n = if self.used > 50_000 {
+                            self.used * 2
+                        } else {
+                            self.used * 4
+                        };
+                        self.resize(n);
                     }
-                    Slot::Active(..) => {}
+                    return;
                 }
+                Slot::Active(h, k) if *h == hash && *k == key => return,
+                Slot::Dummy => {
+                    if freeslot.is_none() {
+                        freeslot = Some(j);
+                    }
+                }
+                Slot::Active(..) => {}
             }
-            perturb >>= PERTURB_SHIFT;
-            i = (i
-                .wrapping_mul(5)
-                .wrapping_add(1)
-                .wrapping_add(perturb as usize))
-                & mask;
         }
+        unreachable!("a set table always has an empty slot")
     }
 
     /// `set.discard`.
@@ -226,29 +212,14 @@ impl<T: Clone + Eq> PySet<T> {
     }
 
     fn lookup(&self, hash: i64, key: &T) -> Option<usize> {
-        let mask = self.mask();
-        let mut i = (hash as u64 as usize) & mask;
-        let mut perturb = hash as u64;
-        loop {
-            let probes = if i + LINEAR_PROBES <= mask {
-                LINEAR_PROBES
-            } else {
-                0
-            };
-            for j in i..=i + probes {
-                match &self.table[j] {
-                    Slot::Empty => return None,
-                    Slot::Active(h, k) if *h == hash && k == key => return Some(j),
-                    _ => {}
-                }
+        for j in probe(hash, self.mask()) {
+            match &self.table[j] {
+                Slot::Empty => return None,
+                Slot::Active(h, k) if *h == hash && k == key => return Some(j),
+                _ => {}
             }
-            perturb >>= PERTURB_SHIFT;
-            i = (i
-                .wrapping_mul(5)
-                .wrapping_add(1)
-                .wrapping_add(perturb as usize))
-                & mask;
         }
+        unreachable!("a set table always has an empty slot")
     }
 
     fn resize(&mut self, minused: usize) {
@@ -330,27 +301,65 @@ impl<T: Clone + Eq> PySet<T> {
 
 fn insert_clean<T>(table: &mut [Slot<T>], hash: i64, key: T) {
     let mask = table.len() - 1;
-    let mut i = (hash as u64 as usize) & mask;
-    let mut perturb = hash as u64;
-    loop {
-        if matches!(table[i], Slot::Empty) {
-            table[i] = Slot::Active(hash, key);
+    for j in probe(hash, mask) {
+        if matches!(table[j], Slot::Empty) {
+            table[j] = Slot::Active(hash, key);
             return;
         }
-        if i + LINEAR_PROBES <= mask
-            && let Some(slot) = table[i + 1..=i + LINEAR_PROBES]
-                .iter_mut()
-                .find(|s| matches!(s, Slot::Empty))
-        {
-            *slot = Slot::Active(hash, key);
-            return;
+    }
+}
+
+/// The slots `setobject.c` visits for `hash` in a table of `mask + 1`, in
+/// order: each start and, where they fit before the end of the table, its
+/// `LINEAR_PROBES` neighbours; then the next perturbed start. Endless: a
+/// table always has an empty slot, which ends every caller's walk.
+fn probe(hash: i64, mask: usize) -> Probe {
+    let start = (hash as u64 as usize) & mask;
+    Probe {
+        start,
+        next: start,
+        last: Probe::last(start, mask),
+        mask,
+        perturb: hash as u64,
+    }
+}
+
+struct Probe {
+    start: usize,
+    next: usize,
+    last: usize,
+    mask: usize,
+    perturb: u64,
+}
+
+impl Probe {
+    fn last(start: usize, mask: usize) -> usize {
+        if start + LINEAR_PROBES <= mask {
+            start + LINEAR_PROBES
+        } else {
+            start
         }
-        perturb >>= PERTURB_SHIFT;
-        i = (i
-            .wrapping_mul(5)
-            .wrapping_add(1)
-            .wrapping_add(perturb as usize))
-            & mask;
+    }
+}
+
+impl Iterator for Probe {
+    type Item = usize;
+
+    #[inline]
+    fn next(&mut self) -> Option<usize> {
+        if self.next > self.last {
+            self.perturb >>= PERTURB_SHIFT;
+            self.start = (self
+                .start
+                .wrapping_mul(5)
+                .wrapping_add(1)
+                .wrapping_add(self.perturb as usize))
+                & self.mask;
+            self.next = self.start;
+            self.last = Probe::last(self.start, self.mask);
+        }
+        self.next += 1;
+        Some(self.next - 1)
     }
 }
 
