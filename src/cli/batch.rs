@@ -71,7 +71,7 @@ pub(super) fn run_pairs(
     out: &mut impl Write,
 ) -> Result<Ran, Failure> {
     let data = Arc::new(EaiData::fetch_and_open()?);
-    let store = args.store.store();
+    let store = args.shared.store.store();
     let (config, mode, dir, mut jobs) = match &args.config {
         Some(path) => from_config(&data, path, args)?,
         None => from_flags(&data, args)?,
@@ -111,7 +111,7 @@ fn narrow(
         .config
         .as_ref()
         .map_or("the flags".to_string(), |p| p.display().to_string());
-    let wanted = match &args.failed_from {
+    let wanted = match &args.shared.select.failed_from {
         Some(name) => {
             let pair = store.load(name)?.meta.pair();
             jobs.retain(|j| j.pair == pair);
@@ -128,14 +128,14 @@ fn narrow(
             }
             failed
         }
-        None if args.ids.is_empty() || args.config.is_none() => return Ok(None),
+        None if args.shared.select.ids.is_empty() || args.config.is_none() => return Ok(None),
         None if jobs.len() != 1 => {
             return Err(Failure::input(format!(
                 "--ids narrows a config of one pair; {config} has {}: keep one [[pair]], or use --failed-from SESSION",
                 jobs.len()
             )));
         }
-        None => args.ids.clone(),
+        None => args.shared.select.ids.clone(),
     };
     for job in jobs.iter_mut() {
         if !job.ids.is_empty() && job.prompts.is_none() {
@@ -159,7 +159,7 @@ fn narrow(
         }
         job.ids = wanted.clone();
         job.session = None;
-        job.retry_of = args.failed_from.clone();
+        job.retry_of = args.shared.select.failed_from.clone();
     }
     Ok(None)
 }
@@ -184,16 +184,16 @@ fn from_flags(data: &EaiData, args: &BatchArgs) -> Result<Resolved, Failure> {
         pair,
         template: template.clone(),
         choice,
-        ids: args.ids.clone(),
+        ids: args.shared.select.ids.clone(),
         session: args.session.clone(),
-        scaffold: args.scaffold.settings(env)?,
-        postprocess: args.postprocess.steps()?,
-        prompts: args.prompts.file(pair)?,
+        scaffold: args.shared.scaffold.settings(env)?,
+        postprocess: args.shared.postprocess.steps()?,
+        prompts: args.shared.prompts.file(pair)?,
         retry_of: None,
     };
     Ok((
         provider_config(&args.provider)?,
-        args.cache.mode(),
+        args.shared.cache.mode(),
         dir,
         vec![job],
     ))
@@ -211,8 +211,8 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
             )));
         }
     };
-    let mode = if args.cache.no_cache || args.cache.refresh_cache {
-        args.cache.mode()
+    let mode = if args.shared.cache.no_cache || args.shared.cache.refresh_cache {
+        args.shared.cache.mode()
     } else {
         parse_cache_mode(config.cache.as_deref())?
     };
@@ -225,7 +225,7 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
         ))
     })?;
     args.provider.overrides.apply(&mut provider);
-    if args.prompts.prompts.is_some() && config.pairs.len() > 1 {
+    if args.shared.prompts.prompts.is_some() && config.pairs.len() > 1 {
         return Err(Failure::input(format!(
             "{}: --prompts FILE names one pair's instances and the config has {} pairs; use --prompts-dir DIR",
             path.display(),
@@ -235,7 +235,7 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
     let mut jobs = Vec::new();
     for job in &config.pairs {
         let mut resolved = resolve_job(data, path, &config, job)?;
-        resolved.prompts = match args.prompts.file(job.pair())? {
+        resolved.prompts = match args.shared.prompts.file(job.pair())? {
             Some(file) => Some(file),
             None => job
                 .prompts
@@ -244,10 +244,10 @@ fn from_config(data: &EaiData, path: &Path, args: &BatchArgs) -> Result<Resolved
                 .transpose()
                 .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?,
         };
-        if let Some(s) = args.scaffold.settings(job.env)? {
+        if let Some(s) = args.shared.scaffold.settings(job.env)? {
             resolved.scaffold = Some(s);
         }
-        if let Some(steps) = args.postprocess.steps()? {
+        if let Some(steps) = args.shared.postprocess.steps()? {
             resolved.postprocess = Some(steps);
         }
         jobs.push(resolved);

@@ -233,7 +233,7 @@ pub struct EvalArgs {
 }
 
 /// Where sessions live.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Default, Args)]
 pub struct StoreArgs {
     /// The sessions directory (default `$EAIW_SESSIONS`, else `./sessions`)
     #[arg(long)]
@@ -241,7 +241,7 @@ pub struct StoreArgs {
 }
 
 /// How a run uses the LLM response cache.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Default, Args)]
 pub struct CacheArgs {
     /// Neither read nor write the response cache
     #[arg(long, conflicts_with = "refresh_cache")]
@@ -252,7 +252,7 @@ pub struct CacheArgs {
 }
 
 /// The provider: a named one, or an unnamed one given on the command line.
-#[derive(Debug, Args)]
+#[derive(Debug, Default, Args)]
 pub struct ProviderArgs {
     /// A provider named in ./eaiw.toml or the user config
     #[arg(long, conflicts_with_all = ["base_url", "model"])]
@@ -318,24 +318,13 @@ fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
         .ok_or_else(|| format!("`{s}` is not a positive number of seconds"))
 }
 
-#[derive(Debug, Args)]
-pub struct RunArgs {
+/// What `run` and `batch` take besides the pair, template, provider and
+/// session: which instances, where their prompts come from, the steps
+/// between a reply and its score, the cache and the store.
+#[derive(Debug, Clone, Default, Args)]
+pub struct RunShared {
     #[command(flatten)]
-    pub pair: PairArgs,
-    /// `official`, or a template of templates/<env>/<task>/
-    #[arg(long)]
-    pub template: String,
-    #[command(flatten)]
-    pub provider: ProviderArgs,
-    /// Only these instances (comma-separated)
-    #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
-    pub ids: Vec<String>,
-    /// The instances that did not succeed in this session
-    #[arg(long)]
-    pub failed_from: Option<String>,
-    /// The session's name (default `<env>_<task>-<template>-<UTC time>`)
-    #[arg(long)]
-    pub session: Option<String>,
+    pub select: SelectArgs,
     #[command(flatten)]
     pub prompts: prompt_source::PromptSourceArgs,
     #[command(flatten)]
@@ -346,6 +335,35 @@ pub struct RunArgs {
     pub cache: CacheArgs,
     #[command(flatten)]
     pub store: StoreArgs,
+}
+
+/// `--ids` / `--failed-from` of `run` and `batch`: which instances a run takes.
+#[derive(Debug, Clone, Default, Args)]
+pub struct SelectArgs {
+    /// Only these instances (comma-separated); with `batch --config`, narrows
+    /// its one pair
+    #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
+    pub ids: Vec<String>,
+    /// Only the instances that did not succeed in this session (with
+    /// `batch --config`: its pair)
+    #[arg(long)]
+    pub failed_from: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// `official`, or a template of templates/<env>/<task>/
+    #[arg(long)]
+    pub template: String,
+    #[command(flatten)]
+    pub provider: ProviderArgs,
+    /// The session's name (default `<env>_<task>-<template>-<UTC time>`)
+    #[arg(long)]
+    pub session: Option<String>,
+    #[command(flatten)]
+    pub shared: RunShared,
 }
 
 #[derive(Debug, Args)]
@@ -431,25 +449,11 @@ pub struct BatchArgs {
     /// The output directory (`<env>_<task>_outputs.json`, `<env>_<task>_metrics.json`)
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Only these instances (comma-separated); with --config, narrows its one pair
-    #[arg(long, value_delimiter = ',', conflicts_with = "failed_from")]
-    pub ids: Vec<String>,
-    /// Only the instances that did not succeed in this session (with --config: its pair)
-    #[arg(long)]
-    pub failed_from: Option<String>,
     /// The session to write and resume (default derived from template, provider and instances)
     #[arg(long, conflicts_with = "config")]
     pub session: Option<String>,
     #[command(flatten)]
-    pub prompts: prompt_source::PromptSourceArgs,
-    #[command(flatten)]
-    pub postprocess: PostprocessArgs,
-    #[command(flatten)]
-    pub scaffold: scaffold_opts::ScaffoldArgs,
-    #[command(flatten)]
-    pub cache: CacheArgs,
-    #[command(flatten)]
-    pub store: StoreArgs,
+    pub shared: RunShared,
 }
 
 #[derive(Debug, Subcommand)]

@@ -7,8 +7,9 @@
 
 use super::{Failure, PromptsArgs};
 use crate::data::{EaiData, Instance, Pair};
+use crate::run::vars::variables;
 use crate::template::select::{Choice, OFFICIAL};
-use crate::template::{Library, Variables, library::DEFAULT_DIR};
+use crate::template::{Library, library::DEFAULT_DIR};
 use std::io::Write;
 use std::path::Path;
 
@@ -24,7 +25,7 @@ pub fn run(args: &PromptsArgs, out: &mut impl Write) -> Result<(), Failure> {
             Failure::input(e)
         }
     })?;
-    let vars = Variables::new(&data, pair)?;
+    let vars = variables(&data, pair)?;
     let instances: Vec<&Instance> = if args.ids.is_empty() {
         set.iter().collect()
     } else {

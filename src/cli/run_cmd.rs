@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
     let pair = Pair::new(args.pair.env, args.pair.task);
-    let store = args.store.store();
-    let ids = match &args.failed_from {
+    let store = args.shared.store.store();
+    let ids = match &args.shared.select.failed_from {
         Some(name) => {
             let failed = failed_ids(&store, name, pair)?;
             if failed.is_empty() {
@@ -27,12 +27,12 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
             }
             failed
         }
-        None => args.ids.clone(),
+        None => args.shared.select.ids.clone(),
     };
     let config = provider_config(&args.provider)?;
     let data = Arc::new(EaiData::fetch_and_open()?);
     let choice = choose(&data, pair, &args.template)?;
-    let file = args.prompts.file(pair)?;
+    let file = args.shared.prompts.file(pair)?;
     let mut plan = plan(
         &data,
         pair,
@@ -42,13 +42,13 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         &ids,
         file.as_ref(),
     )?;
-    if let Some(s) = args.scaffold.settings(pair.env)? {
+    if let Some(s) = args.shared.scaffold.settings(pair.env)? {
         plan = plan.with_scaffold(Some(s))?;
     }
-    if let Some(steps) = args.postprocess.steps()? {
+    if let Some(steps) = args.shared.postprocess.steps()? {
         plan = plan.with_postprocess(steps);
     }
-    let mode = args.cache.mode();
+    let mode = args.shared.cache.mode();
     let name = args
         .session
         .clone()

@@ -6,7 +6,7 @@ use crate::data::Env;
 use crate::scaffold::{Filter, Settings};
 use clap::Args;
 
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone, Default, Args)]
 pub struct ScaffoldArgs {
     /// Finish replies with the PDDL scaffold: llm-pddl, fd (= fd:astar-hmax), fd:astar-blind, fd:lama-first
     #[arg(long, value_name = "PATH")]

@@ -9,8 +9,7 @@
 use super::batch::{Instances, run_pairs};
 use super::prompt_source::PromptSourceArgs;
 use super::runner::ending;
-use super::scaffold_opts::ScaffoldArgs;
-use super::{BatchArgs, Failure, OptionalPairArgs, PostprocessArgs, ProviderArgs, SubmitArgs};
+use super::{BatchArgs, Failure, OptionalPairArgs, ProviderArgs, RunShared, SubmitArgs};
 use crate::data::Pair;
 use crate::session::export::BatchConfig;
 use crate::session::submission::{self, Form};
@@ -30,24 +29,17 @@ pub fn run(args: &SubmitArgs, out: &mut impl Write) -> Result<(), Failure> {
         pair: OptionalPairArgs::default(),
         template: None,
         provider: ProviderArgs {
-            provider: None,
-            base_url: None,
-            model: None,
-            api_key_env: None,
             overrides: args.overrides.clone(),
+            ..ProviderArgs::default()
         },
         out: Some(args.out.join("runs")),
-        ids: Vec::new(),
-        failed_from: None,
         session: None,
-        prompts: prompts.clone(),
-        postprocess: PostprocessArgs::default(),
-        scaffold: ScaffoldArgs {
-            scaffold_finish: None,
-            scaffold_filter: Vec::new(),
+        shared: RunShared {
+            prompts: prompts.clone(),
+            cache: args.cache.clone(),
+            store: args.store.clone(),
+            ..RunShared::default()
         },
-        cache: args.cache.clone(),
-        store: args.store.clone(),
     };
     let (data, ran) = run_pairs(&batch, Instances::All, out)?;
     if ran.iter().any(|(e, _)| e.signal.is_some()) {

@@ -4,8 +4,9 @@
 
 use super::{Failure, TemplatesCommand};
 use crate::data::{EaiData, Pair};
+use crate::run::vars::variables;
+use crate::template::Library;
 use crate::template::library::{DEFAULT_DIR, template_files};
-use crate::template::{Library, Variables};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -158,7 +159,7 @@ fn check(paths: &[PathBuf], out: &mut impl Write) -> Result<(), Failure> {
             continue;
         }
         let set = data.pair(pair)?;
-        let vars = Variables::new(&data, pair)?;
+        let vars = variables(&data, pair)?;
         let mut rendered = vec![0usize; templates.len()];
         for inst in set.iter() {
             let v = vars.compute(inst)?;
