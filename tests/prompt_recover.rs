@@ -15,10 +15,11 @@
 mod common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::run::vars::variables;
 use eaiw::template::official::organizers_template;
 use eaiw::template::recover::order::same_up_to_set_order;
 use eaiw::template::recover::{self, PACKAGE, RecoverError, Recoverer};
-use eaiw::template::{ErrorKind, Library, Prompt, Variables, Vars};
+use eaiw::template::{ErrorKind, Library, Prompt, Vars};
 use std::collections::HashMap;
 
 /// Measured with eai-eval 1.0.5 and the starter kit's files: per pair,
@@ -189,7 +190,7 @@ struct Counts {
 /// Our variables of every dev instance of `pair`, and the package's prompts.
 fn package_side(data: &EaiData, pair: Pair) -> (HashMap<String, Vars>, Vec<(String, String)>) {
     let organizers = organizers_template(data, pair).unwrap().unwrap();
-    let vars = Variables::new(data, pair).unwrap();
+    let vars = variables(data, pair).unwrap();
     let mut all = HashMap::new();
     let mut corpus = Vec::new();
     for i in data.pair(pair).unwrap().iter() {

@@ -197,7 +197,7 @@ fn a_plan_from_prompts_rendered_elsewhere_matches_a_built_plan() {
     let server = MockServer::start();
     let built = plan(&data, &server, 3, 1);
     let choice = Choice::resolve(&data, &Library::default(), PAIR, "official").unwrap();
-    let vars = eaiw::template::Variables::new(&data, PAIR).unwrap();
+    let vars = eaiw::run::vars::variables(&data, PAIR).unwrap();
     let set = data.pair(PAIR).unwrap();
     let prompts = set
         .iter()

@@ -9,10 +9,10 @@ mod cli_common;
 use cli_common::cmd_in as eaiw;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::run::vars::variables;
 use eaiw::sweep::sequential::{Design, Rule, Verdict};
 use eaiw::task::outputs::OutputEntry;
 use eaiw::task::scorer::Scorer;
-use eaiw::template::Variables;
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Stdio;
@@ -132,7 +132,7 @@ const FAMILY: &str = "---\nname: fam\ndescription: the sweep test's family\nbloc
 /// `fam+bad` none (its prompts are echoed: format errors).
 fn setup(data: &EaiData, server: &MockServer, n: usize) -> Vec<String> {
     let set = data.pair(PAIR).unwrap();
-    let vars = Variables::new(data, PAIR).unwrap();
+    let vars = variables(data, PAIR).unwrap();
     let scorer = Scorer::new(data, None);
     let mut chosen = Vec::new();
     let mut seen = std::collections::HashSet::new();

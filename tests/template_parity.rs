@@ -12,8 +12,9 @@
 //! library for every instance of its pair (the variables are the expensive part).
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::run::vars::variables;
 use eaiw::template::official::organizers_template;
-use eaiw::template::{Library, Variables, catalog};
+use eaiw::template::{Library, catalog};
 
 fn normalized(text: &str) -> Vec<String> {
     let mut lines: Vec<String> = text
@@ -70,7 +71,7 @@ struct Counts {
 fn compare(data: &EaiData, pair: Pair, lib: &Library, rendered: &mut Vec<String>) -> Counts {
     let organizers = organizers_template(data, pair).expect("template compiles");
     let set = data.pair(pair).expect("pair loads");
-    let vars = Variables::new(data, pair).expect("shared files load");
+    let vars = variables(data, pair).expect("shared files load");
     let ours_lib: Vec<_> = lib.for_pair(pair).collect();
     let mut ok = vec![0usize; ours_lib.len()];
     let mut c = Counts {
@@ -258,4 +259,36 @@ fn organizers_templates_filled_with_our_variables_reproduce_the_package_prompts(
         failures.is_empty(),
         "differences beyond set order: {failures:?}"
     );
+}
+
+/// The template layer lists the scaffold's variables but computes them only
+/// with the run layer's drafter: alone it marks them unavailable, saying
+/// where they come from.
+#[test]
+fn scaffold_variables_come_from_the_run_layers_drafter() {
+    let data = EaiData::fetch_and_open().expect("EAI data");
+    for env in [Env::VirtualHome, Env::Behavior] {
+        let pair = Pair::new(env, Task::ActionSequencing);
+        let set = data.pair(pair).unwrap();
+        let inst = set.iter().next().expect("an instance");
+        let alone = eaiw::template::Variables::new(&data, pair)
+            .unwrap()
+            .compute(inst)
+            .unwrap();
+        let drafted = variables(&data, pair).unwrap().compute(inst).unwrap();
+        for name in ["scaffold_domain", "scaffold_problem", "scaffold_notes"] {
+            assert_eq!(alone.get(name), None, "{pair} {name}");
+            assert!(
+                alone
+                    .unavailable(name)
+                    .is_some_and(|w| w.contains("run::vars")),
+                "{pair} {name}"
+            );
+            assert!(drafted.get(name).is_some(), "{pair} {name}");
+        }
+        assert!(
+            drafted.get("scaffold_problem").unwrap().contains("(define"),
+            "{pair}"
+        );
+    }
 }

@@ -1023,7 +1023,7 @@ fn prompt_file(dir: &Path) -> (std::path::PathBuf, Vec<(String, String)>) {
     let set = data.pair(pair).unwrap();
     let choice =
         eaiw::template::select::Choice::resolve(&data, &library(), pair, "official").unwrap();
-    let vars = eaiw::template::Variables::new(&data, pair).unwrap();
+    let vars = eaiw::run::vars::variables(&data, pair).unwrap();
     let mut entries: Vec<(String, String)> = (0..5)
         .map(|i| {
             let inst = set.at(i).unwrap();

@@ -8,7 +8,7 @@
 //! printed.
 
 use eaiw::data::{EaiData, Env, Pair, Task, cache_dir, wheel_path};
-use eaiw::template::Variables;
+use eaiw::run::vars::variables;
 use eaiw::template::official::organizers_template;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -124,7 +124,7 @@ fn official_goal_interpretation_prompts_match_the_organizers_generator() {
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
     let organizers = organizers_template(&data, pair).unwrap().unwrap();
-    let vars = Variables::new(&data, pair).unwrap();
+    let vars = variables(&data, pair).unwrap();
     let set = data.pair(pair).unwrap();
     assert_eq!(theirs.len(), set.len());
     let (mut exact, mut up_to_order) = (0, 0);

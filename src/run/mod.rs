@@ -15,6 +15,7 @@ pub mod error;
 pub mod plan;
 mod scoring;
 pub mod source;
+pub mod vars;
 
 pub use error::RunError;
 pub use plan::{PlannedItem, RenderFailure, RunPlan};

@@ -12,8 +12,8 @@ use crate::llm::{ChatRequest, Message, Params, ProviderConfig};
 use crate::postprocess::Step;
 use crate::scaffold::Settings;
 use crate::session::{ProviderInfo, TemplateInfo};
+use crate::template::Prompt;
 use crate::template::select::Choice;
-use crate::template::{Prompt, Variables};
 use std::collections::HashSet;
 
 /// One instance's request.
@@ -77,7 +77,7 @@ impl RunPlan {
                 .collect::<Result<_, _>>()?
         };
         let template = template_info(template_name, choice)?;
-        let vars = Variables::new(data, pair)?;
+        let vars = super::vars::variables(data, pair)?;
         let mut seen = HashSet::new();
         let rendered = instances
             .into_iter()

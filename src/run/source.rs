@@ -15,7 +15,7 @@ use crate::digest::sha256_hex;
 use crate::llm::ProviderConfig;
 use crate::session::TemplateInfo;
 use crate::template::select::{CHALLENGE, Choice};
-use crate::template::{Prompt, Variables, recover};
+use crate::template::{Prompt, recover};
 use std::collections::HashSet;
 
 impl RunPlan {
@@ -37,7 +37,7 @@ impl RunPlan {
             Choice::Challenge => challenge_info(file),
             _ => template_info(template_name, choice)?,
         };
-        let vars = Variables::new(data, pair)?;
+        let vars = super::vars::variables(data, pair)?;
         if matches!(choice, Choice::Library(_))
             && entries.iter().any(|e| set.get(&e.identifier).is_none())
         {

@@ -25,7 +25,7 @@ use crate::task::outputs::OutputEntry;
 use crate::task::pairs::scorer_for;
 use crate::template::select::{CHALLENGE, Choice, OFFICIAL, names};
 use crate::template::watch::Reload;
-use crate::template::{Library, Prompt, Template, Variables};
+use crate::template::{Library, Prompt, Template};
 pub use picker::SessionPicker;
 use ratatui::style::{Color, Style};
 use ratatui::text::Line;
@@ -1683,7 +1683,7 @@ impl App {
                 crate::run::source::entry_prompt(self.pair, choice, &scope.file.entries[index])
             }
             (Ok(choice), Some(vars), _) => choice.render_with(vars, inst),
-            (Ok(choice), None, _) => Variables::new(&self.data, self.pair)
+            (Ok(choice), None, _) => crate::run::vars::variables(&self.data, self.pair)
                 .map_err(|e| e.to_string())
                 .and_then(|vars| choice.render(&vars, inst)),
         }

@@ -3,7 +3,7 @@
 //! re-rendering every prompt after a template save is only string work.
 
 use crate::data::{EaiData, Pair};
-use crate::template::{Variables, Vars};
+use crate::template::Vars;
 
 /// The variables of every instance of `pair`, in the pair's instance order.
 #[derive(Debug)]
@@ -18,7 +18,7 @@ impl VarsTable {
     /// off the event loop).
     pub fn compute(data: &EaiData, pair: Pair) -> Result<VarsTable, String> {
         let set = data.pair(pair).map_err(|e| e.to_string())?;
-        let variables = Variables::new(data, pair).map_err(|e| e.to_string())?;
+        let variables = crate::run::vars::variables(data, pair).map_err(|e| e.to_string())?;
         let vars = set
             .iter()
             .map(|inst| variables.compute(inst).map_err(|e| e.to_string()))

@@ -4,7 +4,7 @@
 //! BDDL views our templates use for those two tasks.
 
 use super::bh_organizers::OrganizersVars;
-use super::{Vars, definition_text, predicates_block};
+use super::{Drafts, Vars, definition_text, fill_scaffold, predicates_block};
 use crate::data::*;
 use crate::py::PyVal;
 use crate::py::dumps::json_dumps_indent4;
@@ -50,6 +50,7 @@ impl Shared {
     pub(super) fn fill(
         &self,
         data: &EaiData,
+        drafts: Option<&dyn Drafts>,
         inst: &Instance,
         vars: &mut Vars,
     ) -> Result<(), DataError> {
@@ -68,13 +69,13 @@ impl Shared {
                 vars.set("target_state", o.target_state());
                 vars.set("obj_list", o.obj_list());
                 fill_bddl(&a.bddl, vars);
-                let draft = crate::scaffold::draft_behavior_files(inst).map_err(|e| {
+                let place = |e| {
                     data.package().format_error(
                         "behavior_eval/evaluation/transition_modeling/resources/pddl_behavior",
                         format!("the scaffold's draft problem of {}: {e}", inst.id),
                     )
-                })?;
-                super::fill_scaffold(&draft, vars);
+                };
+                fill_scaffold(drafts, |d| d.behavior(inst), place, vars)?;
             }
             InstanceData::BehaviorTransitionModeling(t) => self.fill_transition(t, vars),
             _ => unreachable!("a BEHAVIOR pair has BEHAVIOR data"),

@@ -9,7 +9,7 @@ pub(crate) use virtualhome::objects_json;
 mod bh_organizers;
 mod virtualhome;
 
-use crate::data::{DataError, EaiData, Env, Instance, Pair, Task};
+use crate::data::{DataError, EaiData, Env, Instance, Pair, Task, VhScene};
 use std::collections::HashMap;
 
 /// Variable name → value for one instance.
@@ -281,7 +281,8 @@ const BH_BDDL: &[VarSpec] = &[
     v("bddl_goal", false, "the BDDL :goal section, verbatim"),
 ];
 
-/// The PDDL scaffold's drafts, for both action-sequencing pairs.
+/// The PDDL scaffold's drafts, for both action-sequencing pairs: listed
+/// here, computed by the caller's [`Drafts`].
 const SCAFFOLD: &[VarSpec] = &[
     v(
         "scaffold_domain",
@@ -357,6 +358,27 @@ pub struct Variables<'a> {
     data: &'a EaiData,
     pair: Pair,
     shared: Shared,
+    drafts: Option<&'a dyn Drafts>,
+}
+
+/// The PDDL scaffold's draft of one action-sequencing instance, as its three
+/// variables hold it.
+pub struct DraftText {
+    pub domain: String,
+    pub problem: String,
+    /// What the draft could not express, one line each.
+    pub notes: Vec<String>,
+}
+
+/// What computes the scaffold's drafts. The template layer lists their
+/// variables but knows nothing of the scaffold: the run layer hands its
+/// drafter in (`run::vars`) through [`Variables::with_drafts`].
+pub trait Drafts: Sync {
+    /// The draft of a VirtualHome instance, from the scene the other
+    /// variables were computed from.
+    fn virtualhome(&self, inst: &Instance, scene: &VhScene) -> Result<DraftText, String>;
+    /// The draft of a BEHAVIOR instance.
+    fn behavior(&self, inst: &Instance) -> Result<DraftText, String>;
 }
 
 enum Shared {
@@ -373,7 +395,21 @@ impl<'a> Variables<'a> {
             }
             Env::Behavior => Shared::Behavior(behavior::Shared::load(data, pair.task)?),
         };
-        Ok(Variables { data, pair, shared })
+        Ok(Variables {
+            data,
+            pair,
+            shared,
+            drafts: None,
+        })
+    }
+
+    /// The same, with the scaffold's variables computed by `drafts`;
+    /// without it they are unavailable.
+    pub fn with_drafts(self, drafts: &'a dyn Drafts) -> Self {
+        Variables {
+            drafts: Some(drafts),
+            ..self
+        }
     }
 
     pub fn pair(&self) -> Pair {
@@ -386,17 +422,34 @@ impl<'a> Variables<'a> {
         vars.set("task_name", inst.task_name.clone());
         vars.set("instruction", inst.instruction.clone());
         match &self.shared {
-            Shared::VirtualHome(s) => s.fill(self.data, inst, &mut vars)?,
-            Shared::Behavior(s) => s.fill(self.data, inst, &mut vars)?,
+            Shared::VirtualHome(s) => s.fill(self.data, self.drafts, inst, &mut vars)?,
+            Shared::Behavior(s) => s.fill(self.data, self.drafts, inst, &mut vars)?,
         }
         Ok(vars)
     }
 }
 
-/// The scaffold variables of an action-sequencing instance.
-fn fill_scaffold(draft: &crate::scaffold::Draft, vars: &mut Vars) {
-    vars.set("scaffold_domain", draft.domain.clone());
-    vars.set("scaffold_problem", draft.problem.clone());
+/// The scaffold variables of an action-sequencing instance: the draft
+/// `drafts` computes (its error placed by `place`), or, without a drafter,
+/// each marked unavailable.
+fn fill_scaffold(
+    drafts: Option<&dyn Drafts>,
+    draft: impl FnOnce(&dyn Drafts) -> Result<DraftText, String>,
+    place: impl FnOnce(String) -> DataError,
+    vars: &mut Vars,
+) -> Result<(), DataError> {
+    let Some(drafts) = drafts else {
+        for spec in SCAFFOLD {
+            vars.mark_unavailable(
+                spec.name,
+                "the scaffold's drafts are computed where runs and prompts are made (run::vars)",
+            );
+        }
+        return Ok(());
+    };
+    let draft = draft(drafts).map_err(place)?;
+    vars.set("scaffold_domain", draft.domain);
+    vars.set("scaffold_problem", draft.problem);
     vars.set(
         "scaffold_notes",
         if draft.notes.is_empty() {
@@ -405,6 +458,7 @@ fn fill_scaffold(draft: &crate::scaffold::Draft, vars: &mut Vars) {
             draft.notes.join("\n")
         },
     );
+    Ok(())
 }
 
 /// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.

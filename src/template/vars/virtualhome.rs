@@ -7,7 +7,7 @@
 //! the process's hash seed. We print objects by ascending id, properties and
 //! states sorted, edges in graph-file order. The text of every line is theirs.
 
-use super::{Vars, definition_text, predicates_block};
+use super::{Drafts, Vars, definition_text, fill_scaffold, predicates_block};
 use crate::data::*;
 use crate::py::{PyVal, repr_json, str_list};
 use serde_json::{Value, json};
@@ -81,6 +81,7 @@ impl Shared {
     pub(super) fn fill(
         &self,
         data: &EaiData,
+        drafts: Option<&dyn Drafts>,
         inst: &Instance,
         vars: &mut Vars,
     ) -> Result<(), DataError> {
@@ -98,13 +99,13 @@ impl Shared {
             Task::SubgoalDecomposition => fill_subgoal(&scene, &diff, &script.goal, vars),
             Task::ActionSequencing => {
                 fill_action_sequencing(&scene, &diff, &script.goal, vars);
-                let draft = crate::scaffold::draft_virtualhome(inst, &scene).map_err(|e| {
+                let place = |e| {
                     data.package().format_error(
                         &crate::data::graphs_member(&script.file_id),
                         format!("the scaffold's draft problem: {e}"),
                     )
-                })?;
-                super::fill_scaffold(&draft, vars);
+                };
+                fill_scaffold(drafts, |d| d.virtualhome(inst, &scene), place, vars)?;
             }
             Task::TransitionModeling => unreachable!("handled above"),
         }
