@@ -1,7 +1,7 @@
 //! The batch executor: runs many requests through one provider, keeping the
 //! provider's concurrency in flight, streaming an event per request, and
 //! stopping promptly on cancellation while keeping what already finished.
-//! This is the engine the `run` module and the TUI drive.
+//! This is the engine `run::start` drives, for the CLI and the TUI alike.
 
 use super::error::LlmError;
 use super::provider::{Notice, Provider, RetryNotice};

@@ -2,8 +2,9 @@
 //! ([`OpenAiCompatible`]) with its limiter, retries and timeouts and its
 //! streamed replies ([`sse`]), the response
 //! [`Cache`], the [`Replay`] provider for outputs files, usage and cost
-//! accounting, provider config, the batch executor the run module and the
-//! TUI drive, and the providers' batch APIs ([`batch_api`]). It knows nothing of EAI.
+//! accounting, provider config, the batch executor the run module drives
+//! (for the CLI and the TUI alike), and the providers' batch APIs
+//! ([`batch_api`]). It knows nothing of EAI.
 //!
 //! [`mock_server`] is the loopback test server used by the tests and benches.
 
