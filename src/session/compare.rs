@@ -54,7 +54,8 @@ pub struct PairMismatch {
     pub pb: Pair,
 }
 
-/// The numbers of an official summary, by dotted path, in the summary's order.
+/// The numbers of an official summary, by dotted path, in the summary's
+/// order; a boolean counts as 0 or 1 (no official summary holds one).
 pub fn flatten_metrics(v: &Value) -> Vec<(String, f64)> {
     fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
         match v {
@@ -73,6 +74,7 @@ pub fn flatten_metrics(v: &Value) -> Vec<(String, f64)> {
                     out.push((prefix.to_string(), x));
                 }
             }
+            Value::Bool(b) => out.push((prefix.to_string(), f64::from(u8::from(*b)))),
             _ => {}
         }
     }
@@ -331,5 +333,18 @@ mod tests {
             Some(("goal_evaluation.task_success_rate".into(), 77.0))
         );
         assert_eq!(flatten_metrics(&v).len(), 3);
+    }
+
+    #[test]
+    fn metrics_flatten_in_order_with_booleans_as_numbers() {
+        let m = serde_json::json!({"goal": {"f1": 0.5, "n": 3}, "name": "x", "ok": true});
+        assert_eq!(
+            flatten_metrics(&m),
+            vec![
+                ("goal.f1".to_string(), 0.5),
+                ("goal.n".to_string(), 3.0),
+                ("ok".to_string(), 1.0)
+            ]
+        );
     }
 }

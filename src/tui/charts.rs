@@ -5,7 +5,8 @@
 //! the instance list by is the highlighted bar. Also the pass/fail strip of
 //! an instance over the last runs, drawn in the instance list.
 
-use super::scores::{self, Run, flat_metrics};
+use super::scores::{self, Run};
+use crate::session::compare::flatten_metrics;
 use crate::data::Pair;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -44,7 +45,7 @@ pub fn category_counts(run: &Run) -> Vec<(String, u64)> {
 /// The headline metric's name and value of `run`.
 fn headline(run: &Run) -> Option<(String, f64)> {
     crate::session::compare::headline(run.metrics())
-        .or_else(|| flat_metrics(run.metrics()).into_iter().next())
+        .or_else(|| flatten_metrics(run.metrics()).into_iter().next())
 }
 
 /// The runs of the pair: their index into `runs` and headline value.
@@ -57,7 +58,7 @@ fn series(v: &ChartsView) -> (Option<String>, Vec<(usize, f64)>) {
         .filter(|(_, r)| r.pair == v.pair)
         .filter_map(|(i, r)| {
             let key = name.as_ref()?;
-            flat_metrics(r.metrics())
+            flatten_metrics(r.metrics())
                 .into_iter()
                 .find(|(k, _)| k == key)
                 .map(|(_, x)| (i, x))

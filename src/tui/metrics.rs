@@ -6,7 +6,8 @@
 //! scores are not the official evaluator's: BEHAVIOR's simulated tasks, and
 //! transition modeling without a planner.
 
-use super::scores::{self, Run, flat_metrics, sparkline};
+use super::scores::{self, Run, sparkline};
+use crate::session::compare::flatten_metrics;
 use crate::data::{InstanceSet, Pair};
 use crate::session::stats::mcnemar_exact;
 use crate::task::pairs::scorer_for;
@@ -82,7 +83,7 @@ pub fn lines(app: &MetricsView) -> Vec<Line<'static>> {
         out.push(Line::styled(note, Style::new().fg(Color::Yellow)));
     }
     out.push(Line::raw(""));
-    let metrics = flat_metrics(current.metrics());
+    let metrics = flatten_metrics(current.metrics());
     // One width for every name (BEHAVIOR's are longer than VirtualHome's).
     let width = metrics
         .iter()
@@ -101,7 +102,7 @@ pub fn lines(app: &MetricsView) -> Vec<Line<'static>> {
         Style::new().bold(),
     ));
     let before = baseline
-        .map(|(_, b)| flat_metrics(b.metrics()))
+        .map(|(_, b)| flatten_metrics(b.metrics()))
         .unwrap_or_default();
     for (key, value) in metrics {
         let delta = before
@@ -121,7 +122,7 @@ pub fn lines(app: &MetricsView) -> Vec<Line<'static>> {
         let series: Vec<f64> = runs
             .iter()
             .filter_map(|(_, r)| {
-                flat_metrics(r.metrics())
+                flatten_metrics(r.metrics())
                     .into_iter()
                     .find(|(k, _)| *k == key)
                     .map(|(_, v)| v)

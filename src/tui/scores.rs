@@ -249,35 +249,6 @@ pub fn passed(run: &Run, id: &str) -> Option<bool> {
         .map(|r| r.verdict == Verdict::Scored && r.success)
 }
 
-/// The numeric leaves of an official summary, as dotted keys in file order.
-pub fn flat_metrics(metrics: &Value) -> Vec<(String, f64)> {
-    let mut out = Vec::new();
-    flatten("", metrics, &mut out);
-    out
-}
-
-fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(map) => {
-            for (k, v) in map {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        Value::Number(n) => {
-            if let Some(x) = n.as_f64() {
-                out.push((prefix.to_string(), x));
-            }
-        }
-        Value::Bool(b) => out.push((prefix.to_string(), f64::from(u8::from(*b)))),
-        _ => {}
-    }
-}
-
 /// A sparkline of `values` scaled between their minimum and maximum.
 pub fn sparkline(values: &[f64]) -> String {
     const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
@@ -298,19 +269,9 @@ pub fn sparkline(values: &[f64]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
 
     #[test]
-    fn metrics_flatten_in_order_and_sparklines_scale() {
-        let m = json!({"goal": {"f1": 0.5, "n": 3}, "name": "x", "ok": true});
-        assert_eq!(
-            flat_metrics(&m),
-            vec![
-                ("goal.f1".to_string(), 0.5),
-                ("goal.n".to_string(), 3.0),
-                ("ok".to_string(), 1.0)
-            ]
-        );
+    fn sparklines_scale() {
         assert_eq!(sparkline(&[0.0, 0.5, 1.0]), "▁▅█");
         assert_eq!(sparkline(&[2.0, 2.0]), "▄▄");
     }
