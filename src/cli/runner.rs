@@ -548,19 +548,7 @@ mod tests {
     use crate::session::{Source, TemplateInfo};
 
     fn failed(id: &str, error: &str) -> SessionRecord {
-        SessionRecord {
-            identifier: id.to_string(),
-            output_id: id.to_string(),
-            prompt_sha256: None,
-            reply: None,
-            error: Some(error.to_string()),
-            score: None,
-            score_error: None,
-            started_ms: None,
-            finished_ms: 1,
-            scaffold: None,
-            postprocess: None,
-        }
+        SessionRecord::failed(id.into(), id.into(), error.into(), 1)
     }
 
     fn ran(unsaved: Option<(usize, String)>, signal: Option<(i32, &'static str)>) -> Executed {

@@ -117,31 +117,33 @@ pub struct UnknownName {
     pub expected: String,
 }
 
+/// The one of `all` whose official name is `given`.
+fn by_name<T: Copy, const N: usize>(
+    all: [T; N],
+    name: fn(T) -> &'static str,
+    kind: &'static str,
+    given: &str,
+) -> Result<T, UnknownName> {
+    all.into_iter()
+        .find(|x| name(*x) == given)
+        .ok_or_else(|| UnknownName {
+            kind,
+            given: given.to_string(),
+            expected: all.map(name).join(", "),
+        })
+}
+
 impl FromStr for Env {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Env::ALL
-            .into_iter()
-            .find(|e| e.name() == s)
-            .ok_or_else(|| UnknownName {
-                kind: "environment",
-                given: s.to_string(),
-                expected: "virtualhome, behavior".to_string(),
-            })
+        by_name(Env::ALL, Env::name, "environment", s)
     }
 }
 
 impl FromStr for Task {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Task::ALL
-            .into_iter()
-            .find(|t| t.name() == s)
-            .ok_or_else(|| UnknownName {
-                kind: "task",
-                given: s.to_string(),
-                expected: Task::ALL.map(Task::name).join(", "),
-            })
+        by_name(Task::ALL, Task::name, "task", s)
     }
 }
 

@@ -89,14 +89,7 @@ impl Recorded {
 
 /// The behaviour a `when_prompt_contains` rule gives a chat body, if any.
 pub(crate) fn rule_for(rules: &Mutex<Vec<(String, Behavior)>>, body: &Value) -> Option<Behavior> {
-    let last = body
-        .pointer("/messages")
-        .and_then(Value::as_array)
-        .and_then(|m| m.last())
-        .and_then(|m| m.get("content"))
-        .and_then(Value::as_str)
-        .map(str::to_string)
-        .unwrap_or_default();
+    let last = last_content(body);
     let rules = rules.lock().expect("rules lock");
     rules
         .iter()
@@ -106,14 +99,17 @@ pub(crate) fn rule_for(rules: &Mutex<Vec<(String, Behavior)>>, body: &Value) -> 
 
 /// The echo completion for a request body.
 pub(crate) fn echo(req: &Value) -> String {
-    let last = req
-        .get("messages")
+    completion(req, &format!("echo: {}", last_content(req)))
+}
+
+/// The text of a chat body's last message (empty when it has none).
+fn last_content(body: &Value) -> &str {
+    body.get("messages")
         .and_then(Value::as_array)
         .and_then(|m| m.last())
         .and_then(|m| m.get("content"))
         .and_then(Value::as_str)
-        .unwrap_or("");
-    completion(req, &format!("echo: {last}"))
+        .unwrap_or("")
 }
 
 /// A completion answering `content` to a request body; tokens are

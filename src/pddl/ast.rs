@@ -243,7 +243,14 @@ pub fn expr(s: &Sexp) -> Result<Expr, ParseError> {
     })
 }
 
-fn sections(define: &Sexp) -> Result<(&str, &[Sexp]), ParseError> {
+/// The name and sections of a `(define (KIND NAME) …)` of the `kind` wanted.
+fn sections<'s>(define: &'s Sexp, kind: &str) -> Result<(&'s str, &'s [Sexp]), ParseError> {
+    if define.list().and_then(|l| l.get(1)).and_then(Sexp::head) != Some(kind) {
+        return shape(
+            define.pos(),
+            format!("this is not a {kind}: expected `(define ({kind} NAME) …)`"),
+        );
+    }
     let l = define.list().unwrap_or(&[]);
     let Some(kind) = l.get(1) else {
         return shape(
@@ -266,13 +273,7 @@ fn section_items(s: &Sexp) -> Option<(&str, &[Sexp])> {
 impl Domain {
     pub fn parse(text: &str) -> Result<Domain, ParseError> {
         let define = parse_define(text)?;
-        if define.list().and_then(|l| l.get(1)).and_then(Sexp::head) != Some("domain") {
-            return shape(
-                define.pos(),
-                "this is not a domain: expected `(define (domain NAME) …)`",
-            );
-        }
-        let (name, secs) = sections(&define)?;
+        let (name, secs) = sections(&define, "domain")?;
         let mut d = Domain {
             name: name.into(),
             ..Domain::default()
@@ -350,13 +351,7 @@ fn action(s: &Sexp, items: &[Sexp]) -> Result<Action, ParseError> {
 impl Problem {
     pub fn parse(text: &str) -> Result<Problem, ParseError> {
         let define = parse_define(text)?;
-        if define.list().and_then(|l| l.get(1)).and_then(Sexp::head) != Some("problem") {
-            return shape(
-                define.pos(),
-                "this is not a problem: expected `(define (problem NAME) …)`",
-            );
-        }
-        let (name, secs) = sections(&define)?;
+        let (name, secs) = sections(&define, "problem")?;
         let mut p = Problem {
             name: name.into(),
             domain: String::new(),

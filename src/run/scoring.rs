@@ -123,19 +123,12 @@ impl Worker<'_> {
                     started_ms,
                     result,
                 } => self.reply(&item, started_ms, *result),
-                Job::RenderFailed(f) => self.finish(SessionRecord {
-                    identifier: f.identifier,
-                    output_id: f.output_id,
-                    prompt_sha256: None,
-                    reply: None,
-                    error: Some(format!("render: {}", f.message)),
-                    score: None,
-                    score_error: None,
-                    started_ms: None,
-                    finished_ms: now_ms(),
-                    scaffold: None,
-                    postprocess: None,
-                }),
+                Job::RenderFailed(f) => self.finish(SessionRecord::failed(
+                    f.identifier,
+                    f.output_id,
+                    format!("render: {}", f.message),
+                    now_ms(),
+                )),
                 Job::End { cancelled: c } => {
                     cancelled = c;
                     break;

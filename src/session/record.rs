@@ -46,6 +46,23 @@ pub struct SessionRecord {
 pub const NO_GROUND_TRUTH: &str = "no ground truth";
 
 impl SessionRecord {
+    /// The record of an instance that got no reply: `error` says why.
+    pub fn failed(identifier: String, output_id: String, error: String, finished_ms: u64) -> Self {
+        SessionRecord {
+            identifier,
+            output_id,
+            prompt_sha256: None,
+            reply: None,
+            error: Some(error),
+            score: None,
+            score_error: None,
+            started_ms: None,
+            finished_ms,
+            scaffold: None,
+            postprocess: None,
+        }
+    }
+
     /// A reply that could not be scored because the instance has no ground truth.
     pub fn no_ground_truth(&self) -> bool {
         self.score_error.as_deref() == Some(NO_GROUND_TRUTH)

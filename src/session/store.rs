@@ -468,19 +468,7 @@ mod tests {
     }
 
     fn record(id: &str) -> SessionRecord {
-        SessionRecord {
-            identifier: id.to_string(),
-            output_id: id.to_string(),
-            prompt_sha256: None,
-            reply: None,
-            error: Some("x".into()),
-            score: None,
-            score_error: None,
-            started_ms: None,
-            finished_ms: 1,
-            scaffold: None,
-            postprocess: None,
-        }
+        SessionRecord::failed(id.into(), id.into(), "x".into(), 1)
     }
 
     fn store_with(lines: &[&str]) -> (tempfile::TempDir, Store) {

@@ -236,23 +236,17 @@ impl Translator<'_> {
     }
 
     fn spare_right(&self) -> (&'static str, Vec<Act>) {
-        match self.right {
-            None => ("right", Vec::new()),
-            Some(r) => (
-                "right",
-                vec![Self::act("<hand>_RELEASE", &[r], Some("right"))],
-            ),
-        }
+        Self::spare("right", self.right)
     }
 
     fn spare_left(&self) -> (&'static str, Vec<Act>) {
-        match self.left {
-            None => ("left", Vec::new()),
-            Some(l) => (
-                "left",
-                vec![Self::act("<hand>_RELEASE", &[l], Some("left"))],
-            ),
-        }
+        Self::spare("left", self.left)
+    }
+
+    /// `hand` freed: its release when it holds something.
+    fn spare(hand: &'static str, held: Option<&str>) -> (&'static str, Vec<Act>) {
+        let release = held.map(|o| Self::act("<hand>_RELEASE", &[o], Some(hand)));
+        (hand, release.into_iter().collect())
     }
 
     /// `spare_hand_not_important`: its "important items" are objects compared

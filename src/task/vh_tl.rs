@@ -189,38 +189,33 @@ impl P<'_> {
     }
 
     fn then(&mut self) -> Result<Raw, TlError> {
-        let mut items = vec![self.or()?];
-        while self.lit("then") {
-            items.push(self.or()?);
-        }
-        Ok(if items.len() == 1 {
-            items.pop().expect("one")
-        } else {
-            Raw::Then(items)
-        })
+        self.joined("then", Self::or, Raw::Then)
     }
 
     fn or(&mut self) -> Result<Raw, TlError> {
-        let mut items = vec![self.and()?];
-        while self.lit("or") {
-            items.push(self.and()?);
-        }
-        Ok(if items.len() == 1 {
-            items.pop().expect("one")
-        } else {
-            Raw::Or(items)
-        })
+        self.joined("or", Self::and, Raw::Or)
     }
 
     fn and(&mut self) -> Result<Raw, TlError> {
-        let mut items = vec![self.unary()?];
-        while self.lit("and") {
-            items.push(self.unary()?);
+        self.joined("and", Self::unary, Raw::And)
+    }
+
+    /// One precedence level: `operand (word operand)*`, the operand alone when
+    /// the word never follows, else `join` of them all.
+    fn joined(
+        &mut self,
+        word: &str,
+        operand: fn(&mut Self) -> Result<Raw, TlError>,
+        join: fn(Vec<Raw>) -> Raw,
+    ) -> Result<Raw, TlError> {
+        let mut items = vec![operand(self)?];
+        while self.lit(word) {
+            items.push(operand(self)?);
         }
         Ok(if items.len() == 1 {
             items.pop().expect("one")
         } else {
-            Raw::And(items)
+            join(items)
         })
     }
 

@@ -70,6 +70,16 @@ pub enum Segment {
     Var(String),
 }
 
+impl Segment {
+    /// The variable's name, for a variable.
+    pub fn var(&self) -> Option<&str> {
+        match self {
+            Segment::Var(v) => Some(v),
+            Segment::Text(_) => None,
+        }
+    }
+}
+
 /// What compiling needs to know about the surroundings of a body.
 pub struct Context<'a> {
     /// The file name for error locations.

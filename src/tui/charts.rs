@@ -6,8 +6,8 @@
 //! an instance over the last runs, drawn in the instance list.
 
 use super::scores::{self, Run};
-use crate::session::compare::flatten_metrics;
 use crate::data::Pair;
+use crate::session::compare::flatten_metrics;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style};

@@ -158,26 +158,8 @@ impl Editor {
             },
             KeyCode::Esc => self.close(),
             KeyCode::Char('c') if ctrl => self.close(),
-            KeyCode::Char('z') if ctrl => {
-                if let Some(n) = self.groups.done.pop() {
-                    (0..n).for_each(|_| {
-                        self.area.undo();
-                    });
-                    self.groups.undone.push(n);
-                }
-                self.groups.last = None;
-                Outcome::Stay
-            }
-            KeyCode::Char('y') if ctrl => {
-                if let Some(n) = self.groups.undone.pop() {
-                    (0..n).for_each(|_| {
-                        self.area.redo();
-                    });
-                    self.groups.done.push(n);
-                }
-                self.groups.last = None;
-                Outcome::Stay
-            }
+            KeyCode::Char('z') if ctrl => self.step_history(true),
+            KeyCode::Char('y') if ctrl => self.step_history(false),
             KeyCode::Char('f') if ctrl => {
                 self.search = Some(String::new());
                 Outcome::Stay
@@ -244,6 +226,28 @@ impl Editor {
         }) {
             self.note = Some("no more matches".into());
         }
+        Outcome::Stay
+    }
+
+    /// Ctrl-Z (`undo`) or Ctrl-Y: one whole group of edits back or forward.
+    fn step_history(&mut self, undo: bool) -> Outcome {
+        let g = &mut self.groups;
+        let (from, to) = if undo {
+            (&mut g.done, &mut g.undone)
+        } else {
+            (&mut g.undone, &mut g.done)
+        };
+        if let Some(n) = from.pop() {
+            for _ in 0..n {
+                if undo {
+                    self.area.undo();
+                } else {
+                    self.area.redo();
+                }
+            }
+            to.push(n);
+        }
+        g.last = None;
         Outcome::Stay
     }
 }

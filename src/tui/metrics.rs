@@ -7,8 +7,8 @@
 //! transition modeling without a planner.
 
 use super::scores::{self, Run, sparkline};
-use crate::session::compare::flatten_metrics;
 use crate::data::{InstanceSet, Pair};
+use crate::session::compare::flatten_metrics;
 use crate::session::stats::mcnemar_exact;
 use crate::task::pairs::scorer_for;
 use ratatui::style::{Color, Style};

@@ -174,25 +174,20 @@ impl CompactGraph {
         let mut nodes = Vec::with_capacity(slot.len());
         for &i in &slot {
             let n = &graph.nodes[i];
+            let unknown = |what, name: &String| SceneError::UnknownName {
+                id: n.id,
+                what,
+                name: name.clone(),
+            };
             let mut props = 0;
             for name in &n.properties {
                 props |= Prop::parse(name)
-                    .ok_or_else(|| SceneError::UnknownName {
-                        id: n.id,
-                        what: "property",
-                        name: name.clone(),
-                    })?
+                    .ok_or_else(|| unknown("property", name))?
                     .bit();
             }
             let mut states = 0;
             for name in &n.states {
-                states |= St::parse(name)
-                    .ok_or_else(|| SceneError::UnknownName {
-                        id: n.id,
-                        what: "state",
-                        name: name.clone(),
-                    })?
-                    .bit();
+                states |= St::parse(name).ok_or_else(|| unknown("state", name))?.bit();
             }
             nodes.push(CompactNode {
                 id: n.id,

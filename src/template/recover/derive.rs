@@ -6,7 +6,9 @@
 use crate::data::{ActionDefinition, DataError, EaiData, Env, Pair, Task};
 use crate::py::PyVal;
 use crate::py::literal::eval_literal;
-use crate::template::vars::{Vars, definition_text, predicates_block, without_identity_facts};
+use crate::template::vars::{
+    Vars, definition_text, predicates_block, scaffold_names, without_identity_facts,
+};
 use serde_json::json;
 use std::collections::HashMap;
 
@@ -144,10 +146,8 @@ impl Shared {
                     ("task_name", NO_TEXT),
                     ("instruction", NO_TEXT),
                     ("relevant_objects_json", NO_SCENE),
-                    ("scaffold_domain", NO_SCENE),
-                    ("scaffold_problem", NO_SCENE),
-                    ("scaffold_notes", NO_SCENE),
                 ]);
+                unavailable.extend(scaffold_names().map(|n| (n, NO_SCENE)));
             }
             (VirtualHome, TransitionModeling) => {
                 unavailable.extend([("task_name", NO_TEXT), ("instruction", NO_TEXT)]);
@@ -205,16 +205,16 @@ impl Shared {
                 ("bddl_initial", NO_BDDL),
                 ("bddl_goal", NO_BDDL),
             ]),
-            (Behavior, ActionSequencing) => unavailable.extend([
-                ("task_name", NO_TEXT),
-                ("instruction", NO_TEXT),
-                ("bddl_objects", NO_BDDL),
-                ("bddl_initial", NO_BDDL),
-                ("bddl_goal", NO_BDDL),
-                ("scaffold_domain", NO_BDDL),
-                ("scaffold_problem", NO_BDDL),
-                ("scaffold_notes", NO_BDDL),
-            ]),
+            (Behavior, ActionSequencing) => {
+                unavailable.extend([
+                    ("task_name", NO_TEXT),
+                    ("instruction", NO_TEXT),
+                    ("bddl_objects", NO_BDDL),
+                    ("bddl_initial", NO_BDDL),
+                    ("bddl_goal", NO_BDDL),
+                ]);
+                unavailable.extend(scaffold_names().map(|n| (n, NO_BDDL)));
+            }
             (Behavior, TransitionModeling) => {
                 unavailable.extend([("task_name", NO_TEXT), ("instruction", NO_TEXT)]);
                 let problem = get("problem_file");

@@ -165,10 +165,8 @@ impl Frame {
     ) -> Result<Frame, LearnFailure> {
         let vars: Vec<String> = layout
             .iter()
-            .filter_map(|s| match s {
-                Segment::Var(v) => Some(v.clone()),
-                Segment::Text(_) => None,
-            })
+            .filter_map(Segment::var)
+            .map(str::to_string)
             .collect();
         let mut votes: HashMap<Vec<String>, Vec<Vec<String>>> = HashMap::new();
         let mut lost: HashMap<&str, usize> = HashMap::new();

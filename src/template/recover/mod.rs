@@ -118,10 +118,8 @@ impl Recoverer {
         let vars = Variables::new(data, pair).map_err(data_error)?;
         let names: Vec<String> = layout
             .iter()
-            .filter_map(|s| match s {
-                Segment::Var(v) => Some(v.clone()),
-                Segment::Text(_) => None,
-            })
+            .filter_map(Segment::var)
+            .map(str::to_string)
             .collect();
         let mut known = HashMap::new();
         let mut package = Vec::new();

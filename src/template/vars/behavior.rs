@@ -4,7 +4,7 @@
 //! BDDL views our templates use for those two tasks.
 
 use super::bh_organizers::OrganizersVars;
-use super::{Drafts, Vars, definition_text, fill_scaffold, predicates_block};
+use super::{Drafts, Vars, definition_text, fill_scaffold, predicates_block, section};
 use crate::data::*;
 use crate::py::PyVal;
 use crate::py::dumps::json_dumps_indent4;
@@ -246,23 +246,7 @@ fn fill_bddl(b: &Bddl, vars: &mut Vars) {
 
 /// The `(:goal …)` section of a BDDL problem, balanced parentheses, or empty.
 fn goal_section(problem: &str) -> String {
-    let Some(start) = problem.find("(:goal") else {
-        return String::new();
-    };
-    let mut depth = 0usize;
-    for (i, c) in problem[start..].char_indices() {
-        match c {
-            '(' => depth += 1,
-            ')' => {
-                depth -= 1;
-                if depth == 0 {
-                    return problem[start..start + i + 1].to_string();
-                }
-            }
-            _ => {}
-        }
-    }
-    problem[start..].to_string()
+    section(problem, "(:goal").unwrap_or_default().to_string()
 }
 
 #[cfg(test)]

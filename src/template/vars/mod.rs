@@ -301,6 +301,11 @@ const SCAFFOLD: &[VarSpec] = &[
     ),
 ];
 
+/// The names of the scaffold's variables.
+pub(crate) fn scaffold_names() -> impl Iterator<Item = &'static str> {
+    SCAFFOLD.iter().map(|s| s.name)
+}
+
 const BH_TM: &[VarSpec] = &[
     v(
         "problem_file",
@@ -439,9 +444,9 @@ fn fill_scaffold(
     vars: &mut Vars,
 ) -> Result<(), DataError> {
     let Some(drafts) = drafts else {
-        for spec in SCAFFOLD {
+        for name in scaffold_names() {
             vars.mark_unavailable(
-                spec.name,
+                name,
                 "the scaffold's drafts are computed where runs and prompts are made (run::vars)",
             );
         }
@@ -463,23 +468,29 @@ fn fill_scaffold(
 
 /// The `(:predicates …)` block of a domain text (balanced parentheses), or the whole text.
 pub(crate) fn predicates_block(domain: &str) -> String {
-    let Some(start) = domain.find("(:predicates") else {
-        return domain.to_string();
-    };
+    section(domain, "(:predicates")
+        .unwrap_or(domain)
+        .to_string()
+}
+
+/// The balanced-parentheses section of `text` that starts at the first
+/// `opening` (to the end of the text if it never closes); `None` without one.
+fn section<'t>(text: &'t str, opening: &str) -> Option<&'t str> {
+    let start = text.find(opening)?;
     let mut depth = 0usize;
-    for (i, c) in domain[start..].char_indices() {
+    for (i, c) in text[start..].char_indices() {
         match c {
             '(' => depth += 1,
             ')' => {
                 depth -= 1;
                 if depth == 0 {
-                    return domain[start..start + i + 1].to_string();
+                    return Some(&text[start..start + i + 1]);
                 }
             }
             _ => {}
         }
     }
-    domain[start..].to_string()
+    Some(&text[start..])
 }
 
 /// A definition as the domain writes it.
