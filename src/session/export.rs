@@ -357,6 +357,53 @@ mod tests {
     use crate::session::meta::{Source, TemplateInfo};
 
     #[test]
+    fn a_batch_api_provider_is_exported_as_one_and_runs_as_one_again() {
+        use crate::llm::Price;
+        use crate::llm::batch_api::{Mode, Requeue};
+        let dir = tempfile::tempdir().unwrap();
+        let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);
+        let mut meta = SessionMeta::new("s", pair, Source::Run, TemplateInfo::imported());
+        let mut c = ProviderConfig::ad_hoc("http://127.0.0.1:9/v1", "m", None);
+        c.mode = Mode::Batch;
+        c.batch.poll = std::time::Duration::from_millis(500);
+        c.batch.max_requests = 10;
+        c.batch.requeue = Requeue::Sync;
+        c.batch_price_given = Some(Price {
+            input_per_mtok: 0.5,
+            output_per_mtok: 2.0,
+        });
+        meta.provider = Some(ProviderInfo::from_config(&c));
+        let out = dir.path().join("run.toml");
+        export(&meta, &out, "runs/x").unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("mode = \"batch\""), "{text}");
+        let again = BatchConfig::read(&out).unwrap().provider.to_config();
+        assert_eq!(again.mode, Mode::Batch);
+        assert_eq!(again.batch, c.batch);
+        assert_eq!(again.batch_price_given, c.batch_price_given);
+        // A session written before batch mode was recorded reads as sync.
+        let mut old = serde_json::to_value(meta.provider.as_ref().unwrap()).unwrap();
+        for k in [
+            "mode",
+            "batch_poll_secs",
+            "batch_requeue",
+            "batch_price_input",
+        ] {
+            old.as_object_mut().unwrap().remove(k);
+        }
+        let old: ProviderInfo = serde_json::from_value(old).unwrap();
+        assert_eq!(old.to_config().mode, Mode::Sync);
+        assert_eq!(
+            old.to_config().batch.poll,
+            crate::llm::batch_api::BatchSettings::default().poll
+        );
+        // A hand-written config with a mode that does not exist is refused.
+        std::fs::write(&out, text.replace("mode = \"batch\"", "mode = \"bulk\"")).unwrap();
+        let e = BatchConfig::read(&out).unwrap_err().to_string();
+        assert!(e.contains("bulk") || e.contains("mode"), "{e}");
+    }
+
+    #[test]
     fn export_round_trips_and_pins_the_template_text() {
         let dir = tempfile::tempdir().unwrap();
         let pair = Pair::new(Env::VirtualHome, Task::GoalInterpretation);

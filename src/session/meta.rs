@@ -4,6 +4,7 @@
 
 use crate::data::{Env, Pair, Task};
 use crate::digest::sha256_hex;
+use crate::llm::batch_api::{BatchSettings, Mode, Requeue};
 use crate::llm::{CacheMode, Params, Price, ProviderConfig, RetryPolicy, RunUsage};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -148,10 +149,61 @@ pub struct ProviderInfo {
     pub retry_max_secs: u64,
     pub price_input: Option<f64>,
     pub price_output: Option<f64>,
+    /// Synchronous calls or the provider's batch API (`mode = "batch"`), and
+    /// the `batch_*` settings; absent in sessions before batch mode (sync).
+    #[serde(default)]
+    pub mode: Mode,
+    #[serde(default = "default_batch_poll_secs")]
+    pub batch_poll_secs: f64,
+    #[serde(default = "default_batch_max_requests")]
+    pub batch_max_requests: usize,
+    #[serde(default = "default_batch_max_bytes")]
+    pub batch_max_bytes: usize,
+    #[serde(default = "default_batch_requeue")]
+    pub batch_requeue: Requeue,
+    #[serde(default = "default_batch_completion_window")]
+    pub batch_completion_window: String,
+    /// `batch_price_input` / `batch_price_output` as configured (without
+    /// them a batch reply costs half the price above).
+    #[serde(default)]
+    pub batch_price_input: Option<f64>,
+    #[serde(default)]
+    pub batch_price_output: Option<f64>,
 }
 
 fn default_stream_idle_secs() -> u64 {
     crate::llm::config::DEFAULT_STREAM_IDLE.as_secs()
+}
+
+fn default_batch_poll_secs() -> f64 {
+    BatchSettings::default().poll.as_secs_f64()
+}
+
+fn default_batch_max_requests() -> usize {
+    BatchSettings::default().max_requests
+}
+
+fn default_batch_max_bytes() -> usize {
+    BatchSettings::default().max_bytes
+}
+
+fn default_batch_requeue() -> Requeue {
+    BatchSettings::default().requeue
+}
+
+fn default_batch_completion_window() -> String {
+    BatchSettings::default().completion_window
+}
+
+/// Both halves of a price, or none.
+fn price_of(input: Option<f64>, output: Option<f64>) -> Option<Price> {
+    match (input, output) {
+        (Some(i), Some(o)) => Some(Price {
+            input_per_mtok: i,
+            output_per_mtok: o,
+        }),
+        _ => None,
+    }
 }
 
 impl ProviderInfo {
@@ -173,6 +225,14 @@ impl ProviderInfo {
             retry_max_secs: c.retry.max_delay.as_secs(),
             price_input: c.price.map(|p| p.input_per_mtok),
             price_output: c.price.map(|p| p.output_per_mtok),
+            mode: c.mode,
+            batch_poll_secs: c.batch.poll.as_secs_f64(),
+            batch_max_requests: c.batch.max_requests,
+            batch_max_bytes: c.batch.max_bytes,
+            batch_requeue: c.batch.requeue,
+            batch_completion_window: c.batch.completion_window.clone(),
+            batch_price_input: c.batch_price_given.map(|p| p.input_per_mtok),
+            batch_price_output: c.batch_price_given.map(|p| p.output_per_mtok),
         }
     }
 
@@ -192,13 +252,20 @@ impl ProviderInfo {
             base: std::time::Duration::from_millis(self.retry_base_ms),
             max_delay: std::time::Duration::from_secs(self.retry_max_secs),
         };
-        c.price = match (self.price_input, self.price_output) {
-            (Some(i), Some(o)) => Some(Price {
-                input_per_mtok: i,
-                output_per_mtok: o,
-            }),
-            _ => None,
+        c.price = price_of(self.price_input, self.price_output);
+        c.mode = self.mode;
+        let defaults = BatchSettings::default();
+        c.batch = BatchSettings {
+            poll: std::time::Duration::try_from_secs_f64(self.batch_poll_secs)
+                .ok()
+                .filter(|d| !d.is_zero())
+                .unwrap_or(defaults.poll),
+            max_requests: self.batch_max_requests.max(1),
+            max_bytes: self.batch_max_bytes.max(1),
+            requeue: self.batch_requeue,
+            completion_window: self.batch_completion_window.clone(),
         };
+        c.batch_price_given = price_of(self.batch_price_input, self.batch_price_output);
         c
     }
 }

@@ -27,8 +27,9 @@ pub use ledger::{Ledger, LedgerJob};
 
 use std::time::Duration;
 
-/// How a provider answers a run's requests.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How a provider answers a run's requests (`"sync"` / `"batch"` in files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// One chat-completions call per request (the default).
     #[default]
@@ -37,8 +38,10 @@ pub enum Mode {
     Batch,
 }
 
-/// Where the lines of an expired, cancelled or throttled job go again.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Where the lines of an expired, cancelled or throttled job go again
+/// (`"batch"` / `"sync"` in files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Requeue {
     /// Into a new batch job (the default: still at the batch price).
     Batch,
