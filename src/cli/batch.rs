@@ -7,8 +7,8 @@
 
 use super::prompt_source::{plan, report_run};
 use super::runner::{
-    Display, Executed, batch_api, choose, connect, ending, execute, failed_ids, open_session,
-    parse_cache_mode, planner_for, provider_config,
+    Display, Executed, SessionRun, choose, ending, failed_ids, parse_cache_mode, provider_config,
+    run_session,
 };
 use super::{BatchArgs, Failure};
 use crate::data::prompt_file::PromptFile;
@@ -16,7 +16,7 @@ use crate::data::{EaiData, Pair};
 use crate::digest::sha256_hex;
 use crate::llm::{CacheMode, ProviderConfig};
 use crate::postprocess::Step;
-use crate::run::{RunOptions, RunPlan};
+use crate::run::RunPlan;
 use crate::session::export::{BatchConfig, PairJob};
 use crate::session::{Session, Store};
 use crate::template::Template;
@@ -358,25 +358,18 @@ fn run_job(
         .session
         .clone()
         .unwrap_or_else(|| default_name(&plan, dir, job.retry_of.as_deref()));
-    let planner = planner_for(job.pair, plan.scaffold.as_ref())?;
-    let excluded = store.flags(job.pair)?.excluded();
-    let provider = connect(config.clone(), mode)?;
-    let writer = open_session(store, &mut plan, &name, mode, true, out)?;
-    let options = RunOptions {
-        session: Some(writer),
-        planner,
-        excluded,
-        cache_mode: Some(mode),
-        batch_api: batch_api(config, mode, store, &name)?,
+    let run = SessionRun {
+        store,
+        config,
+        mode,
+        name: &name,
+        excluded: store.flags(job.pair)?.excluded(),
+        resume_finished: true,
+        instances: None,
+        display: Display::Bar,
+        label: &job.pair.to_string(),
     };
-    let ran = execute(
-        Arc::clone(data),
-        plan,
-        provider,
-        options,
-        Display::Bar,
-        &job.pair.to_string(),
-    )?;
+    let ran = run_session(Arc::clone(data), plan, run, out)?;
     let session = report_run(out, &ran.summary, store, &name)?;
     let outputs: Vec<serde_json::Value> = session
         .outputs()

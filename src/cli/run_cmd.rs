@@ -3,12 +3,10 @@
 
 use super::prompt_source::{plan, report_run};
 use super::runner::{
-    Display, batch_api, choose, connect, ending, execute, failed_ids, open_session, planner_for,
-    provider_config,
+    Display, SessionRun, choose, ending, failed_ids, provider_config, run_session,
 };
 use super::{Failure, RunArgs};
 use crate::data::{EaiData, Pair};
-use crate::run::RunOptions;
 use std::io::Write;
 use std::sync::Arc;
 
@@ -53,26 +51,18 @@ pub fn run(args: &RunArgs, out: &mut impl Write) -> Result<(), Failure> {
         .session
         .clone()
         .unwrap_or_else(|| plan.default_session_name());
-    // Everything that can fail at start is checked before the session exists.
-    let planner = planner_for(pair, plan.scaffold.as_ref())?;
-    let excluded = store.flags(pair)?.excluded();
-    let provider = connect(config.clone(), mode)?;
-    let writer = open_session(&store, &mut plan, &name, mode, false, out)?;
-    let options = RunOptions {
-        session: Some(writer),
-        planner,
-        excluded,
-        cache_mode: Some(mode),
-        batch_api: batch_api(&config, mode, &store, &name)?,
+    let run = SessionRun {
+        store: &store,
+        config: &config,
+        mode,
+        name: &name,
+        excluded: store.flags(pair)?.excluded(),
+        resume_finished: false,
+        instances: None,
+        display: Display::Lines,
+        label: &pair.to_string(),
     };
-    let ran = execute(
-        data,
-        plan,
-        provider,
-        options,
-        Display::Lines,
-        &pair.to_string(),
-    )?;
+    let ran = run_session(data, plan, run, out)?;
     let session = report_run(out, &ran.summary, &store, &name)?;
     let resume = format!("run the same command with --session {name} to ask only for those");
     ending(&[(ran, session)], &resume)

@@ -188,6 +188,54 @@ pub struct Executed {
     pub signal: Option<(i32, &'static str)>,
 }
 
+/// Where and how a CLI run of a plan goes: its session, provider and display.
+pub struct SessionRun<'a> {
+    pub store: &'a Store,
+    pub config: &'a ProviderConfig,
+    pub mode: CacheMode,
+    pub name: &'a str,
+    /// Flagged instances scored apart.
+    pub excluded: std::collections::BTreeSet<String>,
+    /// Take up a finished session of that name too (batch and sweep do; run refuses).
+    pub resume_finished: bool,
+    /// The session's planned instances, when they differ from what is left to ask.
+    pub instances: Option<Vec<String>>,
+    pub display: Display,
+    pub label: &'a str,
+}
+
+/// Runs `plan` into its session: everything that can fail at start (the
+/// planner, the provider, the session, the batch API) is checked before a
+/// request goes out, then [`execute`].
+pub fn run_session(
+    data: Arc<EaiData>,
+    mut plan: RunPlan,
+    run: SessionRun<'_>,
+    out: &mut impl std::io::Write,
+) -> Result<Executed, Failure> {
+    let planner = planner_for(plan.pair, plan.scaffold.as_ref())?;
+    let provider = connect(run.config.clone(), run.mode)?;
+    let mut writer = open_session(
+        run.store,
+        &mut plan,
+        run.name,
+        run.mode,
+        run.resume_finished,
+        out,
+    )?;
+    if let Some(instances) = run.instances {
+        writer.update_meta(|m| m.instances = instances)?;
+    }
+    let options = RunOptions {
+        session: Some(writer),
+        planner,
+        excluded: run.excluded,
+        cache_mode: Some(run.mode),
+        batch_api: batch_api(run.config, run.mode, run.store, run.name)?,
+    };
+    execute(data, plan, provider, options, run.display, run.label)
+}
+
 /// Runs `plan` to its end on a new runtime, showing progress on stderr.
 /// Ctrl-C (SIGINT) or SIGTERM cancels it: requests in flight are dropped,
 /// finished ones saved, the session marked cancelled.

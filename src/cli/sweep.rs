@@ -6,14 +6,11 @@
 //! state file is saved after every step, so the same command resumes a
 //! killed sweep. `--summary` prints the table of a sweep without running.
 
-use super::runner::{
-    Display, Executed, batch_api, choose, connect, ending, execute, open_session, planner_for,
-    provider_config,
-};
+use super::runner::{Display, Executed, SessionRun, choose, ending, provider_config, run_session};
 use super::{Failure, SweepArgs};
 use crate::data::EaiData;
 use crate::llm::{Cache, CacheMode, OpenAiCompatible, ProviderConfig};
-use crate::run::{RunOptions, RunPlan};
+use crate::run::RunPlan;
 use crate::session::{Session, Store};
 use crate::sweep::estimate::{self, Calibration, Estimate};
 use crate::sweep::grid::{Setting, Spec};
@@ -291,7 +288,6 @@ fn drive(
     mode: CacheMode,
     excluded: &BTreeSet<String>,
 ) -> Result<Option<(Executed, Session)>, Failure> {
-    let pair = st.spec.pair();
     while !st.finished() {
         let look = st.looks_done + 1;
         let ids: HashSet<String> = st.ids_at(look).iter().cloned().collect();
@@ -306,26 +302,18 @@ fn drive(
             let instances = plan.instance_ids();
             let name = a.arm.session.clone();
             let label = format!("{} look {look}", a.arm.name);
-            let planner = planner_for(pair, plan.scaffold.as_ref())?;
-            let provider = connect(configs[k].clone(), mode)?;
-            let mut writer =
-                open_session(store, &mut plan, &name, mode, true, &mut std::io::stderr())?;
-            writer.update_meta(|m| m.instances = instances)?;
-            let options = RunOptions {
-                session: Some(writer),
-                planner,
+            let run = SessionRun {
+                store,
+                config: &configs[k],
+                mode,
+                name: &name,
                 excluded: excluded.clone(),
-                cache_mode: Some(mode),
-                batch_api: batch_api(&configs[k], mode, store, &name)?,
+                resume_finished: true,
+                instances: Some(instances),
+                display: Display::Bar,
+                label: &label,
             };
-            let ran = execute(
-                Arc::clone(data),
-                plan,
-                provider,
-                options,
-                Display::Bar,
-                &label,
-            )?;
+            let ran = run_session(Arc::clone(data), plan, run, &mut std::io::stderr())?;
             let session = store.load(&name)?;
             // An instance the variant cannot render never gets a reply: it does not hold the look up.
             let unrenderable: HashSet<&String> = plans[k]
