@@ -56,6 +56,47 @@ sys.exit(r.returncode)
 """
 
 
+def install_driver(work):
+    """Writes DRIVER into `work` after checking both Fast Downward builds are
+    installed; returns its path. Every tool that runs the official planner
+    code plans with it."""
+    for p in (FD_NEW, FD_OLD):
+        if not os.path.exists(p):
+            sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
+    os.makedirs(work, exist_ok=True)
+    driver = os.path.join(work, "fast-downward.py")
+    with open(driver, "w") as f:
+        f.write(DRIVER)
+    os.chmod(driver, 0o755)
+    return driver
+
+
+def local_fd(driver):
+    """The official `FD` class (eai-eval 1.0.5) planning with `driver`."""
+    from virtualhome_eval.simulation.evolving_graph.pddlgym_planners.fd import FD
+
+    class LocalFD(FD):
+        def __init__(self, *args, **kw):
+            super(FD, self).__init__()  # PDDLPlanner's: FD's own would install FD from GitHub
+            self._exec = driver
+            self._alias_flag = "--alias lama-first"
+            self._final_flags = ""
+
+    return LocalFD
+
+
+def capped_pool(limit):
+    """A `multiprocessing` pool of at most `limit` processes (the official
+    code asks for 32)."""
+    import multiprocessing.pool
+
+    class CappedPool(multiprocessing.pool.Pool):
+        def __init__(self, processes=None, *a, **k):
+            super().__init__(min(processes or limit, limit), *a, **k)
+
+    return CappedPool
+
+
 class NotPlanned(Exception):
     pass
 
@@ -67,33 +108,19 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--work", default=os.path.join(ROOT, "target/differential/tm-work"))
     a = ap.parse_args()
-    for p in (FD_NEW, FD_OLD):
-        if not os.path.exists(p):
-            sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
     a.replies, a.out, a.work = (os.path.abspath(p) for p in (a.replies, a.out, a.work))
-    os.makedirs(a.work, exist_ok=True)
+    driver = install_driver(a.work)
     # Fast Downward writes `sas_plan` into the working directory.
     os.chdir(a.work)
-    driver = os.path.join(a.work, "fast-downward.py")
-    with open(driver, "w") as f:
-        f.write(DRIVER)
-    os.chmod(driver, 0o755)
 
     import logging
     logging.disable(logging.CRITICAL)
     import virtualhome_eval
     from virtualhome_eval.evaluation.transition_modeling.scripts import evaluate_results as er
-    from virtualhome_eval.simulation.evolving_graph.pddlgym_planners.fd import FD
 
     state = SimpleNamespace(plan=True, domain=None, planned=None)
 
-    class RecordingFD(FD):
-        def __init__(self, *args, **kw):
-            super(FD, self).__init__()  # PDDLPlanner's: FD's own would install FD from GitHub
-            self._exec = driver
-            self._alias_flag = "--alias lama-first"
-            self._final_flags = ""
-
+    class RecordingFD(local_fd(driver)):
         def plan_from_pddl(self, dom_file, prob_file, *args, **kw):
             with open(dom_file, "rb") as f:
                 state.domain = hashlib.sha256(f.read()).hexdigest()

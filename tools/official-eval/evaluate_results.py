@@ -39,7 +39,7 @@ BEHAVIOR_TOOLS = os.path.join(SHARED, "parity/behavior/tools")
 # The hybrid driver the differential harness runs (FD 24.06, FD 23.06 on an
 # undefined object), so every tool plans with the planner eaiw runs.
 sys.path.insert(0, os.path.join(ROOT, "tools/differential"))
-from official_tm import DRIVER, FD_NEW, FD_OLD  # noqa: E402
+from official_tm import capped_pool, install_driver, local_fd  # noqa: E402
 
 
 def behavior_stand_in(task):
@@ -59,31 +59,11 @@ def behavior_stand_in(task):
 
 def local_fast_downward(work):
     """The official `FD` class with the driver under target/fd, and a pool of two."""
-    for p in (FD_NEW, FD_OLD):
-        if not os.path.exists(p):
-            sys.exit(f"missing {p}: run .ci/run's Fast Downward install first")
-    os.makedirs(work, exist_ok=True)
-    driver = os.path.join(work, "fast-downward.py")
-    with open(driver, "w") as f:
-        f.write(DRIVER)
-    os.chmod(driver, 0o755)
-    import multiprocessing.pool
+    driver = install_driver(work)
     from virtualhome_eval.evaluation.transition_modeling.scripts import evaluate_results as er
-    from virtualhome_eval.simulation.evolving_graph.pddlgym_planners.fd import FD
 
-    class LocalFD(FD):
-        def __init__(self, *args, **kw):
-            super(FD, self).__init__()  # PDDLPlanner's: FD's own would fetch FD from GitHub
-            self._exec = driver
-            self._alias_flag = "--alias lama-first"
-            self._final_flags = ""
-
-    class SmallPool(multiprocessing.pool.Pool):
-        def __init__(self, processes=None, *a, **k):
-            super().__init__(min(processes or 2, 2), *a, **k)
-
-    er.FD = LocalFD
-    er.Pool = SmallPool
+    er.FD = local_fd(driver)
+    er.Pool = capped_pool(2)
 
 
 def main():
