@@ -149,12 +149,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
         );
         parity_common::compare(&summary, &report.metrics, v, &mut diffs);
     }
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 /// The human annotations from the package, each as a reply.

@@ -128,12 +128,7 @@ fn scenes_match_the_reference_export() {
             other => diffs.push(format!("{demo}: initial check {other:?} vs {want_check}")),
         }
     }
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 /// The initial graph check against the official one (`error_list_dict.json`,

@@ -61,12 +61,7 @@ fn every_variant_matches_the_symbolic_reference_per_demo_and_in_summary() {
         );
     }
     common::assert_compared(compared, "per-demo records");
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 /// `eaiw eval --json` on real model outputs equals the official SD pipeline on the symbolic shim.

@@ -10,27 +10,15 @@ use eaiw::llm::mock_server::{Behavior, MockServer};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod cli_common;
 mod common;
 
-use cli_common::{Work, assert_ok, dev_ids, entries, records_with_reply, settle};
-
-const BATCH: [&str; 12] = [
-    "batch",
-    "--env",
-    "virtualhome",
-    "--task",
-    "goal_interpretation",
-    "--template",
-    "official",
-    "--provider",
-    "mock",
-    "--no-cache",
-    "--ids",
-    "",
-];
+use cli_common::{
+    Work, assert_ok, dev_ids, entries, kill9, official, records_with_reply, settle, vh_goal,
+    wait_for,
+};
 
 fn ids(n: usize) -> String {
     dev_ids(
@@ -48,10 +36,19 @@ fn outputs(file: &Path) -> Vec<(String, String)> {
 }
 
 fn batch_args<'a>(ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> {
-    let mut a: Vec<&str> = BATCH.to_vec();
-    *a.last_mut().unwrap() = ids;
-    a.extend(["--out", out, "--session", session]);
-    a
+    official(
+        "batch",
+        "mock",
+        &[
+            "--no-cache",
+            "--ids",
+            ids,
+            "--out",
+            out,
+            "--session",
+            session,
+        ],
+    )
 }
 
 #[test]
@@ -63,22 +60,11 @@ fn batch_killed_with_sigkill_resumes_without_redoing_losing_or_duplicating() {
     let work = Work::retrying(&server, 2, 6);
     let records = work.path().join("sessions/cut/records.jsonl");
 
-    let mut child = work
-        .cmd(&batch_args(&ids, "out-cut", "cut"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while records_with_reply(&records) < 6 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "batch made no progress"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    let mut child = work.spawn(&batch_args(&ids, "out-cut", "cut"));
+    wait_for("the batch's progress", 120, || {
+        records_with_reply(&records) >= 6
+    });
+    kill9(&mut child);
     let done = records_with_reply(&records);
     assert!(done < n, "killed mid-run: {done} of {n}");
     // Let the server take in whatever the killed process had already sent.
@@ -208,18 +194,16 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
     }
 
     // Import the same file as a session and compare it with the batch's.
-    let report = work.json(&[
-        "eval",
-        "--env",
-        "virtualhome",
-        "--task",
-        "goal_interpretation",
-        "--outputs",
-        file.to_str().unwrap(),
-        "--json",
-        "--session",
-        "imported",
-    ]);
+    let report = work.json(&vh_goal(
+        &["eval"],
+        &[
+            "--outputs",
+            file.to_str().unwrap(),
+            "--json",
+            "--session",
+            "imported",
+        ],
+    ));
     assert_eq!(report["scored"], n);
     let c = work.json(&["sessions", "compare", "faults", "imported", "--json"]);
     assert_eq!(c["paired"], n);
@@ -242,17 +226,10 @@ fn batch_through_faults_writes_a_file_the_official_evaluator_accepts_then_sessio
         "gold goal names the wrong object",
         "--exclude",
     ]);
-    let table = work.json(&[
-        "sessions",
-        "list",
-        "--env",
-        "virtualhome",
-        "--task",
-        "goal_interpretation",
-        "--sort",
-        "all_f1",
-        "--json",
-    ]);
+    let table = work.json(&vh_goal(
+        &["sessions", "list"],
+        &["--sort", "all_f1", "--json"],
+    ));
     for row in table["rows"].as_array().unwrap() {
         assert_eq!(row["excluded"], 1, "{row}");
     }
@@ -338,18 +315,7 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
     )
     .unwrap();
     let run = |extra: &[&str], code: i32| {
-        let mut args = vec![
-            "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--provider",
-            "mock",
-        ];
-        args.extend_from_slice(extra);
+        let args = official("run", "mock", extra);
         let out = work
             .cmd(&args)
             .env("EAIW_TEST_KEY", secret)
@@ -388,24 +354,7 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
     assert_eq!(s["instances"].as_array().unwrap().len(), 3);
     assert_eq!(s["meta"]["provider"]["api_key_env"], "EAIW_TEST_KEY");
     // Nothing written anywhere holds the key.
-    let mut stack = vec![work.path().to_path_buf()];
-    let mut files = 0;
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                files += 1;
-                let bytes = std::fs::read(&p).unwrap();
-                assert!(
-                    !bytes.windows(secret.len()).any(|w| w == secret.as_bytes()),
-                    "{} holds the key",
-                    p.display()
-                );
-            }
-        }
-    }
+    let files = cli_common::assert_no_file_holds(work.path(), secret);
     assert!(
         files >= 5,
         "sessions, cache and config were checked ({files} files)"
@@ -422,21 +371,19 @@ fn run_saves_a_session_reruns_the_failed_and_never_writes_the_key() {
     let text = std::fs::read_to_string(&src).unwrap();
     std::fs::write(tdir.join("relevance_rules.md"), &text).unwrap();
     let two = ids.split(',').take(2).collect::<Vec<_>>().join(",");
-    let mut args = vec![
-        "run",
-        "--env",
-        "virtualhome",
-        "--task",
-        "goal_interpretation",
-        "--template",
-        "relevance_rules",
-        "--provider",
-        "mock",
-        "--ids",
-        &two,
-        "--session",
-        "lib",
-    ];
+    let mut args = vh_goal(
+        &["run"],
+        &[
+            "--template",
+            "relevance_rules",
+            "--provider",
+            "mock",
+            "--ids",
+            &two,
+            "--session",
+            "lib",
+        ],
+    );
     let out = work
         .cmd(&args)
         .env("EAIW_TEST_KEY", secret)
@@ -481,14 +428,9 @@ fn a_signal_stops_a_batch_and_saves_what_finished(signal: i32, name: &str) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let t0 = Instant::now();
-    while records_with_reply(&records) < 4 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "batch made no progress"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for("the batch's progress", 120, || {
+        records_with_reply(&records) >= 4
+    });
     // SAFETY: signalling our own child process by its id.
     assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
     let out = child.wait_with_output().unwrap();
@@ -542,22 +484,11 @@ fn failing_providers(work: &Work, server: &MockServer) {
 }
 
 fn run_args<'a>(provider: &'a str, ids: &'a str, session: &'a str) -> Vec<&'a str> {
-    vec![
+    official(
         "run",
-        "--env",
-        "virtualhome",
-        "--task",
-        "goal_interpretation",
-        "--template",
-        "official",
-        "--provider",
         provider,
-        "--no-cache",
-        "--ids",
-        ids,
-        "--session",
-        session,
-    ]
+        &["--no-cache", "--ids", ids, "--session", session],
+    )
 }
 
 #[test]
@@ -636,21 +567,19 @@ fn bad_base_urls_are_refused_before_any_request_and_timeout_bounds_an_attempt() 
         ("ftp://127.0.0.1/v1", "scheme `ftp`"),
     ] {
         let out = work
-            .cmd(&[
-                "run",
-                "--env",
-                "virtualhome",
-                "--task",
-                "goal_interpretation",
-                "--template",
-                "official",
-                "--base-url",
-                url,
-                "--model",
-                "m",
-                "--ids",
-                &ids,
-            ])
+            .cmd(&vh_goal(
+                &["run"],
+                &[
+                    "--template",
+                    "official",
+                    "--base-url",
+                    url,
+                    "--model",
+                    "m",
+                    "--ids",
+                    &ids,
+                ],
+            ))
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -684,20 +613,10 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
     server.set_latency(Duration::from_millis(2000));
     let work = Work::retrying(&server, 1, 6);
     let records = work.path().join("sessions/locked/records.jsonl");
-    let mut first = work
-        .cmd(&batch_args(&ids, "out", "locked"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while records_with_reply(&records) < 2 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "batch made no progress"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut first = work.spawn(&batch_args(&ids, "out", "locked"));
+    wait_for("the batch's progress", 120, || {
+        records_with_reply(&records) >= 2
+    });
     let out = work
         .cmd(&batch_args(&ids, "out", "locked"))
         .output()
@@ -711,8 +630,7 @@ fn a_second_batch_on_a_session_is_refused_naming_the_holder() {
     let list = work.ok(&["sessions", "list"]);
     assert!(list.contains("\trunning\t"), "{list}");
     assert!(records_with_reply(&records) < n, "still running");
-    first.kill().unwrap(); // SIGKILL: the lock stays, its process is gone
-    first.wait().unwrap();
+    kill9(&mut first); // the lock stays, its process is gone
     assert!(work.path().join("sessions/locked/lock").exists());
     let list = work.ok(&["sessions", "list"]);
     assert!(list.contains("\tinterrupted\t"), "{list}");

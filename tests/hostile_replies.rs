@@ -4,8 +4,13 @@
 //! a message saying why, through the library, `eaiw eval --outputs` and a
 //! `batch` against the loopback server (which is then resumed).
 
+mod cli_common;
+mod common;
+mod data_common;
+mod llm_common;
+
 use eaiw::data::{EaiData, Env, InstanceData, Pair, Task};
-use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::llm::mock_server::MockServer;
 use eaiw::task::outputs::OutputEntry;
 use eaiw::task::record::{InstanceRecord, Verdict};
 use eaiw::task::scorer::Scorer;
@@ -168,16 +173,10 @@ fn eaiw() -> Command {
     c
 }
 
-/// Fast Downward as `.ci/run` installs it (transition modeling's `eval` needs it).
+/// Fast Downward as `.ci/run` installs it (transition modeling's `eval`
+/// needs it): missing, a failure whether or not in strict mode.
 fn fast_downward() -> std::path::PathBuf {
-    let fd = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("target/fd/0.5.2/up_fast_downward/downward/fast-downward.py");
-    assert!(
-        fd.is_file(),
-        "{} is missing (.ci/run installs up-fast-downward there)",
-        fd.display()
-    );
-    fd
+    common::require_fd("0.5.2").expect("Fast Downward under target/fd")
 }
 
 #[test]
@@ -227,32 +226,14 @@ fn eval_refuses_an_endless_outputs_file_without_reading_it_all() {
     assert!(err.contains("/dev/zero: larger than eaiw's limit"), "{err}");
 }
 
-/// A provider reply with `content`, as an OpenAI-compatible server sends it.
-fn completion(content: &str) -> String {
-    json!({
-        "id": "chatcmpl-hostile",
-        "object": "chat.completion",
-        "created": 0,
-        "model": "mock-model",
-        "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
-        "usage": {"prompt_tokens": 1, "completion_tokens": 1, "total_tokens": 2}
-    })
-    .to_string()
-}
-
 #[test]
 fn batch_with_hostile_replies_finishes_and_resumes() {
     let data = EaiData::fetch_and_open().expect("EAI data");
     let server = MockServer::start();
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 2\nmax_retries = 0\ntimeout_secs = 20\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
+    let work = cli_common::Work::mock(
+        &server,
+        "concurrency = 2\nmax_retries = 0\ntimeout_secs = 20\n",
+    );
     for (pair, reply) in [
         (
             pair(Env::Behavior, Task::ActionSequencing),
@@ -263,49 +244,25 @@ fn batch_with_hostile_replies_finishes_and_resumes() {
             json!({"output": vec!["ON(tv.1)"; 4_000]}).to_string(),
         ),
     ] {
-        server.when_prompt_contains("", Behavior::Body(completion(&reply)));
-        let ids: Vec<String> = data
-            .pair(pair)
-            .unwrap()
-            .iter()
-            .take(3)
-            .map(|i| i.id.to_string())
-            .collect();
+        server.when_prompt_contains("", llm_common::completion(&reply, 1, 1));
+        let ids = data_common::first_ids(&data, pair, 3);
+        let id_list = ids.join(",");
         let session = format!("hostile-{}", pair.file_stem());
-        let run = |extra: &[&str]| {
-            eaiw()
-                .current_dir(dir.path())
-                .env("EAIW_SESSIONS", dir.path().join("sessions"))
-                .env("EAIW_LLM_CACHE", dir.path().join("cache.sqlite3"))
-                .args([
-                    "batch",
-                    "--env",
-                    pair.env.name(),
-                    "--task",
-                    pair.task.name(),
-                ])
-                .args(["--template", "official", "--provider", "mock"])
-                .args([
-                    "--ids",
-                    &ids.join(","),
-                    "--out",
-                    "out",
-                    "--session",
-                    &session,
-                ])
-                .args(extra)
-                .output()
-                .unwrap()
-        };
+        let args = cli_common::official_on(
+            pair,
+            "batch",
+            "mock",
+            &["--ids", &id_list, "--out", "out", "--session", &session],
+        );
         // The second run resumes the session from the cached replies.
         for round in 0..2 {
-            let out = run(&[]);
+            let out = work.cmd(&args).output().unwrap();
             assert!(
                 out.status.code().is_some(),
                 "{pair:?} round {round}: killed by a signal: {out:?}"
             );
             let records = std::fs::read_to_string(
-                dir.path()
+                work.path()
                     .join("sessions")
                     .join(&session)
                     .join("records.jsonl"),

@@ -8,7 +8,8 @@
 //! reply tab shows reasoning, raw reply, each step and the scored text.
 
 mod cli_common;
-use cli_common::ok_in as eaiw;
+mod llm_common;
+use cli_common::{official, ok_in as eaiw, vh_goal};
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::postprocess::Step;
@@ -19,7 +20,6 @@ use eaiw::task::scorer::Scorer;
 use eaiw::template::Library;
 use eaiw::tui::app::{App, DetailTab};
 use serde_json::Value;
-use std::process::{Command, Stdio};
 
 const PAIR: Pair = Pair {
     env: Env::VirtualHome,
@@ -35,17 +35,10 @@ const CLEAN: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"
 const MESSY: &str = "<think>\nThe soap goes {in} the machine, and it must be [ON].\n</think>\n\nHere are the goals:\n```json\n{\"node goals\": [{\"name\": \"washing_machine\", \"state\": \"ON\"},],\n \"edge goals\": [{\"from_name\": \"soap\", \"relation\": \"ON\", \"to_name\": \"washing_machine\"},],\n \"action goals\": [],}\n```\nLet me know if you need more.";
 
 fn completion(content: &str) -> Behavior {
-    Behavior::Body(
-        serde_json::json!({
-            "id": "mock", "object": "chat.completion", "created": 0, "model": "mock-model",
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content,
-                                                 "reasoning_content": "hidden reasoning"},
-                         "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": 10, "completion_tokens": 50, "total_tokens": 60,
-                      "completion_tokens_details": {"reasoning_tokens": 30}}
-        })
-        .to_string(),
-    )
+    let mut body = llm_common::completion_json(content, 10, 50);
+    body["choices"][0]["message"]["reasoning_content"] = "hidden reasoning".into();
+    body["usage"]["completion_tokens_details"] = serde_json::json!({"reasoning_tokens": 30});
+    Behavior::Body(body.to_string())
 }
 
 /// The official parse and score of `text` for each instance, by output id.
@@ -97,34 +90,19 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
     assert_ne!(clean_scores, raw_scores);
 
     let server = MockServer::start();
-    let work = cli_common::Work::with_config(&format!(
-        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 0\n",
-        server.base_url()
-    ));
+    let work = cli_common::Work::mock(&server, "concurrency = 1\nmax_retries = 0\n");
     let dir = work.path();
     let id_list = ids.join(",");
     let run = |session: &str, extra: &[&str]| {
         for _ in 0..ids.len() {
             server.push(completion(MESSY));
         }
-        let mut args = vec![
+        let args = official(
             "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--provider",
             "mock",
-            "--no-cache",
-            "--ids",
-            &id_list,
-            "--session",
-            session,
-        ];
-        args.extend_from_slice(extra);
-        eaiw(dir, &args);
+            &["--no-cache", "--ids", &id_list, "--session", session],
+        );
+        eaiw(dir, &[args.as_slice(), extra].concat());
     };
     let store = Store::new(dir.join("sessions"));
 
@@ -201,17 +179,7 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
         assert_eq!(r.scored_output(), Some(MESSY));
     }
 
-    let list = eaiw(
-        dir,
-        &[
-            "sessions",
-            "list",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-        ],
-    );
+    let list = eaiw(dir, &vh_goal(&["sessions", "list"], &[]));
     let label = |name: &str| {
         list.lines()
             .find(|l| l.starts_with(&format!("{name}\t")))
@@ -230,24 +198,19 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
     }
     eaiw(
         dir,
-        &[
+        &official(
             "batch",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--provider",
             "mock",
-            "--no-cache",
-            "--ids",
-            &id_list,
-            "--out",
-            "out",
-            "--postprocess",
-            STEPS,
-        ],
+            &[
+                "--no-cache",
+                "--ids",
+                &id_list,
+                "--out",
+                "out",
+                "--postprocess",
+                STEPS,
+            ],
+        ),
     );
     let outputs: Vec<Value> = serde_json::from_str(
         &std::fs::read_to_string(dir.join("out/virtualhome_goal_interpretation_outputs.json"))
@@ -278,18 +241,8 @@ fn a_messy_reply_scores_as_its_clean_json_when_post_processed_and_as_raw_text_wh
         .collect();
     std::fs::write(dir.join("raw.json"), serde_json::to_string(&raw).unwrap()).unwrap();
     let eval = |extra: &[&str]| -> Value {
-        let mut args = vec![
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--outputs",
-            "raw.json",
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        serde_json::from_str(&eaiw(dir, &args)).unwrap()
+        let args = vh_goal(&["eval"], &["--outputs", "raw.json", "--json"]);
+        serde_json::from_str(&eaiw(dir, &[args.as_slice(), extra].concat())).unwrap()
     };
     assert_eq!(eval(&[])["metrics"], metrics(&data, &output_ids, MESSY));
     assert_eq!(eval(&["--postprocess", STEPS])["metrics"], clean_metrics);
@@ -307,10 +260,7 @@ fn a_template_names_its_steps_and_the_export_pins_them() {
         .id
         .to_string();
     let server = MockServer::start();
-    let work = cli_common::Work::with_config(&format!(
-        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nmax_retries = 0\n",
-        server.base_url()
-    ));
+    let work = cli_common::Work::mock(&server, "max_retries = 0\n");
     let dir = work.path();
     let tdir = dir.join("templates/virtualhome/goal_interpretation");
     std::fs::create_dir_all(&tdir).unwrap();
@@ -322,22 +272,20 @@ fn a_template_names_its_steps_and_the_export_pins_them() {
     server.push(completion(MESSY));
     eaiw(
         dir,
-        &[
-            "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "pp",
-            "--provider",
-            "mock",
-            "--no-cache",
-            "--ids",
-            &id,
-            "--session",
-            "t",
-        ],
+        &vh_goal(
+            &["run"],
+            &[
+                "--template",
+                "pp",
+                "--provider",
+                "mock",
+                "--no-cache",
+                "--ids",
+                &id,
+                "--session",
+                "t",
+            ],
+        ),
     );
     let s = Store::new(dir.join("sessions")).load("t").unwrap();
     let steps = vec![Step::StripReasoning, Step::ExtractJson, Step::RepairJson];
@@ -353,23 +301,11 @@ fn a_template_names_its_steps_and_the_export_pins_them() {
         "---\ndescription: d\npostprocess: strip_reasoning, strip\n---\nx\n",
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "pp",
-            "--provider",
-            "mock",
-            "--ids",
-            &id,
-        ])
-        .current_dir(dir)
-        .env("EAIW_SESSIONS", dir.join("sessions"))
-        .stdin(Stdio::null())
+    let out = work
+        .cmd(&vh_goal(
+            &["run"],
+            &["--template", "pp", "--provider", "mock", "--ids", &id],
+        ))
         .output()
         .unwrap();
     assert!(!out.status.success());

@@ -7,10 +7,11 @@
 //! Downward path runs when `target/fd/0.5.2` (or `EAIW_FAST_DOWNWARD`) is there.
 
 mod common;
+mod data_common;
 mod llm_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
-use eaiw::llm::mock_server::{Behavior, MockServer};
+use eaiw::llm::mock_server::MockServer;
 use eaiw::llm::{OpenAiCompatible, Provider};
 use eaiw::pddl::fast_downward::{FastDownward, Search};
 use eaiw::run::{RunEvent, RunOptions, RunPlan, start};
@@ -40,35 +41,11 @@ fn fd() -> Option<FastDownward> {
     Some(FastDownward::new(common::require_fd("0.5.2")?, None, None))
 }
 
-/// A chat completion whose content is `content`.
-fn completion(content: &str) -> Behavior {
-    Behavior::Body(
-        serde_json::json!({
-            "id": "mock", "object": "chat.completion", "created": 0, "model": "mock-model",
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content},
-                         "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": 10, "completion_tokens": 5, "total_tokens": 15}
-        })
-        .to_string(),
-    )
-}
-
 /// The gold program of `id` as a PDDL plan in the draft's object names.
 fn gold_plan(data: &EaiData, id: &str) -> Vec<String> {
     let set = data.pair(PAIR).unwrap();
-    let script = set.find(id).unwrap().data.vh_script().unwrap().clone();
-    script
-        .program
-        .iter()
-        .map(|s| {
-            let args: String = s
-                .args
-                .iter()
-                .map(|a| format!(" {}_{}", a.name, a.id))
-                .collect();
-            format!("({}{args})", s.action.to_lowercase())
-        })
-        .collect()
+    let script = set.find(id).unwrap().data.vh_script().unwrap();
+    data_common::pddl_plan(&script.program)
 }
 
 /// Runs the scaffold template on `n` instances finished with `settings`;
@@ -90,8 +67,9 @@ async fn run(
         .unwrap()
         .iter()
         .filter(|i| {
-            let scene = data.vh_scene(&i.data.vh_script().unwrap().file_id).unwrap();
-            AsInstance::new(i, &scene).unwrap().gold_test_passed
+            AsInstance::new(i, &data_common::scene_of(data, i))
+                .unwrap()
+                .gold_test_passed
         })
         .take(n)
         .map(|i| i.id.to_string())
@@ -108,7 +86,7 @@ async fn run(
         plan.render_failures
     );
     for item in &plan.items {
-        server.push(completion(&reply(&item.identifier)));
+        server.push(llm_common::completion(&reply(&item.identifier), 10, 5));
     }
     let name = settings.finish.name().replace(':', "-");
     let writer = store.create(plan.session_meta(&name, None)).unwrap();
@@ -296,7 +274,7 @@ fn batch_flags_and_export_config_carry_the_scaffold_settings() {
     let ids = ["scene_1_11_1", "scene_1_120_1"];
     for id in ids {
         let reply = serde_json::json!({"action_plan": gold_plan(&data, id)}).to_string();
-        server.push(completion(&reply));
+        server.push(llm_common::completion(&reply, 10, 5));
     }
     let eaiw = |args: &[&str]| {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))

@@ -20,6 +20,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 mod common;
+mod data_common;
 
 /// Fast Downward 24.06 (`None`: absent, a skip outside strict mode).
 fn fd(cache: bool) -> Option<FastDownward> {
@@ -74,18 +75,7 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
     for inst in set.iter() {
         let script = inst.data.vh_script().unwrap();
         let draft = drafter.draft(inst).unwrap();
-        let plan: Vec<String> = script
-            .program
-            .iter()
-            .map(|s| {
-                let args: Vec<String> = s
-                    .args
-                    .iter()
-                    .map(|a| format!(" {}_{}", a.name, a.id))
-                    .collect();
-                format!("({}{})", s.action.to_lowercase(), args.concat())
-            })
-            .collect();
+        let plan = data_common::pddl_plan(&script.program);
         let reply = serde_json::json!({"action_plan": plan}).to_string();
         let r = finish(
             &draft,
@@ -98,7 +88,7 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
         valid += r.validation.as_ref().is_some_and(|v| v.valid()) as usize;
         let lost = r.converted.iter().filter(|c| c.eai.is_none()).count();
         unconverted += (lost > 0) as usize;
-        let scene = data.vh_scene(&script.file_id).unwrap();
+        let scene = data_common::scene_of(&data, inst);
         let prepared = AsInstance::new(inst, &scene).unwrap();
         // The duplicated first step avoids the official verbatim-copy shortcut
         // (`gt_dup_first` in the parity corpus).
@@ -113,11 +103,7 @@ fn gold_programs_through_the_llm_pddl_path_score_like_the_gold() {
                 .program
                 .iter()
                 .map(|s| {
-                    let args: Vec<String> = s
-                        .args
-                        .iter()
-                        .map(|a| format!("\"{}\", {}", a.name, a.id))
-                        .collect();
+                    let args = data_common::reply_args(s);
                     let args = if args.is_empty() {
                         empty.to_string()
                     } else {
@@ -191,12 +177,7 @@ fn fast_downward_plans_drafts_and_the_virtualhome_plan_scores() {
     // The first scored instance with state, relation and action goals.
     let (inst, scene) = set
         .iter()
-        .map(|i| {
-            (
-                i,
-                data.vh_scene(&i.data.vh_script().unwrap().file_id).unwrap(),
-            )
-        })
+        .map(|i| (i, data_common::scene_of(&data, i)))
         .find(|(i, sc)| {
             let g = &i.data.vh_script().unwrap().goal;
             !g.nodes.is_empty()
@@ -395,9 +376,7 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
         for filters in [vec![], vec![Filter::DropPlugin]] {
             let mut scored = Vec::new();
             for (_, inst, r, _) in &results {
-                let scene = data
-                    .vh_scene(&inst.data.vh_script().unwrap().file_id)
-                    .unwrap();
+                let scene = data_common::scene_of(&data, inst);
                 let out = if filters.is_empty() {
                     r.output.clone()
                 } else {

@@ -308,24 +308,7 @@ impl Soak {
         );
         let printed = String::from_utf8_lossy(&self.printed);
         assert!(!printed.contains(KEY), "the key was printed");
-        let mut stack = vec![self.path().to_path_buf()];
-        let mut files = 0;
-        while let Some(d) = stack.pop() {
-            for e in std::fs::read_dir(&d).unwrap() {
-                let p = e.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else {
-                    files += 1;
-                    let bytes = std::fs::read(&p).unwrap();
-                    assert!(
-                        !bytes.windows(KEY.len()).any(|w| w == KEY.as_bytes()),
-                        "the key is in {}",
-                        p.display()
-                    );
-                }
-            }
-        }
+        let files = cli_common::assert_no_file_holds(self.path(), KEY);
         assert!(files >= 6, "searched only {files} files");
     }
 

@@ -4,6 +4,8 @@
 //! against the earlier run; rescore from the response cache on a template
 //! switch; a 10k-line reply scrolls.
 
+mod llm_common;
+
 use eaiw::data::EaiData;
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
@@ -50,15 +52,9 @@ fn screen(app: &App, width: u16, height: u16) -> String {
 const WASHER_ON: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#;
 const WASHER_FULL: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}, {"name": "washing_machine", "state": "CLOSED"}], "edge goals": [{"from_name": "soap", "relation": "ON", "to_name": "washing_machine"}, {"from_name": "clothes_jacket", "relation": "ON", "to_name": "washing_machine"}], "action goals": []}"#;
 
+/// A reply of `content` costing 120 tokens.
 fn completion(content: &str) -> Behavior {
-    Behavior::Body(
-        json!({
-            "id": "x", "object": "chat.completion", "model": "mock",
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": 100, "completion_tokens": 20, "total_tokens": 120}
-        })
-        .to_string(),
-    )
+    llm_common::completion(content, 100, 20)
 }
 
 /// Keys, each followed by the background work it starts (scoring, loading).

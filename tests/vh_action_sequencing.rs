@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 mod common;
+mod parity_common;
+use parity_common::read_json;
+mod data_common;
 use common::require_shared as shared;
 
 struct Prepared {
@@ -38,7 +41,7 @@ fn prepared() -> &'static Prepared {
         };
         for inst in set.iter() {
             let script = inst.data.vh_script().expect("vh");
-            let scene = data.vh_scene(&script.file_id).expect("scene");
+            let scene = data_common::scene_of(&data, inst);
             let prepared = AsInstance::new(inst, &scene).expect("instance");
             p.order.push(script.file_id.clone());
             p.by_id
@@ -57,12 +60,11 @@ fn reply(steps: &[ProgramStep]) -> String {
     let pairs: Vec<String> = steps
         .iter()
         .map(|s| {
-            let args: Vec<String> = s
-                .args
-                .iter()
-                .map(|a| format!("\"{}\", {}", a.name, a.id))
-                .collect();
-            format!("\"{}\": [{}]", s.action, args.join(", "))
+            format!(
+                "\"{}\": [{}]",
+                s.action,
+                data_common::reply_args(s).join(", ")
+            )
         })
         .collect();
     format!("{{{}}}", pairs.join(", "))
@@ -200,13 +202,6 @@ fn single_replies_follow_the_official_quirks() {
     assert!(run.steps.iter().any(|s| !s.change.nodes.is_empty()));
 }
 
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
-    )
-    .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
 fn score_file(responses: &Value) -> Vec<InstanceResult> {
     responses
         .as_array()
@@ -219,25 +214,9 @@ fn score_file(responses: &Value) -> Vec<InstanceResult> {
         .collect()
 }
 
-fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(m) => {
-            for (k, v) in m {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
-    }
-}
-
 fn compare_summary(name: &str, ours: &Metrics, official: &Value) -> Vec<String> {
     let mut want = Vec::new();
-    flatten("", official, &mut want);
+    parity_common::flatten("", official, &mut want);
     let mut diffs = Vec::new();
     let keys: Vec<&str> = ours.values.iter().map(|(k, _)| k.as_str()).collect();
     let want_keys: Vec<&str> = want.iter().map(|(k, _)| k.as_str()).collect();
@@ -361,12 +340,7 @@ fn corpus_variants_match_the_official_evaluator() {
     }
     println!("variants matched: {matched}/{total}");
     common::assert_compared(total, "scored corpus variants");
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 #[test]

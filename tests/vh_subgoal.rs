@@ -7,13 +7,15 @@
 
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::vh_subgoal::{SgCategory, SgInstance, SgResult, SgVocab, score, summarize};
-use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 mod common;
+mod data_common;
+mod parity_common;
 use common::require_shared as shared;
+use parity_common::read_json;
 
 const SUBSET: usize = 12;
 
@@ -27,20 +29,12 @@ fn prepared() -> &'static (SgVocab, HashMap<String, SgInstance>) {
             .expect("pair");
         let mut by_id = HashMap::new();
         for inst in set.iter() {
-            let file_id = &inst.data.vh_script().expect("vh").file_id;
-            let scene = data.vh_scene(file_id).expect("scene");
+            let scene = data_common::scene_of(&data, inst);
             let sg = SgInstance::new(inst, &scene).expect("instance");
             by_id.insert(sg.id.clone(), sg);
         }
         (vocab, by_id)
     })
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
-    )
-    .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn category_name(c: SgCategory) -> &'static str {
@@ -50,22 +44,6 @@ fn category_name(c: SgCategory) -> &'static str {
         SgCategory::Runtime => "Runtime",
         SgCategory::GoalUnreachable => "GoalUnreachable",
         SgCategory::Correct => "Correct",
-    }
-}
-
-fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(m) => {
-            for (k, v) in m {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
     }
 }
 
@@ -129,7 +107,7 @@ fn run(limit: Option<usize>) -> Option<Vec<String>> {
         let mut line = format!("{name}: instances {agree}/{}", results.len());
         if take == list.len() {
             let mut want = Vec::new();
-            flatten("", &read_json(&out.join("summary.json")), &mut want);
+            parity_common::flatten("", &read_json(&out.join("summary.json")), &mut want);
             let ours = summarize(&results);
             let keys: Vec<&String> = ours.iter().map(|(k, _)| k).collect();
             let want_keys: Vec<&String> = want.iter().map(|(k, _)| k).collect();
@@ -161,12 +139,7 @@ fn corpus_subsets_match_per_instance() {
     let Some(diffs) = run(Some(SUBSET)) else {
         return;
     };
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 #[test]
@@ -175,12 +148,7 @@ fn corpus_full_matches_the_official_evaluator() {
     let Some(diffs) = run(None) else {
         return;
     };
-    assert!(
-        diffs.is_empty(),
-        "{} differences:\n{}",
-        diffs.len(),
-        diffs.join("\n")
-    );
+    parity_common::assert_no_diffs(&diffs);
 }
 
 fn plan(lines: &[&str]) -> String {
@@ -325,7 +293,7 @@ fn peer_outputs_match_the_official_summary() {
         })
         .collect();
     let mut want = Vec::new();
-    flatten(
+    parity_common::flatten(
         "",
         &read_json(
             &Path::new(env!("CARGO_MANIFEST_DIR"))

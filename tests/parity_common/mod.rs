@@ -47,8 +47,40 @@ pub fn compare(want: &Value, got: &Value, path: &str, diffs: &mut Vec<String>) {
     }
 }
 
+/// The numbers of a JSON object as `(dotted.path, value)`, in its order,
+/// after `prefix`.
+pub fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
+    }
+}
+
+/// Fails listing every difference, if there is any.
+pub fn assert_no_diffs(diffs: &[String]) {
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
+
+/// A JSON file, read; a failure names the file.
 pub fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    serde_json::from_str(
+        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// `tests/expected/<name>`, read.
