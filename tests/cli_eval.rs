@@ -1,12 +1,10 @@
 //! `eaiw eval` end to end: the JSON shape of `docs/CLI.md`, skipped
 //! identifiers, exit codes.
 
-use serde_json::Value;
-use std::process::Command;
+mod cli_common;
 
-fn eaiw() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_eaiw"))
-}
+use cli_common::{eaiw, succeed_json, vh_goal};
+use serde_json::Value;
 
 #[test]
 fn eval_json_has_the_documented_shape_and_skips_other_scenes() {
@@ -22,25 +20,7 @@ fn eval_json_has_the_documented_shape_and_skips_other_scenes() {
         {"identifier": "scene_2_27_2", "llm_output": reply},
     ]);
     std::fs::write(&file, entries.to_string()).unwrap();
-    let out = eaiw()
-        .args([
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--json",
-            "--outputs",
-        ])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: Value = succeed_json(eaiw(&vh_goal(&["eval"], &["--json", "--outputs"])).arg(&file));
     assert_eq!(v["env"], "virtualhome");
     assert_eq!(v["task"], "goal_interpretation");
     assert_eq!(v["scored"], 2);
@@ -59,15 +39,8 @@ fn eval_rejects_bad_files_with_exit_2_with_or_without_session() {
     let file = dir.path().join("x.json");
     std::fs::write(&file, "[{\"identifier\": 1}").unwrap();
     let run = |extra: &[&str]| {
-        eaiw()
-            .args([
-                "eval",
-                "--env",
-                "behavior",
-                "--task",
-                "goal_interpretation",
-                "--outputs",
-            ])
+        eaiw(&["eval", "--env", "behavior", "--task", "goal_interpretation"])
+            .arg("--outputs")
             .arg(&file)
             .args(extra)
             .output()

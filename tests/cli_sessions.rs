@@ -21,13 +21,7 @@ use cli_common::{
 };
 
 fn ids(n: usize) -> String {
-    dev_ids(
-        eaiw::data::Pair::new(
-            eaiw::data::Env::VirtualHome,
-            eaiw::data::Task::GoalInterpretation,
-        ),
-        n,
-    )
+    dev_ids(cli_common::VH_GOAL, n)
 }
 
 /// The entries of an outputs file.

@@ -10,12 +10,12 @@
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::Stdio;
-use std::time::{Duration, Instant};
+
+use std::time::Duration;
 
 mod cli_common;
 
-use cli_common::Work;
+use cli_common::{Work, kill9, official};
 
 /// A working directory with an `eaiw.toml` naming the mock server three
 /// ways: `sync`, `bulk` (batch mode, jobs of at most 100 lines) and
@@ -100,33 +100,13 @@ impl BatchWork for Work {
 }
 
 fn ids(n: usize) -> String {
-    cli_common::dev_ids(
-        eaiw::data::Pair::new(
-            eaiw::data::Env::VirtualHome,
-            eaiw::data::Task::GoalInterpretation,
-        ),
-        n,
-    )
+    cli_common::dev_ids(cli_common::VH_GOAL, n)
 }
 
 /// `eaiw batch` of VirtualHome goal interpretation, template `official`;
 /// `ids` empty means all 342 instances.
 fn batch<'a>(provider: &'a str, ids: &'a str, out: &'a str, session: &'a str) -> Vec<&'a str> {
-    let mut a = vec![
-        "batch",
-        "--env",
-        "virtualhome",
-        "--task",
-        "goal_interpretation",
-        "--template",
-        "official",
-        "--provider",
-        provider,
-        "--out",
-        out,
-        "--session",
-        session,
-    ];
+    let mut a = official("batch", provider, &["--out", out, "--session", session]);
     if !ids.is_empty() {
         a.extend(["--ids", ids]);
     }
@@ -141,12 +121,9 @@ fn chat_requests(server: &MockServer) -> usize {
         .count()
 }
 
-fn wait_for(what: &str, mut done: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !done() {
-        assert!(t0.elapsed() < Duration::from_secs(120), "waited for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+/// [`cli_common::wait_for`] for at most 120 s.
+fn wait_for(what: &str, done: impl FnMut() -> bool) {
+    cli_common::wait_for(what, 120, done);
 }
 
 /// Each identifier's records with a reply: all ones means none is duplicated.
@@ -230,15 +207,9 @@ fn kill_9_after_the_job_exists_then_a_rerun_creates_no_second_job_and_loses_noth
     server.set_batch_delay(Duration::from_secs(3));
     let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "k").as_slice(), &["--no-cache"]].concat();
-    let mut child = work
-        .cmd(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = work.spawn(&args);
     wait_for("the job id in the ledger", || work.created_jobs("k") == 1);
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    kill9(&mut child);
     assert_eq!(server.batch_counters().jobs_created, 1);
     assert!(work.records("k").is_empty(), "killed before the job ended");
     let show = work.ok(&["sessions", "show", "k"]);
@@ -267,15 +238,9 @@ fn cancelled_jobs_end_with_their_lines_asked_again_on_rerun() {
     server.set_batch_delay(Duration::from_secs(30));
     let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "c").as_slice(), &["--no-cache"]].concat();
-    let mut child = work
-        .cmd(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = work.spawn(&args);
     wait_for("the job id in the ledger", || work.created_jobs("c") == 1);
-    child.kill().unwrap(); // SIGKILL; the session lock's holder is gone
-    child.wait().unwrap();
+    kill9(&mut child); // the session lock's holder is gone
     let said = work.ok(&["sessions", "cancel-jobs", "c"]);
     assert!(
         said.contains(": cancelling") && said.contains("1 job(s)"),
@@ -306,12 +271,7 @@ fn an_expired_job_records_its_answered_lines_once_and_the_rest_finish_on_rerun()
     server.expire_next_batch(8);
     let work = work_for(&server);
     let args = [batch("bulk", &ids, "out", "e").as_slice(), &["--no-cache"]].concat();
-    let mut child = work
-        .cmd(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = work.spawn(&args);
     wait_for("the first job", || {
         server.batch_counters().jobs_created == 1
     });
@@ -320,8 +280,7 @@ fn an_expired_job_records_its_answered_lines_once_and_the_rest_finish_on_rerun()
     wait_for("the re-queue job and the 8 answered lines", || {
         work.created_jobs("e") == 2 && replies_per_id(&work.records("e")).len() == 8
     });
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    kill9(&mut child);
     let records = work.records("e");
     assert_eq!(replies_per_id(&records), vec![1; 8], "the 8 answered lines");
     assert_eq!(server.batch_counters().lines_per_job, [20, 12]);

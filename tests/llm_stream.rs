@@ -7,7 +7,8 @@
 mod llm_common;
 
 mod cli_common;
-use cli_common::ok_in as eaiw;
+mod data_common;
+use cli_common::{official, ok_in as eaiw, provider_toml, vh_goal};
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::{Behavior, MockServer};
@@ -267,38 +268,34 @@ fn same_records(a: &[Value], b: &[Value]) {
 #[test]
 fn streamed_and_plain_runs_write_identical_records_and_share_the_cache() {
     let data = EaiData::fetch_and_open().expect("EAI data");
-    let ids: Vec<String> = data
-        .pair(PAIR)
-        .unwrap()
-        .iter()
-        .take(3)
-        .map(|i| i.id.to_string())
-        .collect();
+    let id_list = data_common::first_ids(&data, PAIR, 3).join(",");
     let server = MockServer::start();
+    let settings = "concurrency = 2\nretry_base_ms = 5\n";
     let work = cli_common::Work::with_config(&format!(
-        "[providers.mock]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\n\n[providers.mock_stream]\nbase_url = \"{0}\"\nmodel = \"mock-model\"\nconcurrency = 2\nretry_base_ms = 5\nstream = true\nstream_idle_secs = 5\n",
-        server.base_url()
+        "{}\n{}",
+        provider_toml("mock", &server, settings),
+        provider_toml(
+            "mock_stream",
+            &server,
+            &format!("{settings}stream = true\nstream_idle_secs = 5\n")
+        )
     ));
     let dir = work.path();
-    let id_list = ids.join(",");
     let run = |session: &str, extra: &[&str]| {
-        let mut args = vec![
-            "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--ids",
-            &id_list,
-            "--postprocess",
-            "strip_reasoning,extract_json",
-            "--session",
-            session,
-        ];
-        args.extend_from_slice(extra);
-        eaiw(dir, &args);
+        let args = vh_goal(
+            &["run"],
+            &[
+                "--template",
+                "official",
+                "--ids",
+                &id_list,
+                "--postprocess",
+                "strip_reasoning,extract_json",
+                "--session",
+                session,
+            ],
+        );
+        eaiw(dir, &[args.as_slice(), extra].concat());
     };
     let store = Store::new(dir.join("sessions"));
 
@@ -335,44 +332,25 @@ fn streamed_and_plain_runs_write_identical_records_and_share_the_cache() {
 #[test]
 fn a_dropped_stream_is_retried_without_a_duplicate_record() {
     let data = EaiData::fetch_and_open().expect("EAI data");
-    let ids: Vec<String> = data
-        .pair(PAIR)
-        .unwrap()
-        .iter()
-        .take(2)
-        .map(|i| i.id.to_string())
-        .collect();
+    let id_list = data_common::first_ids(&data, PAIR, 2).join(",");
     let server = MockServer::start();
-    let work = cli_common::Work::with_config(&format!(
-        "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nretry_base_ms = 5\nstream = true\n",
-        server.base_url()
-    ));
+    let work = cli_common::Work::mock(
+        &server,
+        "concurrency = 1\nretry_base_ms = 5\nstream = true\n",
+    );
     let dir = work.path();
-    let id_list = ids.join(",");
-    let args = |session: &'static str, provider: &'static str| {
-        vec![
-            "run",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--ids",
-            &id_list,
-            "--no-cache",
-            "--provider",
-            provider,
-            "--session",
-            session,
-        ]
-        .into_iter()
-        .map(str::to_string)
-        .collect::<Vec<_>>()
+    let run = |session: &str| {
+        eaiw(
+            dir,
+            &official(
+                "run",
+                "mock",
+                &["--ids", &id_list, "--no-cache", "--session", session],
+            ),
+        )
     };
-    let run = |a: Vec<String>| eaiw(dir, &a.iter().map(String::as_str).collect::<Vec<_>>());
     server.push(Behavior::StreamDropped { after: 5 });
-    run(args("dropped", "mock"));
+    run("dropped");
     assert_eq!(server.requests(), 3, "one retry");
     let store = Store::new(dir.join("sessions"));
     let lines = std::fs::read_to_string(dir.join("sessions/dropped/records.jsonl")).unwrap();
@@ -389,7 +367,7 @@ fn a_dropped_stream_is_retried_without_a_duplicate_record() {
         .collect();
     assert_eq!(attempts, [2, 1]);
     // The retried record is the record of an undisturbed run, attempts aside.
-    run(args("clean", "mock"));
+    run("clean");
     let mut dropped = records(&store, "dropped");
     dropped[0]["reply"]["attempts"] = 1.into();
     same_records(&dropped, &records(&store, "clean"));
@@ -404,13 +382,7 @@ async fn a_run_reports_the_chunks_streamed_so_far_and_none_at_the_end() {
     // The echo of an official prompt is about a thousand words, a chunk each.
     server.set_chunk_delay(Duration::from_millis(1));
     let choice = Choice::resolve(&data, &Library::default(), PAIR, "official").unwrap();
-    let ids: Vec<String> = data
-        .pair(PAIR)
-        .unwrap()
-        .iter()
-        .take(2)
-        .map(|i| i.id.to_string())
-        .collect();
+    let ids = data_common::first_ids(&data, PAIR, 2);
     let mut c = streamed(&server);
     c.limits.concurrency = 2;
     let plan = RunPlan::build(&data, PAIR, "official", &choice, &c, &ids).unwrap();

@@ -5,6 +5,7 @@ use eaiw::data::EaiData;
 use eaiw::template::pysrc::string_constant;
 use std::process::Command;
 
+mod cli_common;
 mod common;
 
 const CONSTANTS: &[(&str, &str)] = &[
@@ -62,20 +63,14 @@ fn extracted_constants_equal_what_python_evaluates() {
         let ours = string_constant(&source, name).unwrap_or_else(|e| panic!("{member}: {e}"));
         let file = dir.path().join("m.py");
         std::fs::write(&file, &source).unwrap();
-        let out = Command::new("python3")
-            .arg("-c")
-            .arg(format!(
-                "import json,runpy,sys; sys.stdout.write(json.dumps(runpy.run_path(sys.argv[1])[{name:?}]))"
-            ))
-            .arg(&file)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let theirs: String = cli_common::succeed_json(
+            Command::new("python3")
+                .arg("-c")
+                .arg(format!(
+                    "import json,runpy,sys; sys.stdout.write(json.dumps(runpy.run_path(sys.argv[1])[{name:?}]))"
+                ))
+                .arg(&file),
         );
-        let theirs: String = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(ours, theirs, "{member}: {name}");
     }
 }

@@ -13,7 +13,8 @@
 mod common;
 
 mod cli_common;
-use cli_common::ok_in as eaiw;
+mod data_common;
+use cli_common::{official_on, ok_in as eaiw};
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::session::{Session, Store};
 use serde_json::{Value, json};
@@ -190,11 +191,7 @@ fn a_real_model_answers_run_and_batch_and_the_rerun_is_cached() {
     };
     let started = Instant::now();
     let data = EaiData::fetch_and_open().expect("EAI data");
-    let ids = |pair: Pair| -> String {
-        let set = data.pair(pair).unwrap();
-        let ids: Vec<String> = set.iter().take(2).map(|i| i.id.to_string()).collect();
-        ids.join(",")
-    };
+    let ids = |pair: Pair| data_common::first_ids(&data, pair, 2).join(",");
     let (gi_ids, as_ids) = (ids(GI), ids(AS));
     let shim = Shim::start(&modules, &gguf);
     let loaded = started.elapsed();
@@ -216,47 +213,39 @@ fn a_real_model_answers_run_and_batch_and_the_rerun_is_cached() {
     let run = |session: &str| {
         eaiw(
             dir,
-            &[
+            &official_on(
+                GI,
                 "run",
-                "--env",
-                "virtualhome",
-                "--task",
-                "goal_interpretation",
-                "--template",
-                "official",
-                "--provider",
                 "gemma_gi",
-                "--ids",
-                &gi_ids,
-                "--postprocess",
-                STEPS,
-                "--session",
-                session,
-            ],
+                &[
+                    "--ids",
+                    &gi_ids,
+                    "--postprocess",
+                    STEPS,
+                    "--session",
+                    session,
+                ],
+            ),
         )
     };
     let batch = |session: &str, out: &str| {
         eaiw(
             dir,
-            &[
+            &official_on(
+                AS,
                 "batch",
-                "--env",
-                "virtualhome",
-                "--task",
-                "action_sequencing",
-                "--template",
-                "official",
-                "--provider",
                 "gemma_as",
-                "--ids",
-                &as_ids,
-                "--postprocess",
-                STEPS,
-                "--session",
-                session,
-                "--out",
-                out,
-            ],
+                &[
+                    "--ids",
+                    &as_ids,
+                    "--postprocess",
+                    STEPS,
+                    "--session",
+                    session,
+                    "--out",
+                    out,
+                ],
+            ),
         )
     };
 

@@ -16,6 +16,9 @@
 //! test build's (a debug build spends minutes rendering prompts per restart).
 
 mod cli_common;
+mod common;
+
+use common::Rng;
 
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::MockServer;
@@ -37,27 +40,11 @@ const PAIRS: [(&str, &str); 6] = [
     ("behavior", "subgoal_decomposition"),
 ];
 
-/// Draws for kill moments and chaos seeds (splitmix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn millis(&mut self, lo: u64, hi: u64) -> Duration {
-        Duration::from_millis(lo + self.next() % (hi - lo))
-    }
-}
-
 /// One soak: a working directory, the chaotic server, and the tallies.
 struct Soak {
     dir: tempfile::TempDir,
     server: MockServer,
+    /// Draws for kill moments and chaos seeds.
     rng: Rng,
     /// Each pair's expected outputs: (identifier, echo of its prompt), in order.
     expected: HashMap<(String, String), Vec<(String, String)>>,

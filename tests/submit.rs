@@ -15,13 +15,12 @@ use eaiw::llm::mock_server::MockServer;
 use serde_json::Value;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod cli_common;
 mod common;
 
-use cli_common::{Work, entries};
+use cli_common::{Work, entries, kill9, official, on_pair, succeed, vh_goal, wait_for};
 
 /// Dev instances per pair in the synthetic set.
 const DEV: usize = 4;
@@ -72,17 +71,11 @@ fn synthetic_set(work: &Work) -> (PathBuf, usize) {
     let mut total = 0;
     for pair in Pair::all() {
         let file = dir.join(eaiw::data::prompt_file::file_name(pair));
-        work.ok(&[
-            "prompts",
-            "--env",
-            pair.env.name(),
-            "--task",
-            pair.task.name(),
-            "--template",
-            "official",
-            "--out",
-            file.to_str().unwrap(),
-        ]);
+        work.ok(&on_pair(
+            &["prompts"],
+            pair,
+            &["--template", "official", "--out", file.to_str().unwrap()],
+        ));
         let all = entries(&file, "llm_prompt");
         let mut chosen = dev_instances(pair, all.clone());
         if pair.env == Env::VirtualHome {
@@ -326,17 +319,10 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
     // relabelled ones skipped.
     for dir in [&lb, &pkg] {
         let file = dir.join("virtualhome_goal_interpretation_outputs.json");
-        let v: Value = serde_json::from_str(&work.ok(&[
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--outputs",
-            file.to_str().unwrap(),
-            "--json",
-        ]))
-        .unwrap();
+        let v = work.json(&vh_goal(
+            &["eval"],
+            &["--outputs", file.to_str().unwrap(), "--json"],
+        ));
         assert_eq!(v["scored"], DEV, "{}", file.display());
         let skipped = v["skipped"].as_array().unwrap().len();
         assert_eq!(skipped, if dir == &lb { 6 } else { 0 });
@@ -446,22 +432,11 @@ fn submit_killed_with_sigkill_resumes_losing_nothing_and_asking_nothing_twice() 
     let base = replies(&sessions);
 
     let args = submit(&config, &eval, "lb", &["--no-cache"]);
-    let mut child = work
-        .cmd(&strs(&args))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while replies(&sessions) < base + 12 {
-        assert!(
-            t0.elapsed() < Duration::from_secs(180),
-            "submit made no progress"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    let mut child = work.spawn(&strs(&args));
+    wait_for("the submission's progress", 180, || {
+        replies(&sessions) >= base + 12
+    });
+    kill9(&mut child);
     let done = replies(&sessions) - base;
     assert!(done < total, "killed midway: {done} of {total}");
     assert!(!work.path().join("lb/submission.zip").exists());
@@ -488,25 +463,23 @@ fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish()
     let out_dir = work.path().join("ours-out");
     // From the repository, where the library templates are.
     let out = work
-        .cmd(&[
-            "batch",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "relevance_rules",
-            "--prompts",
-            file.to_str().unwrap(),
-            "--base-url",
-            &url,
-            "--model",
-            "mock-model",
-            "--session",
-            "ours",
-            "--out",
-            out_dir.to_str().unwrap(),
-        ])
+        .cmd(&vh_goal(
+            &["batch"],
+            &[
+                "--template",
+                "relevance_rules",
+                "--prompts",
+                file.to_str().unwrap(),
+                "--base-url",
+                &url,
+                "--model",
+                "mock-model",
+                "--session",
+                "ours",
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+        ))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
@@ -539,33 +512,25 @@ fn our_templates_on_prompt_only_instances_go_through_recovery_and_never_vanish()
     let ids: Vec<&str> = relabelled.iter().map(|(_, f)| f.as_str()).collect();
     let dev_out = work.path().join("ours-dev-out");
     let ids = ids.join(",");
-    let out = work
-        .cmd(&[
-            "batch",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "relevance_rules",
-            "--ids",
-            &ids,
-            "--base-url",
-            &url,
-            "--model",
-            "mock-model",
-            "--session",
-            "ours-dev",
-            "--out",
-            dev_out.to_str().unwrap(),
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        work.cmd(&vh_goal(
+            &["batch"],
+            &[
+                "--template",
+                "relevance_rules",
+                "--ids",
+                &ids,
+                "--base-url",
+                &url,
+                "--model",
+                "mock-model",
+                "--session",
+                "ours-dev",
+                "--out",
+                dev_out.to_str().unwrap(),
+            ],
+        ))
+        .current_dir(env!("CARGO_MANIFEST_DIR")),
     );
     let dev: std::collections::HashMap<String, String> =
         std::fs::read_to_string(work.path().join("sessions/ours-dev/records.jsonl"))
@@ -612,21 +577,11 @@ fn a_batch_from_another_prompt_file_is_another_session_and_the_same_file_resumes
     let b = work.path().join("other_prompts.json");
     std::fs::write(&b, serde_json::to_string(&list).unwrap()).unwrap();
     let batch = |file: &Path| {
-        work.ok(&[
+        work.ok(&official(
             "batch",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--template",
-            "official",
-            "--prompts",
-            file.to_str().unwrap(),
-            "--provider",
             "mock",
-            "--out",
-            "out",
-        ]);
+            &["--prompts", file.to_str().unwrap(), "--out", "out"],
+        ));
     };
     let sessions = || {
         let mut names: Vec<String> = std::fs::read_dir(work.path().join("sessions"))

@@ -6,7 +6,8 @@
 //! server counts, exports the winner, and resumes after `kill -9`.
 
 mod cli_common;
-use cli_common::cmd_in as eaiw;
+mod common;
+use cli_common::{cmd_in as eaiw, json_in, kill9, ok_in, vh_goal, wait_for};
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::run::vars::variables;
@@ -18,27 +19,12 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 
+use common::Rng;
+
 const PAIR: Pair = Pair {
     env: Env::VirtualHome,
     task: Task::GoalInterpretation,
 };
-
-/// SplitMix64: a seeded, dependency-free generator for the simulation.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn chance(&mut self, p: f64) -> bool {
-        ((self.next() >> 11) as f64 / (1u64 << 53) as f64) < p
-    }
-}
 
 /// The fraction of simulated arms stopped as worse: `n` instances, each
 /// discordant with chance `broken` (baseline pass, arm fail) or `fixed`.
@@ -182,9 +168,10 @@ fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir
     std::fs::write(t.join("fam.md"), FAMILY).unwrap();
     std::fs::write(
         dir.path().join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nprice_input = 1.0\nprice_output = 2.0\nconcurrency = 4\nmax_retries = 1\nretry_base_ms = 5\n",
-            server.base_url()
+        cli_common::provider_toml(
+            "mock",
+            server,
+            "price_input = 1.0\nprice_output = 2.0\nconcurrency = 4\nmax_retries = 1\nretry_base_ms = 5\n",
         ),
     )
     .unwrap();
@@ -201,7 +188,7 @@ fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir
 }
 
 fn sweep_json(dir: &Path) -> Value {
-    let out = eaiw(
+    json_in(
         dir,
         &[
             "sweep",
@@ -213,15 +200,6 @@ fn sweep_json(dir: &Path) -> Value {
             "--json",
         ],
     )
-    .output()
-    .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&stdout).unwrap()
 }
 
 #[test]
@@ -340,7 +318,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
             + "[[setting]]\nname = \"t2\"\ntemperature = 0.5\n",
     )
     .unwrap();
-    let out = eaiw(
+    let c = json_in(
         dir.path(),
         &[
             "sweep",
@@ -351,15 +329,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
             "--yes",
             "--json",
         ],
-    )
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let c: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(c["estimate"]["cached"].as_u64().unwrap(), sent);
     let scale = c["estimate"]["scale"][0].as_f64().unwrap();
     let check = &c["estimate_check"];
@@ -405,14 +375,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
 
     // The winner's session exports a batch config pinning the variant's own text.
     let winner = arm("fam+good@t0")["session"].as_str().unwrap().to_string();
-    let out = eaiw(dir.path(), &["export", &winner, "--out", "best.toml"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok_in(dir.path(), &["export", &winner, "--out", "best.toml"]);
     let pinned = std::fs::read_to_string(
         dir.path()
             .join("best.templates/virtualhome/goal_interpretation/fam+good.md"),
@@ -426,14 +389,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert!(!pinned.contains("blocks:"));
     // The batch config runs the winner again: the same requests, all answered from the cache.
     let before = server.requests();
-    let out = eaiw(dir.path(), &["batch", "--config", "best.toml"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok_in(dir.path(), &["batch", "--config", "best.toml"]);
     assert_eq!(server.requests(), before);
     let outputs: Value = serde_json::from_str(
         &std::fs::read_to_string(
@@ -447,7 +403,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     .unwrap();
     assert_eq!(outputs.as_array().unwrap().len(), 40);
     // Every arm is a session the ablation table and compare read.
-    let out = eaiw(
+    ok_in(
         dir.path(),
         &[
             "sessions",
@@ -455,29 +411,8 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
             arm("fam@t0")["session"].as_str().unwrap(),
             &winner,
         ],
-    )
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let out = eaiw(
-        dir.path(),
-        &[
-            "sessions",
-            "list",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-            "--json",
-        ],
-    )
-    .output()
-    .unwrap();
-    let listed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let listed = json_in(dir.path(), &vh_goal(&["sessions", "list"], &["--json"]));
     assert!(
         listed.to_string().matches("\"acc.fam").count() >= 8,
         "{listed}"
@@ -561,23 +496,14 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
     .unwrap();
     // Kill it in the middle of the second look.
     let state = dir.path().join("sessions/.sweeps/killed.json");
-    let deadline = std::time::Instant::now() + Duration::from_secs(120);
-    loop {
+    wait_for("the sweep's progress", 120, || {
         let looks = std::fs::read_to_string(&state)
             .ok()
             .and_then(|t| serde_json::from_str::<Value>(&t).ok())
             .map(|v| v["looks_done"].as_u64().unwrap_or(0));
-        if looks >= Some(1) && server.requests() >= 90 {
-            break;
-        }
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the sweep did not progress"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+        looks >= Some(1) && server.requests() >= 90
+    });
+    kill9(&mut child);
     let at_kill = server.requests();
     server.set_latency(Duration::ZERO);
     let v = sweep_json(dir.path());
@@ -605,18 +531,10 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
 #[test]
 fn the_example_family_lists_its_variants_and_each_renders() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = eaiw(
+    let v = json_in(
         repo,
         &["templates", "variants", "relevance_family", "--json"],
-    )
-    .output()
-    .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let names: Vec<&str> = v["variants"]
         .as_array()
         .unwrap()
@@ -627,28 +545,10 @@ fn the_example_family_lists_its_variants_and_each_renders() {
     assert_eq!(names[0], "relevance_family");
     assert_eq!(names[7], "relevance_family+example+patching+pruning");
     let prompt = |name: &str| {
-        let out = eaiw(
+        let v = json_in(
             repo,
-            &[
-                "prompts",
-                "--env",
-                "virtualhome",
-                "--task",
-                "goal_interpretation",
-                "--template",
-                name,
-                "--ids",
-                "scene_1_27_2",
-            ],
-        )
-        .output()
-        .unwrap();
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
+            &vh_goal(&["prompts"], &["--template", name, "--ids", "scene_1_27_2"]),
         );
-        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
         v[0]["llm_prompt"].as_str().unwrap().to_string()
     };
     let base = prompt("relevance_family");

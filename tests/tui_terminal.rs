@@ -4,7 +4,10 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+mod cli_common;
 mod common;
+
+use cli_common::vh_goal;
 
 struct Tmux {
     socket: String,
@@ -197,28 +200,18 @@ fn a_prompts_dir_shows_its_instances_and_pairs_without_a_file_show_the_dev_set()
     let file = dir
         .path()
         .join("virtualhome_goal_interpretation_prompts.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "prompts",
-            "--env",
-            "virtualhome",
-            "--task",
-            "goal_interpretation",
-        ])
-        .args([
-            "--template",
-            "official",
-            "--ids",
-            "27_2,417_1,429_1",
-            "--out",
-        ])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    cli_common::succeed(
+        cli_common::eaiw(&vh_goal(
+            &["prompts"],
+            &[
+                "--template",
+                "official",
+                "--ids",
+                "27_2,417_1,429_1",
+                "--out",
+            ],
+        ))
+        .arg(&file),
     );
     // The third entry becomes an evaluation-phase instance of scene 4.
     let mut list: serde_json::Value =
@@ -289,10 +282,7 @@ fn q_during_a_run_saves_the_session_as_cancelled() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 4\nmax_retries = 0\n",
-            server.base_url()
-        ),
+        cli_common::provider_toml("mock", &server, "concurrency = 4\nmax_retries = 0\n"),
     )
     .unwrap();
     let sessions = dir.path().join("sessions");

@@ -65,7 +65,7 @@ impl Work {
 
     /// Runs `eaiw args`, which must succeed; its stdout as JSON.
     pub fn json(&self, args: &[&str]) -> serde_json::Value {
-        serde_json::from_str(&self.ok(args)).unwrap()
+        json_in(self.path(), args)
     }
 }
 
@@ -161,6 +161,11 @@ pub fn succeed(cmd: &mut Command) -> Output {
 /// Runs `cmd`, which must succeed; its stdout as JSON.
 pub fn succeed_json<T: serde::de::DeserializeOwned>(cmd: &mut Command) -> T {
     serde_json::from_slice(&succeed(cmd).stdout).unwrap()
+}
+
+/// Runs `eaiw args` in `dir`, which must succeed; its stdout as JSON.
+pub fn json_in(dir: &Path, args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&ok_in(dir, args)).unwrap()
 }
 
 pub fn assert_ok(out: &Output, args: &[&str]) {

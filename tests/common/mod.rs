@@ -6,11 +6,13 @@
 //! `.ci/run` exports `EAIW_STRICT=1`). Otherwise the test prints a loud
 //! `SKIPPED` line on the terminal (past libtest's output capture) and
 //! returns. `EAIW_SHARED_DIR` replaces `../shared` (to check strict mode
-//! without moving the corpus).
+//! without moving the corpus). Also the seeded generator of the tests that
+//! draw at random.
 #![allow(dead_code)]
 
 use std::io::Write;
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// Whether a missing resource fails the test.
 pub fn strict() -> bool {
@@ -118,6 +120,29 @@ pub fn require_eai_eval() -> Option<PathBuf> {
             &p.display().to_string(),
             ".ci/run installs eai-eval 1.0.5 in target/eai-eval/venv, or set EAIW_EAI_EVAL",
         )
+    }
+}
+
+/// SplitMix64: a seeded, dependency-free generator.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f64) -> bool {
+        ((self.next() >> 11) as f64 / (1u64 << 53) as f64) < p
+    }
+
+    /// A duration in `lo..hi` milliseconds.
+    pub fn millis(&mut self, lo: u64, hi: u64) -> Duration {
+        Duration::from_millis(lo + self.next() % (hi - lo))
     }
 }
 
