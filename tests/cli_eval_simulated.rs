@@ -4,9 +4,9 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
+mod parity_common;
 
 fn corpus(task: &str) -> Option<PathBuf> {
     common::require_shared(&format!("parity/virtualhome/{task}"))
@@ -22,26 +22,7 @@ fn only_file(dir: &Path) -> Option<PathBuf> {
 
 /// `eaiw eval --json` of one VirtualHome outputs file.
 fn eval_json(task: &str, input: &Path) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args([
-            "eval",
-            "--env",
-            "virtualhome",
-            "--task",
-            task,
-            "--json",
-            "--outputs",
-        ])
-        .arg(input)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}: {}",
-        input.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    parity_common::eval_report("virtualhome", task, input)
 }
 
 /// Every numeric leaf of `official` equals ours; the key sets are equal.

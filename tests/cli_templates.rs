@@ -1,14 +1,25 @@
 //! `eaiw prompts` and `eaiw templates` through the real binary.
 
-use eaiw::data::{EaiData, Env, Pair, Task};
-use std::process::Command;
+mod cli_common;
 
-fn eaiw(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_eaiw"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
+use cli_common::on;
+use eaiw::data::{EaiData, Env, Pair, Task};
+use std::process::{Command, Output};
+
+/// `eaiw args` run from the repository (its templates).
+fn in_repo(args: &[&str]) -> Command {
+    let mut c = cli_common::eaiw(args);
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn eaiw(args: &[&str]) -> Output {
+    in_repo(args).output().expect("the binary runs")
+}
+
+/// [`in_repo`], which must succeed; its stdout as JSON.
+fn json(args: &[&str]) -> serde_json::Value {
+    cli_common::succeed_json(&mut in_repo(args))
 }
 
 #[test]
@@ -19,23 +30,12 @@ fn official_prompts_are_the_package_prompts_in_the_package_shape() {
         .unwrap();
     let first = set.iter().next().unwrap();
     let id = first.id.to_string();
-    let out = eaiw(&[
-        "prompts",
-        "--env",
+    let v = json(&on(
+        &["prompts"],
         "behavior",
-        "--task",
         "goal_interpretation",
-        "--template",
-        "official",
-        "--ids",
-        &id,
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        &["--template", "official", "--ids", &id],
+    ));
     let entries = v.as_array().unwrap();
     assert_eq!(entries.len(), 1);
     let keys: Vec<&String> = entries[0].as_object().unwrap().keys().collect();
@@ -51,22 +51,17 @@ fn official_prompts_are_the_package_prompts_in_the_package_shape() {
 fn our_template_renders_into_a_file_and_unknown_templates_are_input_errors() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("p.json");
-    let out = eaiw(&[
-        "prompts",
-        "--env",
+    cli_common::succeed(&mut in_repo(&on(
+        &["prompts"],
         "behavior",
-        "--task",
         "transition_modeling",
-        "--template",
-        "inversion_gold",
-        "--out",
-        file.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        &[
+            "--template",
+            "inversion_gold",
+            "--out",
+            file.to_str().unwrap(),
+        ],
+    )));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let entries = v.as_array().unwrap();
@@ -75,15 +70,12 @@ fn our_template_renders_into_a_file_and_unknown_templates_are_input_errors() {
     assert!(prompt.contains("(:action "), "{prompt}");
     assert!(!prompt.contains("<action_handler>"), "{prompt}");
 
-    let out = eaiw(&[
-        "prompts",
-        "--env",
+    let out = eaiw(&on(
+        &["prompts"],
         "behavior",
-        "--task",
         "transition_modeling",
-        "--template",
-        "nope",
-    ]);
+        &["--template", "nope"],
+    ));
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("inversion_gold"), "{err}");
@@ -116,20 +108,11 @@ fn official_prompt_file_equals_the_package_file_for_virtualhome_subgoals() {
     let data = EaiData::fetch_and_open().expect("EAI data");
     let member = "virtualhome_eval/evaluation/subgoal_decomposition/prompts/helm_prompts.json";
     let package: serde_json::Value = data.package().read_json(member).unwrap();
-    let out = eaiw(&[
-        "prompts",
-        "--env",
+    let ours = json(&on(
+        &["prompts"],
         "virtualhome",
-        "--task",
         "subgoal_decomposition",
-        "--template",
-        "official",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let ours: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        &["--template", "official"],
+    ));
     assert_eq!(ours, package);
 }

@@ -9,18 +9,7 @@ use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
-use parity_common::{compare, find_file, read_json};
-
-fn variants(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_dir())
-        .collect();
-    v.sort();
-    v
-}
+use parity_common::{compare, find_file, read_json, variants};
 
 #[test]
 fn virtualhome_goal_interpretation_matches_every_variant() {

@@ -42,13 +42,7 @@ fn run_variants(env: Env, root: &std::path::Path, input_dir: &str, output_dir: &
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(env, Task::TransitionModeling);
-    let mut dirs: Vec<_> = std::fs::read_dir(root)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.sort();
+    let dirs = parity_common::variants(root);
     let (mut matched, mut total, mut failures) = (0, 0, Vec::new());
     for v in dirs {
         let name = v.file_name().unwrap().to_string_lossy().to_string();
@@ -175,13 +169,7 @@ fn full_summaries_match_with_the_planner() {
         let Some(root) = require_shared(rel) else {
             return;
         };
-        let mut dirs: Vec<_> = std::fs::read_dir(&root)
-            .unwrap()
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.is_dir())
-            .collect();
-        dirs.sort();
+        let dirs = parity_common::variants(&root);
         let (mut matched, mut total) = (0, 0);
         for v in dirs {
             let name = v.file_name().unwrap().to_string_lossy().to_string();

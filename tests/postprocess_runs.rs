@@ -15,6 +15,7 @@ use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::postprocess::Step;
 use eaiw::session::Store;
 use eaiw::task::outputs::OutputEntry;
+use eaiw::task::record::Report;
 use eaiw::task::record::Verdict;
 use eaiw::task::scorer::Scorer;
 use eaiw::template::Library;
@@ -41,8 +42,8 @@ fn completion(content: &str) -> Behavior {
     Behavior::Body(body.to_string())
 }
 
-/// The official parse and score of `text` for each instance, by output id.
-fn scores(data: &EaiData, ids: &[String], text: &str) -> Vec<Value> {
+/// The official report of `text` as the reply of each instance, by output id.
+fn report(data: &EaiData, ids: &[String], text: &str) -> Report {
     let entries: Vec<OutputEntry> = ids
         .iter()
         .map(|id| OutputEntry {
@@ -50,8 +51,12 @@ fn scores(data: &EaiData, ids: &[String], text: &str) -> Vec<Value> {
             llm_output: Some(text.to_string()),
         })
         .collect();
-    let report = Scorer::new(data, None).score(PAIR, &entries).unwrap();
-    report
+    Scorer::new(data, None).score(PAIR, &entries).unwrap()
+}
+
+/// The official parse and score of `text` for each instance, by output id.
+fn scores(data: &EaiData, ids: &[String], text: &str) -> Vec<Value> {
+    report(data, ids, text)
         .instances
         .iter()
         .map(|r| serde_json::to_value(r).unwrap())
@@ -59,17 +64,7 @@ fn scores(data: &EaiData, ids: &[String], text: &str) -> Vec<Value> {
 }
 
 fn metrics(data: &EaiData, ids: &[String], text: &str) -> Value {
-    let entries: Vec<OutputEntry> = ids
-        .iter()
-        .map(|id| OutputEntry {
-            identifier: id.clone(),
-            llm_output: Some(text.to_string()),
-        })
-        .collect();
-    Scorer::new(data, None)
-        .score(PAIR, &entries)
-        .unwrap()
-        .metrics
+    report(data, ids, text).metrics
 }
 
 #[test]

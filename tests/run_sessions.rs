@@ -2,13 +2,14 @@
 //! score → session, streamed as events; a resume asks only for what is
 //! missing; a cancelled run keeps and saves what finished.
 
+mod data_common;
 mod llm_common;
 
 use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::llm::Provider;
 use eaiw::llm::mock_server::{Behavior, MockServer};
-use eaiw::llm::{OpenAiCompatible, Provider};
 use eaiw::run::{RunEvent, RunOptions, RunPlan, RunSummary, start};
-use eaiw::session::{SessionStatus, Store};
+use eaiw::session::{SessionStatus, SessionWriter, Store};
 use eaiw::template::Library;
 use eaiw::template::select::Choice;
 use std::sync::Arc;
@@ -25,13 +26,7 @@ fn data() -> Arc<EaiData> {
 
 fn plan(data: &EaiData, server: &MockServer, n: usize, concurrency: usize) -> RunPlan {
     let choice = Choice::resolve(data, &Library::default(), PAIR, "official").unwrap();
-    let ids: Vec<String> = data
-        .pair(PAIR)
-        .unwrap()
-        .iter()
-        .take(n)
-        .map(|i| i.id.to_string())
-        .collect();
+    let ids = data_common::first_ids(data, PAIR, n);
     let mut config = llm_common::config(server);
     config.limits.concurrency = concurrency;
     RunPlan::build(data, PAIR, "official", &choice, &config, &ids).unwrap()
@@ -40,7 +35,27 @@ fn plan(data: &EaiData, server: &MockServer, n: usize, concurrency: usize) -> Ru
 fn provider(server: &MockServer, concurrency: usize) -> Arc<dyn Provider> {
     let mut config = llm_common::config(server);
     config.limits.concurrency = concurrency;
-    Arc::new(OpenAiCompatible::new(config).unwrap())
+    llm_common::provider(config)
+}
+
+/// Runs `plan` at concurrency 1 into the session `writer` and drains it.
+async fn run_into(
+    data: &Arc<EaiData>,
+    plan: RunPlan,
+    server: &MockServer,
+    writer: SessionWriter,
+    cancel_after: Option<usize>,
+) -> (Vec<RunEvent>, RunSummary) {
+    let handle = start(
+        Arc::clone(data),
+        plan,
+        provider(server, 1),
+        RunOptions {
+            session: Some(writer),
+            ..RunOptions::default()
+        },
+    );
+    drain(handle, cancel_after).await
 }
 
 /// Drains a run's events; returns them and the summary.
@@ -74,16 +89,7 @@ async fn a_run_streams_scored_records_into_a_session_and_a_resume_asks_only_for_
     let plan = plan(&data, &server, 4, 1);
     let ids = plan.instance_ids();
     let writer = store.create(plan.session_meta("first", None)).unwrap();
-    let handle = start(
-        Arc::clone(&data),
-        plan,
-        provider(&server, 1),
-        RunOptions {
-            session: Some(writer),
-            ..RunOptions::default()
-        },
-    );
-    let (events, summary) = drain(handle, None).await;
+    let (events, summary) = run_into(&data, plan, &server, writer, None).await;
     assert!(matches!(
         events.first(),
         Some(RunEvent::Planned { total: 4, .. })
@@ -129,16 +135,7 @@ async fn a_run_streams_scored_records_into_a_session_and_a_resume_asks_only_for_
     let mut plan = plan_again(&data, &server);
     plan.skip(&session.done());
     assert_eq!(plan.len(), 1);
-    let handle = start(
-        Arc::clone(&data),
-        plan,
-        provider(&server, 1),
-        RunOptions {
-            session: Some(writer),
-            ..RunOptions::default()
-        },
-    );
-    let (_, summary) = drain(handle, None).await;
+    let (_, summary) = run_into(&data, plan, &server, writer, None).await;
     assert_eq!(server.requests() - before, 1);
     let session = store.load("first").unwrap();
     assert_eq!(
@@ -170,16 +167,7 @@ async fn a_cancelled_run_saves_what_finished() {
     let store = Store::new(dir.path());
     let plan = plan(&data, &server, 20, 1);
     let writer = store.create(plan.session_meta("cut", None)).unwrap();
-    let handle = start(
-        Arc::clone(&data),
-        plan,
-        provider(&server, 1),
-        RunOptions {
-            session: Some(writer),
-            ..RunOptions::default()
-        },
-    );
-    let (_, summary) = drain(handle, Some(2)).await;
+    let (_, summary) = run_into(&data, plan, &server, writer, Some(2)).await;
     assert!(summary.cancelled);
     let session = store.load("cut").unwrap();
     assert_eq!(session.meta.status, SessionStatus::Cancelled);

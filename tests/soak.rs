@@ -18,6 +18,7 @@
 mod cli_common;
 mod common;
 
+use cli_common::on;
 use common::Rng;
 
 use eaiw::llm::mock_chaos::Chaos;
@@ -119,28 +120,15 @@ impl Soak {
             return e.clone();
         }
         let file = self.path().join(format!("{env}_{task}_prompts.json"));
-        let out = self
-            .cmd(
-                0,
-                &[
-                    "prompts",
-                    "--env",
-                    env,
-                    "--task",
-                    task,
-                    "--template",
-                    "official",
-                    "--out",
-                    file.to_str().unwrap(),
-                ],
-            )
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        cli_common::succeed(&mut self.cmd(
+            0,
+            &on(
+                &["prompts"],
+                env,
+                task,
+                &["--template", "official", "--out", file.to_str().unwrap()],
+            ),
+        ));
         let v: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let e: Vec<(String, String)> = v
             .as_array()
@@ -162,21 +150,21 @@ impl Soak {
         let expected = self.expected(env, task);
         let session = format!("soak-{round}-{env}-{task}");
         let out_dir = format!("out-{round}");
-        let args = [
-            "batch",
-            "--env",
+        let args = on(
+            &["batch"],
             env,
-            "--task",
             task,
-            "--template",
-            "official",
-            "--provider",
-            "soak",
-            "--out",
-            &out_dir,
-            "--session",
-            &session,
-        ];
+            &[
+                "--template",
+                "official",
+                "--provider",
+                "soak",
+                "--out",
+                &out_dir,
+                "--session",
+                &session,
+            ],
+        );
         let records = self
             .path()
             .join("sessions")

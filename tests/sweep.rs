@@ -7,7 +7,7 @@
 
 mod cli_common;
 mod common;
-use cli_common::{cmd_in as eaiw, json_in, kill9, ok_in, vh_goal, wait_for};
+use cli_common::{cmd_in as eaiw, json_in, kill9, ok_in, spawn_in, vh_goal, wait_for};
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::run::vars::variables;
@@ -16,7 +16,6 @@ use eaiw::task::outputs::OutputEntry;
 use eaiw::task::scorer::Scorer;
 use serde_json::{Value, json};
 use std::path::Path;
-use std::process::Stdio;
 use std::time::Duration;
 
 use common::Rng;
@@ -187,19 +186,15 @@ fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir
     dir
 }
 
+/// `eaiw sweep --config CONFIG --provider mock --yes`, then `rest`.
+fn confirmed<'a>(config: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["sweep", "--config", config, "--provider", "mock", "--yes"];
+    a.extend_from_slice(rest);
+    a
+}
+
 fn sweep_json(dir: &Path) -> Value {
-    json_in(
-        dir,
-        &[
-            "sweep",
-            "--config",
-            "sweep.toml",
-            "--provider",
-            "mock",
-            "--yes",
-            "--json",
-        ],
-    )
+    json_in(dir, &confirmed("sweep.toml", &["--json"]))
 }
 
 #[test]
@@ -318,18 +313,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
             + "[[setting]]\nname = \"t2\"\ntemperature = 0.5\n",
     )
     .unwrap();
-    let c = json_in(
-        dir.path(),
-        &[
-            "sweep",
-            "--config",
-            "chars.toml",
-            "--provider",
-            "mock",
-            "--yes",
-            "--json",
-        ],
-    );
+    let c = json_in(dir.path(), &confirmed("chars.toml", &["--json"]));
     assert_eq!(c["estimate"]["cached"].as_u64().unwrap(), sent);
     let scale = c["estimate"]["scale"][0].as_f64().unwrap();
     let check = &c["estimate_check"];
@@ -352,19 +336,9 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
         spec.replace("alpha = 0.05", "alpha = 0.1"),
     )
     .unwrap();
-    let out = eaiw(
-        dir.path(),
-        &[
-            "sweep",
-            "--config",
-            "changed.toml",
-            "--provider",
-            "mock",
-            "--yes",
-        ],
-    )
-    .output()
-    .unwrap();
+    let out = eaiw(dir.path(), &confirmed("changed.toml", &[]))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("with another spec"));
 
@@ -478,22 +452,7 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_result() {
     let ids = setup(&data, &server, 40);
     let dir = workdir(&server, &ids, "killed");
     server.set_latency(Duration::from_millis(30));
-    let mut child = eaiw(
-        dir.path(),
-        &[
-            "sweep",
-            "--config",
-            "sweep.toml",
-            "--provider",
-            "mock",
-            "--yes",
-            "--json",
-        ],
-    )
-    .stdout(Stdio::null())
-    .stderr(Stdio::null())
-    .spawn()
-    .unwrap();
+    let mut child = spawn_in(dir.path(), &confirmed("sweep.toml", &["--json"]));
     // Kill it in the middle of the second look.
     let state = dir.path().join("sessions/.sweeps/killed.json");
     wait_for("the sweep's progress", 120, || {

@@ -300,12 +300,7 @@ fn corpus_variants_match_the_official_evaluator() {
     let Some(root) = shared("parity/virtualhome/action_sequencing") else {
         return;
     };
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
-        .expect("corpus")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.sort();
+    let dirs = parity_common::variants(&root);
     let mut diffs = Vec::new();
     let (mut matched, mut total) = (0, 0);
     for dir in &dirs {

@@ -8,7 +8,7 @@
 use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::vh_subgoal::{SgCategory, SgInstance, SgResult, SgVocab, score, summarize};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 mod common;
@@ -52,12 +52,7 @@ fn category_name(c: SgCategory) -> &'static str {
 fn run(limit: Option<usize>) -> Option<Vec<String>> {
     let root = shared("parity/virtualhome/subgoal_decomposition")?;
     let (vocab, insts) = prepared();
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
-        .expect("corpus")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.sort();
+    let dirs = parity_common::variants(&root);
     let mut diffs = Vec::new();
     let mut compared = 0;
     for dir in &dirs {

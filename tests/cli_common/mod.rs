@@ -51,11 +51,7 @@ impl Work {
 
     /// Starts `eaiw args` with its output discarded.
     pub fn spawn(&self, args: &[&str]) -> Child {
-        self.cmd(args)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap()
+        spawn_in(self.path(), args)
     }
 
     /// Runs `eaiw args`, which must succeed; its stdout.
@@ -90,6 +86,15 @@ pub fn cmd_in(dir: &Path, args: &[&str]) -> Command {
     c
 }
 
+/// Starts `eaiw args` in `dir` ([`cmd_in`]) with its output discarded.
+pub fn spawn_in(dir: &Path, args: &[&str]) -> Child {
+    cmd_in(dir, args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
 /// Runs `eaiw args` in `dir`, which must succeed; its stdout.
 pub fn ok_in(dir: &Path, args: &[&str]) -> String {
     let out = cmd_in(dir, args).output().unwrap();
@@ -105,11 +110,16 @@ pub const VH_GOAL: Pair = Pair {
 
 /// `command --env ENV --task TASK` (`command` one or more words:
 /// `["sessions", "list"]`), then `rest`.
-pub fn on_pair<'a>(command: &[&'a str], pair: Pair, rest: &[&'a str]) -> Vec<&'a str> {
+pub fn on<'a>(command: &[&'a str], env: &'a str, task: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
     let mut a = command.to_vec();
-    a.extend(["--env", pair.env.name(), "--task", pair.task.name()]);
+    a.extend(["--env", env, "--task", task]);
     a.extend_from_slice(rest);
     a
+}
+
+/// [`on`] `pair`.
+pub fn on_pair<'a>(command: &[&'a str], pair: Pair, rest: &[&'a str]) -> Vec<&'a str> {
+    on(command, pair.env.name(), pair.task.name(), rest)
 }
 
 /// [`on_pair`] on [`VH_GOAL`].

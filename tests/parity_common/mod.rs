@@ -6,6 +6,17 @@ use std::path::{Path, PathBuf};
 
 // Corpus paths: `common::require_shared` (`tests/common/mod.rs`).
 
+/// The variants of a corpus: the folders in `dir`, sorted.
+pub fn variants(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_dir())
+        .collect();
+    v.sort();
+    v
+}
+
 /// The single file under `dir` whose name ends with `suffix` (recursively).
 pub fn find_file(dir: &Path, suffix: &str) -> Option<PathBuf> {
     let mut stack = vec![dir.to_path_buf()];
