@@ -211,10 +211,11 @@ fn peer_outputs_scored_end_to_end_by_eaiw_eval() {
     else {
         return;
     };
-    let report = parity_common::eval_report("behavior", "action_sequencing", &input);
-    let want = parity_common::expected("bh_action_sequencing_peer_v2_summary.json");
-    let mut diffs = Vec::new();
-    parity_common::compare(&want, &report["metrics"], "peer", &mut diffs);
-    assert!(diffs.is_empty(), "{diffs:?}");
+    let report = parity_common::assert_eval_matches(
+        "behavior",
+        "action_sequencing",
+        &input,
+        "bh_action_sequencing_peer_v2_summary.json",
+    );
     assert_eq!(report["scored"], json!(100));
 }

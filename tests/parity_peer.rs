@@ -10,13 +10,6 @@ use eaiw::data::{EaiData, Env, Pair, Task};
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::compare;
-use serde_json::Value;
-
-fn expected() -> Value {
-    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/expected/peer_outputs_v2.json");
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
 
 fn check(env: Env, task: Task, planner_fields: bool) {
     let pair = Pair::new(env, task);
@@ -26,7 +19,7 @@ fn check(env: Env, task: Task, planner_fields: bool) {
     )) else {
         return;
     };
-    let want = &expected()["summaries"][pair.file_stem()];
+    let want = &parity_common::expected("peer_outputs_v2.json")["summaries"][pair.file_stem()];
     if want.is_null() {
         panic!("no official summary recorded for {pair}");
     }
@@ -38,13 +31,7 @@ fn check(env: Env, task: Task, planner_fields: bool) {
             else {
                 return;
             };
-            let cache =
-                std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
-            Some(eaiw::pddl::fast_downward::FastDownward::new(
-                new,
-                Some(old),
-                Some(cache),
-            ))
+            Some(parity_common::planner(new, old))
         }
     };
     let report = Scorer::new(&data, planner)

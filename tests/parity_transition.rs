@@ -8,12 +8,10 @@ mod parity_common;
 
 use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
-use eaiw::pddl::fast_downward::FastDownward;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::{find_file, read_json};
 use serde_json::Value;
-use std::path::PathBuf;
 
 fn predicate_diffs(want: &Value, got: &Value, name: &str) -> Vec<String> {
     let mut diffs = Vec::new();
@@ -98,9 +96,8 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
     let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
         return;
     };
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
+    let scorer = Scorer::new(&data, Some(parity_common::planner(new, old)));
     let pair = Pair::new(Env::Behavior, Task::TransitionModeling);
     let mut mismatches = Vec::new();
     let mut checked = 0;
@@ -147,9 +144,8 @@ fn full_summaries_match_with_the_planner() {
     let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
         return;
     };
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
+    let scorer = Scorer::new(&data, Some(parity_common::planner(new, old)));
     let mut failures = Vec::new();
     let mut counts = Vec::new();
     for (env, rel, input_dir, output_dir) in [

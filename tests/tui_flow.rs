@@ -57,6 +57,24 @@ fn completion(content: &str) -> Behavior {
     llm_common::completion(content, 100, 20)
 }
 
+/// The status line is an info line holding `needle`.
+fn assert_info(app: &App, needle: &str) {
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains(needle)),
+        "{:?}",
+        app.status
+    );
+}
+
+/// The status line is an error holding `needle`.
+fn assert_error(app: &App, needle: &str) {
+    assert!(
+        matches!(&app.status, Status::Error(m) if m.contains(needle)),
+        "{:?}",
+        app.status
+    );
+}
+
 /// Keys, each followed by the background work it starts (scoring, loading).
 fn settled_keys(app: &mut App, rx: &Receiver<AppEvent>, text: &str) {
     for c in text.chars() {
@@ -110,11 +128,7 @@ fn an_imported_outputs_file_is_scored_and_inspected_offline() {
     keys(&mut app, "o");
     keys(&mut app, &file.display().to_string());
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("scored imported")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "scored imported");
     let run = app.current_run().unwrap();
     assert_eq!(run.source, Source::Replay(file.display().to_string()));
     assert_eq!(run.report.scored, 2);
@@ -165,11 +179,7 @@ fn a_bad_outputs_file_is_reported_in_place() {
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
     keys(&mut app, "o/nonexistent/outputs.json");
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("/nonexistent/outputs.json: cannot read")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "/nonexistent/outputs.json: cannot read");
 }
 
 #[test]
@@ -178,20 +188,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     server.push(completion(WASHER_ON));
     server.push(completion(WASHER_FULL));
     let dir = tempfile::tempdir().unwrap();
-    let cache = Arc::new(Cache::open(dir.path().join("cache.sqlite")).unwrap());
-    let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
-    config.name = "mock".into();
-    let live = OpenAiCompatible::new(config.clone()).unwrap();
-    let provider = Arc::new(CachedProvider::new(
-        Arc::new(live),
-        cache.clone(),
-        CacheMode::ReadWrite,
-    ));
-    let conn = Connection {
-        config,
-        provider,
-        cache: Some(cache),
-    };
+    let conn = mock_connection(&server, dir.path());
     let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
     let sessions = dir.path().join("sessions");
     app.store = Some(Store::new(&sessions));
@@ -299,11 +296,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
         2,
         "a run of a cached prompt is answered by the cache"
     );
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("failed 0 · cached 1")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "failed 0 · cached 1");
 
     // Saved sessions reopen as runs: the first one, compared with the last.
     assert_eq!(store_sessions(&sessions).len(), 3);
@@ -436,11 +429,7 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, Library::scan(dir.path())).unwrap();
     keys(&mut app, "i");
     assert!(app.editor.is_none(), "official is not a file");
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("read-only")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "read-only");
     keys(&mut app, "t2");
     assert_eq!(app.template, "mine");
     assert!(app.detail_text().contains("Goal: Wash clothes."));
@@ -550,11 +539,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     settled_keys(&mut app, &rx, "F");
     settled_keys(&mut app, &rx, "the goal names the wrong washer");
     live_press(&mut app, &rx, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("flagged as an annotation error")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "flagged as an annotation error");
     let flags = Store::new(&sessions).flags(DEFAULT_PAIR).unwrap();
     assert_eq!(
         flags.get(&id).unwrap().note,
@@ -740,11 +725,7 @@ fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     );
     keys(&mut app, "W");
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("is an import (no provider)")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "is an import (no provider)");
 }
 
 #[test]
@@ -1003,11 +984,7 @@ fn an_import_scores_in_the_background_while_keys_keep_working() {
     for ev in rx.try_iter() {
         handle(&mut app, ev);
     }
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("cancelled 1 background job")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "cancelled 1 background job");
 }
 
 /// A prompt file of VirtualHome goal interpretation: the package's prompts

@@ -158,13 +158,7 @@ pub fn eaiw(args: &[&str]) -> Command {
 /// Runs `cmd`, which must succeed; its output.
 pub fn succeed(cmd: &mut Command) -> Output {
     let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{cmd:?} failed ({:?}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out, &format!("{cmd:?}"));
     out
 }
 
@@ -179,9 +173,14 @@ pub fn json_in(dir: &Path, args: &[&str]) -> serde_json::Value {
 }
 
 pub fn assert_ok(out: &Output, args: &[&str]) {
+    assert_succeeded(out, &format!("eaiw {args:?}"));
+}
+
+/// `what` exited 0, or the failure shows its status, stdout and stderr.
+fn assert_succeeded(out: &Output, what: &str) {
     assert!(
         out.status.success(),
-        "eaiw {args:?} failed ({:?}):\n{}\n{}",
+        "{what} failed ({:?}):\n{}\n{}",
         out.status,
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)

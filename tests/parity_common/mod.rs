@@ -1,6 +1,7 @@
 //! Shared helpers of the parity tests: corpus paths and metric comparison.
 #![allow(dead_code)]
 
+use eaiw::pddl::fast_downward::FastDownward;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -92,6 +93,28 @@ pub fn read_json(p: &Path) -> Value {
         &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
     )
     .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The report of `eaiw eval` on `outputs` (see [`eval_report`]), whose
+/// metrics equal the summary `tests/expected/<expected_name>`.
+pub fn assert_eval_matches(env: &str, task: &str, outputs: &Path, expected_name: &str) -> Value {
+    let report = eval_report(env, task, outputs);
+    let mut diffs = Vec::new();
+    compare(
+        &expected(expected_name),
+        &report["metrics"],
+        "peer",
+        &mut diffs,
+    );
+    assert!(diffs.is_empty(), "{diffs:?}");
+    report
+}
+
+/// The transition-modeling planner: Fast Downward `new` (0.5.2) with `old`
+/// (0.4.2), its verdicts cached under `target/planner-cache`.
+pub fn planner(new: PathBuf, old: PathBuf) -> FastDownward {
+    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
+    FastDownward::new(new, Some(old), Some(cache))
 }
 
 /// `tests/expected/<name>`, read.
