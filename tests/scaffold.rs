@@ -387,22 +387,17 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
                 scored.push(score(&AsInstance::new(inst, &scene).unwrap(), &out));
             }
             let m = summarize(&scored);
+            let rate = |key: &str| m.get(key).unwrap_or(f64::NAN);
             println!(
                 "  simulator, filters {:?}: {} scored, task SR {:.1} %, exec SR {:.1} %, hallucination {:.1} %, missing step {:.1} %, affordance {:.1} %, wrong order {:.1} %",
                 filters.iter().map(|f| f.name()).collect::<Vec<_>>(),
                 scored.iter().filter(|r| r.scored()).count(),
-                m.get("goal_evaluation.task_success_rate")
-                    .unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.execution_success_rate")
-                    .unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.grammar_error.hallucination")
-                    .unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.missing_step")
-                    .unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.affordance_error")
-                    .unwrap_or(f64::NAN),
-                m.get("trajectory_evaluation.runtime_error.wrong_order")
-                    .unwrap_or(f64::NAN),
+                rate("goal_evaluation.task_success_rate"),
+                rate("trajectory_evaluation.execution_success_rate"),
+                rate("trajectory_evaluation.grammar_error.hallucination"),
+                rate("trajectory_evaluation.runtime_error.missing_step"),
+                rate("trajectory_evaluation.runtime_error.affordance_error"),
+                rate("trajectory_evaluation.runtime_error.wrong_order"),
             );
         }
     }

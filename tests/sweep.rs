@@ -186,6 +186,14 @@ fn workdir(server: &MockServer, ids: &[String], name: &str) -> tempfile::TempDir
     dir
 }
 
+/// A sweep's `estimate_check`: (estimated, reported) prompt tokens.
+fn estimated_and_reported(check: &Value) -> (f64, f64) {
+    (
+        check["estimated_prompt_tokens"].as_f64().unwrap(),
+        check["reported_prompt_tokens"].as_f64().unwrap(),
+    )
+}
+
 /// `eaiw sweep --config CONFIG --provider mock --yes`, then `rest`.
 fn confirmed<'a>(config: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec!["sweep", "--config", config, "--provider", "mock", "--yes"];
@@ -290,10 +298,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert!(sent < 320, "{sent}");
     // The estimate (words, the loopback server's count) against what it reported.
     let check = &v["estimate_check"];
-    let (est, got) = (
-        check["estimated_prompt_tokens"].as_f64().unwrap(),
-        check["reported_prompt_tokens"].as_f64().unwrap(),
-    );
+    let (est, got) = estimated_and_reported(check);
     println!(
         "prompt tokens: estimated {est}, reported {got} over {} requests",
         check["requests"]
@@ -317,10 +322,7 @@ fn a_sweep_finds_the_better_arm_stops_worse_ones_and_estimates_what_it_sends() {
     assert_eq!(c["estimate"]["cached"].as_u64().unwrap(), sent);
     let scale = c["estimate"]["scale"][0].as_f64().unwrap();
     let check = &c["estimate_check"];
-    let (est4, got4) = (
-        check["estimated_prompt_tokens"].as_f64().unwrap(),
-        check["reported_prompt_tokens"].as_f64().unwrap(),
-    );
+    let (est4, got4) = estimated_and_reported(check);
     println!(
         "chars/4 scaled ×{scale:.3}: estimated {est4}, reported {got4} over {} requests (unscaled {:.0})",
         check["requests"],

@@ -57,6 +57,17 @@ fn completion(content: &str) -> Behavior {
     llm_common::completion(content, 100, 20)
 }
 
+/// `dir/outputs.json` answering `scene_1_27_2` with [`WASHER_ON`].
+fn washer_outputs(dir: &Path) -> std::path::PathBuf {
+    let file = dir.join("outputs.json");
+    std::fs::write(
+        &file,
+        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
+    )
+    .unwrap();
+    file
+}
+
 /// The status line is an info line holding `needle`.
 fn assert_info(app: &App, needle: &str) {
     assert!(
@@ -684,12 +695,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
 #[test]
 fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("outputs.json");
-    std::fs::write(
-        &file,
-        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
-    )
-    .unwrap();
+    let file = washer_outputs(dir.path());
     let sessions = dir.path().join("sessions");
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
     app.store = Some(Store::new(&sessions));
@@ -861,12 +867,7 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
 #[test]
 fn the_session_table_names_sessions_hides_empty_ones_and_archives_and_deletes() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("outputs.json");
-    std::fs::write(
-        &file,
-        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
-    )
-    .unwrap();
+    let file = washer_outputs(dir.path());
     let sessions = dir.path().join("sessions");
     let store = Store::new(&sessions);
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
