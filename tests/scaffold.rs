@@ -376,7 +376,7 @@ fn measure(data: &EaiData, env: Env, search: Search, timeout: Duration) {
         for filters in [vec![], vec![Filter::DropPlugin]] {
             let mut scored = Vec::new();
             for (_, inst, r, _) in &results {
-                let scene = data_common::scene_of(&data, inst);
+                let scene = data_common::scene_of(data, inst);
                 let out = if filters.is_empty() {
                     r.output.clone()
                 } else {

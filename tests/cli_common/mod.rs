@@ -1,6 +1,8 @@
 //! Driving the real `eaiw` binary against the loopback server: a working
 //! directory with an `eaiw.toml` naming the server (provider `mock`), its
-//! own sessions directory and response cache.
+//! own sessions directory and response cache; the argument lists the tests
+//! repeat (`--env … --task … --template official --provider …`); running a
+//! command that must succeed; starting, awaiting and SIGKILLing a child.
 #![allow(dead_code)]
 
 use eaiw::data::{EaiData, Env, Pair, Task};

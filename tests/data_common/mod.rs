@@ -1,5 +1,6 @@
 //! Shared set-up of the tests that work on EAI instances: the first ids of a
-//! pair, and a VirtualHome program written as a reply or a PDDL plan.
+//! pair, an instance's VirtualHome scene, and a VirtualHome program written
+//! as a reply or a PDDL plan.
 #![allow(dead_code)]
 
 use eaiw::data::{EaiData, Instance, Pair, ProgramStep, VhScene};

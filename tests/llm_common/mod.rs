@@ -1,5 +1,6 @@
-//! Shared setup for the `llm_*` integration tests: a provider config pointed
-//! at the loopback server, with fast retries.
+//! Shared setup for the tests that talk to the loopback server in process: a
+//! provider config pointed at it, with fast retries, and the chat completion
+//! it answers with.
 
 #![allow(dead_code)]
 

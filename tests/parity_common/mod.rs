@@ -1,4 +1,6 @@
-//! Shared helpers of the parity tests: corpus paths and metric comparison.
+//! Shared helpers of the parity tests: corpus variants and files, metric
+//! comparison, `eaiw eval` reports against expected summaries, and the
+//! transition-modeling planner.
 #![allow(dead_code)]
 
 use eaiw::pddl::fast_downward::FastDownward;
