@@ -27,7 +27,7 @@ fn fresh_cache(dir: &Path, fd: &[(&str, &Path)]) {
 
 #[test]
 fn shortcut_verdicts_equal_fast_downward_verdicts_from_a_relative_cache() {
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
     let Some(peer) =

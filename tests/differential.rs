@@ -9,9 +9,10 @@
 //! fixture fails instead of passing.
 
 mod common;
+mod parity_common;
 
 use eaiw::data::{EaiData, Env, InstanceData, Pair, Task};
-use eaiw::pddl::fast_downward::{FastDownward, PlanJob};
+use eaiw::pddl::fast_downward::PlanJob;
 use eaiw::pddl::shortcut;
 use eaiw::sim::behavior::{InitRules, Scene};
 use eaiw::task::outputs::OutputEntry;
@@ -807,11 +808,10 @@ fn planned_jobs(data: &EaiData, env: Env, name: &str) -> (Vec<Case>, Vec<PlanJob
 #[test]
 #[ignore = "runs Fast Downward on every planned fixture reply (minutes); cargo test --test differential -- --ignored"]
 fn transition_modeling_planner_verdicts_agree_with_the_official_ones() {
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
-    let fd = FastDownward::new(new, Some(old), Some(cache)).without_shortcuts();
+    let fd = parity_common::planner(new, old).without_shortcuts();
     let data = EaiData::fetch_and_open().expect("data");
     for (env, name, min) in [
         (Env::VirtualHome, "virtualhome_transition_modeling", 500),

@@ -27,8 +27,7 @@ fn check(env: Env, task: Task, planner_fields: bool) {
     let planner = match planner_fields {
         false => None,
         true => {
-            let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2"))
-            else {
+            let Some((new, old)) = common::require_tm_fd() else {
                 return;
             };
             Some(parity_common::planner(new, old))

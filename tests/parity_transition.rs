@@ -93,7 +93,7 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
     let Some(root) = require_shared("parity/behavior/transition_modeling") else {
         return;
     };
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();
@@ -141,7 +141,7 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
 #[test]
 #[ignore]
 fn full_summaries_match_with_the_planner() {
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
     let data = EaiData::fetch_and_open().unwrap();

@@ -336,7 +336,7 @@ fn submit_writes_both_forms_the_official_evaluator_and_eval_accept() {
     // the Fast Downward of target/fd for transition modeling).
     let eai = common::require_eai_eval();
     let stand_ins = common::require_shared("parity/behavior/tools");
-    let fd = common::require_fd("0.5.2").and(common::require_fd("0.4.2"));
+    let fd = common::require_tm_fd();
     if let (Some(eai), Some(_), Some(_)) = (eai, stand_ins, fd) {
         let harness =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/official-eval/evaluate_results.py");

@@ -77,6 +77,13 @@ pub fn require_fd(version: &str) -> Option<PathBuf> {
     }
 }
 
+/// Both Fast Downward drivers of the transition-modeling planner: 0.5.2 and
+/// 0.4.2 (for the domains the newer one refuses). Each missing one is named.
+pub fn require_tm_fd() -> Option<(PathBuf, PathBuf)> {
+    let (new, old) = (require_fd("0.5.2"), require_fd("0.4.2"));
+    Some((new?, old?))
+}
+
 /// Whether `program --version` (or `-V`) runs.
 fn runs(program: &str, arg: &str) -> bool {
     std::process::Command::new(program)
