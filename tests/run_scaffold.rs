@@ -6,6 +6,7 @@
 //! its exported batch config carry the finishing path and filters. The Fast
 //! Downward path runs when `target/fd/0.5.2` (or `EAIW_FAST_DOWNWARD`) is there.
 
+mod cli_common;
 mod common;
 mod data_common;
 mod llm_common;
@@ -253,16 +254,11 @@ async fn fast_downward_run_plans_the_corrected_files_and_scores_its_plan() {
 fn batch_flags_and_export_config_carry_the_scaffold_settings() {
     let data = EaiData::fetch_and_open().unwrap();
     let server = MockServer::start();
-    let work = tempfile::tempdir().unwrap();
+    let work = cli_common::Work::mock(
+        &server,
+        "concurrency = 1\nmax_retries = 2\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\n",
+    );
     let w = work.path();
-    std::fs::write(
-        w.join("eaiw.toml"),
-        format!(
-            "[providers.mock]\nbase_url = \"{}\"\nmodel = \"mock-model\"\nconcurrency = 1\nmax_retries = 2\nretry_base_ms = 5\nretry_max_secs = 1\ntimeout_secs = 20\n",
-            server.base_url()
-        ),
-    )
-    .unwrap();
     let tdir = w.join("templates/virtualhome/action_sequencing");
     std::fs::create_dir_all(&tdir).unwrap();
     std::fs::copy(
@@ -277,20 +273,7 @@ fn batch_flags_and_export_config_carry_the_scaffold_settings() {
         server.push(llm_common::completion(&reply, 10, 5));
     }
     let eaiw = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_eaiw"))
-            .args(args)
-            .current_dir(w)
-            .env("EAIW_SESSIONS", w.join("sessions"))
-            .env("EAIW_LLM_CACHE", w.join("cache.sqlite3"))
-            .stdin(std::process::Stdio::null())
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "eaiw {args:?}:\n{}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
+        work.ok(args);
     };
     let ids = ids.join(",");
     #[rustfmt::skip]
