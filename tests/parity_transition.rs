@@ -8,12 +8,10 @@ mod parity_common;
 
 use common::require_shared;
 use eaiw::data::{EaiData, Env, Pair, Task};
-use eaiw::pddl::fast_downward::FastDownward;
 use eaiw::task::outputs::read_outputs;
 use eaiw::task::scorer::Scorer;
 use parity_common::{find_file, read_json};
 use serde_json::Value;
-use std::path::PathBuf;
 
 fn predicate_diffs(want: &Value, got: &Value, name: &str) -> Vec<String> {
     let mut diffs = Vec::new();
@@ -42,13 +40,7 @@ fn run_variants(env: Env, root: &std::path::Path, input_dir: &str, output_dir: &
     let data = EaiData::fetch_and_open().unwrap();
     let scorer = Scorer::new(&data, None);
     let pair = Pair::new(env, Task::TransitionModeling);
-    let mut dirs: Vec<_> = std::fs::read_dir(root)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_dir())
-        .collect();
-    dirs.sort();
+    let dirs = parity_common::variants(root);
     let (mut matched, mut total, mut failures) = (0, 0, Vec::new());
     for v in dirs {
         let name = v.file_name().unwrap().to_string_lossy().to_string();
@@ -101,12 +93,11 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
     let Some(root) = require_shared("parity/behavior/transition_modeling") else {
         return;
     };
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
+    let scorer = Scorer::new(&data, Some(parity_common::planner(new, old)));
     let pair = Pair::new(Env::Behavior, Task::TransitionModeling);
     let mut mismatches = Vec::new();
     let mut checked = 0;
@@ -150,12 +141,11 @@ fn behavior_planner_verdicts_match_per_demo_on_a_subset() {
 #[test]
 #[ignore]
 fn full_summaries_match_with_the_planner() {
-    let (Some(new), Some(old)) = (common::require_fd("0.5.2"), common::require_fd("0.4.2")) else {
+    let Some((new, old)) = common::require_tm_fd() else {
         return;
     };
-    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
     let data = EaiData::fetch_and_open().unwrap();
-    let scorer = Scorer::new(&data, Some(FastDownward::new(new, Some(old), Some(cache))));
+    let scorer = Scorer::new(&data, Some(parity_common::planner(new, old)));
     let mut failures = Vec::new();
     let mut counts = Vec::new();
     for (env, rel, input_dir, output_dir) in [
@@ -175,13 +165,7 @@ fn full_summaries_match_with_the_planner() {
         let Some(root) = require_shared(rel) else {
             return;
         };
-        let mut dirs: Vec<_> = std::fs::read_dir(&root)
-            .unwrap()
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.is_dir())
-            .collect();
-        dirs.sort();
+        let dirs = parity_common::variants(&root);
         let (mut matched, mut total) = (0, 0);
         for v in dirs {
             let name = v.file_name().unwrap().to_string_lossy().to_string();

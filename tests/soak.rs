@@ -16,6 +16,10 @@
 //! test build's (a debug build spends minutes rendering prompts per restart).
 
 mod cli_common;
+mod common;
+
+use cli_common::on;
+use common::Rng;
 
 use eaiw::llm::mock_chaos::Chaos;
 use eaiw::llm::mock_server::MockServer;
@@ -37,27 +41,11 @@ const PAIRS: [(&str, &str); 6] = [
     ("behavior", "subgoal_decomposition"),
 ];
 
-/// Draws for kill moments and chaos seeds (splitmix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn millis(&mut self, lo: u64, hi: u64) -> Duration {
-        Duration::from_millis(lo + self.next() % (hi - lo))
-    }
-}
-
 /// One soak: a working directory, the chaotic server, and the tallies.
 struct Soak {
     dir: tempfile::TempDir,
     server: MockServer,
+    /// Draws for kill moments and chaos seeds.
     rng: Rng,
     /// Each pair's expected outputs: (identifier, echo of its prompt), in order.
     expected: HashMap<(String, String), Vec<(String, String)>>,
@@ -132,28 +120,15 @@ impl Soak {
             return e.clone();
         }
         let file = self.path().join(format!("{env}_{task}_prompts.json"));
-        let out = self
-            .cmd(
-                0,
-                &[
-                    "prompts",
-                    "--env",
-                    env,
-                    "--task",
-                    task,
-                    "--template",
-                    "official",
-                    "--out",
-                    file.to_str().unwrap(),
-                ],
-            )
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        cli_common::succeed(&mut self.cmd(
+            0,
+            &on(
+                &["prompts"],
+                env,
+                task,
+                &["--template", "official", "--out", file.to_str().unwrap()],
+            ),
+        ));
         let v: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let e: Vec<(String, String)> = v
             .as_array()
@@ -175,21 +150,21 @@ impl Soak {
         let expected = self.expected(env, task);
         let session = format!("soak-{round}-{env}-{task}");
         let out_dir = format!("out-{round}");
-        let args = [
-            "batch",
-            "--env",
+        let args = on(
+            &["batch"],
             env,
-            "--task",
             task,
-            "--template",
-            "official",
-            "--provider",
-            "soak",
-            "--out",
-            &out_dir,
-            "--session",
-            &session,
-        ];
+            &[
+                "--template",
+                "official",
+                "--provider",
+                "soak",
+                "--out",
+                &out_dir,
+                "--session",
+                &session,
+            ],
+        );
         let records = self
             .path()
             .join("sessions")
@@ -308,24 +283,7 @@ impl Soak {
         );
         let printed = String::from_utf8_lossy(&self.printed);
         assert!(!printed.contains(KEY), "the key was printed");
-        let mut stack = vec![self.path().to_path_buf()];
-        let mut files = 0;
-        while let Some(d) = stack.pop() {
-            for e in std::fs::read_dir(&d).unwrap() {
-                let p = e.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else {
-                    files += 1;
-                    let bytes = std::fs::read(&p).unwrap();
-                    assert!(
-                        !bytes.windows(KEY.len()).any(|w| w == KEY.as_bytes()),
-                        "the key is in {}",
-                        p.display()
-                    );
-                }
-            }
-        }
+        let files = cli_common::assert_no_file_holds(self.path(), KEY);
         assert!(files >= 6, "searched only {files} files");
     }
 

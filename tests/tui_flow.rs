@@ -4,6 +4,8 @@
 //! against the earlier run; rescore from the response cache on a template
 //! switch; a 10k-line reply scrolls.
 
+mod llm_common;
+
 use eaiw::data::EaiData;
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
@@ -50,15 +52,38 @@ fn screen(app: &App, width: u16, height: u16) -> String {
 const WASHER_ON: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#;
 const WASHER_FULL: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}, {"name": "washing_machine", "state": "CLOSED"}], "edge goals": [{"from_name": "soap", "relation": "ON", "to_name": "washing_machine"}, {"from_name": "clothes_jacket", "relation": "ON", "to_name": "washing_machine"}], "action goals": []}"#;
 
+/// A reply of `content` costing 120 tokens.
 fn completion(content: &str) -> Behavior {
-    Behavior::Body(
-        json!({
-            "id": "x", "object": "chat.completion", "model": "mock",
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": "stop"}],
-            "usage": {"prompt_tokens": 100, "completion_tokens": 20, "total_tokens": 120}
-        })
-        .to_string(),
+    llm_common::completion(content, 100, 20)
+}
+
+/// `dir/outputs.json` answering `scene_1_27_2` with [`WASHER_ON`].
+fn washer_outputs(dir: &Path) -> std::path::PathBuf {
+    let file = dir.join("outputs.json");
+    std::fs::write(
+        &file,
+        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
     )
+    .unwrap();
+    file
+}
+
+/// The status line is an info line holding `needle`.
+fn assert_info(app: &App, needle: &str) {
+    assert!(
+        matches!(&app.status, Status::Info(m) if m.contains(needle)),
+        "{:?}",
+        app.status
+    );
+}
+
+/// The status line is an error holding `needle`.
+fn assert_error(app: &App, needle: &str) {
+    assert!(
+        matches!(&app.status, Status::Error(m) if m.contains(needle)),
+        "{:?}",
+        app.status
+    );
 }
 
 /// Keys, each followed by the background work it starts (scoring, loading).
@@ -114,11 +139,7 @@ fn an_imported_outputs_file_is_scored_and_inspected_offline() {
     keys(&mut app, "o");
     keys(&mut app, &file.display().to_string());
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("scored imported")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "scored imported");
     let run = app.current_run().unwrap();
     assert_eq!(run.source, Source::Replay(file.display().to_string()));
     assert_eq!(run.report.scored, 2);
@@ -169,11 +190,7 @@ fn a_bad_outputs_file_is_reported_in_place() {
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
     keys(&mut app, "o/nonexistent/outputs.json");
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("/nonexistent/outputs.json: cannot read")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "/nonexistent/outputs.json: cannot read");
 }
 
 #[test]
@@ -182,20 +199,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     server.push(completion(WASHER_ON));
     server.push(completion(WASHER_FULL));
     let dir = tempfile::tempdir().unwrap();
-    let cache = Arc::new(Cache::open(dir.path().join("cache.sqlite")).unwrap());
-    let mut config = ProviderConfig::ad_hoc(server.base_url(), "mock", None);
-    config.name = "mock".into();
-    let live = OpenAiCompatible::new(config.clone()).unwrap();
-    let provider = Arc::new(CachedProvider::new(
-        Arc::new(live),
-        cache.clone(),
-        CacheMode::ReadWrite,
-    ));
-    let conn = Connection {
-        config,
-        provider,
-        cache: Some(cache),
-    };
+    let conn = mock_connection(&server, dir.path());
     let mut app = App::new(data(), DEFAULT_PAIR, None, Some(conn), library()).unwrap();
     let sessions = dir.path().join("sessions");
     app.store = Some(Store::new(&sessions));
@@ -303,11 +307,7 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
         2,
         "a run of a cached prompt is answered by the cache"
     );
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("failed 0 · cached 1")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "failed 0 · cached 1");
 
     // Saved sessions reopen as runs: the first one, compared with the last.
     assert_eq!(store_sessions(&sessions).len(), 3);
@@ -440,11 +440,7 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, Library::scan(dir.path())).unwrap();
     keys(&mut app, "i");
     assert!(app.editor.is_none(), "official is not a file");
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("read-only")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "read-only");
     keys(&mut app, "t2");
     assert_eq!(app.template, "mine");
     assert!(app.detail_text().contains("Goal: Wash clothes."));
@@ -554,11 +550,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
     settled_keys(&mut app, &rx, "F");
     settled_keys(&mut app, &rx, "the goal names the wrong washer");
     live_press(&mut app, &rx, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("flagged as an annotation error")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "flagged as an annotation error");
     let flags = Store::new(&sessions).flags(DEFAULT_PAIR).unwrap();
     assert_eq!(
         flags.get(&id).unwrap().note,
@@ -703,12 +695,7 @@ fn flags_exclude_instances_mcnemar_is_shown_the_winner_exports_and_sessions_sort
 #[test]
 fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("outputs.json");
-    std::fs::write(
-        &file,
-        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
-    )
-    .unwrap();
+    let file = washer_outputs(dir.path());
     let sessions = dir.path().join("sessions");
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
     app.store = Some(Store::new(&sessions));
@@ -744,11 +731,7 @@ fn an_import_is_saved_as_a_session_and_export_needs_a_provider() {
     );
     keys(&mut app, "W");
     press(&mut app, KeyCode::Enter);
-    assert!(
-        matches!(&app.status, Status::Error(m) if m.contains("is an import (no provider)")),
-        "{:?}",
-        app.status
-    );
+    assert_error(&app, "is an import (no provider)");
 }
 
 #[test]
@@ -884,12 +867,7 @@ fn quitting_during_a_run_saves_it_cancelled_and_the_session_table_resumes_it() {
 #[test]
 fn the_session_table_names_sessions_hides_empty_ones_and_archives_and_deletes() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("outputs.json");
-    std::fs::write(
-        &file,
-        json!([{"identifier": "scene_1_27_2", "llm_output": WASHER_ON}]).to_string(),
-    )
-    .unwrap();
+    let file = washer_outputs(dir.path());
     let sessions = dir.path().join("sessions");
     let store = Store::new(&sessions);
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, library()).unwrap();
@@ -1007,11 +985,7 @@ fn an_import_scores_in_the_background_while_keys_keep_working() {
     for ev in rx.try_iter() {
         handle(&mut app, ev);
     }
-    assert!(
-        matches!(&app.status, Status::Info(m) if m.contains("cancelled 1 background job")),
-        "{:?}",
-        app.status
-    );
+    assert_info(&app, "cancelled 1 background job");
 }
 
 /// A prompt file of VirtualHome goal interpretation: the package's prompts

@@ -1,10 +1,24 @@
-//! Shared helpers of the parity tests: corpus paths and metric comparison.
+//! Shared helpers of the parity tests: corpus variants and files, metric
+//! comparison, `eaiw eval` reports against expected summaries, and the
+//! transition-modeling planner.
 #![allow(dead_code)]
 
+use eaiw::pddl::fast_downward::FastDownward;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 // Corpus paths: `common::require_shared` (`tests/common/mod.rs`).
+
+/// The variants of a corpus: the folders in `dir`, sorted.
+pub fn variants(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_dir())
+        .collect();
+    v.sort();
+    v
+}
 
 /// The single file under `dir` whose name ends with `suffix` (recursively).
 pub fn find_file(dir: &Path, suffix: &str) -> Option<PathBuf> {
@@ -47,8 +61,62 @@ pub fn compare(want: &Value, got: &Value, path: &str, diffs: &mut Vec<String>) {
     }
 }
 
+/// The numbers of a JSON object as `(dotted.path, value)`, in its order,
+/// after `prefix`.
+pub fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
+    }
+}
+
+/// Fails listing every difference, if there is any.
+pub fn assert_no_diffs(diffs: &[String]) {
+    assert!(
+        diffs.is_empty(),
+        "{} differences:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
+}
+
+/// A JSON file, read; a failure names the file.
 pub fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    serde_json::from_str(
+        &std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The report of `eaiw eval` on `outputs` (see [`eval_report`]), whose
+/// metrics equal the summary `tests/expected/<expected_name>`.
+pub fn assert_eval_matches(env: &str, task: &str, outputs: &Path, expected_name: &str) -> Value {
+    let report = eval_report(env, task, outputs);
+    let mut diffs = Vec::new();
+    compare(
+        &expected(expected_name),
+        &report["metrics"],
+        "peer",
+        &mut diffs,
+    );
+    assert!(diffs.is_empty(), "{diffs:?}");
+    report
+}
+
+/// The transition-modeling planner: Fast Downward `new` (0.5.2) with `old`
+/// (0.4.2), its verdicts cached under `target/planner-cache`.
+pub fn planner(new: PathBuf, old: PathBuf) -> FastDownward {
+    let cache = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/planner-cache");
+    FastDownward::new(new, Some(old), Some(cache))
 }
 
 /// `tests/expected/<name>`, read.
