@@ -25,6 +25,61 @@ use crate::py::PyVal;
 use crate::py::literal::eval_literal;
 use serde_json::Value;
 
+/// Where one character of a left-to-right scan of JSON text stands with
+/// respect to `"…"` strings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Place {
+    /// Outside every string, not a quote.
+    Outside,
+    /// A string's opening or closing `"`.
+    Quote,
+    /// Inside a string: a `\` or the character it escapes.
+    Escape,
+    /// Inside a string, any other character.
+    Content,
+}
+
+/// The `"…"` string state of a scan, fed one character at a time.
+#[derive(Debug, Default)]
+pub(super) struct Strings {
+    inside: bool,
+    escaped: bool,
+}
+
+impl Strings {
+    /// Where `c`, the next character, stands.
+    pub(super) fn feed(&mut self, c: char) -> Place {
+        if !self.inside {
+            self.inside = c == '"';
+            return if self.inside {
+                Place::Quote
+            } else {
+                Place::Outside
+            };
+        }
+        match (self.escaped, c) {
+            (true, _) => {
+                self.escaped = false;
+                Place::Escape
+            }
+            (false, '\\') => {
+                self.escaped = true;
+                Place::Escape
+            }
+            (false, '"') => {
+                self.inside = false;
+                Place::Quote
+            }
+            _ => Place::Content,
+        }
+    }
+
+    /// Whether the scan ended inside a string.
+    pub(super) fn open(&self) -> bool {
+        self.inside
+    }
+}
+
 /// The end (exclusive byte offset) of the balanced value opening at `start`
 /// (a `{` or `[`), or `None` when it is not closed. Quotes of both kinds open
 /// strings; a mismatched closing bracket ends the search.
@@ -167,18 +222,9 @@ pub fn extract_json(text: &str) -> Change {
 fn strip_trailing_commas(text: &str) -> (String, usize) {
     let chars: Vec<char> = text.chars().collect();
     let mut out = String::with_capacity(text.len());
-    let (mut in_str, mut escaped, mut removed) = (false, false, 0);
+    let (mut strings, mut removed) = (Strings::default(), 0);
     for (i, &c) in chars.iter().enumerate() {
-        if in_str {
-            match (escaped, c) {
-                (true, _) => escaped = false,
-                (false, '\\') => escaped = true,
-                (false, '"') => in_str = false,
-                _ => {}
-            }
-        } else if c == '"' {
-            in_str = true;
-        } else if c == ',' {
+        if strings.feed(c) == Place::Outside && c == ',' {
             let next = chars[i + 1..].iter().find(|c| !c.is_whitespace());
             if matches!(next, Some('}' | ']')) {
                 removed += 1;
@@ -197,22 +243,12 @@ const ESCAPED: [char; 5] = ['\'', '[', ']', '{', '}'];
 /// written as escapes, and how many were.
 fn escape_in_strings(valid: &str) -> (String, usize) {
     let mut out = String::with_capacity(valid.len());
-    let (mut in_str, mut escaped, mut count) = (false, false, 0);
+    let (mut strings, mut count) = (Strings::default(), 0);
     for c in valid.chars() {
-        if in_str {
-            match (escaped, c) {
-                (true, _) => escaped = false,
-                (false, '\\') => escaped = true,
-                (false, '"') => in_str = false,
-                (false, c) if ESCAPED.contains(&c) => {
-                    out.push_str(&format!("\\u{:04x}", c as u32));
-                    count += 1;
-                    continue;
-                }
-                _ => {}
-            }
-        } else if c == '"' {
-            in_str = true;
+        if strings.feed(c) == Place::Content && ESCAPED.contains(&c) {
+            out.push_str(&format!("\\u{:04x}", c as u32));
+            count += 1;
+            continue;
         }
         out.push(c);
     }
@@ -324,6 +360,22 @@ pub fn repair_json(text: &str) -> Change {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_string_scan_places_quotes_escapes_and_content() {
+        use Place::*;
+        let mut s = Strings::default();
+        let got: Vec<Place> = r#"a"b\"c"d"#.chars().map(|c| s.feed(c)).collect();
+        assert_eq!(
+            got,
+            [
+                Outside, Quote, Content, Escape, Escape, Content, Quote, Outside
+            ]
+        );
+        assert!(!s.open());
+        s.feed('"');
+        assert!(s.open());
+    }
 
     #[test]
     fn fences_and_prose_around_the_value() {

@@ -6,7 +6,7 @@
 //! run does score. The size bound on replies is the callers'.
 
 use super::Change;
-use super::json::{extract_json, repair_json};
+use super::json::{Place, Strings, extract_json, repair_json};
 use super::reasoning::strip_reasoning;
 use serde_json::Value;
 
@@ -36,19 +36,12 @@ pub fn repair(reply: &str) -> Option<(Value, Vec<String>)> {
 /// (and a trailing comma dropped).
 fn close_truncated(s: &str) -> String {
     let mut stack = Vec::new();
-    let (mut in_str, mut esc) = (false, false);
+    let mut strings = Strings::default();
     for c in s.chars() {
-        if in_str {
-            match (esc, c) {
-                (true, _) => esc = false,
-                (false, '\\') => esc = true,
-                (false, '"') => in_str = false,
-                _ => {}
-            }
+        if strings.feed(c) != Place::Outside {
             continue;
         }
         match c {
-            '"' => in_str = true,
             '{' => stack.push('}'),
             '[' => stack.push(']'),
             '}' | ']' => {
@@ -58,7 +51,7 @@ fn close_truncated(s: &str) -> String {
         }
     }
     let mut out = s.trim_end().trim_end_matches(',').to_string();
-    if in_str {
+    if strings.open() {
         out.push('"');
     }
     while let Some(c) = stack.pop() {
