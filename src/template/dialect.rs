@@ -149,13 +149,7 @@ impl Body {
     pub fn variables(&self) -> Vec<&str> {
         let mut out: Vec<&str> = Vec::new();
         let names: Vec<&str> = match &self.parts {
-            Parts::Segments(s) => s
-                .iter()
-                .filter_map(|s| match s {
-                    Segment::Var(v) => Some(v.as_str()),
-                    Segment::Text(_) => None,
-                })
-                .collect(),
+            Parts::Segments(s) => s.iter().filter_map(Segment::var).collect(),
             Parts::Chained { markers, .. } => markers.iter().map(|m| m.var.as_str()).collect(),
         };
         for n in names {
