@@ -5,49 +5,22 @@
 //! switch; a 10k-line reply scrolls.
 
 mod llm_common;
+mod tui_common;
 
-use eaiw::data::EaiData;
 use eaiw::llm::mock_server::{Behavior, MockServer};
 use eaiw::llm::{Cache, CacheMode, CachedProvider, OpenAiCompatible, ProviderConfig};
 use eaiw::session::{SessionStatus, Store};
 use eaiw::template::Library;
 use eaiw::tui::app::{App, Connection, Status};
 use eaiw::tui::scores::Source;
-use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
+use eaiw::tui::{AppEvent, DEFAULT_PAIR, handle};
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use serde_json::json;
 use std::path::Path;
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, channel};
-use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
-
-fn data() -> Arc<EaiData> {
-    static DATA: OnceLock<Arc<EaiData>> = OnceLock::new();
-    DATA.get_or_init(|| Arc::new(EaiData::fetch_and_open().expect("the EAI package")))
-        .clone()
-}
-
-fn library() -> Library {
-    Library::scan(&Path::new(env!("CARGO_MANIFEST_DIR")).join("templates"))
-}
-
-fn keys(app: &mut App, text: &str) {
-    for c in text.chars() {
-        press(app, KeyCode::Char(c));
-    }
-}
-
-fn press(app: &mut App, code: KeyCode) {
-    handle(app, AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE)));
-}
-
-fn screen(app: &App, width: u16, height: u16) -> String {
-    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
-    terminal.draw(|f| draw::draw(f, app)).unwrap();
-    terminal.backend().to_string()
-}
+use tui_common::{MINE_FRONT, data, keys, library, mine_template, press, screen};
 
 const WASHER_ON: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}], "edge goals": [], "action goals": []}"#;
 const WASHER_FULL: &str = r#"{"node goals": [{"name": "washing_machine", "state": "ON"}, {"name": "washing_machine", "state": "CLOSED"}], "edge goals": [{"from_name": "soap", "relation": "ON", "to_name": "washing_machine"}, {"from_name": "clothes_jacket", "relation": "ON", "to_name": "washing_machine"}], "action goals": []}"#;
@@ -432,11 +405,7 @@ fn a_ten_thousand_line_reply_scrolls_to_its_end() {
 #[test]
 fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is_read_only() {
     let dir = tempfile::tempdir().unwrap();
-    let folder = dir.path().join("virtualhome/goal_interpretation");
-    std::fs::create_dir_all(&folder).unwrap();
-    let file = folder.join("mine.md");
-    let front = "---\nname: mine\ndescription: a test template\ndialect: markers\nmarkers: task_name\n---\n";
-    std::fs::write(&file, format!("{front}Goal: <task_name>.\n")).unwrap();
+    let file = mine_template(dir.path(), "Goal: <task_name>.\n");
     let mut app = App::new(data(), DEFAULT_PAIR, None, None, Library::scan(dir.path())).unwrap();
     keys(&mut app, "i");
     assert!(app.editor.is_none(), "official is not a file");
@@ -460,7 +429,7 @@ fn the_in_tui_editor_saves_and_the_prompt_rerenders_and_the_official_template_is
     ctrl(&mut app, 's');
     assert_eq!(
         std::fs::read_to_string(&file).unwrap(),
-        format!("{front}Our Goal: <task_name>.\n")
+        format!("{MINE_FRONT}Our Goal: <task_name>.\n")
     );
     press(&mut app, KeyCode::Esc);
     assert!(app.editor.is_none());

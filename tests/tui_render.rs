@@ -1,57 +1,22 @@
 //! The real TUI app drawn into ratatui's `TestBackend`, driven by key events.
 
-use eaiw::data::{EaiData, Env, Pair, Task};
+use eaiw::data::{Env, Pair, Task};
 use eaiw::template::Library;
 use eaiw::tui::app::App;
-use eaiw::tui::{AppEvent, DEFAULT_PAIR, draw, handle};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-use std::path::Path;
-use std::sync::{Arc, OnceLock};
+use eaiw::tui::{AppEvent, DEFAULT_PAIR, handle};
+use ratatui::crossterm::event::KeyCode;
 
-fn data() -> Arc<EaiData> {
-    static DATA: OnceLock<Arc<EaiData>> = OnceLock::new();
-    DATA.get_or_init(|| Arc::new(EaiData::fetch_and_open().expect("the EAI package")))
-        .clone()
-}
-
-fn library() -> Library {
-    Library::scan(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("templates")
-            .as_path(),
-    )
-}
+mod tui_common;
+use tui_common::{MINE_FRONT, data, keys, library, mine_template, press, screen, terminal};
 
 fn app(pair: Pair) -> App {
     App::new(data(), pair, None, None, library()).unwrap()
 }
 
-fn keys(app: &mut App, text: &str) {
-    for c in text.chars() {
-        press(app, KeyCode::Char(c));
-    }
-}
-
-fn press(app: &mut App, code: KeyCode) {
-    handle(app, AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE)));
-}
-
-fn screen(app: &App, width: u16, height: u16) -> Terminal<TestBackend> {
-    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
-    terminal.draw(|f| draw::draw(f, app)).unwrap();
-    terminal
-}
-
-fn text(terminal: &Terminal<TestBackend>) -> String {
-    terminal.backend().to_string()
-}
-
 #[test]
 fn first_frame_opens_on_virtualhome_goal_interpretation() {
     let app = app(DEFAULT_PAIR);
-    insta::assert_snapshot!("first_frame", screen(&app, 110, 30).backend());
+    insta::assert_snapshot!("first_frame", terminal(&app, 110, 30).backend());
 }
 
 #[test]
@@ -62,8 +27,8 @@ fn jumping_to_pet_cat_shows_its_ground_truth() {
     assert_eq!(app.selected().unwrap().id.to_string(), "scene_1_429_1");
     press(&mut app, KeyCode::Tab);
     press(&mut app, KeyCode::PageDown);
-    insta::assert_snapshot!("pet_cat_truth", screen(&app, 110, 30).backend());
-    let screen_text = text(&screen(&app, 110, 30));
+    insta::assert_snapshot!("pet_cat_truth", terminal(&app, 110, 30).backend());
+    let screen_text = screen(&app, 110, 30);
     assert!(
         screen_text.contains("character.65 CLOSE cat.1000"),
         "{screen_text}"
@@ -75,7 +40,7 @@ fn an_unknown_jump_target_is_reported_not_fatal() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, ":scene_2_429_1");
     press(&mut app, KeyCode::Enter);
-    let s = text(&screen(&app, 140, 20));
+    let s = screen(&app, 140, 20);
     assert!(s.contains("only scene 1 has public ground truth"), "{s}");
     assert_eq!(app.selected().unwrap().id.to_string(), "scene_1_27_2");
 }
@@ -91,7 +56,7 @@ fn the_filter_narrows_the_list_and_escape_clears_it() {
             .iter()
             .all(|&i| app.set.at(i).unwrap().task_name == "Pet cat")
     );
-    let s = text(&screen(&app, 110, 30));
+    let s = screen(&app, 110, 30);
     assert!(
         s.contains(&format!("instances {}/342 · /pet cat", app.visible.len())),
         "{s}"
@@ -160,7 +125,7 @@ fn t_cycles_through_the_templates_of_the_pair() {
         text.contains("Wash clothes"),
         "rendered for the selected instance:\n{text}"
     );
-    let s = self::text(&screen(&app, 120, 30));
+    let s = screen(&app, 120, 30);
     assert!(s.contains(&format!("template: {}", app.template)), "{s}");
     let count = 1 + app.library.for_pair(DEFAULT_PAIR).count();
     for _ in 1..count {
@@ -174,11 +139,7 @@ fn saving_a_template_in_an_editor_reloads_it_live_and_a_broken_save_keeps_the_la
     use eaiw::template::watch::TemplateWatcher;
     use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
-    let folder = dir.path().join("virtualhome/goal_interpretation");
-    std::fs::create_dir_all(&folder).unwrap();
-    let file = folder.join("mine.md");
-    let front = "---\nname: mine\ndescription: a test template\ndialect: markers\nmarkers: task_name\n---\n";
-    std::fs::write(&file, format!("{front}First version for <task_name>.\n")).unwrap();
+    let file = mine_template(dir.path(), "First version for <task_name>.\n");
     let (_watcher, reloads) = TemplateWatcher::start(dir.path()).unwrap();
     let mut app = App::new(
         data(),
@@ -206,12 +167,16 @@ fn saving_a_template_in_an_editor_reloads_it_live_and_a_broken_save_keeps_the_la
             }
         }
     };
-    std::fs::write(&file, format!("{front}Second version for <task_name>.\n")).unwrap();
+    std::fs::write(
+        &file,
+        format!("{MINE_FRONT}Second version for <task_name>.\n"),
+    )
+    .unwrap();
     wait_until(&mut app, "second version", &|a| {
         a.detail_text().contains("Second version for Wash clothes.")
     });
 
-    std::fs::write(&file, format!("{front}Broken <task_nmae> here.\n")).unwrap();
+    std::fs::write(&file, format!("{MINE_FRONT}Broken <task_nmae> here.\n")).unwrap();
     wait_until(&mut app, "broken save", &|a| {
         matches!(&a.status, eaiw::tui::app::Status::Error(_))
     });
@@ -233,7 +198,7 @@ fn saving_a_template_in_an_editor_reloads_it_live_and_a_broken_save_keeps_the_la
 fn help_lists_every_key() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "?");
-    insta::assert_snapshot!("help", screen(&app, 110, 30).backend());
+    insta::assert_snapshot!("help", terminal(&app, 110, 30).backend());
     keys(&mut app, "q");
     assert!(!app.help.open && !app.quit, "q closes the overlay first");
 }
@@ -242,7 +207,7 @@ fn help_lists_every_key() {
 fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "?");
-    let first = text(&screen(&app, 60, 15));
+    let first = screen(&app, 60, 15);
     assert!(first.contains("moving"), "{first}");
     assert!(
         !first.contains("quit"),
@@ -251,14 +216,14 @@ fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
     let mut seen = first;
     for _ in 0..80 {
         press(&mut app, KeyCode::Down);
-        seen.push_str(&text(&screen(&app, 60, 15)));
+        seen.push_str(&screen(&app, 60, 15));
     }
     assert!(seen.contains("t  switch to the next template"), "{seen}");
     assert!(seen.contains("q Ctrl-C  quit"), "{seen}");
-    let last = text(&screen(&app, 60, 15));
+    let last = screen(&app, 60, 15);
     press(&mut app, KeyCode::Up);
     assert_ne!(
-        text(&screen(&app, 60, 15)),
+        screen(&app, 60, 15),
         last,
         "Up scrolls back at once from the end"
     );
@@ -269,25 +234,25 @@ fn help_scrolls_on_a_small_screen_and_lists_the_template_switch() {
 fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_provider() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "W");
-    let s = text(&screen(&app, 140, 20));
+    let s = screen(&app, 140, 20);
     assert!(
         s.contains("export template official over every instance as a batch config to: run.toml"),
         "{s}"
     );
     press(&mut app, KeyCode::Enter);
-    let s = text(&screen(&app, 200, 20));
+    let s = screen(&app, 200, 20);
     assert!(
         s.contains("exporting the winner: template official has no run through a provider"),
         "{s}"
     );
     keys(&mut app, "F");
-    let s = text(&screen(&app, 200, 20));
+    let s = screen(&app, 200, 20);
     assert!(
         s.contains("no session store: flags are saved in the store"),
         "{s}"
     );
     keys(&mut app, "r");
-    let s = text(&screen(&app, 160, 20));
+    let s = screen(&app, 160, 20);
     assert!(
         s.contains("offline, no provider: add [providers.NAME] to ./eaiw.toml"),
         "{s}"
@@ -297,7 +262,7 @@ fn offline_export_and_flags_say_what_they_need_and_running_says_how_to_add_a_pro
 #[test]
 fn a_tiny_terminal_gets_a_message() {
     let app = app(DEFAULT_PAIR);
-    insta::assert_snapshot!("too_small", screen(&app, 40, 8).backend());
+    insta::assert_snapshot!("too_small", terminal(&app, 40, 8).backend());
 }
 
 #[test]
@@ -311,7 +276,7 @@ fn scrolling_never_leaves_the_list() {
     assert_eq!(app.cursor, 0);
     press(&mut app, KeyCode::End);
     let last = app.set.at(99).unwrap().task_name.clone();
-    let s = text(&screen(&app, 110, 30));
+    let s = screen(&app, 110, 30);
     assert!(
         s.contains(&format!("│{last}")),
         "the last demo is in view:\n{s}"
@@ -333,7 +298,7 @@ fn every_status_message_is_kept_in_the_log_and_wrapping_toggles() {
         log.contains("offline, no provider"),
         "the first message too:\n{log}"
     );
-    assert!(text(&screen(&app, 110, 30)).contains("L log"));
+    assert!(screen(&app, 110, 30).contains("L log"));
     keys(&mut app, "L");
     assert!(
         !app.detail_text().contains("jumped to 429_1"),
@@ -341,12 +306,12 @@ fn every_status_message_is_kept_in_the_log_and_wrapping_toggles() {
     );
 
     keys(&mut app, "2");
-    let wrapped = text(&screen(&app, 80, 30));
+    let wrapped = screen(&app, 80, 30);
     keys(&mut app, "w");
-    let cut = text(&screen(&app, 80, 30));
+    let cut = screen(&app, 80, 30);
     assert_ne!(wrapped, cut, "long prompt lines wrap, then are cut");
     keys(&mut app, "w");
     // The same screen again, but for the status line saying so.
     let body = |s: &str| s.lines().take(29).collect::<Vec<_>>().join("\n");
-    assert_eq!(body(&text(&screen(&app, 80, 30))), body(&wrapped));
+    assert_eq!(body(&screen(&app, 80, 30)), body(&wrapped));
 }

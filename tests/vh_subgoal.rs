@@ -138,7 +138,7 @@ fn corpus_subsets_match_per_instance() {
 }
 
 #[test]
-#[ignore = "scores all 1,033 corpus responses (the SG search is the slow part); run with --ignored"]
+#[ignore = "scores every corpus response, 933 in 11 variants (the SG search is the slow part); run with --ignored"]
 fn corpus_full_matches_the_official_evaluator() {
     let Some(diffs) = run(None) else {
         return;
