@@ -35,18 +35,22 @@ impl fmt::Display for Prim {
     }
 }
 
-/// A parsed formula.
+/// A formula over primitives `P`: the reader's raw tree holds names and
+/// arguments, the classified one [`Prim`]s ([`Tl`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Tl {
-    Prim(Prim),
-    Not(Box<Tl>),
-    And(Vec<Tl>),
-    Or(Vec<Tl>),
-    Then(Vec<Tl>),
-    Forall(String, Box<Tl>),
-    Exists(String, Box<Tl>),
-    ForN(u64, String, Box<Tl>),
+pub enum Formula<P> {
+    Prim(P),
+    Not(Box<Formula<P>>),
+    And(Vec<Formula<P>>),
+    Or(Vec<Formula<P>>),
+    Then(Vec<Formula<P>>),
+    Forall(String, Box<Formula<P>>),
+    Exists(String, Box<Formula<P>>),
+    ForN(u64, String, Box<Formula<P>>),
 }
+
+/// A parsed formula.
+pub type Tl = Formula<Prim>;
 
 /// Why a formula was rejected. `UnknownPrimitive` is the official
 /// "Unknown primitive" error; everything else is a parse error.
@@ -64,17 +68,9 @@ pub struct TlVocab<'a> {
     pub actions: &'a [String],
 }
 
-/// Raw tree, before primitives are classified (the Lark parse tree).
-enum Raw {
-    Prim(String, Vec<String>),
-    Not(Box<Raw>),
-    And(Vec<Raw>),
-    Or(Vec<Raw>),
-    Then(Vec<Raw>),
-    Forall(String, Box<Raw>),
-    Exists(String, Box<Raw>),
-    ForN(u64, String, Box<Raw>),
-}
+/// Raw tree, before primitives are classified (the Lark parse tree): each
+/// primitive a name and its arguments.
+type Raw = Formula<(String, Vec<String>)>;
 
 /// The Python frames the official parser may use on nesting (of 1,000).
 pub const NESTING_BUDGET: usize = 975;
@@ -308,7 +304,7 @@ impl P<'_> {
                 self.expect(",")?;
             }
         }
-        Ok(Raw::Prim(name, args))
+        Ok(Raw::Prim((name, args)))
     }
 }
 
@@ -320,7 +316,7 @@ fn classify(raw: Raw, v: &TlVocab) -> Result<Tl, TlError> {
             .collect::<Result<Vec<_>, _>>()
     };
     Ok(match raw {
-        Raw::Prim(name, args) => {
+        Raw::Prim((name, args)) => {
             let is_action = if v.predicates.contains(&name) {
                 false
             } else if v.actions.contains(&name) {
