@@ -152,7 +152,7 @@ fn frames(c: &mut Criterion) {
     group.bench_function("move selection + redraw", |b| {
         b.iter(|| {
             app.update(Action::Down);
-            if app.cursor + 1 == app.visible.len() {
+            if app.list.cursor() + 1 == app.list.visible().len() {
                 app.update(Action::Top);
             }
             terminal.draw(|f| draw::draw(f, &app)).unwrap();

@@ -145,17 +145,17 @@ fn an_imported_outputs_file_is_scored_and_inspected_offline() {
     );
 
     keys(&mut app, "v");
-    assert_eq!(app.visible.len(), 2, "both replies fail");
+    assert_eq!(app.list.visible().len(), 2, "both replies fail");
     keys(&mut app, "vv");
     assert_eq!(
-        app.visible.len(),
+        app.list.visible().len(),
         0,
         "nothing changed: there is no baseline"
     );
     keys(&mut app, "vv");
-    assert_eq!(app.visible.len(), 342);
+    assert_eq!(app.list.visible().len(), 342);
     keys(&mut app, "c");
-    assert!(app.category_filter.is_some() && app.visible.len() <= 2);
+    assert!(app.list.category.is_some() && app.list.visible().len() <= 2);
 }
 
 #[test]
@@ -248,14 +248,15 @@ fn run_against_the_test_server_then_diff_metrics_delta_and_cache_rescore() {
     insta::assert_snapshot!("charts", s);
     settled_keys(&mut app, &rx, "c");
     let category = app
-        .category_filter
+        .list
+        .category
         .clone()
         .expect("c picks the first category");
-    assert!(app.visible.len() < app.set.len());
+    assert!(app.list.visible().len() < app.set.len());
     insta::assert_snapshot!("charts_category", screen(&app, 120, 36));
     assert!(charts.contains(&category), "{charts}");
     settled_keys(&mut app, &rx, "c");
-    while app.category_filter.is_some() {
+    while app.list.category.is_some() {
         settled_keys(&mut app, &rx, "c");
     }
     settled_keys(&mut app, &rx, "4");
@@ -353,7 +354,7 @@ fn a_run_can_be_cancelled_and_failures_are_reported() {
         "no cache, nothing to rescore, nothing prepared"
     );
     settled_keys(&mut app, &rx, "mmm");
-    assert_eq!(app.marked.len(), 3);
+    assert_eq!(app.list.marked().len(), 3);
     settled_keys(&mut app, &rx, "r");
     let start = Instant::now();
     while app
@@ -942,7 +943,7 @@ fn an_import_scores_in_the_background_while_keys_keep_working() {
         "{s}"
     );
     keys(&mut app, "jj");
-    assert_eq!(app.cursor, 2, "keys move the list while it scores");
+    assert_eq!(app.list.cursor(), 2, "keys move the list while it scores");
     settle(&mut app, &rx);
     assert_eq!(app.current_run().unwrap().report.scored, set.len());
 

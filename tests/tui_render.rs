@@ -50,19 +50,23 @@ fn the_filter_narrows_the_list_and_escape_clears_it() {
     let mut app = app(DEFAULT_PAIR);
     keys(&mut app, "/pet cat");
     press(&mut app, KeyCode::Enter);
-    assert!(app.visible.len() < 342 && !app.visible.is_empty());
+    assert!(app.list.visible().len() < 342 && !app.list.visible().is_empty());
     assert!(
-        app.visible
+        app.list
+            .visible()
             .iter()
             .all(|&i| app.set.at(i).unwrap().task_name == "Pet cat")
     );
     let s = screen(&app, 110, 30);
     assert!(
-        s.contains(&format!("instances {}/342 · /pet cat", app.visible.len())),
+        s.contains(&format!(
+            "instances {}/342 · /pet cat",
+            app.list.visible().len()
+        )),
         "{s}"
     );
     press(&mut app, KeyCode::Esc);
-    assert_eq!(app.visible.len(), 342);
+    assert_eq!(app.list.visible().len(), 342);
 }
 
 #[test]
@@ -271,9 +275,9 @@ fn scrolling_never_leaves_the_list() {
     for _ in 0..500 {
         press(&mut app, KeyCode::Down);
     }
-    assert_eq!(app.cursor, 99);
+    assert_eq!(app.list.cursor(), 99);
     press(&mut app, KeyCode::Home);
-    assert_eq!(app.cursor, 0);
+    assert_eq!(app.list.cursor(), 0);
     press(&mut app, KeyCode::End);
     let last = app.set.at(99).unwrap().task_name.clone();
     let s = screen(&app, 110, 30);

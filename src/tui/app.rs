@@ -13,6 +13,8 @@ mod sweeps;
 use super::editor::{self, Editor};
 use super::jobs::{Cancel, Outcome};
 use super::keys::Action;
+use super::list::InstanceList;
+pub use super::list::VerdictFilter;
 use super::prepared::VarsTable;
 use super::runner::Running;
 use super::scope::{self, PromptSource, Row, Scope};
@@ -27,7 +29,6 @@ use crate::template::{Library, Template};
 pub use picker::SessionPicker;
 use ratatui::text::Line;
 use std::cell::{Cell, RefCell};
-use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::mpsc::Sender;
@@ -58,40 +59,6 @@ pub enum DetailTab {
     Charts,
     /// The pair's sweeps: arms as bars with intervals, fixed / broken (`8`).
     Sweeps,
-}
-
-/// Which instances the verdict filter keeps (cycled with `v`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VerdictFilter {
-    All,
-    Failed,
-    Passed,
-    /// Pass/fail differs between the current run and the baseline.
-    Changed,
-    /// No reply in the current run.
-    Unscored,
-}
-
-impl VerdictFilter {
-    fn next(self) -> Self {
-        match self {
-            VerdictFilter::All => VerdictFilter::Failed,
-            VerdictFilter::Failed => VerdictFilter::Passed,
-            VerdictFilter::Passed => VerdictFilter::Changed,
-            VerdictFilter::Changed => VerdictFilter::Unscored,
-            VerdictFilter::Unscored => VerdictFilter::All,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            VerdictFilter::All => "all",
-            VerdictFilter::Failed => "failed",
-            VerdictFilter::Passed => "passed",
-            VerdictFilter::Changed => "changed since baseline",
-            VerdictFilter::Unscored => "not scored",
-        }
-    }
 }
 
 /// The provider runs go through, with the response cache in front.
@@ -158,11 +125,9 @@ pub struct App {
     /// The chosen template's name, and the template itself or why it is unusable.
     pub template: String,
     choice: Result<Choice, String>,
-    pub filter: String,
-    /// Rows (of `scope`, else of `set`) that pass the filters.
-    pub visible: Vec<usize>,
-    /// Position of the selection in `visible`.
-    pub cursor: usize,
+    /// The instance list (rows of `scope`, else of `set`): filters,
+    /// selection, marks.
+    pub list: InstanceList,
     pub focus: Focus,
     pub tab: DetailTab,
     pub detail: Option<Detail>,
@@ -172,10 +137,6 @@ pub struct App {
     /// The arm selected in the sweep tab.
     pub sweep_arm: usize,
     pub input: Option<(InputKind, String)>,
-    pub verdict_filter: VerdictFilter,
-    pub category_filter: Option<String>,
-    /// Rows marked for a run.
-    pub marked: BTreeSet<usize>,
     /// Every scored run of this sitting, oldest first.
     pub runs: Vec<Run>,
     /// Index into `runs` of the run compared against (the one before the
@@ -220,10 +181,7 @@ pub struct App {
     /// app quits once it has saved what finished and marked its session.
     pub quitting: bool,
     pub suspend_requested: bool,
-    /// First visible row of the list, kept by the drawing code.
-    pub list_offset: Cell<usize>,
-    /// Rows of the list and the detail pane at the last draw (for paging).
-    pub list_rows: Cell<usize>,
+    /// Rows of the detail pane at the last draw (for paging).
     pub detail_rows: Cell<usize>,
     /// Bumped whenever `detail` changes; part of the key of `lines_memo`.
     detail_gen: u64,
@@ -262,23 +220,18 @@ impl App {
         let mut app = App {
             data,
             pair,
-            visible: (0..set.len()).collect(),
+            list: InstanceList::new(set.len()),
             set,
             prompts: None,
             scope: None,
             library,
             template,
             choice,
-            filter: String::new(),
-            cursor: 0,
             focus: Focus::List,
             tab: DetailTab::Truth,
             detail: None,
             detail_scroll: 0,
             input: None,
-            verdict_filter: VerdictFilter::All,
-            category_filter: None,
-            marked: BTreeSet::new(),
             runs: Vec::new(),
             baseline: None,
             connection,
@@ -305,8 +258,6 @@ impl App {
             quit: false,
             quitting: false,
             suspend_requested: false,
-            list_offset: Cell::new(0),
-            list_rows: Cell::new(20),
             detail_rows: Cell::new(20),
             detail_gen: 0,
             lines_memo: RefCell::new(None),
@@ -455,7 +406,7 @@ impl App {
 
     /// The selected row, if the filter leaves any.
     pub fn selected_row(&self) -> Option<Row<'_>> {
-        self.visible.get(self.cursor).and_then(|&i| self.row(i))
+        self.list.selected().and_then(|i| self.row(i))
     }
 
     /// Row `i` of the list.
@@ -473,8 +424,7 @@ impl App {
     pub fn use_prompts(&mut self, source: PromptSource) {
         self.prompts = Some((source, self.pair));
         self.load_scope();
-        self.cursor = 0;
-        self.marked.clear();
+        self.list.reset();
         // Rows are the file's now: the detail is built anew for the first.
         self.set_detail(None);
         self.apply_filters();
@@ -538,7 +488,7 @@ impl App {
                 let n = self.jobs.cancel_all();
                 if n > 0 {
                     self.status = Status::Info(format!("cancelled {n} background job(s)"));
-                } else if !self.filter.is_empty() {
+                } else if !self.list.filter.is_empty() {
                     self.set_filter(String::new());
                 }
             }
@@ -582,30 +532,23 @@ impl App {
                 }
             }
             Action::CycleVerdictFilter => {
-                self.verdict_filter = self.verdict_filter.next();
+                self.list.verdict = self.list.verdict.next();
                 self.apply_filters();
                 self.status = Status::Info(format!(
                     "verdict filter: {} ({} shown)",
-                    self.verdict_filter.name(),
-                    self.visible.len()
+                    self.list.verdict.name(),
+                    self.list.visible().len()
                 ));
             }
             Action::CycleCategoryFilter => self.cycle_category(),
             Action::ToggleMark => {
-                if let Some(&i) = self.visible.get(self.cursor) {
-                    if !self.marked.remove(&i) {
-                        self.marked.insert(i);
-                    }
+                if self.list.toggle_mark() {
                     self.move_by(1);
                 }
             }
             Action::MarkAllVisible => {
-                if self.visible.iter().all(|i| self.marked.contains(i)) {
-                    self.marked.clear();
-                } else {
-                    self.marked.extend(self.visible.iter().copied());
-                }
-                self.status = Status::Info(format!("{} marked", self.marked.len()));
+                let n = self.list.toggle_all_visible();
+                self.status = Status::Info(format!("{n} marked"));
             }
             Action::Run => self.start_run(),
             Action::Sessions => self.open_picker(),
@@ -633,7 +576,7 @@ impl App {
                 };
                 self.switch_pair(Pair::new(env, self.pair.task));
             }
-            Action::StartFilter => self.input = Some((InputKind::Filter, self.filter.clone())),
+            Action::StartFilter => self.input = Some((InputKind::Filter, self.list.filter.clone())),
             Action::StartJump => self.input = Some((InputKind::Jump, String::new())),
             Action::Export => self.input = Some((InputKind::Export, "run.toml".into())),
             Action::Flag => self.flag_selected(),
@@ -710,7 +653,7 @@ impl App {
 
     fn cycle_category(&mut self) {
         let cats = self.current_run().map(Run::categories).unwrap_or_default();
-        self.category_filter = match &self.category_filter {
+        self.list.category = match &self.list.category {
             None => cats.first().cloned(),
             Some(c) => cats
                 .iter()
@@ -719,8 +662,8 @@ impl App {
                 .cloned(),
         };
         self.apply_filters();
-        self.status = Status::Info(match &self.category_filter {
-            Some(c) => format!("error category: {c} ({} shown)", self.visible.len()),
+        self.status = Status::Info(match &self.list.category {
+            Some(c) => format!("error category: {c} ({} shown)", self.list.visible().len()),
             None if cats.is_empty() => "no error categories: nothing scored yet".into(),
             None => "error category filter off".into(),
         });
@@ -834,7 +777,7 @@ impl App {
 
     fn page(&self) -> usize {
         match self.focus {
-            Focus::List => self.list_rows.get().max(1),
+            Focus::List => self.list.page(),
             Focus::Detail => self.detail_rows.get().max(1),
         }
     }
@@ -842,13 +785,7 @@ impl App {
     fn move_by(&mut self, delta: isize) {
         match self.focus {
             Focus::List => {
-                if self.visible.is_empty() {
-                    return;
-                }
-                let last = self.visible.len() as isize - 1;
-                let next = (self.cursor as isize).saturating_add(delta).clamp(0, last) as usize;
-                if next != self.cursor {
-                    self.cursor = next;
+                if self.list.move_by(delta) {
                     self.refresh_detail();
                 }
             }
@@ -963,11 +900,9 @@ impl App {
                 }
                 self.choice = Choice::resolve(&self.data, &self.library, pair, &self.template);
                 self.load_scope();
-                self.cursor = 0;
-                self.list_offset.set(0);
-                self.marked.clear();
-                self.category_filter = None;
-                self.set_filter(self.filter.clone());
+                self.list.reset();
+                self.list.category = None;
+                self.apply_filters();
                 if let Some(id) = keep.filter(|_| pair.env == self.pair.env) {
                     self.select_id(&id);
                 }
@@ -983,7 +918,7 @@ impl App {
     /// contains `filter` (case-insensitive) and that pass the verdict and
     /// error category filters.
     fn set_filter(&mut self, filter: String) {
-        self.filter = filter;
+        self.list.filter = filter;
         self.apply_filters();
     }
 
@@ -991,7 +926,7 @@ impl App {
     /// selection where it stays visible.
     pub fn apply_filters(&mut self) {
         let keep = self.selected_row().map(|r| r.id(self.pair));
-        let needle = self.filter.to_lowercase();
+        let needle = self.list.filter.to_lowercase();
         let current = self.current_run();
         let baseline = self.baseline_run().map(|(_, r)| r);
         let pair = self.pair;
@@ -1006,7 +941,7 @@ impl App {
             .filter(|(_, row)| {
                 let id = row.id(pair);
                 let now = current.and_then(|r| scores::passed(r, &id));
-                match self.verdict_filter {
+                match self.list.verdict {
                     VerdictFilter::All => true,
                     VerdictFilter::Failed => now == Some(false),
                     VerdictFilter::Passed => now == Some(true),
@@ -1017,7 +952,7 @@ impl App {
                 }
             })
             .filter(|(_, row)| {
-                let Some(cat) = &self.category_filter else {
+                let Some(cat) = &self.list.category else {
                     return true;
                 };
                 current
@@ -1029,30 +964,30 @@ impl App {
             })
             .map(|(n, _)| n)
             .collect();
-        self.visible = visible;
-        self.cursor = keep
-            .and_then(|id| {
-                self.visible
-                    .iter()
-                    .position(|&n| self.row(n).is_some_and(|r| r.id(pair) == id))
-            })
-            .unwrap_or(0)
-            .min(self.visible.len().saturating_sub(1));
+        let kept = keep.and_then(|id| {
+            visible
+                .iter()
+                .copied()
+                .find(|&n| self.row(n).is_some_and(|r| r.id(pair) == id))
+        });
+        self.list.show(visible, |n| Some(n) == kept);
         self.refresh_detail();
     }
 
     fn select_id(&mut self, text: &str) -> bool {
         let target = crate::data::InstanceId::parse(self.pair.env, text).to_string();
-        if let Some(pos) = self
-            .visible
+        let found = self
+            .list
+            .visible()
             .iter()
-            .position(|&n| self.row(n).is_some_and(|r| r.id(self.pair) == target))
-        {
-            self.cursor = pos;
-            self.refresh_detail();
-            return true;
-        }
-        false
+            .copied()
+            .find(|&n| self.row(n).is_some_and(|r| r.id(self.pair) == target));
+        let Some(row) = found else {
+            return false;
+        };
+        self.list.select(|n| n == row);
+        self.refresh_detail();
+        true
     }
 
     fn jump(&mut self, text: &str) {

@@ -89,38 +89,31 @@ fn pane(title: String, focused: bool) -> Block<'static> {
 
 fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
     let total = app.rows();
-    let mut title = format!(" instances {}/{total} ", app.visible.len());
-    if app.visible.len() == total {
+    let mut title = format!(" instances {}/{total} ", app.list.visible().len());
+    if app.list.visible().len() == total {
         title = format!(" instances {total} ");
     }
     if let Some(scope) = &app.scope {
         // The file is named on the status line and in the log (`L`).
         title.push_str(&format!("· {} no ground truth ", scope.prompt_only()));
     }
-    if !app.filter.is_empty() {
-        title.push_str(&format!("· /{} ", app.filter));
+    let list = &app.list;
+    if !list.filter.is_empty() {
+        title.push_str(&format!("· /{} ", list.filter));
     }
-    if app.verdict_filter != VerdictFilter::All {
-        title.push_str(&format!("· {} ", app.verdict_filter.name()));
+    if list.verdict != VerdictFilter::All {
+        title.push_str(&format!("· {} ", list.verdict.name()));
     }
-    if let Some(c) = &app.category_filter {
+    if let Some(c) = &list.category {
         title.push_str(&format!("· {c} "));
     }
-    if !app.marked.is_empty() {
-        title.push_str(&format!("· {} marked ", app.marked.len()));
+    if !list.marked().is_empty() {
+        title.push_str(&format!("· {} marked ", list.marked().len()));
     }
     let block = pane(title, app.focus == Focus::List);
     let inner = block.inner(area);
     let rows = inner.height as usize;
-    app.list_rows.set(rows);
-    // Keep the selection in view, moving the window as little as possible.
-    let mut offset = app.list_offset.get();
-    if app.cursor < offset {
-        offset = app.cursor;
-    } else if rows > 0 && app.cursor >= offset + rows {
-        offset = app.cursor + 1 - rows;
-    }
-    app.list_offset.set(offset);
+    let offset = list.window(rows);
     let run = app.current_run();
     let flags = app.flags();
     // The pass/fail strip over the last runs, once there are two to compare.
@@ -130,8 +123,8 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
         recent.clear();
     }
     // Only the rows in view are built: the list stays cheap for any length.
-    let items: Vec<ListItem> = app
-        .visible
+    let items: Vec<ListItem> = list
+        .visible()
         .iter()
         .skip(offset)
         .take(rows.max(1))
@@ -153,7 +146,7 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
             ListItem::new(Line::from(
                 [
                     Span::styled(
-                        if app.marked.contains(&i) {
+                        if list.marked().contains(&i) {
                             "● "
                         } else {
                             "  "
@@ -189,12 +182,12 @@ fn draw_list(frame: &mut Frame, app: &App, area: Rect) {
             ))
         })
         .collect();
-    let list = List::new(items)
+    let mut state = ListState::default()
+        .with_selected((!list.visible().is_empty()).then_some(list.cursor() - offset));
+    let widget = List::new(items)
         .block(block)
         .highlight_style(Style::new().add_modifier(Modifier::REVERSED));
-    let mut state = ListState::default()
-        .with_selected((!app.visible.is_empty()).then_some(app.cursor - offset));
-    frame.render_stateful_widget(list, area, &mut state);
+    frame.render_stateful_widget(widget, area, &mut state);
 }
 
 fn draw_detail(frame: &mut Frame, app: &App, area: Rect) {

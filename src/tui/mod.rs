@@ -15,6 +15,7 @@ pub mod help;
 pub mod inspect;
 pub mod jobs;
 pub mod keys;
+pub mod list;
 pub mod metrics;
 pub mod picker;
 pub mod plain;

@@ -16,7 +16,7 @@ impl App {
     /// for VirtualHome).
     pub(super) fn refresh_detail(&mut self) {
         self.detail_scroll = 0;
-        let Some(&index) = self.visible.get(self.cursor) else {
+        let Some(index) = self.list.selected() else {
             self.set_detail(None);
             return;
         };
@@ -254,7 +254,7 @@ impl App {
             runs: &self.runs,
             current: self.current_index(),
             baseline: self.baseline_run().map(|(i, _)| i),
-            category: self.category_filter.as_deref(),
+            category: self.list.category.as_deref(),
         }
     }
 

@@ -34,11 +34,7 @@ impl App {
                 return;
             }
         };
-        let targets: Vec<usize> = if self.marked.is_empty() {
-            self.visible.get(self.cursor).copied().into_iter().collect()
-        } else {
-            self.marked.iter().copied().collect()
-        };
+        let targets = self.list.targets();
         let ids: Vec<String> = targets
             .into_iter()
             .filter_map(|i| self.row(i).map(|r| r.id(self.pair)))
