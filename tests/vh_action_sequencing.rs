@@ -215,8 +215,7 @@ fn score_file(responses: &Value) -> Vec<InstanceResult> {
 }
 
 fn compare_summary(name: &str, ours: &Metrics, official: &Value) -> Vec<String> {
-    let mut want = Vec::new();
-    parity_common::flatten("", official, &mut want);
+    let want = parity_common::flatten(official);
     let mut diffs = Vec::new();
     let keys: Vec<&str> = ours.values.iter().map(|(k, _)| k.as_str()).collect();
     let want_keys: Vec<&str> = want.iter().map(|(k, _)| k.as_str()).collect();

@@ -101,8 +101,7 @@ fn run(limit: Option<usize>) -> Option<Vec<String>> {
         }
         let mut line = format!("{name}: instances {agree}/{}", results.len());
         if take == list.len() {
-            let mut want = Vec::new();
-            parity_common::flatten("", &read_json(&out.join("summary.json")), &mut want);
+            let want = parity_common::flatten(&read_json(&out.join("summary.json")));
             let ours = summarize(&results);
             let keys: Vec<&String> = ours.iter().map(|(k, _)| k).collect();
             let want_keys: Vec<&String> = want.iter().map(|(k, _)| k).collect();
@@ -287,15 +286,10 @@ fn peer_outputs_match_the_official_summary() {
             )
         })
         .collect();
-    let mut want = Vec::new();
-    parity_common::flatten(
-        "",
-        &read_json(
-            &Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("tests/expected/vh_subgoal_decomposition_peer_v2_summary.json"),
-        ),
-        &mut want,
-    );
+    let want = parity_common::flatten(&read_json(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/expected/vh_subgoal_decomposition_peer_v2_summary.json"),
+    ));
     let ours = summarize(&results);
     for (k, v) in &want {
         let o = ours.iter().find(|(ok, _)| ok == k).map(|(_, v)| *v);

@@ -54,10 +54,10 @@ pub struct PairMismatch {
     pub pb: Pair,
 }
 
-/// The numbers of an official summary, by dotted path, in the summary's
-/// order; a boolean counts as 0 or 1 (no official summary holds one).
-pub fn flatten_metrics(v: &Value) -> Vec<(String, f64)> {
-    fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+/// The leaves of a JSON object (every value that is not an object), by
+/// dotted path, in the object's order.
+pub fn leaves(v: &Value) -> Vec<(String, &Value)> {
+    fn walk<'a>(prefix: &str, v: &'a Value, out: &mut Vec<(String, &'a Value)>) {
         match v {
             Value::Object(m) => {
                 for (k, v) in m {
@@ -69,18 +69,25 @@ pub fn flatten_metrics(v: &Value) -> Vec<(String, f64)> {
                     walk(&key, v, out);
                 }
             }
-            Value::Number(n) => {
-                if let Some(x) = n.as_f64() {
-                    out.push((prefix.to_string(), x));
-                }
-            }
-            Value::Bool(b) => out.push((prefix.to_string(), f64::from(u8::from(*b)))),
-            _ => {}
+            leaf => out.push((prefix.to_string(), leaf)),
         }
     }
     let mut out = Vec::new();
     walk("", v, &mut out);
     out
+}
+
+/// The numbers of an official summary, by dotted path, in the summary's
+/// order; a boolean counts as 0 or 1 (no official summary holds one).
+pub fn flatten_metrics(v: &Value) -> Vec<(String, f64)> {
+    leaves(v)
+        .into_iter()
+        .filter_map(|(path, leaf)| match leaf {
+            Value::Number(n) => n.as_f64().map(|x| (path, x)),
+            Value::Bool(b) => Some((path, f64::from(u8::from(*b)))),
+            _ => None,
+        })
+        .collect()
 }
 
 /// The headline metric of a summary: the first of the pairs' main success

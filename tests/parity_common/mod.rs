@@ -61,22 +61,18 @@ pub fn compare(want: &Value, got: &Value, path: &str, diffs: &mut Vec<String>) {
     }
 }
 
-/// The numbers of a JSON object as `(dotted.path, value)`, in its order,
-/// after `prefix`.
-pub fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(m) => {
-            for (k, v) in m {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out);
-            }
-        }
-        other => out.push((prefix.to_string(), other.as_f64().expect("number"))),
-    }
+/// The numbers of a JSON object as `(dotted.path, value)`, in its order;
+/// a leaf that is not a number fails the test.
+pub fn flatten(v: &Value) -> Vec<(String, f64)> {
+    eaiw::session::compare::leaves(v)
+        .into_iter()
+        .map(|(path, leaf)| {
+            let x = leaf
+                .as_f64()
+                .unwrap_or_else(|| panic!("{path}: not a number: {leaf}"));
+            (path, x)
+        })
+        .collect()
 }
 
 /// Fails listing every difference, if there is any.
