@@ -964,30 +964,24 @@ impl App {
             })
             .map(|(n, _)| n)
             .collect();
-        let kept = keep.and_then(|id| {
-            visible
-                .iter()
-                .copied()
-                .find(|&n| self.row(n).is_some_and(|r| r.id(pair) == id))
+        let (set, rows) = (&self.set, self.scope.as_ref());
+        self.list.show(visible, |n| {
+            keep.as_ref()
+                .is_some_and(|id| scope::row(set, rows, n).is_some_and(|r| r.id(pair) == *id))
         });
-        self.list.show(visible, |n| Some(n) == kept);
         self.refresh_detail();
     }
 
     fn select_id(&mut self, text: &str) -> bool {
         let target = crate::data::InstanceId::parse(self.pair.env, text).to_string();
+        let (set, rows, pair) = (&self.set, self.scope.as_ref(), self.pair);
         let found = self
             .list
-            .visible()
-            .iter()
-            .copied()
-            .find(|&n| self.row(n).is_some_and(|r| r.id(self.pair) == target));
-        let Some(row) = found else {
-            return false;
-        };
-        self.list.select(|n| n == row);
-        self.refresh_detail();
-        true
+            .select(|n| scope::row(set, rows, n).is_some_and(|r| r.id(pair) == target));
+        if found {
+            self.refresh_detail();
+        }
+        found
     }
 
     fn jump(&mut self, text: &str) {
